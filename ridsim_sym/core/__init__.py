@@ -1,0 +1,8 @@
+"""The equation kernel: knows mechanics and CasADi, nothing about vehicles."""
+from .parameters import Parameter, ParameterSet
+from .model import Model, Coordinate, Frame, ForceElement
+from .assembly import Equations, assemble
+from .compile import compile_functions, compile_count
+
+__all__ = ["Parameter", "ParameterSet", "Model", "Coordinate", "Frame", "ForceElement",
+           "Equations", "assemble", "compile_functions", "compile_count"]

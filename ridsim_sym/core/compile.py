@@ -1,0 +1,92 @@
+"""Compilation of CasADi Functions to C, cached on disk by content hash.
+
+All functions of one model go into one shared library. Its name is the SHA-256 of the
+functions' serialized graphs (plus CasADi version and compiler flags), so a parameter change,
+which only changes the numeric input p, never recompiles, and a second process finds the library
+already built. Functions that a solver differentiates (the DAE for IDAS) are generated together
+with their Jacobian, forward and reverse derivatives, which `casadi.external` picks up by name.
+
+Without a C compiler, or with RIDSIM_COMPILE=0, the functions run on CasADi's virtual machine.
+Cache location: $RIDSIM_CACHE, else ~/.cache/ridsim_sym.
+"""
+from __future__ import annotations
+
+import hashlib
+import os
+import shutil
+import subprocess
+import tempfile
+from pathlib import Path
+
+import casadi as ca
+
+CFLAGS = ["-O1", "-fPIC", "-shared"]
+_compile_count = 0
+_loaded: dict[str, dict[str, ca.Function]] = {}
+
+
+def compile_count() -> int:
+    """How many shared libraries this process has built (cache hits do not count)."""
+    return _compile_count
+
+
+def cache_dir() -> Path:
+    return Path(os.environ.get("RIDSIM_CACHE", Path.home() / ".cache" / "ridsim_sym"))
+
+
+def compiler() -> str | None:
+    if os.environ.get("RIDSIM_COMPILE", "1") == "0":
+        return None
+    return shutil.which(os.environ.get("CC", "gcc")) or shutil.which("cc")
+
+
+def compile_functions(functions: list[ca.Function], differentiable: tuple[str, ...] = ()
+                      ) -> tuple[dict[str, ca.Function], dict]:
+    """Compile `functions` into one cached library; return them by name, and build info.
+
+    `differentiable` names the functions generated with their derivative functions.
+    Info: {"backend": "c" | "vm", "compile_s": seconds spent compiling (0 on a cache hit),
+    "cached": bool, "library": path or None}.
+    """
+    global _compile_count
+    cc = compiler()
+    if cc is None:
+        return {f.name(): f for f in functions}, {"backend": "vm", "compile_s": 0.0,
+                                                   "cached": False, "library": None}
+    digest = hashlib.sha256()
+    digest.update(ca.__version__.encode())
+    digest.update(" ".join(CFLAGS).encode())
+    for f in functions:
+        digest.update(f.serialize().encode())
+        digest.update(b"d" if f.name() in differentiable else b"-")
+    key = "ridsim_" + digest.hexdigest()[:24]  # a C identifier: the generator names symbols after it
+    if key in _loaded:
+        return _loaded[key], {"backend": "c", "compile_s": 0.0, "cached": True,
+                              "library": str(cache_dir() / f"{key}.so")}
+    library = cache_dir() / f"{key}.so"
+    info = {"backend": "c", "compile_s": 0.0, "cached": library.exists(), "library": str(library)}
+    if not library.exists():
+        import time
+        start = time.perf_counter()
+        library.parent.mkdir(parents=True, exist_ok=True)
+        with tempfile.TemporaryDirectory(dir=library.parent) as work:
+            source = Path(work) / f"{key}.c"
+            generator = ca.CodeGenerator(source.name, {"with_header": False})
+            for f in functions:
+                generator.add(f)
+                if f.name() in differentiable:
+                    generator.add(f.jacobian())
+                    generator.add(f.forward(1))
+                    generator.add(f.reverse(1))
+            generator.generate(work + os.sep)
+            built = Path(work) / f"{key}.so"
+            run = subprocess.run([cc, *CFLAGS, str(source), "-o", str(built), "-lm"],
+                                 capture_output=True, text=True)
+            if run.returncode != 0:
+                raise RuntimeError(f"C compilation failed: {run.stderr.strip()[:500]}")
+            os.replace(built, library)  # atomic: a concurrent process sees all or nothing
+        _compile_count += 1
+        info["compile_s"] = time.perf_counter() - start
+    loaded = {f.name(): ca.external(f.name(), str(library)) for f in functions}
+    _loaded[key] = loaded
+    return loaded, info

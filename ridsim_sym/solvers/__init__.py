@@ -1,0 +1,8 @@
+"""Solvers that take any assembled model: equilibrium, modes, simulation."""
+from .compiled import CompiledModel, build
+from .equilibrium import Equilibrium, static_equilibrium
+from .modes import Modes, natural_modes
+from .simulate import Result, simulate
+
+__all__ = ["CompiledModel", "build", "Equilibrium", "static_equilibrium", "Modes",
+           "natural_modes", "Result", "simulate"]

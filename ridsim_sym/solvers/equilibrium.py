@@ -1,0 +1,60 @@
+"""Static equilibrium by Newton's method with the exact Jacobian (thesis secs 2.5-2.6).
+
+RIDSIM settles the vehicle from its zero-force configuration (all springs at free length) by an
+iterative secant-stiffness method; here Newton with the exact symbolic Jacobian and a
+backtracking line search does the same job to machine precision, and the residual is reported.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..errors import SolveError
+
+
+@dataclass
+class Equilibrium:
+    q: np.ndarray
+    residual: float          # max |F| at the solution, N or N m
+    iterations: int
+    coordinate_names: list[str]
+
+    def as_dict(self):
+        return dict(zip(self.coordinate_names, self.q.tolist()))
+
+
+def static_equilibrium(model, p, q0=None, t=0.0, tol=1e-9, max_iter=100) -> Equilibrium:
+    """Solve F(t, q, 0, p) = 0 starting from q0 (default: the zero-force configuration q = 0)."""
+    static = model.functions["static_residual"]
+    q = np.zeros(model.n) if q0 is None else np.array(q0, dtype=float)
+
+    def evaluate(q):
+        residual, jacobian = static(t, q, p)
+        return np.array(residual).ravel(), np.array(jacobian)
+
+    residual, jacobian = evaluate(q)
+    for iteration in range(1, max_iter + 1):
+        norm = np.max(np.abs(residual))
+        if norm < tol:
+            return Equilibrium(q, float(norm), iteration - 1, model.coordinate_names)
+        try:
+            step = np.linalg.solve(jacobian, -residual)
+        except np.linalg.LinAlgError:
+            step = np.linalg.lstsq(jacobian, -residual, rcond=None)[0]
+        # Backtrack on the residual norm: contact forces switch on and off (max(0, .)), and a
+        # full step from the unloaded configuration can overshoot into lift-off.
+        alpha = 1.0
+        while alpha > 1e-6:
+            trial = q + alpha * step
+            trial_residual, trial_jacobian = evaluate(trial)
+            if np.max(np.abs(trial_residual)) < (1 - 1e-4 * alpha) * norm:
+                break
+            alpha *= 0.5
+        q, residual, jacobian = trial, trial_residual, trial_jacobian
+    norm = float(np.max(np.abs(residual)))
+    if norm < tol:
+        return Equilibrium(q, norm, max_iter, model.coordinate_names)
+    worst = model.coordinate_names[int(np.argmax(np.abs(residual)))]
+    raise SolveError(f"static equilibrium did not converge in {max_iter} Newton iterations: "
+                     f"residual {norm:.3g} in the equation of {worst}", partial=q)

@@ -1,0 +1,57 @@
+"""Linearisation at a static equilibrium: natural frequencies and mode shapes.
+
+Undamped modes solve K phi = w^2 M phi with K either the tangent stiffness -dF/dq (exact
+linearisation) or the thesis's secant "iterative stiffness" matrix (eqs 2.79-2.89), which RIDSIM
+published; damped eigenvalues come from the full first-order system with C = -dF/dqd.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.linalg
+
+from ..errors import InputError
+
+
+@dataclass
+class Modes:
+    coordinate_names: list[str]
+    stiffness: str                 # "tangent" or "secant"
+    f_hz: np.ndarray               # undamped natural frequencies, ascending
+    shapes: np.ndarray             # columns: mass-normalised mode shapes (phi^T M phi = 1)
+    dominant: list[str]            # coordinate holding the largest share of each mode's energy
+    damped_f_hz: np.ndarray        # damped natural frequencies of the oscillatory modes
+    damping_ratio: np.ndarray
+
+    def as_list(self):
+        rows = []
+        for k in range(len(self.f_hz)):
+            shape = self.shapes[:, k]
+            rows.append({"f_hz": float(self.f_hz[k]), "dominant": self.dominant[k],
+                         "shape": shape.tolist(),
+                         "shape_unit_max": (shape / shape[np.argmax(np.abs(shape))]).tolist()})
+        return rows
+
+
+def natural_modes(model, p, q_eq, stiffness="tangent", t=0.0) -> Modes:
+    if stiffness not in ("tangent", "secant"):
+        raise InputError(f"unknown stiffness {stiffness!r} (use tangent or secant)")
+    qd0 = np.zeros(model.n)
+    M, K_tangent, C = (np.array(a) for a in model.functions["linear"](t, q_eq, qd0, p))
+    K = K_tangent if stiffness == "tangent" else np.array(model.functions["secant"](t, q_eq, p))
+    K_sym = 0.5 * (K + K.T)
+    w2, phi = scipy.linalg.eigh(K_sym, M)        # mass-normalised: phi^T M phi = I
+    f_hz = np.sqrt(np.clip(w2, 0.0, None)) / (2 * np.pi)
+    energy_share = phi * (M @ phi)
+    dominant = [model.coordinate_names[int(np.argmax(np.abs(energy_share[:, k])))]
+                for k in range(len(f_hz))]
+    # Damped: x' = A x with x = [q; qd].
+    n = model.n
+    Minv = np.linalg.inv(M)
+    A = np.block([[np.zeros((n, n)), np.eye(n)], [-Minv @ K_tangent, -Minv @ C]])
+    lam = np.linalg.eigvals(A)
+    lam = lam[lam.imag > 1e-9]
+    lam = lam[np.argsort(np.abs(lam))]
+    return Modes(list(model.coordinate_names), stiffness, f_hz, phi, dominant,
+                 lam.imag / (2 * np.pi), -lam.real / np.abs(lam))
