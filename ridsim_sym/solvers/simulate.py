@@ -59,7 +59,11 @@ def simulate(model, p, q0, t_end, qd0=None, dt_out=1 / 150, max_step=None, rtol=
     qd0 = np.zeros(n) if qd0 is None else np.asarray(qd0, dtype=float)
     n_total = max(1, int(round(t_end / dt_out)))
     per_segment = max(1, int(round(segment_s / dt_out)))
-    options = {"abstol": atol, "reltol": rtol, "max_num_steps": 100000}
+    # The algebraic states are the accelerations qdd: they jump wherever a contact force does
+    # (every vertex of a piecewise-linear terrain), so they are kept out of IDAS's error test;
+    # with them in it IDAS stalls at the first facet of a half-round obstacle (IDA_TOO_MUCH_WORK).
+    options = {"abstol": atol, "reltol": rtol, "max_num_steps": 100000,
+               "suppress_algebraic": True}
     if max_step is not None:
         options["max_step_size"] = float(max_step)
 

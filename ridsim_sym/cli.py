@@ -1,0 +1,146 @@
+"""Command line: ridsim vehicles | modes | simulate (DESIGN.md "CLI contract").
+
+Errors print one line on stderr: exit code 2 for bad input, 1 for a failed solve.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+import time
+from datetime import datetime
+from pathlib import Path
+
+from .errors import InputError, RidsimError, SolveError
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message):               # one line instead of usage + message
+        raise InputError(message)
+
+
+def _parser():
+    parser = _Parser(prog="ridsim", description="Ride dynamics of off-road vehicles (RIDSIM).")
+    sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
+    sub.add_parser("vehicles", help="list bundled vehicles")
+
+    def common(p):
+        p.add_argument("vehicle", help="bundled vehicle name (see `ridsim vehicles`)")
+        p.add_argument("--model", default="I", choices=["I", "II", "III"])
+        p.add_argument("--wheel", default="point")
+        p.add_argument("--track", default="none")
+        p.add_argument("--set", action="append", default=[], metavar="NAME=VALUE",
+                       help="override a model parameter (SI units), repeatable")
+        p.add_argument("--json", action="store_true", help="print one JSON object")
+
+    modes = sub.add_parser("modes", help="static equilibrium, natural frequencies, mode shapes")
+    common(modes)
+    modes.add_argument("--stiffness", default="tangent", choices=["tangent", "secant"])
+
+    sim = sub.add_parser("simulate", help="cross a course at constant speed")
+    common(sim)
+    sim.add_argument("--course", default="half-round-6in")
+    sim.add_argument("--speed", type=float, default=14.3, help="km/h")
+    sim.add_argument("--t-end", type=float, default=2.5, help="seconds simulated")
+    sim.add_argument("--out", default="results/ridsim_runs.h5", help="HDF5 archive to add the run to")
+    sim.add_argument("--plot", default=None, help="PNG figure of the acceleration traces")
+    return parser
+
+
+def _overrides(pairs):
+    values = {}
+    for pair in pairs:
+        name, sep, text = pair.partition("=")
+        try:
+            value = float(text)
+        except ValueError:
+            value = math.nan
+        if not sep or not name or not math.isfinite(value):
+            raise InputError(f"--set expects NAME=VALUE with a finite number, got {pair!r}")
+        values[name.strip()] = value
+    return values
+
+
+def cmd_vehicles(args):
+    from .vehicles import VEHICLES
+    for name, text in VEHICLES.items():
+        print(f"{name:12s} {text}")
+
+
+def cmd_modes(args):
+    from . import pipeline
+    case = pipeline.prepare(args.vehicle, "flat", args.model, args.wheel, args.track, 0.0,
+                            _overrides(args.set))
+    settled, modes = pipeline.modes(case, args.stiffness)
+    if args.json:
+        print(json.dumps({"vehicle": args.vehicle, "model": args.model,
+                          "stiffness": args.stiffness, "coordinates": modes.coordinate_names,
+                          "equilibrium": settled.as_dict(), "residual": settled.residual,
+                          "modes": modes.as_list(),
+                          "damped": [{"f_hz": float(f), "damping_ratio": float(z)} for f, z in
+                                     zip(modes.damped_f_hz, modes.damping_ratio)]}))
+        return
+    print(f"{args.vehicle} MODEL {args.model}: static equilibrium residual {settled.residual:.2e}")
+    print(f"{'mode':>4} {'f (Hz)':>9}  dominant")
+    for k, row in enumerate(modes.as_list(), start=1):
+        print(f"{k:4d} {row['f_hz']:9.3f}  {row['dominant']}")
+
+
+def cmd_simulate(args):
+    from . import pipeline
+    from .io import write_run
+    if not (math.isfinite(args.t_end) and args.t_end > 0):
+        raise InputError(f"--t-end must be a positive number of seconds, got {args.t_end}")
+    start = time.perf_counter()
+    case = pipeline.prepare(args.vehicle, args.course, args.model, args.wheel, args.track,
+                            args.speed, _overrides(args.set))
+    run_id = f"{args.vehicle}_{case.course.name}_{args.speed:g}kmh_{datetime.now():%Y%m%dT%H%M%S}"
+    spec = dict(case.vehicle.spec, course=case.course.spec(), speed_kmh=args.speed)
+    try:
+        result, settled, modes, metrics = pipeline.run(case, args.t_end)
+    except SolveError as error:
+        if error.partial is not None and hasattr(error.partial, "t"):
+            write_run(args.out, run_id, error.partial, spec, None, None, {"status": "failed"})
+        raise
+    wall = time.perf_counter() - start
+    run_id = write_run(args.out, run_id, result, spec, metrics, modes,
+                       {"course": json.dumps(case.course.spec()), "speed_kmh": args.speed,
+                        "equilibrium_residual": settled.residual,
+                        "build": json.dumps(case.model.build_info)})
+    if args.plot:
+        from .plot import ride_traces
+        Path(args.plot).parent.mkdir(parents=True, exist_ok=True)
+        ride_traces(result, args.plot,
+                    f"{args.vehicle} over {case.course.name} at {args.speed:g} km/h")
+    summary = {"vehicle": args.vehicle, "model": args.model, "wheel": args.wheel,
+               "track": args.track, "course": case.course.name,
+               "course_synthetic": case.course.synthetic, "speed_kmh": args.speed,
+               "t_end_s": args.t_end, "wall_s": wall, "simulate_wall_s": result.wall_s,
+               "metrics": metrics, "solver": result.stats, "build": case.model.build_info,
+               "equilibrium_residual": settled.residual, "archive": str(args.out),
+               "run_id": run_id}
+    if args.json:
+        print(json.dumps(summary))
+        return
+    print(f"{args.vehicle} MODEL {args.model} over {case.course.name} at {args.speed:g} km/h, "
+          f"{args.t_end:g} s simulated in {result.wall_s:.3f} s ({wall:.2f} s with set-up)")
+    for key, value in metrics.items():
+        print(f"  {key:18s} {'not computed yet' if value is None else f'{value:.4g}'}")
+    print(f"  IDAS: {result.stats['nsteps']} steps, {result.stats['nfevals']} residual evaluations")
+    print(f"  archive: {args.out} (run {run_id})" + (f"; figure: {args.plot}" if args.plot else ""))
+
+
+def main(argv=None):
+    commands = {"vehicles": cmd_vehicles, "modes": cmd_modes, "simulate": cmd_simulate}
+    try:
+        args = _parser().parse_args(argv)
+        commands[args.command](args)
+    except RidsimError as error:
+        print(f"ridsim: error: {error}", file=sys.stderr)
+        return error.exit_code
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,41 @@
+"""The hull (sprung body): bounce y_h and pitch theta_h about the c.g., constant forward speed.
+
+Coordinates are measured from the zero-force configuration (thesis sec 2.3.3): c.g. at
+(X_cg0 + V t, Y_cg0 + y_h), pitch theta_h positive nose-up. Distances a (forward) and b (up) of
+body-fixed points are from the c.g. Mass and inertia are per side (half vehicle).
+"""
+from __future__ import annotations
+
+import casadi as ca
+
+from ..core import Frame, Model
+
+
+class Hull:
+    def __init__(self, model: Model, mass: float, inertia: float, y_cg0: float, x_cg0: float,
+                 speed: float = 0.0):
+        self.model = model
+        self.m_h = model.parameter("m_h", mass, "kg", 1.0, 1e6, "hull mass (half vehicle)")
+        self.I_h = model.parameter("I_h", inertia, "kg m^2", 1.0, 1e7,
+                                   "hull pitch inertia about the c.g. (half vehicle)")
+        self.V = model.parameter("V", speed, "m/s", 0.0, 50.0, "forward speed")
+        self.X_cg0 = model.parameter("X_cg0", x_cg0, "m", -900.0, 900.0,
+                                     "c.g. position at t = 0 (x = 0: start of the rough section)")
+        self.y_cg0 = y_cg0
+        self.bounce = model.coordinate("y_h", "m", "hull", "hull c.g. vertical displacement")
+        self.pitch = model.coordinate("theta_h", "rad", "hull", "hull pitch angle, nose-up")
+        origin = ca.vertcat(self.X_cg0 + self.V * model.time, y_cg0 + self.bounce.q)
+        self.frame = Frame(origin, self.pitch.q)
+        model.body("hull", self.m_h, self.I_h, self.frame)
+        model.output("hull_acc_y", model.acceleration(origin[1]), "m/s^2",
+                     "hull c.g. vertical acceleration")
+        model.output("pitch_acc", model.acceleration(self.pitch.q), "rad/s^2",
+                     "hull pitch acceleration")
+
+    def point(self, a, b):
+        """Global position of the hull-fixed point (a forward, b up from the c.g.)."""
+        return self.frame.point(a, b)
+
+    def rest_point(self, a, b):
+        """The same point in the zero-force configuration at t = 0 (numbers, for set-up)."""
+        return (float(self.model.parameters["X_cg0"].default) + a, self.y_cg0 + b)

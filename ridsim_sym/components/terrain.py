@@ -1,0 +1,125 @@
+"""Rigid terrain profiles (thesis sec 2.3.2) and the built-in courses.
+
+A profile is piecewise linear through (x, y) points, extended flat to x = -1000 m and +1000 m,
+and enters the symbolic model as a CasADi linear interpolant, so terrain heights and slopes are
+part of the compiled graph. x = 0 is the start of the rough section.
+"""
+from __future__ import annotations
+
+import csv
+from dataclasses import dataclass
+from pathlib import Path
+
+import casadi as ca
+import numpy as np
+
+from ..errors import InputError
+
+EXTENT = 1000.0   # m: the profile is extended flat to +-EXTENT (sec 2.3.2)
+
+
+@dataclass
+class Profile:
+    name: str
+    x: np.ndarray
+    y: np.ndarray
+    feature_length: float      # m: shortest terrain feature the integrator must resolve
+    synthetic: bool = False
+    description: str = ""
+
+    def __post_init__(self):
+        self.x = np.asarray(self.x, dtype=float).ravel()
+        self.y = np.asarray(self.y, dtype=float).ravel()
+        if self.x.size < 2 or self.x.size != self.y.size:
+            raise InputError(f"course {self.name}: needs at least two (x, y) points of equal count")
+        if not (np.all(np.isfinite(self.x)) and np.all(np.isfinite(self.y))):
+            raise InputError(f"course {self.name}: profile has non-finite values")
+        if np.any(np.diff(self.x) <= 0):
+            bad = int(np.argmax(np.diff(self.x) <= 0))
+            raise InputError(f"course {self.name}: x must increase strictly "
+                             f"(point {bad + 1}: x = {self.x[bad + 1]:g} m)")
+        if self.x[0] <= -EXTENT or self.x[-1] >= EXTENT:
+            raise InputError(f"course {self.name}: x must lie inside (-{EXTENT:g}, {EXTENT:g}) m")
+        self._interpolant = None
+
+    @property
+    def length(self) -> float:
+        return float(self.x[-1] - self.x[0])
+
+    def height(self, x):
+        """Terrain elevation at x (numeric or symbolic)."""
+        if self._interpolant is None:
+            xs = np.concatenate([[-EXTENT], self.x, [EXTENT]])
+            ys = np.concatenate([[self.y[0]], self.y, [self.y[-1]]])
+            self._interpolant = ca.interpolant(f"terrain_{_identifier(self.name)}", "linear",
+                                               [xs], ys)
+        return self._interpolant(x)
+
+    def spec(self) -> dict:
+        return {"name": self.name, "length_m": self.length, "points": int(self.x.size),
+                "feature_length_m": self.feature_length, "synthetic": self.synthetic,
+                "description": self.description}
+
+
+def flat(length=10.0) -> Profile:
+    return Profile("flat", [0.0, length], [0.0, 0.0], feature_length=length, description="level ground")
+
+
+def half_round(radius: float, name: str, segment_deg: float = 2.0) -> Profile:
+    """A half-round obstacle (concrete-filled pipe cut in half) starting at x = 0 (Table 3.1)."""
+    angles = np.radians(np.arange(180.0, -1e-9, -segment_deg))
+    x = radius + radius * np.cos(angles)
+    y = radius * np.sin(angles)
+    y[0] = y[-1] = 0.0
+    x = np.concatenate([x, [2 * radius + 10.0]])
+    y = np.concatenate([y, [0.0]])
+    return Profile(name, x, y, feature_length=radius,
+                   description=f"half-round obstacle, radius {radius:g} m, polygon of "
+                               f"{segment_deg:g} deg segments")
+
+
+COURSES = {
+    "flat": flat,
+    "half-round-6in": lambda: half_round(0.1524, "half-round-6in"),
+    "half-round-8in": lambda: half_round(0.2032, "half-round-8in"),
+}
+
+
+def course(name_or_path: str) -> Profile:
+    """A built-in course by name, or a CSV profile file (columns x, y in metres)."""
+    if name_or_path in COURSES:
+        return COURSES[name_or_path]()
+    path = Path(name_or_path)
+    if path.suffix.lower() == ".csv" or path.exists():
+        return load_csv(path)
+    raise InputError(f"unknown course {name_or_path!r}: use one of {', '.join(COURSES)} "
+                     f"or a CSV file with x, y columns in metres")
+
+
+def load_csv(path: Path) -> Profile:
+    try:
+        with open(path, newline="") as handle:
+            rows = [row for row in csv.reader(handle) if row and not row[0].lstrip().startswith("#")]
+    except OSError as error:
+        raise InputError(f"cannot read course file {path}: {error.strerror}") from None
+    if rows and not _is_number(rows[0][0]):
+        rows = rows[1:]                                   # header line
+    try:
+        x, y = np.array([[float(r[0]), float(r[1])] for r in rows]).T
+    except (ValueError, IndexError):
+        raise InputError(f"course file {path}: every line needs two numbers x, y (metres)") from None
+    spacing = float(np.median(np.diff(x))) if x.size > 1 else 1.0
+    return Profile(path.stem, x, y, feature_length=max(2 * spacing, 1e-3),
+                   description=f"profile read from {path}")
+
+
+def _is_number(text) -> bool:
+    try:
+        float(text)
+        return True
+    except ValueError:
+        return False
+
+
+def _identifier(name: str) -> str:
+    return "".join(ch if ch.isalnum() else "_" for ch in name)

@@ -1,0 +1,135 @@
+"""HDF5 archive (DESIGN.md layout): /runs/<run_id>/{t, q, qd, qdd, outputs/, modes/}.
+
+Every write is atomic for the whole file: the archive is copied, the run is added to the copy,
+the copy is flushed to disk and renamed over the original (os.replace). A process killed at any
+moment leaves either the old archive or the new one, never a damaged file. The price is one
+file copy per write, which is small for run archives (well under 2 MB per run); sweeps batch
+their cases into fewer writes.
+"""
+from __future__ import annotations
+
+import json
+import os
+import shutil
+from datetime import datetime, timezone
+from pathlib import Path
+
+import h5py
+import numpy as np
+
+from .. import __version__
+from ..errors import InputError
+
+FORMAT_VERSION = "1"
+
+
+def write_run(path, run_id: str, result, spec: dict | None = None, metrics: dict | None = None,
+              modes=None, attrs: dict | None = None) -> str:
+    """Add one run to the archive at `path` (created if missing); returns the run id used."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    scratch = path.with_name(f".{path.name}.{os.getpid()}.tmp")
+    try:
+        if path.exists():
+            shutil.copyfile(path, scratch)
+        with h5py.File(scratch, "a") as archive:
+            _stamp_root(archive)
+            runs = archive.require_group("runs")
+            run_id = _unique(runs, run_id)
+            _write_run_group(runs.create_group(run_id), result, spec, metrics, modes, attrs)
+        with open(scratch, "rb+") as handle:
+            os.fsync(handle.fileno())
+        os.replace(scratch, path)
+    finally:
+        if scratch.exists():
+            scratch.unlink()
+    return run_id
+
+
+def list_runs(path) -> list[str]:
+    with _open(path) as archive:
+        return sorted(archive["runs"].keys()) if "runs" in archive else []
+
+
+def read_run(path, run_id: str) -> dict:
+    """A run as plain Python/numpy: t, q, qd, qdd, coordinate names, outputs, metrics, modes, attrs."""
+    with _open(path) as archive:
+        if "runs" not in archive or run_id not in archive["runs"]:
+            raise InputError(f"archive {path} has no run {run_id!r}")
+        group = archive["runs"][run_id]
+        run = {name: group[name][()] for name in ("t", "q", "qd", "qdd")}
+        run["coordinate_names"] = [s.decode() for s in group["coordinate_names"][()]]
+        run["outputs"] = {name: ds[()] for name, ds in group["outputs"].items()}
+        run["attrs"] = {key: _decode(value) for key, value in group.attrs.items()}
+        run["metrics"] = {key: _decode(value) for key, value in group["metrics"].attrs.items()}
+        if "modes" in group:
+            modes = group["modes"]
+            run["modes"] = {name: modes[name][()] for name in modes}
+            run["modes"]["dominant"] = [s.decode() for s in run["modes"]["dominant"]]
+            run["modes"]["coordinate_names"] = [s.decode()
+                                                for s in run["modes"]["coordinate_names"]]
+            run["modes"]["stiffness"] = modes.attrs["stiffness"]
+    return run
+
+
+def _write_run_group(group, result, spec, metrics, modes, attrs):
+    for name in ("t", "q", "qd", "qdd"):
+        group.create_dataset(name, data=getattr(result, name), compression="gzip",
+                             compression_opts=4, shuffle=True)
+    group.create_dataset("coordinate_names", data=np.array(result.coordinate_names, dtype="S"))
+    outputs = group.create_group("outputs")
+    for name, values in result.outputs.items():
+        outputs.create_dataset(name, data=values, compression="gzip", compression_opts=4,
+                               shuffle=True)
+    group.attrs["status"] = result.status
+    group.attrs["message"] = result.message
+    group.attrs["wall_s"] = result.wall_s
+    group.attrs["solver_stats"] = json.dumps(result.stats)
+    group.attrs["parameters"] = json.dumps(result.parameters)
+    group.attrs["vehicle_spec"] = json.dumps(spec or {})
+    for key, value in (attrs or {}).items():
+        group.attrs[key] = value if isinstance(value, (int, float, str)) else json.dumps(value)
+    table = group.create_group("metrics")
+    for key, value in (metrics or {}).items():
+        table.attrs[key] = np.nan if value is None else value   # NaN marks "not computed"
+    if modes is not None:
+        m = group.create_group("modes")
+        m.create_dataset("f_hz", data=modes.f_hz)
+        m.create_dataset("shapes", data=modes.shapes)
+        m.create_dataset("damped_f_hz", data=modes.damped_f_hz)
+        m.create_dataset("damping_ratio", data=modes.damping_ratio)
+        m.create_dataset("dominant", data=np.array(modes.dominant, dtype="S"))
+        m.create_dataset("coordinate_names", data=np.array(modes.coordinate_names, dtype="S"))
+        m.attrs["stiffness"] = modes.stiffness
+
+
+def _stamp_root(archive):
+    archive.attrs.setdefault("format_version", FORMAT_VERSION)
+    archive.attrs.setdefault("created", datetime.now(timezone.utc).isoformat())
+    archive.attrs["library_version"] = __version__
+
+
+def _unique(runs, run_id):
+    candidate, k = run_id, 1
+    while candidate in runs:
+        k += 1
+        candidate = f"{run_id}-{k}"
+    return candidate
+
+
+def _open(path):
+    try:
+        return h5py.File(path, "r")
+    except (OSError, FileNotFoundError) as error:
+        raise InputError(f"cannot read archive {path}: {error}") from None
+
+
+def _decode(value):
+    if isinstance(value, bytes):
+        value = value.decode()
+    if isinstance(value, str) and value[:1] in "{[":
+        try:
+            return json.loads(value)
+        except json.JSONDecodeError:
+            return value
+    return value.item() if isinstance(value, np.generic) else value

@@ -1,0 +1,56 @@
+"""One façade over the staged pipeline: vehicle + course -> compiled model -> equilibrium ->
+modes -> simulation -> metrics. Each stage is also usable on its own (see the README)."""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .components import Profile, course
+from .errors import InputError
+from .ride import ride_metrics
+from .solvers import CompiledModel, build, natural_modes, simulate, static_equilibrium
+from .vehicles import Vehicle, vehicle
+
+KMH = 1 / 3.6
+STEPS_PER_FEATURE = 4   # IDAS may not step further than a quarter of the shortest terrain feature
+
+
+@dataclass
+class Case:
+    vehicle: Vehicle
+    course: Profile
+    model: CompiledModel
+    p: np.ndarray
+    speed_kmh: float
+
+
+def prepare(vehicle_name="m113a1-B", course_name="flat", model="I", wheel="point", track="none",
+            speed_kmh=0.0, overrides: dict | None = None) -> Case:
+    if not (np.isfinite(speed_kmh) and speed_kmh >= 0):
+        raise InputError(f"speed must be a non-negative number of km/h, got {speed_kmh}")
+    profile = course_name if isinstance(course_name, Profile) else course(course_name)
+    chosen = vehicle(vehicle_name, profile, model=model, wheel=wheel, track=track)
+    compiled = build(chosen.model)
+    values = dict(overrides or {})
+    values.setdefault("V", speed_kmh * KMH)
+    return Case(chosen, profile, compiled, compiled.p(values), float(speed_kmh))
+
+
+def equilibrium(case: Case):
+    return static_equilibrium(case.model, case.p)
+
+
+def modes(case: Case, stiffness="tangent"):
+    settled = equilibrium(case)
+    return settled, natural_modes(case.model, case.p, settled.q, stiffness=stiffness)
+
+
+def run(case: Case, t_end: float, dt_out=1 / 150, rtol=1e-6, atol=1e-8):
+    """Settle on flat ground, then cross the course; returns (result, equilibrium, modes, metrics)."""
+    settled, linear = modes(case)
+    speed = case.p[case.model.parameters.names.index("V")]
+    max_step = case.course.feature_length / (STEPS_PER_FEATURE * speed) if speed > 0 else None
+    result = simulate(case.model, case.p, settled.q, t_end, dt_out=dt_out, max_step=max_step,
+                      rtol=rtol, atol=atol)
+    return result, settled, linear, ride_metrics(result)

@@ -1,0 +1,42 @@
+"""Ride metrics as the field data were reduced (thesis sec 3.5): 25 Hz low-pass, peak and rms."""
+from __future__ import annotations
+
+import numpy as np
+import scipy.signal
+
+G = 9.81  # m/s^2 per g, as the thesis reports accelerations
+
+
+def lowpass(signal, fs, cutoff=25.0, order=4):
+    """Zero-phase Butterworth low-pass (filtfilt), as applied to the field traces before peak/rms."""
+    signal = np.asarray(signal, dtype=float)
+    if cutoff >= 0.5 * fs:
+        return signal.copy()
+    sos = scipy.signal.butter(order, cutoff, fs=fs, output="sos")
+    padlen = min(3 * (2 * len(sos) + 1), signal.size - 1)
+    return scipy.signal.sosfiltfilt(sos, signal, padlen=max(padlen, 0))
+
+
+def peak(signal) -> float:
+    return float(np.max(np.abs(signal)))
+
+
+def rms(signal) -> float:
+    return float(np.sqrt(np.mean(np.square(signal))))
+
+
+def ride_metrics(result, cutoff=25.0) -> dict:
+    """The metric set of the CLI contract. Metrics not implemented yet are None, never a number."""
+    fs = 1.0 / (result.t[1] - result.t[0])
+    seat = lowpass(result["seat_acc_y"], fs, cutoff)
+    hull = lowpass(result["hull_acc_y"], fs, cutoff)
+    pitch = lowpass(result["pitch_acc"], fs, cutoff)
+    return {
+        "seat_peak_g": peak(seat) / G,
+        "seat_rms_g": rms(seat) / G,
+        "pitch_rms_rad_s2": rms(pitch),
+        "hull_peak_g": peak(hull) / G,
+        "absorbed_power_w": None,
+        "seat_wk_rms_m_s2": None,
+        "seat_vdv_m_s175": None,
+    }

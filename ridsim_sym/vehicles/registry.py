@@ -1,0 +1,32 @@
+"""Bundled vehicles by name; a Vehicle is the composed model plus its spec and set-up data."""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+from ..core import Model
+from ..core.parameters import unknown_name_message
+from ..errors import InputError
+
+
+@dataclass
+class Vehicle:
+    name: str
+    model: Model
+    spec: dict                      # JSON-able description, written to every archive
+    estimates: list[dict] = field(default_factory=list)   # named estimates with their source
+
+
+def vehicle(name: str, course, model: str = "I", wheel: str = "point", track: str = "none",
+            speed: float = 0.0) -> Vehicle:
+    from . import m113a1
+    builders = {f"m113a1-{c}": (m113a1.build, c) for c in m113a1.CONFIGS}
+    if name not in builders:
+        raise InputError(unknown_name_message("vehicle", name, VEHICLES))
+    builder, config = builders[name]
+    return builder(config, course, model=model, wheel=wheel, track=track, speed=speed)
+
+
+VEHICLES = {
+    "m113a1-B": "M113A1 APC, unladen, nominal track tension — simplified MODEL I "
+                "(5 vertical stations, linear springs/dampers, point-contact wheels, no track)",
+}
