@@ -1,0 +1,83 @@
+"""The CLI contract (DESIGN.md): JSON keys, one-line errors and exit codes."""
+import json
+
+import h5py
+import pytest
+
+from ridsim_sym.cli import main
+
+METRIC_KEYS = {"seat_peak_g", "seat_rms_g", "pitch_rms_rad_s2", "hull_peak_g", "absorbed_power_w",
+               "seat_wk_rms_m_s2", "seat_vdv_m_s175"}
+
+
+@pytest.fixture(scope="module")
+def simulated(tmp_path_factory):
+    folder = tmp_path_factory.mktemp("cli")
+    out, plot = folder / "run.h5", folder / "run.png"
+    return out, plot
+
+
+def run_cli(capsys, *argv):
+    code = main(list(argv))
+    captured = capsys.readouterr()
+    return code, captured.out, captured.err
+
+
+def test_simulate_json_has_the_contract_keys_and_writes_archive_and_figure(capsys, simulated):
+    out, plot = simulated
+    code, stdout, _ = run_cli(capsys, "simulate", "m113a1-B", "--course", "half-round-6in",
+                              "--speed", "14.3", "--t-end", "1.2", "--out", str(out),
+                              "--plot", str(plot), "--json")
+    assert code == 0
+    summary = json.loads(stdout)
+    for key in ("vehicle", "course", "speed_kmh", "t_end_s", "wall_s", "metrics"):
+        assert key in summary
+    assert set(summary["metrics"]) == METRIC_KEYS
+    metrics = summary["metrics"]
+    # The obstacle is felt: the seat sees several tenths of a g, the 25 Hz filter bounds the peak.
+    assert 0.2 < metrics["seat_peak_g"] < 5.0 and 0 < metrics["seat_rms_g"] < metrics["seat_peak_g"]
+    for key in ("absorbed_power_w", "seat_wk_rms_m_s2", "seat_vdv_m_s175"):
+        assert metrics[key] is None               # not implemented yet: null, never a placeholder
+    assert summary["t_end_s"] == 1.2 and summary["speed_kmh"] == 14.3
+    with h5py.File(out) as archive:
+        (run_id,) = archive["runs"]
+        assert archive["runs"][run_id]["t"][-1] == pytest.approx(1.2)
+        assert "modes" in archive["runs"][run_id]
+    assert plot.stat().st_size > 10_000
+
+
+def test_modes_json_lists_sorted_frequencies_with_shapes(capsys):
+    code, stdout, _ = run_cli(capsys, "modes", "m113a1-B", "--json")
+    assert code == 0
+    modes = json.loads(stdout)
+    assert modes["coordinates"][:2] == ["y_h", "theta_h"]
+    f = [m["f_hz"] for m in modes["modes"]]
+    assert f == sorted(f) and len(f) == 7
+    assert {m["dominant"] for m in modes["modes"][:2]} == {"y_h", "theta_h"}
+    assert all(len(m["shape"]) == 7 for m in modes["modes"])
+    assert 0.5 < f[0] < 3.0 and 8.0 < f[-1] < 20.0      # hull modes and wheel hop
+
+
+@pytest.mark.parametrize("argv, fragment", [
+    (["simulate", "m113a1-Z"], "unknown vehicle"),
+    (["simulate", "m113a1-B", "--speed", "-5"], "speed"),
+    (["simulate", "m113a1-B", "--course", "/no/such/profile.csv"], "cannot read course file"),
+    (["simulate", "m113a1-B", "--course", "moon"], "unknown course"),
+    (["simulate", "m113a1-B", "--t-end", "0"], "--t-end"),
+    (["simulate", "m113a1-B", "--set", "k_s9=1"], "unknown parameter"),
+    (["simulate", "m113a1-B", "--set", "m_h=abc"], "NAME=VALUE"),
+    (["simulate", "m113a1-B", "--set", "m_h=-3"], "outside its valid range"),
+    (["modes", "m113a1-B", "--model", "IV"], "invalid choice"),
+    (["frobnicate"], "invalid choice"),
+])
+def test_bad_input_gives_one_line_and_exit_code_2(capsys, argv, fragment):
+    code, stdout, stderr = run_cli(capsys, *argv)
+    assert code == 2
+    assert stderr.count("\n") == 1 and fragment in stderr and stderr.startswith("ridsim: error:")
+
+
+def test_bad_csv_profile_is_refused(capsys, tmp_path):
+    profile = tmp_path / "p.csv"
+    profile.write_text("x,y\n0,0\n1,0.1\n0.5,0\n")
+    code, _, stderr = run_cli(capsys, "simulate", "m113a1-B", "--course", str(profile))
+    assert code == 2 and "increase strictly" in stderr

@@ -1,0 +1,177 @@
+"""The equation kernel against closed forms, an independent derivation and conservation."""
+import numpy as np
+import pytest
+
+from ridsim_sym.core import assemble, compile_count
+from ridsim_sym.solvers import build, natural_modes, simulate, static_equilibrium
+from models import ARM, oscillator, quarter_car, trailing_arm
+
+G = 9.81
+
+
+def quarter_car_frequencies(m_s, m_u, k_s, k_t):
+    """Roots of m_s m_u w^4 - (m_s (k_s + k_t) + m_u k_s) w^2 + k_s k_t = 0, in Hz."""
+    w2 = np.roots([m_s * m_u, -(m_s * (k_s + k_t) + m_u * k_s), k_s * k_t])
+    return np.sort(np.sqrt(w2.real)) / (2 * np.pi)
+
+
+@pytest.fixture(scope="module")
+def quarter():
+    return build(quarter_car())
+
+
+@pytest.mark.parametrize("stiffness", ["tangent", "secant"])
+def test_quarter_car_frequencies_match_closed_form(quarter, stiffness):
+    p = quarter.p()
+    settled = static_equilibrium(quarter, p)
+    modes = natural_modes(quarter, p, settled.q, stiffness=stiffness)
+    expected = quarter_car_frequencies(400.0, 40.0, 2.0e4, 2.0e5)
+    np.testing.assert_allclose(modes.f_hz, expected, rtol=1e-9)
+    assert modes.dominant == ["y_s", "y_u"]
+    M = np.array(quarter.functions["linear"](0, settled.q, np.zeros(2), p)[0])
+    np.testing.assert_allclose(modes.shapes.T @ M @ modes.shapes, np.eye(2), atol=1e-12)
+
+
+def test_static_equilibrium_equals_hand_computation(quarter):
+    p = quarter.p()
+    settled = static_equilibrium(quarter, p)
+    y_u = -(400.0 + 40.0) * G / 2.0e5          # tyre carries both masses
+    y_s = y_u - 400.0 * G / 2.0e4              # spring carries the sprung mass
+    assert settled.residual < 1e-9
+    np.testing.assert_allclose(settled.q, [y_s, y_u], rtol=1e-12)
+
+
+def test_new_parameter_value_scales_frequency_without_recompiling():
+    model = build(oscillator(mass=10.0, k=1000.0))
+    builds = compile_count()
+    f = []
+    for k in (1000.0, 4000.0, 9000.0):
+        p = model.p({"k": k})
+        f.append(natural_modes(model, p, static_equilibrium(model, p).q).f_hz[0])
+    np.testing.assert_allclose(f, np.sqrt([1000.0, 4000.0, 9000.0] / np.array(10.0)) / (2 * np.pi),
+                               rtol=1e-12)
+    np.testing.assert_allclose(f[1] / f[0], 2.0, rtol=1e-12)      # f ∝ sqrt(k)
+    build(oscillator(mass=10.0, k=1000.0))                         # same graph: cache hit
+    assert compile_count() == builds
+
+
+def sympy_trailing_arm():
+    """M and F of the trailing-arm model derived independently with sympy.physics.mechanics."""
+    sp = pytest.importorskip("sympy")
+    me = pytest.importorskip("sympy.physics.mechanics")
+    t = me.dynamicsymbols._t
+    yh, th, ph = me.dynamicsymbols("y_h theta_h phi")
+    s = {k: sp.Symbol(k) for k in ARM}
+    g = sp.Symbol("g")
+    N = me.ReferenceFrame("N")
+    H = N.orientnew("H", "Axis", [th, N.z])
+    A = H.orientnew("A", "Axis", [ph, H.z])
+    O = me.Point("O")
+    O.set_vel(N, 0)
+    Gp = O.locatenew("G", (s["X0"] + s["V"] * t) * N.x + (s["Y0"] + yh) * N.y)
+    P = Gp.locatenew("P", s["a_t"] * H.x + s["b_t"] * H.y)
+    Ac = P.locatenew("Ac", s["l_c"] * A.x)
+    W = P.locatenew("W", s["R_a"] * A.x)
+    for point in (Gp, P, Ac, W):
+        point.set_vel(N, point.pos_from(O).dt(N))
+    hull = me.RigidBody("hull", Gp, H, s["m_h"], (me.inertia(H, 0, 0, s["I_h"]), Gp))
+    arm = me.RigidBody("arm", Ac, A, s["m_a"], (me.inertia(A, 0, 0, s["I_a"]), Ac))
+    wheel = me.Particle("wheel", W, s["m_w"])
+    for body, point in ((hull, Gp), (arm, Ac), (wheel, W)):
+        body.potential_energy = body.mass * g * point.pos_from(O).dot(N.y)
+    L = me.Lagrangian(N, hull, arm, wheel) - s["K_T"] * (ph - s["phi0"]) ** 2 / 2
+    w_y, w_yd = W.pos_from(O).dot(N.y), W.vel(N).dot(N.y)
+    f_y = -s["k_y"] * (w_y - sp.Rational(1, 5)) - s["c_y"] * w_yd
+    forces = [(W, sp.Rational(3, 10) * f_y * N.x + f_y * N.y),
+              (A, -s["c_T"] * ph.diff(t) * N.z), (H, s["c_T"] * ph.diff(t) * N.z)]
+    lagrange = me.LagrangesMethod(L, [yh, th, ph], forcelist=forces, frame=N)
+    lagrange.form_lagranges_equations()
+    q, qd = [yh, th, ph], [v.diff(t) for v in (yh, th, ph)]
+    args = [t, *q, *qd, g, *s.values()]
+    return (sp.lambdify(args, lagrange.mass_matrix, "numpy"),
+            sp.lambdify(args, lagrange.forcing, "numpy"), list(s))
+
+
+def test_trailing_arm_equations_agree_with_sympy_mechanics():
+    model, _ = trailing_arm()
+    eq = assemble(model)
+    import casadi as ca
+    kernel = ca.Function("mf", [eq.t, eq.q, eq.qd, eq.p], [eq.M, eq.F])
+    M_ref, F_ref, names = sympy_trailing_arm()
+    p = model.parameters.values()
+    values = model.parameters.as_dict(p)
+    rng = np.random.default_rng(1993)
+    for _ in range(20):
+        t = rng.uniform(0, 3)
+        q = rng.uniform([-0.2, -0.3, -3.5], [0.2, 0.3, -1.5])
+        qd = rng.uniform(-2, 2, 3)
+        M, F = (np.array(a) for a in kernel(t, q, qd, p))
+        args = [t, *q, *qd, values["g"], *[values[k] for k in names]]
+        M_s, F_s = np.array(M_ref(*args), dtype=float), np.array(F_ref(*args), dtype=float)
+        np.testing.assert_allclose(M, M_s, rtol=1e-9, atol=1e-9 * np.abs(M_s).max())
+        np.testing.assert_allclose(F, F_s, rtol=1e-9, atol=1e-9 * np.abs(F_s).max())
+
+
+def test_undamped_multibody_conserves_energy():
+    model = build(trailing_arm(damped=False, speed=0.0)[0])
+    p = model.p()
+    settled = static_equilibrium(model, p, q0=[0.0, 0.0, -2.7])
+    energy = model.functions["energy"]
+    q0 = settled.q + np.array([0.03, 0.02, 0.15])
+    result = simulate(model, p, q0, 10.0, rtol=1e-10, atol=1e-12, segment_s=10.0)
+    E = np.array([float(energy(t, q, qd, p)) for t, q, qd in zip(result.t, result.q, result.qd)])
+    E_rest = float(energy(0, settled.q, np.zeros(3), p))
+    # Relative to the energy above equilibrium (E itself carries an arbitrary gravity datum).
+    drift = np.max(np.abs(E - E[0])) / (E[0] - E_rest)
+    assert drift < 1e-6
+    assert np.ptp(result["phi"]) > 0.2          # it really moved for 10 s
+
+
+def test_failed_solve_names_time_and_keeps_what_was_computed():
+    import casadi as ca
+    from ridsim_sym.core import Frame, Model
+    from ridsim_sym.errors import SolveError
+    m = Model("runaway")
+    x = m.coordinate("x")
+    m.body("mass", 1.0, 0.0, Frame(ca.vertcat(0, x.q), 0))
+    m.parameters["g"]  # gravity exists; switch it off below
+    m.point_force("push", ca.vertcat(0, x.q), ca.vertcat(0, x.q ** 3))   # x'' = x^3: blows up
+    model = build(m)
+    with pytest.raises(SolveError) as failure:
+        simulate(model, model.p({"g": 0.0}), [1.0], 5.0, segment_s=0.25)
+    message, partial = str(failure.value), failure.value.partial
+    assert "IDAS failed between t =" in message and "x=" in message
+    # x'' = x^3 from x = 1 at rest escapes at t* = integral_1^inf dx / sqrt((x^4 - 1) / 2) ~ 1.854 s
+    assert 1.0 < partial.t[-1] < 1.86
+    assert partial.status == "failed" and partial.q.shape[0] == partial.t.size
+
+
+def test_secant_stiffness_is_force_over_deflection_for_a_hardening_spring():
+    """Thesis eq 2.81/2.82: k = spring force at the static deflection / that deflection."""
+    import casadi as ca
+    from ridsim_sym.core import Frame, Model
+    m = Model("hardening")
+    x = m.coordinate("x")
+    m.body("mass", 50.0, 0.0, Frame(ca.vertcat(0, x.q), 0))
+    m.element("spring", -x.q, 1.0e4 * (-x.q) + 1.0e7 * (-x.q) ** 3)
+    model = build(m)
+    p = model.p()
+    settled = static_equilibrium(model, p)
+    delta = -settled.q[0]
+    assert 1.0e4 * delta + 1.0e7 * delta ** 3 == pytest.approx(50.0 * G, rel=1e-12)
+    secant = natural_modes(model, p, settled.q, stiffness="secant").f_hz[0]
+    tangent = natural_modes(model, p, settled.q, stiffness="tangent").f_hz[0]
+    assert secant == pytest.approx(np.sqrt((1.0e4 + 1.0e7 * delta ** 2) / 50.0) / (2 * np.pi),
+                                   rel=1e-12)
+    assert tangent == pytest.approx(np.sqrt((1.0e4 + 3.0e7 * delta ** 2) / 50.0) / (2 * np.pi),
+                                    rel=1e-12)
+
+
+def test_virtual_machine_fallback_gives_the_compiled_answers(monkeypatch, quarter):
+    monkeypatch.setenv("RIDSIM_COMPILE", "0")
+    vm = build(quarter_car())
+    assert vm.build_info["backend"] == "vm" and quarter.build_info["backend"] == "c"
+    p = vm.p()
+    q0 = static_equilibrium(vm, p).q + [0.01, 0.0]
+    a, b = simulate(vm, p, q0, 0.5), simulate(quarter, p, q0, 0.5)
+    np.testing.assert_allclose(a.q, b.q, rtol=1e-9, atol=1e-12)
