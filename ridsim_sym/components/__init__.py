@@ -1,9 +1,16 @@
 """Vehicle components declared symbolically on a `core.Model`: they use only `core`."""
 from .terrain import Profile, course, COURSES
+from .forces import Table, bump_stop, smooth_friction
 from .hull import Hull
-from .seat import RigidSeat
-from .stations import VerticalStation
+from .seat import RigidSeat, SuspendedSeat
+from .stations import (BogieStation, InclinedUnit, OutboardShock, PerpendicularStation,
+                       TrailingArmStation, UnitLaw, UnsprungStation, VerticalStation,
+                       WalkingBeamStation, Wheel, perpendicular_slider)
+from .hydrogas import HydrogasLaw
 from .wheels import PointContactWheel
 
-__all__ = ["Profile", "course", "COURSES", "Hull", "RigidSeat", "VerticalStation",
-           "PointContactWheel"]
+__all__ = ["Profile", "course", "COURSES", "Table", "bump_stop", "smooth_friction", "Hull",
+           "RigidSeat", "SuspendedSeat", "BogieStation", "InclinedUnit", "OutboardShock",
+           "PerpendicularStation", "TrailingArmStation", "UnitLaw", "UnsprungStation",
+           "VerticalStation", "WalkingBeamStation", "Wheel", "perpendicular_slider",
+           "HydrogasLaw", "PointContactWheel"]

@@ -15,8 +15,8 @@ class Hull:
     def __init__(self, model: Model, mass: float, inertia: float, y_cg0: float, x_cg0: float,
                  speed: float = 0.0):
         self.model = model
-        self.m_h = model.parameter("m_h", mass, "kg", 1.0, 1e6, "hull mass (half vehicle)")
-        self.I_h = model.parameter("I_h", inertia, "kg m^2", 1.0, 1e7,
+        self.m_h = model.parameter("m_h", mass, "kg", 1.0, 1e10, "hull mass (half vehicle)")
+        self.I_h = model.parameter("I_h", inertia, "kg m^2", 1.0, 1e10,
                                    "hull pitch inertia about the c.g. (half vehicle)")
         self.V = model.parameter("V", speed, "m/s", 0.0, 50.0, "forward speed")
         self.X_cg0 = model.parameter("X_cg0", x_cg0, "m", -900.0, 900.0,

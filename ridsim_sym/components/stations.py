@@ -1,36 +1,345 @@
-"""Wheel stations. MODEL I independent station (thesis eqs 2.1-2.10): the road wheel assembly
-moves vertically relative to the hull, following it fore and aft; a suspension spring and damper
-act on the relative displacement r = y_w - y_h - a sin(theta_h) (eq 2.7)."""
+"""Wheel stations: every RIDSIM suspension type (thesis Ch. 2, 4, 5 and Appendix II).
+
+A station declares its coordinates, bodies and force elements; the kernel writes the equations.
+All coordinates are measured from the zero-force configuration (every spring at free length),
+whose geometry the vehicle layer computes from the static geometry (thesis sec 2.5).
+
+Types (index i counts stations front to back; wheels are numbered by the vehicle):
+  UnsprungStation        wheel rigidly on the hull (eqs II.4-II.8)
+  VerticalStation        MODEL I independent unit, wheel moves vertically (eqs 2.1-2.10)
+  PerpendicularStation   MODEL II independent unit along the hull's perpendicular (eqs 4.28-4.35)
+  TrailingArmStation     MODEL III torsion bar / road arm with bump stops and an optional
+                         inclined rectilinear unit (shock absorber or hydrogas) (Ch. 5)
+  WalkingBeamStation     pivot on an independent unit, beam with a wheel at each end (II.29-II.48)
+  BogieStation           beam pivoted on the hull, wheels on units perpendicular to it (II.49-II.65)
+
+Unsprung masses of the Newtonian station models (MODEL I/II, walking beam, bogie) carry vertical
+inertia only, as in the thesis's equations (their fore-aft motion is imposed by the hull); the
+trailing arm is a full Lagrangian body (eq 5.11).
+"""
 from __future__ import annotations
+
+from dataclasses import dataclass, field
 
 import casadi as ca
 
 from ..core import Frame
+from .forces import Table, bump_stop, smooth_friction
 from .hull import Hull
 
 
-class VerticalStation:
-    """Station i: wheel centre at (X_cg + a cos(th) - b_w sin(th), Y_w0 + y_w), eq 2.94."""
+@dataclass
+class UnitLaw:
+    """Force law of a suspension unit along a deflection (compression/jounce positive).
 
-    def __init__(self, hull: Hull, index: int, a: float, wheel_y0: float, wheel_mass: float,
-                 spring_rate: float, damping: float):
-        model = hull.model
+    force = k d + scale_s spring(d) + c d' + scale_d damper(d') + friction(d')
+            + upper stop (d > upper_limit) + lower stop (d < lower_limit)
+    Every number becomes a named parameter `<prefix>_<name>` (k, c, spring_scale, damper_scale,
+    friction, friction_vs, upper_limit, lower_limit, upper_rate, lower_rate).
+    """
+
+    k: float = 0.0
+    c: float = 0.0
+    spring: Table | None = None
+    damper: Table | None = None
+    friction: float = 0.0
+    friction_vs: float = 0.01
+    upper_limit: float | None = None
+    lower_limit: float | None = None
+    upper_rate: float = 0.0
+    lower_rate: float = 0.0
+
+    def declare(self, model, prefix, deflection, unit="m", doc=""):
+        force_unit = "N" if unit == "m" else "N m"
+        rate_unit, stiffness_unit = f"{unit}/s", f"{force_unit}/{unit}"
+        k = model.parameter(f"{prefix}_k", self.k, stiffness_unit, 0.0, 1e10,
+                            f"{doc}: linear rate")
+        c = model.parameter(f"{prefix}_c", self.c, f"{force_unit} s/{unit}", 0.0, 1e9,
+                            f"{doc}: linear damping")
+        rate = model.velocity(deflection)
+        elastic = k * deflection
+        damping = c * rate
+        if self.spring is not None:
+            scale = model.parameter(f"{prefix}_spring_scale", 1.0, "-", 0.0, 100.0,
+                                    f"{doc}: scale of spring table {self.spring.name}")
+            elastic = elastic + scale * self.spring(deflection)
+        if self.damper is not None:
+            scale = model.parameter(f"{prefix}_damper_scale", 1.0, "-", 0.0, 100.0,
+                                    f"{doc}: scale of damper table {self.damper.name}")
+            damping = damping + scale * self.damper(rate)
+        if self.friction:
+            level = model.parameter(f"{prefix}_friction", self.friction, force_unit, 0.0, 1e8,
+                                    f"{doc}: Coulomb friction level")
+            smoothing = model.parameter(f"{prefix}_friction_vs", self.friction_vs, rate_unit,
+                                        1e-6, 10.0, f"{doc}: friction smoothing rate")
+            damping = damping + smooth_friction(rate, level, smoothing)
+        if self.upper_limit is not None:
+            limit = model.parameter(f"{prefix}_upper_limit", self.upper_limit, unit, -10, 10,
+                                    f"{doc}: upper (jounce) stop engages beyond this deflection")
+            stop_rate = model.parameter(f"{prefix}_upper_rate", self.upper_rate, stiffness_unit,
+                                        0.0, 1e11, f"{doc}: upper stop rate")
+            elastic = elastic + bump_stop(deflection, limit, stop_rate)
+        if self.lower_limit is not None:
+            limit = model.parameter(f"{prefix}_lower_limit", self.lower_limit, unit, -10, 10,
+                                    f"{doc}: lower (rebound) stop engages below this deflection")
+            stop_rate = model.parameter(f"{prefix}_lower_rate", self.lower_rate, stiffness_unit,
+                                        0.0, 1e11, f"{doc}: lower stop rate")
+            elastic = elastic - bump_stop(-deflection, -limit, stop_rate)
+        linear_only = self.spring is None and self.upper_limit is None and self.lower_limit is None
+        model.element(prefix, deflection, elastic, damping,
+                      energy=0.5 * k * deflection ** 2 if linear_only else None)
+        model.output(f"{prefix}_deflection", deflection, unit, f"{doc}: deflection")
+        model.output(f"{prefix}_force", elastic + damping, force_unit,
+                     f"{doc}: force (compression/jounce positive)")
+
+
+@dataclass
+class Wheel:
+    """A wheel centre a station carries, for the contact models."""
+
+    number: int
+    center: ca.SX
+    station: int
+
+
+def perpendicular_slider(frame: Frame, a, height):
+    """Point on the frame's perpendicular through abscissa a at global height `height`.
+
+    Returns (point, s) with s its ordinate in the frame (eq 4.32): s = (Y - Y_o - a sin)/cos.
+    """
+    c, s_ = ca.cos(frame.angle), ca.sin(frame.angle)
+    s = (height - frame.origin[1] - a * s_) / c
+    point = ca.vertcat(frame.origin[0] + a * c - s * s_, height)
+    return point, s
+
+
+class _Station:
+    def __init__(self, hull: Hull, index: int):
+        self.hull, self.model, self.index = hull, hull.model, index
+        self.wheels: list[Wheel] = []
+
+    def _mass(self, name, value, doc):
+        return self.model.parameter(name, value, "kg", 0.0, 1e5, doc)
+
+
+class UnsprungStation(_Station):
+    """Wheel centre rigidly at hull point (a, b) (eq II.8); the wheel itself is the suspension."""
+
+    def __init__(self, hull, index, a, b, wheel_mass, wheel_number=None):
+        super().__init__(hull, index)
+        center = hull.point(a, b)
+        self.model.body(f"wheel{index}", self._mass(f"m_w{index}", wheel_mass,
+                                                    f"wheel mass, station {index}"),
+                        0.0, Frame(center, hull.pitch.q))
+        self.wheels.append(Wheel(wheel_number or index, center, index))
+
+
+class VerticalStation(_Station):
+    """MODEL I: wheel moves vertically at the hull station x = a (eqs 2.1-2.10).
+
+    Deflection r = y_w - (vertical displacement of the attachment point (a, b)), whose small-angle
+    form is eq 2.7 (y_w - y_h - a sin th); the exact form gives eq 2.2's moment arm
+    a cos th - b sin th by virtual work. The wheel centre's fore-aft position is
+    X_cg + a cos th - b_w sin th with b_w = Y_w - Y_cg (eq 2.6), so that a horizontal wheel force
+    acts on the pitch with the lever b_w of eq 2.2 (eq 2.94 writes b_i there; the equation of
+    motion decides).
+    """
+
+    def __init__(self, hull, index, a, b, wheel_y0, wheel_mass, law: UnitLaw, wheel_number=None):
+        super().__init__(hull, index)
+        m = self.model
+        self.coordinate = m.coordinate(f"y_w{index}", "m", f"station {index}",
+                                       f"road wheel {index} vertical displacement")
+        attachment = hull.point(a, b)
+        wheel_y = wheel_y0 + self.coordinate.q
+        b_w = wheel_y - hull.frame.origin[1]                                          # eq 2.6
+        center = ca.vertcat(hull.point(a, 0)[0] - b_w * ca.sin(hull.pitch.q), wheel_y)
+        m.body(f"wheel{index}", self._mass(f"m_w{index}", wheel_mass, f"wheel assembly mass, "
+                                           f"station {index}"), 0.0, Frame(center, 0),
+               fore_aft_inertia=False)
+        r = self.coordinate.q - (attachment[1] - hull.rest_point(a, b)[1])
+        law.declare(m, f"susp{index}", r, "m", f"suspension {index}")
+        self.wheels.append(Wheel(wheel_number or index, center, index))
+
+
+class PerpendicularStation(_Station):
+    """MODEL II: wheel slides along the hull's perpendicular through x = a (eqs 4.32-4.34).
+
+    Coordinate y_w: the wheel centre's vertical displacement; the unit's compression is the change
+    of the wheel's ordinate in the hull frame, r = b_w - b_w0 with b_w from eq 4.32.
+    """
+
+    def __init__(self, hull, index, a, wheel_b0, wheel_mass, law: UnitLaw, wheel_number=None):
+        super().__init__(hull, index)
+        m = self.model
+        self.coordinate = m.coordinate(f"y_w{index}", "m", f"station {index}",
+                                       f"road wheel {index} vertical displacement")
+        wheel_y0 = hull.y_cg0 + wheel_b0
+        center, b_w = perpendicular_slider(hull.frame, a, wheel_y0 + self.coordinate.q)
+        m.body(f"wheel{index}", self._mass(f"m_w{index}", wheel_mass, f"wheel assembly mass, "
+                                           f"station {index}"), 0.0, Frame(center, 0),
+               fore_aft_inertia=False)
+        law.declare(m, f"susp{index}", b_w - wheel_b0, "m", f"suspension {index}")
+        self.wheels.append(Wheel(wheel_number or index, center, index))
+
+
+@dataclass
+class InclinedUnit:
+    """A rectilinear unit (shock absorber, hydrogas) from hull point (a_s, b_s) to the road arm's
+    overhang point at length S_a and angle xi beyond the arm (eqs 5.24-5.31). Its law acts on
+    the unit's compression (shortening), so a damper opposes both directions and a gas spring
+    pushes the points apart."""
+
+    a_s: float
+    b_s: float
+    S_a: float
+    xi: float
+    law: UnitLaw
+    kind: str = "shock"          # "shock" or "hydrogas": names the parameters
+
+
+class TrailingArmStation(_Station):
+    """MODEL III road arm on a torsion bar (Ch. 5).
+
+    The arm angle relative to the hull is theta_w0 + theta_w{i}: the coordinate is the rotation
+    from the zero-force angle theta_w0 (so q = 0 is the zero-force configuration, as for every
+    station). Wheel centre at the torsion bar centre T + R_a (-cos(th + angle), -sin(th + angle))
+    (eq 5.7): the arm trails, a positive angle puts the wheel below the bar, jounce decreases it.
+    Arm + wheel: mass m_w at the wheel centre and inertia I_w about it (eqs 5.11, 5.15-5.17).
+
+    Torsion bar (eq 5.32) on the jounce rotation d = -theta_w{i}. Bump-stop clearances (Table 5.2 "radial clearance", θ^U = 26°, θ^L = 0°) are read
+    as rotations from that zero-force angle: the lower (rebound) stop engages as soon as the arm
+    droops below theta_w0 (so the zero-force configuration is still force-free), the upper
+    (jounce) stop after 26° of upward rotation. Consequences checked in the tests: travel between
+    the stops R_a (sin theta_w0 - sin(theta_w0 - 26°)) ~ 0.13 m for the M113A1 (no reading of
+    26°/0° with R_a = 0.317 m can reach the 0.216 m quoted for the MODEL I spring of Fig 3.15:
+    a 26° swing moves the wheel at most 2 R_a sin 13° = 0.143 m), and the upper stop is the
+    softer one seen at the wheel (its lever arm R_a cos is longer near the horizontal), as the
+    Fig 3.15 text says.
+    """
+
+    def __init__(self, hull, index, a_t, b_t, arm_length, arm_angle0, mass, inertia,
+                 torsion: UnitLaw | None, unit: InclinedUnit | None = None, wheel_number=None):
+        super().__init__(hull, index)
+        m = self.model
         i = index
-        self.index = i
-        self.m_w = model.parameter(f"m_w{i}", wheel_mass, "kg", 0.0, 1e5,
-                                   f"road wheel assembly mass, station {i}")
-        self.k_s = model.parameter(f"k_s{i}", spring_rate, "N/m", 0.0, 1e9,
-                                   f"suspension spring rate, station {i}")
-        self.c_s = model.parameter(f"c_s{i}", damping, "N s/m", 0.0, 1e7,
-                                   f"suspension damping, station {i}")
-        self.coordinate = model.coordinate(f"y_w{i}", "m", f"station {i}",
-                                           f"road wheel {i} vertical displacement")
-        b_w = wheel_y0 - hull.y_cg0            # wheel centre below the c.g. (zero-force)
-        x_wheel = hull.point(a, b_w)[0]
-        self.center = ca.vertcat(x_wheel, wheel_y0 + self.coordinate.q)
-        model.body(f"wheel{i}", self.m_w, 0.0, Frame(self.center, 0))
-        r = self.coordinate.q - hull.bounce.q - a * ca.sin(hull.pitch.q)      # eq 2.7
-        r_dot = model.velocity(r)                                             # eq 2.8
-        model.element(f"suspension{i}", r, self.k_s * r, self.c_s * r_dot,
-                      energy=0.5 * self.k_s * r ** 2)
-        model.output(f"suspension_deflection{i}", r, "m", f"suspension {i} compression")
+        self.R_a = m.parameter(f"R_a{i}", arm_length, "m", 0.01, 5.0, f"road arm length, station {i}")
+        self.coordinate = m.coordinate(f"theta_w{i}", "rad", f"station {i}",
+                                       f"road arm {i} rotation from its zero-force angle")
+        self.arm_angle0 = arm_angle0
+        self.pivot = hull.point(a_t, b_t)
+        absolute = hull.pitch.q + arm_angle0 + self.coordinate.q
+        center = self.pivot - self.R_a * ca.vertcat(ca.cos(absolute), ca.sin(absolute))
+        m.body(f"arm{i}", self._mass(f"m_w{i}", mass, f"road arm + wheel mass, station {i}"),
+               m.parameter(f"I_w{i}", inertia, "kg m^2", 0.0, 1e4,
+                           f"road arm + wheel inertia about its c.g., station {i}"),
+               Frame(center, absolute))
+        jounce = -self.coordinate.q
+        if torsion is not None:
+            torsion.declare(m, f"torsion{i}", jounce, "rad", f"torsion bar {i}")
+        if unit is not None:
+            B = hull.point(unit.a_s, unit.b_s)
+            D = self.pivot - unit.S_a * ca.vertcat(ca.cos(absolute + unit.xi),
+                                                    ca.sin(absolute + unit.xi))       # eq 5.28
+            length = ca.norm_2(B - D)
+            unit.law.declare(m, f"{unit.kind}{i}", _at_zero_force(m, length) - length, "m",
+                             f"{unit.kind} unit {i}")
+            m.output(f"{unit.kind}{i}_length", length, "m", f"{unit.kind} unit {i} length")
+        m.output(f"arm{i}_acc", m.acceleration(self.coordinate.q), "rad/s^2",
+                 f"road arm {i} angular acceleration")
+        self.wheels.append(Wheel(wheel_number or i, center, i))
+
+
+@dataclass
+class OutboardShock:
+    """Damper from hull point (a, b) to a point at distance `l` along a beam (or a wheel centre)."""
+
+    a: float
+    b: float
+    l: float
+    law: UnitLaw
+
+
+class WalkingBeamStation(_Station):
+    """Walking beam (eqs II.29-II.44): pivot C on an independent unit perpendicular to the hull,
+    beam of absolute angle theta_w with wheels at l_front > 0 and l_rear < 0 along it.
+
+    Pivot mass m_w (both wheel sets, vertical inertia) and beam inertia I_w about C; the beam
+    torque (eq II.34) acts on the beam angle relative to the hull, zero at the horizontal
+    (zero-force reference: beam horizontal, eq II.44).
+    """
+
+    def __init__(self, hull, index, a, pivot_b0, mass, inertia, l_front, l_rear,
+                 pivot_law: UnitLaw, beam_law: UnitLaw | None, shocks=(), wheel_numbers=None):
+        super().__init__(hull, index)
+        m = self.model
+        i = index
+        self.pivot_coordinate = m.coordinate(f"y_c{i}", "m", f"station {i}",
+                                             f"walking beam {i} pivot vertical displacement")
+        self.beam_coordinate = m.coordinate(f"theta_b{i}", "rad", f"station {i}",
+                                            f"walking beam {i} angle (absolute)")
+        pivot, s = perpendicular_slider(hull.frame, a, hull.y_cg0 + pivot_b0
+                                        + self.pivot_coordinate.q)
+        beam = Frame(pivot, self.beam_coordinate.q)
+        m.body(f"beam{i}", self._mass(f"m_b{i}", mass, f"walking beam {i} mass (wheels incl.)"),
+               m.parameter(f"I_b{i}", inertia, "kg m^2", 0.0, 1e5,
+                           f"walking beam {i} inertia about its pivot"), beam,
+               fore_aft_inertia=False)
+        pivot_law.declare(m, f"susp{i}", s - pivot_b0, "m", f"walking beam {i} pivot unit")
+        if beam_law is not None:
+            beam_law.declare(m, f"beam{i}", self.beam_coordinate.q - hull.pitch.q, "rad",
+                             f"walking beam {i} rotation")
+        for n, shock in enumerate(shocks, start=1):
+            _outboard(m, f"shock{i}_{n}", hull.point(shock.a, shock.b), beam.point(shock.l, 0),
+                      shock.law, f"walking beam {i} outboard shock {n}")
+        numbers = wheel_numbers or (i, i + 1)
+        for number, l in zip(numbers, (l_front, l_rear)):
+            self.wheels.append(Wheel(number, beam.point(l, 0), i))
+
+
+class BogieStation(_Station):
+    """Bogie (eqs II.49-II.60): beam pivoted on the hull at (a, b), absolute angle theta_w and
+    inertia I_w about the pivot; each wheel slides on a unit perpendicular to the beam at
+    l_front > 0 / l_rear < 0 (coordinates: vertical wheel displacements, vertical inertia only)."""
+
+    def __init__(self, hull, index, a, b, inertia, l_front, l_rear, wheel_b0, wheel_masses,
+                 wheel_laws, beam_law: UnitLaw | None, shocks=(), wheel_numbers=None):
+        super().__init__(hull, index)
+        m = self.model
+        i = index
+        self.beam_coordinate = m.coordinate(f"theta_b{i}", "rad", f"station {i}",
+                                            f"bogie {i} beam angle (absolute)")
+        pivot = hull.point(a, b)
+        beam = Frame(pivot, self.beam_coordinate.q)
+        m.body(f"bogie{i}", 0.0, m.parameter(f"I_b{i}", inertia, "kg m^2", 0.0, 1e5,
+                                              f"bogie {i} beam inertia about its pivot"), beam)
+        if beam_law is not None:
+            beam_law.declare(m, f"beam{i}", self.beam_coordinate.q - hull.pitch.q, "rad",
+                             f"bogie {i} beam rotation")
+        numbers = wheel_numbers or (i, i + 1)
+        zero_force_pivot_y = hull.rest_point(a, b)[1]
+        centers = []
+        for n, (number, l, mass, law) in enumerate(zip(numbers, (l_front, l_rear), wheel_masses,
+                                                       wheel_laws), start=1):
+            y = m.coordinate(f"y_w{number}", "m", f"station {i}",
+                             f"bogie {i} wheel {number} vertical displacement")
+            center, s = perpendicular_slider(beam, l, zero_force_pivot_y + wheel_b0 + y.q)
+            m.body(f"wheel{number}", self._mass(f"m_w{number}", mass, f"bogie wheel {number} mass"),
+                   0.0, Frame(center, 0), fore_aft_inertia=False)
+            law.declare(m, f"susp{number}", s - wheel_b0, "m", f"bogie {i} wheel {number} unit")
+            centers.append(center)
+            self.wheels.append(Wheel(number, center, i))
+        for n, shock in enumerate(shocks, start=1):
+            _outboard(m, f"shock{i}_{n}", hull.point(shock.a, shock.b), centers[n - 1],
+                      shock.law, f"bogie {i} outboard shock {n}")
+
+
+def _outboard(model, prefix, hull_point, moving_point, law, doc):
+    """A rectilinear damper between a hull point and a moving point, acting on its shortening."""
+    length = ca.norm_2(hull_point - moving_point)
+    law.declare(model, prefix, _at_zero_force(model, length) - length, "m", doc)
+
+
+def _at_zero_force(model, expr):
+    """Value of expr in the zero-force configuration (q = 0) at t = 0: a unit's free length."""
+    return ca.substitute(ca.substitute(expr, model.q, ca.DM.zeros(model.q.shape)), model.time, 0)

@@ -111,11 +111,17 @@ class Model:
     def add_potential_energy(self, expr):
         self.potential_energy = self.potential_energy + expr
 
-    def body(self, name, mass, inertia, frame: Frame):
-        """A rigid body whose centre of mass is the frame origin: T = m|v|^2/2 + I w^2/2, U = m g Y."""
+    def body(self, name, mass, inertia, frame: Frame, fore_aft_inertia=True):
+        """A rigid body whose centre of mass is the frame origin: T = m|v|^2/2 + I w^2/2, U = m g Y.
+
+        fore_aft_inertia=False drops m Xdot^2/2: the idealisation of RIDSIM's Newtonian station
+        models (MODEL I/II, walking beam, bogie wheels), whose unsprung masses have only a
+        vertical equation of motion because their fore-aft motion is imposed by the hull.
+        """
         velocity = self.velocity(frame.origin)
         rate = self.velocity(frame.angle)
-        self.add_kinetic_energy(0.5 * mass * ca.dot(velocity, velocity) + 0.5 * inertia * rate ** 2)
+        moving = velocity if fore_aft_inertia else velocity[1]
+        self.add_kinetic_energy(0.5 * mass * ca.dot(moving, moving) + 0.5 * inertia * rate ** 2)
         self.add_potential_energy(mass * self.gravity * frame.origin[1])
 
     def element(self, name, deflection, elastic_force, damping_force=0, energy=None) -> ForceElement:
@@ -153,6 +159,10 @@ class Model:
     @property
     def qdd(self) -> ca.SX:
         return ca.vertcat(*[c.qdd for c in self.coordinates])
+
+    @property
+    def coordinate_names(self) -> list[str]:
+        return [c.name for c in self.coordinates]
 
     def coordinate_named(self, name) -> Coordinate:
         for c in self.coordinates:

@@ -8,7 +8,7 @@ it as later components land; the name and CLI stay.
 """
 from __future__ import annotations
 
-from ..components import Hull, PointContactWheel, RigidSeat, VerticalStation
+from ..components import Hull, PointContactWheel, RigidSeat, UnitLaw, VerticalStation
 from ..core import Model
 from ..errors import InputError
 from .registry import Vehicle
@@ -20,7 +20,7 @@ CONFIGS = ("B",)
 UNLADEN = {
     "m_h": 3660.0, "m_w": 113.5, "R_w": 0.3048, "h_cg": 0.928,
     "a": [1.327, 0.654, 0.004, -0.679, -1.347],
-    "a_0": 0.998, "b_0": 0.211, "a_F": 2.337, "a_R": -2.527, "b_T": 0.803, "b_B": -0.311,
+    "b_s": -0.311, "a_0": 0.998, "b_0": 0.211, "a_F": 2.337, "a_R": -2.527, "b_T": 0.803, "b_B": -0.311,
 }
 # Point-contact road wheel/track constants (Table 4.3).
 K_POINT, C_POINT = 612_913.0, 5_000.0
@@ -70,8 +70,10 @@ def build(config: str, course, model="I", wheel="point", track="none", speed=0.0
     RigidSeat(hull, d["a_0"], d["b_0"])
     for i, a in enumerate(d["a"], start=1):
         damping = estimate["c_friction"] + (estimate["c_shock"] if i in (1, n) else 0.0)
-        station = VerticalStation(hull, i, a, d["R_w"], d["m_w"], estimate["k_s"], damping)
-        PointContactWheel(m, f"wheel{i}", station.center, d["R_w"], K_POINT, C_POINT, course)
+        law = UnitLaw(k=estimate["k_s"], c=damping)
+        station = VerticalStation(hull, i, a, d["b_s"], d["R_w"], d["m_w"], law)
+        PointContactWheel(m, f"wheel{i}", station.wheels[0].center, d["R_w"], K_POINT, C_POINT,
+                          course)
     spec = {
         "vehicle": f"m113a1-{config}", "model": model, "wheel": wheel, "track": track,
         "description": "M113A1 APC, unladen, simplified MODEL I (pipeline proof)",

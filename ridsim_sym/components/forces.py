@@ -1,0 +1,74 @@
+"""Force laws shared by every suspension component.
+
+Each law is a symbolic expression of a deflection (or rate) and named parameters, so studies
+can scale a table or change a gain without recompiling.
+
+* `Table`: a look-up table (force against deflection or velocity), linear interpolation. Beyond
+  its ends the table is **extrapolated linearly with its end segments' slopes** (CasADi's linear
+  interpolant does so), or clamped to its end values with `beyond="clamp"`; asymmetric tables
+  (different compression and extension branches) are simply tables whose x spans both signs.
+* `bump_stop`: one-sided linear stop beyond a clearance (thesis eq 5.32, II.34).
+* `smooth_friction`: Coulomb friction F0 sign(v), smoothed as F0 tanh(v / v_s) so the force is
+  continuous and differentiable (the integrator's Newton iteration needs a Jacobian); v_s is a
+  named parameter (default 0.01 m/s or rad/s): below it the element behaves as a stiff viscous
+  damper of rate F0 / v_s.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import casadi as ca
+import numpy as np
+
+from ..errors import InputError
+
+
+@dataclass
+class Table:
+    name: str
+    x: np.ndarray
+    y: np.ndarray
+    beyond: str = "extrapolate"      # or "clamp"
+    source: str = ""                 # where the numbers came from (estimates say so)
+
+    def __post_init__(self):
+        self.x = np.asarray(self.x, dtype=float).ravel()
+        self.y = np.asarray(self.y, dtype=float).ravel()
+        if self.x.size < 2 or self.x.size != self.y.size:
+            raise InputError(f"table {self.name}: needs at least two points of equal length")
+        if not (np.all(np.isfinite(self.x)) and np.all(np.isfinite(self.y))):
+            raise InputError(f"table {self.name}: non-finite values")
+        if np.any(np.diff(self.x) <= 0):
+            raise InputError(f"table {self.name}: x must increase strictly")
+        if self.beyond not in ("extrapolate", "clamp"):
+            raise InputError(f"table {self.name}: beyond must be 'extrapolate' or 'clamp'")
+        self._function = ca.interpolant(f"table_{_identifier(self.name)}", "linear",
+                                        [self.x], self.y)
+
+    def __call__(self, x):
+        if self.beyond == "clamp":
+            x = ca.fmin(ca.fmax(x, self.x[0]), self.x[-1])
+        return self._function(x)
+
+    @classmethod
+    def linear(cls, name, rate, span=1.0, source=""):
+        """A straight line through the origin, force = rate * x, as a table."""
+        return cls(name, [-span, span], [-rate * span, rate * span], source=source)
+
+    def spec(self):
+        return {"name": self.name, "x": self.x.tolist(), "y": self.y.tolist(),
+                "beyond": self.beyond, "source": self.source}
+
+
+def bump_stop(deflection, clearance, rate):
+    """Force of a linear stop engaged when `deflection` exceeds `clearance` (0 before)."""
+    return rate * ca.fmax(deflection - clearance, 0)
+
+
+def smooth_friction(rate, level, smoothing):
+    """Coulomb friction of magnitude `level`, smoothed by tanh over `smoothing` (see module doc)."""
+    return level * ca.tanh(rate / smoothing)
+
+
+def _identifier(name: str) -> str:
+    return "".join(ch if ch.isalnum() else "_" for ch in name)

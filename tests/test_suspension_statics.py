@@ -1,0 +1,199 @@
+"""Statics and small-amplitude dynamics of the suspension components."""
+import casadi as ca
+import numpy as np
+import pytest
+
+from ridsim_sym.components import (BogieStation, Hull, HydrogasLaw, InclinedUnit, OutboardShock,
+                                   PerpendicularStation, PointContactWheel, SuspendedSeat,
+                                   TrailingArmStation, UnitLaw, UnsprungStation, VerticalStation,
+                                   WalkingBeamStation, course)
+from ridsim_sym.core import Frame, Model
+from ridsim_sym.solvers import build, natural_modes, simulate, static_equilibrium
+
+G = 9.81
+R_W = 0.3
+K_WHEEL = 6.0e5
+
+
+def mixed_vehicle():
+    """One of every station type on one hull, front to back, with point-contact wheels."""
+    m = Model("mixed")
+    hull = Hull(m, 3000.0, 6000.0, y_cg0=1.0, x_cg0=-3.0, speed=3.0)
+    flat = course("flat")
+    unit = UnitLaw(k=1.0e5, c=4.0e3)
+    torsion = UnitLaw(k=9884.0, c=150.0, upper_limit=np.radians(26), lower_limit=0.0,
+                      upper_rate=133520.0, lower_rate=133520.0)
+    stations = [
+        TrailingArmStation(hull, 1, 2.3, -0.5, 0.317, np.radians(40), 110.0, 5.0, torsion,
+                           InclinedUnit(1.8, -0.4, 0.284, np.radians(39), UnitLaw(c=3e3))),
+        VerticalStation(hull, 2, 1.5, -0.3, R_W, 100.0, unit),
+        PerpendicularStation(hull, 3, 0.8, R_W - 1.0, 100.0, unit),
+        WalkingBeamStation(hull, 4, 0.0, R_W - 1.0, 200.0, 30.0, 0.35, -0.35, unit,
+                           UnitLaw(k=0.0, c=200.0, upper_limit=np.radians(20),
+                                   lower_limit=-np.radians(20), upper_rate=4e5, lower_rate=4e5),
+                           [OutboardShock(0.5, -0.4, 0.35, UnitLaw(c=2e3))], wheel_numbers=(4, 5)),
+        BogieStation(hull, 6, -1.2, -0.5, 40.0, 0.4, -0.4, R_W - 0.5, (100.0, 100.0),
+                     (unit, unit), UnitLaw(k=0.0, c=200.0, upper_limit=np.radians(20),
+                                           lower_limit=-np.radians(20), upper_rate=4e5,
+                                           lower_rate=4e5), wheel_numbers=(6, 7)),
+        UnsprungStation(hull, 8, -2.1, R_W - 1.0, 100.0),
+    ]
+    SuspendedSeat(hull, 1.2, 0.3, 0.1, 90.0, UnitLaw(k=3.0e4, c=1.0e3))
+    for station in stations:
+        for wheel in station.wheels:
+            PointContactWheel(m, f"w{wheel.number}", wheel.center, R_W, K_WHEEL, 3e3, flat)
+    masses = 3000.0 + 110.0 + 100.0 + 100.0 + 200.0 + 200.0 + 100.0 + 90.0
+    return m, masses
+
+
+@pytest.fixture(scope="module")
+def mixed():
+    model, mass = mixed_vehicle()
+    return build(model), mass
+
+
+def test_mixed_vehicle_settles_and_its_wheel_loads_carry_the_weight(mixed):
+    model, mass = mixed
+    p = model.p()
+    settled = static_equilibrium(model, p)
+    assert settled.residual < 1e-9
+    from ridsim_sym.solvers.simulate import evaluate_outputs
+    n = model.n
+    out = evaluate_outputs(model, np.zeros(1), settled.q[:, None], np.zeros((n, 1)),
+                           np.zeros((n, 1)), p)
+    loads = [out[f"w{k}_force"][0] for k in range(1, 9)]
+    assert sum(loads) == pytest.approx(mass * G, rel=1e-9)
+    assert min(loads) > 0.0                                  # every wheel on the ground
+    modes = natural_modes(model, p, settled.q)
+    assert np.all(modes.f_hz > 0.3) and len(modes.f_hz) == n
+    result = simulate(model, p, settled.q, 0.5, max_step=0.02)
+    np.testing.assert_allclose(result.q[-1], settled.q, atol=1e-6)   # flat ground: stays put
+
+
+def held_hull(m):
+    """A hull of 1e9 kg held by 1e14 N/m springs: the component under test moves it by < 1e-9."""
+    hull = Hull(m, 1e9, 1e9, y_cg0=1.0, x_cg0=0.0)
+    for coordinate in (hull.bounce, hull.pitch):
+        m.element(f"hold_{coordinate.name}", coordinate.q, 1e14 * coordinate.q)
+    return hull
+
+
+def torsion_only(upper=np.radians(26.0), lower=0.0, rate=133520.0):
+    """A held hull with one trailing arm: the torsion law alone."""
+    m = Model("arm")
+    hull = held_hull(m)
+    law = UnitLaw(k=9884.0, upper_limit=upper, lower_limit=lower, upper_rate=rate,
+                  lower_rate=rate)
+    station = TrailingArmStation(hull, 1, 0.0, 0.0, 0.317, np.radians(36.0), 113.5, 5.0, law)
+    return m, station
+
+
+def test_bump_stops_engage_at_the_documented_rotations():
+    """Clearances from the zero-force arm angle: rebound stop at 0°, jounce stop after 26°."""
+    m, _ = torsion_only()
+    p_free = dict(zip(m.parameters.names, m.parameters.values()))
+    params = [m.parameters[name].symbol for name in m.parameters.names]
+    torque = ca.Function("M", [m.q, m.qd, ca.vertcat(*params)],
+                         [m.outputs["torsion1_force"].expr])
+    p = m.parameters.values()
+    at = lambda jounce_deg: float(torque([0.0, 0.0, -np.radians(jounce_deg)], [0.0] * 3, p))
+    assert at(10.0) == pytest.approx(9884.0 * np.radians(10.0), rel=1e-12)   # between the stops
+    assert at(25.9) == pytest.approx(9884.0 * np.radians(25.9), rel=1e-12)
+    assert at(27.0) == pytest.approx(9884.0 * np.radians(27.0) + 133520.0 * np.radians(1.0),
+                                     rel=1e-12)
+    assert at(-1.0) == pytest.approx(-9884.0 * np.radians(1.0) - 133520.0 * np.radians(1.0),
+                                     rel=1e-12)
+    assert p_free["torsion1_upper_limit"] == pytest.approx(np.radians(26.0))
+
+
+def test_m113a1_travel_between_stops_and_the_softer_upper_stop():
+    """Zero-force arm angle from the static angle (eqs 5.41-5.44): static 23.5° (wheel centre
+    0.1265 m below the bar), static torque ~ 7181 N x 0.29 m over K_T -> ~ 12° of preload.
+    Travel between the stops R_a (sin th0 - sin(th0 - 26°)) is ~ 0.13 m: short of the 0.216 m
+    quoted for the MODEL I spring (unreachable: a 26° swing gives at most 2 R_a sin 13°)."""
+    R_a, K_T = 0.317, 9884.0
+    static = np.arcsin(0.1265 / R_a)
+    preload = 3660.0 * G / 5 * R_a * np.cos(static) / K_T
+    zero_force = static + preload
+    travel = R_a * (np.sin(zero_force) - np.sin(zero_force - np.radians(26.0)))
+    assert 0.12 < travel < 0.14
+    assert 2 * R_a * np.sin(np.radians(13.0)) < 0.216
+    # Seen at the wheel, a torsional rate K becomes K / (R_a cos th)^2: the upper (jounce) stop
+    # engages nearer the horizontal than the lower one, so it is the softer of the two.
+    upper_angle, lower_angle = zero_force - np.radians(26.0), zero_force
+    assert np.cos(upper_angle) > np.cos(lower_angle)
+
+
+def test_single_trailing_arm_frequency_matches_closed_form():
+    """Hull held (1e9 kg), no gravity: f = sqrt(K_T / (I_w + m_w R_a^2)) / 2 pi."""
+    m, _ = torsion_only(upper=np.radians(80.0), lower=-np.radians(80.0))
+    model = build(m)
+    p = model.p({"g": 0.0})
+    settled = static_equilibrium(model, p)
+    expected = np.sqrt(9884.0 / (5.0 + 113.5 * 0.317 ** 2)) / (2 * np.pi)
+    assert arm_frequency(model, p, settled.q) == pytest.approx(expected, rel=1e-6)
+    # with gravity the wheel's weight adds -dU^2/dth^2 = m g R_a sin(angle) at the equilibrium
+    p = model.p()
+    settled = static_equilibrium(model, p)
+    angle = np.radians(36.0) + settled.q[2]
+    K_eff = 9884.0 + 113.5 * G * 0.317 * np.sin(angle)
+    assert arm_frequency(model, p, settled.q) == pytest.approx(
+        np.sqrt(K_eff / (5.0 + 113.5 * 0.317 ** 2)) / (2 * np.pi), rel=1e-6)
+
+
+def arm_frequency(model, p, q):
+    modes = natural_modes(model, p, q)
+    return modes.f_hz[modes.dominant.index("theta_w1")]
+
+
+def hydrogas_arm(static_angle, wheel_load):
+    """Held hull, trailing arm carried by a hydrogas unit only (no torsion bar), the wheel pushed
+    up by a ground force. The unit is sized by eqs 5.52-5.53 for `static_angle`."""
+    a_t, b_t, R_a, S_a, xi = 1.619, -0.514, 0.317, 0.284, np.radians(39.0)
+    a_s, b_s = 1.087, -0.414
+    zero_force = static_angle + np.radians(12.0)
+    # eq 5.34: lever of the unit about the bar centre at the static angle, by hand
+    D = np.array([a_t, b_t]) - S_a * np.array([np.cos(static_angle + xi), np.sin(static_angle + xi)])
+    B = np.array([a_s, b_s])
+    e = (B - D) / np.linalg.norm(B - D)
+    arm = D - np.array([a_t, b_t])
+    d_l = abs(arm[0] * e[1] - arm[1] * e[0])
+    d_x = R_a * np.cos(static_angle)
+    F_HS = wheel_load * d_x / d_l                                       # eq 5.52 (no track)
+    D0 = np.array([a_t, b_t]) - S_a * np.array([np.cos(zero_force + xi), np.sin(zero_force + xi)])
+    x_s = np.linalg.norm(B - D0) - np.linalg.norm(B - D)                # static compression
+    law = HydrogasLaw(static_force=F_HS, static_compression=x_s, area=np.pi * 0.035 ** 2,
+                      static_volume=4.0e-4, n=1.0)
+    m = Model("hydrogas")
+    hull = held_hull(m)
+    station = TrailingArmStation(hull, 1, a_t, b_t, R_a, zero_force, 0.0, 0.0, None,
+                                 InclinedUnit(a_s, b_s, S_a, xi, law, kind="hydrogas"))
+    m.point_force("ground", station.wheels[0].center, ca.vertcat(0, wheel_load))   # pushes up
+    return m, F_HS, zero_force, law
+
+
+def test_hydrogas_static_force_is_eq_5_52_and_the_arm_settles_at_the_static_angle():
+    static_angle = np.radians(23.5)
+    m, F_HS, zero_force, _ = hydrogas_arm(static_angle, 7181.0)
+    model = build(m)
+    p = model.p({"g": 0.0})
+    settled = static_equilibrium(model, p)
+    assert settled.residual < 1e-6
+    assert zero_force + settled.q[2] == pytest.approx(static_angle, abs=1e-9)
+    from ridsim_sym.solvers.simulate import evaluate_outputs
+    out = evaluate_outputs(model, np.zeros(1), settled.q[:, None], np.zeros((3, 1)),
+                           np.zeros((3, 1)), p)
+    assert out["hydrogas1_force"][0] == pytest.approx(F_HS, rel=1e-9)
+
+
+def test_hydrogas_spring_stiffens_progressively():
+    _, F_HS, _, law = hydrogas_arm(np.radians(23.5), 7181.0)
+    x = np.linspace(law.static_compression - 0.05, law.static_compression + 0.08, 60)
+    F = np.array([float(law.gas_force(xi, law.static_force, law.static_compression, law.area,
+                                      law.static_volume, law.n)) for xi in x])
+    slope = np.diff(F) / np.diff(x)
+    assert np.all(slope > 0) and np.all(np.diff(slope) > 0)            # convex: stiffening
+    assert slope[-1] > 3 * slope[0]
+    static_rate = law.n * law.static_force * law.area / law.static_volume
+    i = np.argmin(np.abs(x - law.static_compression))
+    assert slope[i] == pytest.approx(static_rate, rel=0.05)
