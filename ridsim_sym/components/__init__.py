@@ -7,10 +7,11 @@ from .stations import (BogieStation, InclinedUnit, OutboardShock, PerpendicularS
                        TrailingArmStation, UnitLaw, UnsprungStation, VerticalStation,
                        WalkingBeamStation, Wheel, perpendicular_slider)
 from .hydrogas import HydrogasLaw
-from .wheels import PointContactWheel
+from .wheels import MODELS as WHEEL_MODELS, Contact, PointContactWheel, RimSampler, wheel_contact
 
 __all__ = ["Profile", "course", "COURSES", "Table", "bump_stop", "smooth_friction", "Hull",
            "RigidSeat", "SuspendedSeat", "BogieStation", "InclinedUnit", "OutboardShock",
            "PerpendicularStation", "TrailingArmStation", "UnitLaw", "UnsprungStation",
            "VerticalStation", "WalkingBeamStation", "Wheel", "perpendicular_slider",
-           "HydrogasLaw", "PointContactWheel"]
+           "HydrogasLaw", "PointContactWheel", "WHEEL_MODELS", "Contact", "RimSampler",
+           "wheel_contact"]

@@ -41,6 +41,7 @@ class Profile:
         if self.x[0] <= -EXTENT or self.x[-1] >= EXTENT:
             raise InputError(f"course {self.name}: x must lie inside (-{EXTENT:g}, {EXTENT:g}) m")
         self._interpolant = None
+        self._slope = None
 
     @property
     def length(self) -> float:
@@ -54,6 +55,14 @@ class Profile:
             self._interpolant = ca.interpolant(f"terrain_{_identifier(self.name)}", "linear",
                                                [xs], ys)
         return self._interpolant(x)
+
+    def slope(self, x):
+        """Terrain slope dY/dX at x (piecewise constant: the segment's slope)."""
+        if self._slope is None:
+            xs = ca.SX.sym("x")
+            self._slope = ca.Function(f"slope_{_identifier(self.name)}", [xs],
+                                      [ca.jacobian(self.height(xs), xs)])
+        return self._slope(x)
 
     def spec(self) -> dict:
         return {"name": self.name, "length_m": self.length, "points": int(self.x.size),
@@ -78,10 +87,74 @@ def half_round(radius: float, name: str, segment_deg: float = 2.0) -> Profile:
                                f"{segment_deg:g} deg segments")
 
 
+def sine(wavelength=0.76, peak_to_peak=0.14, length=121.5, spacing=0.0635) -> Profile:
+    """LETE sine course (Table 3.1): profile points every 2.5 in."""
+    x = np.arange(0.0, length + 1e-9, spacing)
+    y = 0.5 * peak_to_peak * (1 - np.cos(2 * np.pi * x / wavelength))
+    return Profile("sine", x, y, feature_length=spacing,
+                   description=f"sine course, wavelength {wavelength:g} m, {peak_to_peak:g} m "
+                               f"peak-to-peak, {length:g} m, points every {spacing:g} m")
+
+
+def triangle_bump(height=0.25, base=2.0) -> Profile:
+    """Triangular bump of sec 6.4 (SFAV and M923)."""
+    return Profile("triangle-bump", [0.0, base / 2, base, base + 10.0], [0.0, height, 0.0, 0.0],
+                   feature_length=base / 2,
+                   description=f"triangular bump, height {height:g} m, base {base:g} m")
+
+
+# ISO 8608: Gd(n) = Gd(n0) (n / n0)^-2 with n0 = 0.1 cycle/m; class geometric means (m^3).
+ISO_8608_CLASSES = {c: 16e-6 * 4 ** k for k, c in enumerate("ABCDEFGH")}
+DETREND_WAVELENGTH = 3.0   # m: NRMM "rms roughness" removes wavelengths longer than about this
+
+
+def random_profile(name, length, spacing, rms=None, iso_class=None, seed=0,
+                   description="") -> Profile:
+    """Seeded synthetic random profile: a sum of cosines with amplitudes sqrt(2 Gd(n_i) dn) and
+    uniform random phases (ISO 8608 shape, Gd ∝ n^-2, wavelengths 10 m and shorter), on the grid
+    of `spacing`. With `rms`, the
+    amplitudes are scaled so that the rms elevation after removing wavelengths longer than
+    DETREND_WAVELENGTH (a zero-phase high-pass, as "rms roughness" is understood in US Army/NRMM
+    practice — the exact filter is not confirmed) equals `rms`. Labelled synthetic everywhere."""
+    if (rms is None) == (iso_class is None):
+        raise InputError("random profile: give exactly one of rms or iso_class")
+    rng = np.random.default_rng(seed)
+    x = np.arange(0.0, length + 1e-9, spacing)
+    dn = 1.0 / length
+    # From n0 = 0.1 cycle/m (10 m wavelength: longer waves are grade, not roughness, and would
+    # dominate an n^-2 spectrum over 70 m) up to the grid's Nyquist frequency.
+    n = np.arange(int(np.ceil(0.1 / dn)), int(0.5 / spacing / dn) + 1) * dn
+    gd0 = ISO_8608_CLASSES[iso_class] if iso_class else ISO_8608_CLASSES["D"]
+    amplitude = np.sqrt(2 * gd0 * (n / 0.1) ** -2 * dn)
+    phase = rng.uniform(0, 2 * np.pi, n.size)
+    y = (amplitude[:, None] * np.cos(2 * np.pi * n[:, None] * x[None, :] + phase[:, None])).sum(0)
+    if rms is not None:
+        y *= rms / detrended_rms(x, y)
+    y -= y[0]                                         # start level with the flat run-in
+    label = f"SYNTHETIC ({'rms ' + format(rms, 'g') + ' m' if rms else 'ISO 8608 class ' + iso_class}" \
+            f", seed {seed})"
+    return Profile(name, x, y, feature_length=spacing, synthetic=True,
+                   description=f"{description} {label}".strip())
+
+
+def detrended_rms(x, y, wavelength=DETREND_WAVELENGTH) -> float:
+    """Rms of the elevation after a zero-phase high-pass removing wavelengths > `wavelength`."""
+    import scipy.signal
+    fs = 1.0 / (x[1] - x[0])
+    sos = scipy.signal.butter(2, 1.0 / wavelength, btype="highpass", fs=fs, output="sos")
+    return float(np.sqrt(np.mean(scipy.signal.sosfiltfilt(sos, y) ** 2)))
+
+
 COURSES = {
     "flat": flat,
     "half-round-6in": lambda: half_round(0.1524, "half-round-6in"),
     "half-round-8in": lambda: half_round(0.2032, "half-round-8in"),
+    "sine": sine,
+    "triangle-bump": triangle_bump,
+    "lete48": lambda: random_profile("lete48", 70.0, 0.3048, rms=0.059, seed=48,
+                                     description="LETE48 random course, 70 m, points every 12 in:"),
+    "belgian-pave": lambda: random_profile("belgian-pave", 243.0, 0.3048, rms=0.012, seed=243,
+                                           description="Belgian pave, 243 m, points every 12 in:"),
 }
 
 

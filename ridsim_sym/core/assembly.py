@@ -90,6 +90,8 @@ class Equations:
         """
         terms = ca.SX.zeros(self.q.numel(), self.q.numel())
         for element in self.model.force_elements:
+            if not element.in_secant:
+                continue
             delta, force = element.deflection, element.elastic_force
             jac = ca.jacobian(delta, self.q)
             # f = f(delta(q)) so df/dq = f'(delta) J: project to get the tangent rate f'.
@@ -127,7 +129,8 @@ def assemble(model: Model) -> Equations:
         Q += ca.mtimes(ca.jacobian(r, q).T, f)
     stored = ca.SX(0)
     for element in model.force_elements:
-        Q -= ca.jacobian(element.deflection, q).T * element.force
+        if element.applies_force:
+            Q -= ca.jacobian(element.deflection, q).T * element.force
         if element.energy is not None:
             stored += element.energy
 

@@ -57,6 +57,11 @@ class ForceElement:
     part f_elastic(delta) is kept separately so that the thesis's secant ("iterative stiffness",
     eqs 2.80-2.83) matrix sum_e f_elastic/delta * J_e^T J_e can be formed at any configuration.
     `energy`, when given, is the stored elastic energy (used by conservation checks).
+
+    applies_force=False makes a stiffness entry only: a contact model that applies its force
+    directly (a thesis force formula, not a potential) declares the spring RIDSIM's secant
+    matrix sees, e.g. the wheel's force over its centre's vertical deflection (eqs 2.83, I.21).
+    in_secant=False keeps an element out of that matrix (the thesis's eq 2.80 has no track).
     """
 
     name: str
@@ -64,6 +69,8 @@ class ForceElement:
     force: ca.SX
     elastic_force: ca.SX
     energy: ca.SX | None = None
+    applies_force: bool = True
+    in_secant: bool = True
 
 
 @dataclass
@@ -124,9 +131,11 @@ class Model:
         self.add_kinetic_energy(0.5 * mass * ca.dot(moving, moving) + 0.5 * inertia * rate ** 2)
         self.add_potential_energy(mass * self.gravity * frame.origin[1])
 
-    def element(self, name, deflection, elastic_force, damping_force=0, energy=None) -> ForceElement:
+    def element(self, name, deflection, elastic_force, damping_force=0, energy=None,
+                applies_force=True, in_secant=True) -> ForceElement:
         """A compliant element (spring, damper, contact): force = elastic + damping, reducing delta."""
-        element = ForceElement(name, deflection, elastic_force + damping_force, elastic_force, energy)
+        element = ForceElement(name, deflection, elastic_force + damping_force, elastic_force,
+                               energy, applies_force, in_secant)
         self.force_elements.append(element)
         return element
 

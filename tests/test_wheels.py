@@ -1,0 +1,166 @@
+"""The six wheel models and the shared rim-sampling kernel against closed forms and exact geometry."""
+import casadi as ca
+import numpy as np
+import pytest
+
+from ridsim_sym.components import WHEEL_MODELS, course, wheel_contact
+from ridsim_sym.components.terrain import Profile, detrended_rms, random_profile
+from ridsim_sym.core import Model
+
+R = 0.3048
+P, DELTA = 15_568.0, 0.0254           # Table 4.3 static load and deflection
+STEP = np.radians(2.0)
+
+
+def contact_function(kind, profile):
+    m = Model("wheel")
+    X, Y = ca.SX.sym("X"), ca.SX.sym("Y")
+    c = wheel_contact(m, "w", kind, ca.vertcat(X, Y), R, profile)
+    outs = [c.force_x, c.force_y]
+    if c.sampler is not None:
+        outs += [c.sampler.rear, c.sampler.front]
+    f = ca.Function("f", [X, Y, m.parameters.symbols], outs)
+    p = m.parameters.values()
+    return lambda x, y: [float(v) for v in f(x, y, p)]
+
+
+def flat_closed_form(kind, delta):
+    psi = STEP * np.arange(-45, 46)
+    gaps = R * (np.cos(psi) - 1) + delta                     # vertical penetration per ray
+    if kind in ("point", "tread-band"):
+        return 612_913.0 * delta
+    if kind == "fixed-footprint":                            # eqs I.8-I.9, |psi| <= 30°
+        inside = np.abs(psi) <= np.radians(30.0) + 1e-12
+        return 46_673.0 * np.clip(gaps[inside], 0, None).sum()
+    if kind == "adaptive-footprint":                         # eqs I.14-I.16: sum K y/cos * cos
+        inside = np.abs(psi) < np.radians(90.0) - 1e-9
+        return 38_469.0 * np.clip(gaps[inside], 0, None).sum()
+    alpha = np.arccos((R - delta) / R)                       # eqs 2.24-2.25
+    return 2 * 1_121_256.0 * R * (np.sin(alpha) - alpha * np.cos(alpha))
+
+
+@pytest.mark.parametrize("kind", WHEEL_MODELS)
+@pytest.mark.parametrize("delta", [0.005, 0.0254, 0.06])
+def test_flat_ground_force_equals_the_closed_form(kind, delta):
+    fx, fy = contact_function(kind, course("flat"))(2.0, R - delta)[:2]
+    tolerance = 1e-9 if kind.endswith("spring") else 1e-12   # exact crossings on a straight patch
+    assert fy == pytest.approx(flat_closed_form(kind, delta), rel=tolerance)
+    assert abs(fx) < 1e-9 * fy
+
+
+def test_continuous_spring_gives_the_static_load_of_table_4_3():
+    for kind in ("ideal-spring", "adaptive-spring"):
+        fy = contact_function(kind, course("flat"))(2.0, R - DELTA)[1]
+        assert fy == pytest.approx(P, rel=2e-6)              # K_rw = 1 121 256 N/m/rad (rounded)
+
+
+def test_table_4_3_footprint_constants_and_their_inconsistency():
+    """The published per-segment rates follow eqs I.10-I.12 and I.18 as printed: fixed footprint
+    over all 31 segments of the ±30° footprint (8 of them not in contact, negative deflections),
+    adaptive footprint without the cos of eq I.14. With the force laws of eqs I.8-I.9 and
+    I.14-I.15 the static load at 0.0254 m is therefore not 15 568 N."""
+    psi = STEP * np.arange(-15, 16)
+    gaps = R * (np.cos(psi) - 1) + DELTA
+    assert P / gaps.sum() == pytest.approx(46_673.0, rel=1e-4)
+    assert 5_000.0 / psi.size == pytest.approx(161.0, rel=3e-3)
+    rays = STEP * np.arange(-44, 45)
+    radial = (R * (np.cos(rays) - 1) + DELTA) / np.cos(rays)
+    assert P / radial[radial > 0].sum() == pytest.approx(38_469.0, rel=1e-4)
+    assert 5_000.0 / np.cos(rays[radial > 0]).sum() == pytest.approx(223.0, rel=2e-3)
+    fixed = contact_function("fixed-footprint", course("flat"))(2.0, R - DELTA)[1]
+    adaptive = contact_function("adaptive-footprint", course("flat"))(2.0, R - DELTA)[1]
+    assert fixed == pytest.approx(18_566.0, rel=1e-3)        # 19 % above P
+    assert adaptive == pytest.approx(15_302.0, rel=1e-3)     # 1.7 % below P
+
+
+def exact_crossings(X, Y, radius=0.1524):
+    """Angles (from the downward vertical, CCW +) of the wheel circle's intersections with the
+    terrain made of y = 0 and the half-round of radius r centred at (r, 0)."""
+    angles = []
+    if Y < R:                                                      # circle-line
+        a = np.arccos(Y / R)
+        for sign in (-1, 1):
+            x = X + R * np.sin(sign * a)
+            if not (0.0 < x < 2 * radius):
+                angles.append(sign * a)
+    d = np.hypot(X - radius, Y)                                    # circle-circle
+    if abs(R - radius) < d < R + radius:
+        a = (R ** 2 - radius ** 2 + d ** 2) / (2 * d)
+        h = np.sqrt(R ** 2 - a ** 2)
+        ex, ey = (radius - X) / d, (0 - Y) / d
+        for sign in (-1, 1):
+            px, py = X + a * ex - sign * h * ey, Y + a * ey + sign * h * ex
+            if py >= 0:
+                angles.append(np.arctan2(px - X, -(py - Y)))
+    return min(angles), max(angles)
+
+
+@pytest.mark.parametrize("X, Y, where", [
+    (-0.35, R - 0.01, "before the obstacle, on flat ground"),
+    (-0.15, R - 0.005, "climbing: flat ground behind, obstacle ahead"),
+    (0.1524, 0.1524 + R - 0.02, "on top of the obstacle"),
+    (0.45, R - 0.004, "leaving: obstacle behind, flat ahead"),
+    (0.80, R - 0.01, "after the obstacle"),
+])
+def test_contact_points_agree_with_exact_circle_geometry(X, Y, where):
+    evaluate = contact_function("ideal-spring", course("half-round-6in"))
+    rear, front = evaluate(X, Y)[2:]
+    exact_rear, exact_front = exact_crossings(X, Y)
+    resolution = np.radians(1.0)     # half a 2° ray step, on a polygon of 2° facets
+    assert rear == pytest.approx(exact_rear, abs=resolution), where
+    assert front == pytest.approx(exact_front, abs=resolution), where
+
+
+def test_adaptive_spring_reduces_to_the_idealised_one_on_a_flat_patch():
+    ramp = Profile("ramp", [-5.0, 5.0], [-0.5, 0.5], feature_length=10.0)   # straight, sloped
+    ideal = contact_function("ideal-spring", ramp)(0.3, 0.03 + R - 0.02)
+    adaptive = contact_function("adaptive-spring", ramp)(0.3, 0.03 + R - 0.02)
+    np.testing.assert_allclose(adaptive[:2], ideal[:2], rtol=1e-9)
+    assert ideal[0] < 0 < ideal[1]                       # normal to the up-slope: pushes back
+
+
+@pytest.mark.parametrize("kind", WHEEL_MODELS)
+def test_forces_are_continuous_across_the_obstacle(kind):
+    """Sliding the wheel through the 6" half-round in 0.5 mm steps. Bound: the stiffest model's
+    load change over the steepest facet a step can cross (K (slope dx) for point contact) —
+    except the idealised spring, whose chord jumps when a second patch appears (eq 2.24's first
+    and last contact points; asserted separately)."""
+    evaluate = contact_function(kind, course("half-round-6in"))
+    xs = np.arange(-0.6, 0.9, 0.0005)
+    fy = np.array([evaluate(x, R - 0.012)[1] for x in xs])
+    jumps = np.abs(np.diff(fy))
+    if kind == "ideal-spring":
+        assert jumps.max() > 2e4                          # the chord's jump, documented
+        on_flat = xs < -0.25
+        assert jumps[on_flat[:-1]].max() < 1.0
+    else:
+        assert jumps.max() < 8_000.0
+
+
+@pytest.mark.parametrize("kind", WHEEL_MODELS)
+def test_forces_are_finite_far_above_and_deep_into_the_terrain(kind):
+    evaluate = contact_function(kind, course("half-round-6in"))
+    assert evaluate(0.1, 5.0)[:2] == [0.0, 0.0]
+    deep = evaluate(0.1, -1.0)[:2]
+    assert np.all(np.isfinite(deep)) and deep[1] > 0
+
+
+def test_synthetic_random_courses_match_their_published_roughness():
+    for name, rms, length in (("lete48", 0.059, 70.0), ("belgian-pave", 0.012, 243.0)):
+        profile = course(name)
+        assert profile.synthetic and "SYNTHETIC" in profile.description
+        assert detrended_rms(profile.x, profile.y) == pytest.approx(rms, rel=1e-9)
+        assert profile.length == pytest.approx(length, abs=0.31)
+        assert np.allclose(np.diff(profile.x), 0.3048)
+    a, b = random_profile("a", 50, 0.1, rms=0.02, seed=1), random_profile("a", 50, 0.1, rms=0.02, seed=1)
+    assert np.array_equal(a.y, b.y)                      # seeded: reproducible
+
+
+def test_iso_8608_profile_has_the_class_psd():
+    profile = random_profile("c", 400.0, 0.05, iso_class="C", seed=3)
+    import scipy.signal
+    n, G = scipy.signal.welch(profile.y, fs=1 / 0.05, nperseg=2048)
+    band = (n > 0.2) & (n < 2.0)
+    expected = 256e-6 * (n[band] / 0.1) ** -2               # one-sided Gd, m^3
+    ratio = np.exp(np.mean(np.log(G[band] / expected)))
+    assert 0.7 < ratio < 1.4
