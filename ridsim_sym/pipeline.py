@@ -38,7 +38,9 @@ def prepare(vehicle_name="m113a1-B", course_name="flat", model="I", wheel="point
 
 
 def equilibrium(case: Case):
-    return static_equilibrium(case.model, case.p)
+    names = case.model.coordinate_names
+    q0 = [case.vehicle.initial_guess.get(name, 0.0) for name in names]
+    return static_equilibrium(case.model, case.p, q0=q0)
 
 
 def modes(case: Case, stiffness="tangent"):

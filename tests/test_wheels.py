@@ -16,9 +16,7 @@ def contact_function(kind, profile):
     m = Model("wheel")
     X, Y = ca.SX.sym("X"), ca.SX.sym("Y")
     c = wheel_contact(m, "w", kind, ca.vertcat(X, Y), R, profile)
-    outs = [c.force_x, c.force_y]
-    if c.sampler is not None:
-        outs += [c.sampler.rear, c.sampler.front]
+    outs = [c.force_x, c.force_y, c.rear, c.front]
     f = ca.Function("f", [X, Y, m.parameters.symbols], outs)
     p = m.parameters.values()
     return lambda x, y: [float(v) for v in f(x, y, p)]

@@ -44,6 +44,14 @@ class Profile:
         self._slope = None
 
     @property
+    def identifier(self) -> str:
+        """A C identifier from the name and the points: equal profiles give equal names, so a
+        rebuilt model hashes to the same compiled library."""
+        import hashlib
+        digest = hashlib.sha1(self.x.tobytes() + self.y.tobytes()).hexdigest()[:8]
+        return f"{_identifier(self.name)}_{digest}"
+
+    @property
     def length(self) -> float:
         return float(self.x[-1] - self.x[0])
 
@@ -52,7 +60,7 @@ class Profile:
         if self._interpolant is None:
             xs = np.concatenate([[-EXTENT], self.x, [EXTENT]])
             ys = np.concatenate([[self.y[0]], self.y, [self.y[-1]]])
-            self._interpolant = ca.interpolant(f"terrain_{_identifier(self.name)}", "linear",
+            self._interpolant = ca.interpolant(f"terrain_{self.identifier}", "linear",
                                                [xs], ys)
         return self._interpolant(x)
 
@@ -60,7 +68,7 @@ class Profile:
         """Terrain slope dY/dX at x (piecewise constant: the segment's slope)."""
         if self._slope is None:
             xs = ca.SX.sym("x")
-            self._slope = ca.Function(f"slope_{_identifier(self.name)}", [xs],
+            self._slope = ca.Function(f"slope_{self.identifier}", [xs],
                                       [ca.jacobian(self.height(xs), xs)])
         return self._slope(x)
 

@@ -61,73 +61,115 @@ UNITS = {"point": "N/m", "tread-band": "N/m", "fixed-footprint": "N/m per segmen
 
 
 class RimSampler:
-    """Rays over the lower rim of one wheel; see the module docstring."""
+    """Rays over the lower rim of one wheel; see the module docstring.
 
-    def __init__(self, center, radius, terrain: Profile, segment_deg=2.0, half_range_deg=90.0):
+    The per-ray work is one CasADi Function mapped over the rays and the searches along the rim
+    are `mapaccum` scans, so the generated C is a loop whatever the number of rays (unrolled,
+    91 rays made each wheel model thousands of expression nodes and minutes of C compilation).
+    Per ray k: rim abscissa x_k, terrain height h_k and slope s_k, vertical penetration y_k and
+    its rate (from the centre's velocity; the terrain is fixed in time).
+    """
+
+    def __init__(self, center, radius, terrain: Profile, segment_deg=2.0, half_range_deg=90.0,
+                 velocity=None):
         steps = int(round(half_range_deg / segment_deg))
         self.psi = np.radians(segment_deg) * np.arange(-steps, steps + 1)
         self.step = np.radians(segment_deg)
         self.center, self.radius = center, radius
-        X, Y = center[0], center[1]
-        self.x = [X + radius * np.sin(p) for p in self.psi]
-        self.height = [terrain.height(x) for x in self.x]
-        self.slope = [terrain.slope(x) for x in self.x]
-        self.y = [h - (Y - radius * np.cos(p)) for h, p in zip(self.height, self.psi)]
-        self.in_contact = ca.mmax(ca.vertcat(*self.y)) >= 0
-        self.rear, self.front = self._crossings()
+        n = self.psi.size
+        velocity = ca.SX.zeros(2) if velocity is None else velocity
+        rays = _ray_function(terrain).map(n)
+        self.x, self.height, self.slope, self.y, self.y_rate = (
+            rays(self.psi[None, :], center, velocity, radius))
+        self.in_contact = ca.mmax(self.y) >= 0
+        self.front = self._crossing(list(range(n)))
+        self.rear = self._crossing(list(reversed(range(n))))
         self.half_angle = 0.5 * (self.front - self.rear)          # alpha: half the patch angle
         self.mid = 0.5 * (self.front + self.rear)                 # ray normal to the chord P1P2
 
-    def _crossings(self):
-        y, psi, n = self.y, self.psi, len(self.psi)
-        front = rear = ca.SX(0)
-        for k in range(n):                        # scanning rear -> front: last hit wins
-            candidate = psi[k] if k == n - 1 else self._crossing(k, k + 1)
-            front = ca.if_else(y[k] >= 0, candidate, front)
-        for k in reversed(range(n)):              # scanning front -> rear
-            candidate = psi[k] if k == 0 else self._crossing(k, k - 1)
-            rear = ca.if_else(y[k] >= 0, candidate, rear)
-        return rear, front
-
-    def _crossing(self, inside, outside):
-        """Where the rim leaves the terrain between ray `inside` (rim below the terrain) and ray
-        `outside`: the circle-line intersection (eqs 2.37-2.38) with the terrain chord through
-        the two rays' terrain points (exact on a straight stretch). The inside terrain point lies
-        within the circle, so exactly one root lies on the chord; if the outside ray is inside
-        too, the crossing is not here and the inside ray's angle stands."""
+    def _crossing(self, order):
+        """Scanning in `order`, the last ray inside the terrain and the ray after it: where the
+        rim leaves the terrain between them is the circle-line intersection (eqs 2.37-2.38)
+        with the terrain chord through their terrain points (exact on a straight stretch). The
+        inside terrain point lies within the circle, so exactly one root lies on the chord. If
+        the patch reaches the end of the range, the inside ray's angle stands."""
+        nxt = order[1:] + order[-1:]
+        sentinel = ca.DM.ones(1, len(order))
+        sentinel[-1] = 0                                   # the last ray has no ray after it
+        inputs = ca.vertcat(self.x[order], self.height[order], self.psi[order][None, :],
+                            self.y[order], self.x[nxt], self.height[nxt],
+                            ca.if_else(self.y[nxt] < 0, sentinel, 0))
+        state = _SCAN.mapaccum(len(order))(ca.SX.zeros(6), inputs)[:, -1]
+        x_in, h_in, psi_in, x_out, h_out, has_out = (state[i] for i in range(6))
         C = self.center
-        A = ca.vertcat(self.x[inside], self.height[inside]) - C
-        d = ca.vertcat(self.x[outside], self.height[outside]) - C - A
+        A = ca.vertcat(x_in, h_in) - C
+        d = ca.vertcat(x_out, h_out) - C - A
         a, b, c = ca.dot(d, d), 2 * ca.dot(d, A), ca.dot(A, A) - self.radius ** 2
-        s = (-b + ca.sqrt(ca.fmax(b * b - 4 * a * c, 0))) / (2 * a)
+        s = (-b + ca.sqrt(ca.fmax(b * b - 4 * a * c, 0))) / (2 * ca.fmax(a, 1e-300))
         point = A + s * d
-        angle = ca.atan2(point[0], -point[1])
-        return ca.if_else(self.y[outside] < 0, angle, self.psi[inside])
+        return ca.if_else(has_out, ca.atan2(point[0], -point[1]), psi_in)
 
-    def rim_point(self, psi):
-        return self.center + self.radius * ca.vertcat(ca.sin(psi), -ca.cos(psi))
 
-    @property
-    def contact_points(self):
-        """(P1 rear, P2 front) on the rim; both at the bottom of the rim when out of contact."""
-        return self.rim_point(self.rear), self.rim_point(self.front)
+def _scan_function():
+    """One step of the crossing scan: keep the latest inside ray and its successor."""
+    state, ray = ca.SX.sym("state", 6), ca.SX.sym("ray", 7)
+    x, h, psi, y, x_next, h_next, next_outside = (ray[i] for i in range(7))
+    inside = y >= 0
+    new = ca.vertcat(x, h, psi, x_next, h_next, next_outside)
+    return ca.Function("rim_scan", [state, ray], [ca.if_else(inside, new, state)],
+                       {"never_inline": True})
+
+
+_SCAN = _scan_function()
+_RAYS: dict = {}
+
+
+def _ray_function(terrain: Profile) -> ca.Function:
+    key = terrain.identifier
+    if key not in _RAYS:
+        psi, R = ca.SX.sym("psi"), ca.SX.sym("R")
+        center, velocity = ca.SX.sym("center", 2), ca.SX.sym("velocity", 2)
+        x = center[0] + R * ca.sin(psi)
+        height = terrain.height(x)
+        y = height - (center[1] - R * ca.cos(psi))
+        _RAYS[key] = (ca.Function(f"rays_{key}", [psi, center, velocity, R],
+                                  [x, height, terrain.slope(x), y,
+                                   ca.jtimes(y, center, velocity)],
+                                  {"never_inline": True}), terrain)
+    return _RAYS[key][0]
 
 
 @dataclass
 class Contact:
-    """What a wheel model gives the rest of the vehicle: its sampler and force components."""
+    """What a wheel model gives the rest of the vehicle: forces and the contact patch."""
 
     name: str
-    sampler: RimSampler | None
     force_x: ca.SX
     force_y: ca.SX
     elastic_vertical: ca.SX        # elastic vertical force: the secant matrix's wheel spring
+    rear: ca.SX                    # ray angle of P1 (0 when out of contact)
+    front: ca.SX                   # ray angle of P2
+    in_contact: ca.SX
+    center: ca.SX
+    radius: ca.SX
+
+    @property
+    def contact_points(self):
+        """(P1 rear, P2 front) on the rim."""
+        return tuple(self.center + self.radius * ca.vertcat(ca.sin(a), -ca.cos(a))
+                     for a in (self.rear, self.front))
 
 
 def wheel_contact(model: Model, name: str, kind: str, center, radius: float, terrain: Profile,
                   stiffness: float | None = None, damping: float | None = None,
                   segment_deg: float = 2.0, constants=ROAD_WHEEL) -> Contact:
-    """Declare the contact of one wheel with the terrain by the model `kind` (CLI names)."""
+    """Declare the contact of one wheel with the terrain by the model `kind` (CLI names).
+
+    The model's arithmetic (up to 91 rays) lives in one CasADi Function per (model, terrain,
+    segmentation), called once per wheel and never inlined: its derivatives are generated once
+    and shared by every wheel, which keeps the compiled Jacobian small (inlined, the M113A1's
+    five tread-band wheels gave a 17 MB Jacobian that took gcc minutes).
+    """
     if kind not in MODELS:
         raise InputError(f"unknown wheel model {kind!r}: use one of {', '.join(MODELS)}")
     K_default, C_default = constants[kind]
@@ -136,21 +178,50 @@ def wheel_contact(model: Model, name: str, kind: str, center, radius: float, ter
     C = model.parameter(f"C_{name}", C_default if damping is None else damping, "N s/m", 0.0,
                         1e8, f"{name}: {kind} contact damping (Table 4.3)")
     R = model.parameter(f"R_{name}", radius, "m", 0.01, 5.0, f"{name}: wheel radius")
-    build = {"point": _point, "tread-band": _tread_band, "fixed-footprint": _fixed_footprint,
-             "adaptive-footprint": _adaptive_footprint, "ideal-spring": _radial_spring,
-             "adaptive-spring": _radial_spring}[kind]
-    contact = build(model, name, kind, center, R, K, C, terrain, segment_deg)
+    function = contact_function(kind, terrain, segment_deg)
+    force_x, force_y, elastic, rear, front, in_contact = function(center, model.velocity(center),
+                                                                  K, C, R)
+    model.point_force(f"contact_{name}", center, ca.vertcat(force_x, force_y))
     vertical_gap = terrain.height(center[0]) + R - center[1]        # Delta_w on flat ground
-    model.element(f"{name}_secant", vertical_gap, contact.elastic_vertical, applies_force=False)
-    model.output(f"{name}_force", ca.sqrt(contact.force_x ** 2 + contact.force_y ** 2), "N",
+    model.element(f"{name}_secant", vertical_gap, elastic, applies_force=False)
+    model.output(f"{name}_force", ca.sqrt(force_x ** 2 + force_y ** 2), "N",
                  f"{name}: net footprint force")
-    model.output(f"{name}_Fx", contact.force_x, "N", f"{name}: fore-aft footprint force")
-    model.output(f"{name}_Fy", contact.force_y, "N", f"{name}: vertical footprint force")
-    if contact.sampler is not None:
-        model.output(f"{name}_patch_deg", ca.if_else(contact.sampler.in_contact,
-                                                     np.degrees(2.0) * contact.sampler.half_angle, 0),
-                     "deg", f"{name}: contact patch angle")
-    return contact
+    model.output(f"{name}_Fx", force_x, "N", f"{name}: fore-aft footprint force")
+    model.output(f"{name}_Fy", force_y, "N", f"{name}: vertical footprint force")
+    model.output(f"{name}_patch_deg", ca.if_else(in_contact, (front - rear) * 180 / np.pi, 0), "deg",
+                 f"{name}: contact patch angle")
+    return Contact(name, force_x, force_y, elastic, rear, front, in_contact, center, R)
+
+
+_FUNCTIONS: dict = {}
+
+
+def contact_function(kind, terrain: Profile, segment_deg=2.0) -> ca.Function:
+    """(center, center velocity, K, C, R) -> (F_x, F_y, elastic F_y, psi_rear, psi_front, in
+    contact) for one wheel model on one terrain."""
+    key = (kind, id(terrain), segment_deg)
+    if key not in _FUNCTIONS:
+        center, velocity = ca.SX.sym("center", 2), ca.SX.sym("velocity", 2)
+        K, C, R = ca.SX.sym("K"), ca.SX.sym("C"), ca.SX.sym("R")
+        rate = _Rate(center, velocity)
+        build = {"point": _point, "tread-band": _tread_band, "fixed-footprint": _fixed_footprint,
+                 "adaptive-footprint": _adaptive_footprint, "ideal-spring": _radial_spring,
+                 "adaptive-spring": _radial_spring}[kind]
+        outputs = build(kind, center, R, K, C, terrain, segment_deg, rate)
+        name = f"contact_{kind}_{terrain.identifier}_{int(segment_deg * 100)}".replace("-", "_")
+        _FUNCTIONS[key] = (ca.Function(name, [center, velocity, K, C, R], list(outputs),
+                                       {"never_inline": True}), terrain)
+    return _FUNCTIONS[key][0]
+
+
+class _Rate:
+    """d/dt of an expression of the wheel centre (the terrain is fixed in time)."""
+
+    def __init__(self, center, velocity):
+        self.center, self.velocity = center, velocity
+
+    def __call__(self, expr):
+        return ca.jtimes(expr, self.center, self.velocity)
 
 
 def _clip(in_contact, total):
@@ -158,93 +229,89 @@ def _clip(in_contact, total):
     return ca.if_else(in_contact, ca.fmax(total, 0), 0)
 
 
-def _point(model, name, kind, center, R, K, C, terrain, segment_deg):
+def _point(kind, center, R, K, C, terrain, segment_deg, rate):
+    """Vertical spring/dashpot on the penetration under the centre (eqs I.1-I.3); the force is
+    normal to the terrain, its fore-aft part F tan(gamma) — the virtual work of a spring along
+    delta. At delta = 0 the contact is engaged with zero force."""
     delta = terrain.height(center[0]) - (center[1] - R)                           # eq I.2
-    return _vertical_element(model, name, delta, terrain.slope(center[0]), K, C, None)
+    in_contact = delta >= 0
+    force = _clip(in_contact, K * delta + C * rate(delta))
+    zero = ca.SX(0)
+    return (-force * terrain.slope(center[0]), force, ca.if_else(in_contact, K * delta, 0), zero,
+            zero, in_contact)
 
 
-def _tread_band(model, name, kind, center, R, K, C, terrain, segment_deg):
+def _tread_band(kind, center, R, K, C, terrain, segment_deg, rate):
     """The roller of radius R touches where its penetration is largest (eqs I.4-I.5)."""
-    sampler = RimSampler(center, R, terrain, segment_deg)
-    delta, slope = sampler.y[0], sampler.slope[0]
-    for y, s in zip(sampler.y[1:], sampler.slope[1:]):
-        deeper = y > delta
-        delta, slope = ca.if_else(deeper, y, delta), ca.if_else(deeper, s, slope)
-    return _vertical_element(model, name, delta, slope, K, C, sampler)
+    sampler = RimSampler(center, R, terrain, segment_deg, velocity=rate.velocity)
+    delta = ca.mmax(sampler.y)
+    deepest = ca.if_else(sampler.y >= delta, 1, 0)
+    count = ca.sum2(deepest)
+    slope = ca.sum2(deepest * sampler.slope) / count
+    delta_rate = ca.sum2(deepest * sampler.y_rate) / count
+    in_contact = delta >= 0
+    force = _clip(in_contact, K * delta + C * delta_rate)
+    return (-force * slope, force, ca.if_else(in_contact, K * delta, 0), sampler.rear,
+            sampler.front, in_contact)
 
 
-def _vertical_element(model, name, delta, slope, K, C, sampler):
-    in_contact = delta >= 0        # at delta = 0 the contact is engaged with zero force
-    elastic = ca.if_else(in_contact, K * delta, 0)
-    force = _clip(in_contact, K * delta + C * model.velocity(delta))
-    model.element(f"contact_{name}", delta, elastic, force - elastic,
-                  energy=ca.if_else(in_contact, 0.5 * K * delta ** 2, 0), in_secant=False)
-    return Contact(name, sampler, -force * slope, force, elastic)   # normal to the terrain
-
-
-def _fixed_footprint(model, name, kind, center, R, K, C, terrain, segment_deg):
+def _fixed_footprint(kind, center, R, K, C, terrain, segment_deg, rate):
     """Vertical springs K and dashpots C per segment over |psi| <= asin(L / 2R), L = R (I.7)."""
-    sampler = RimSampler(center, R, terrain, segment_deg, half_range_deg=np.degrees(np.arcsin(0.5)))
-    force_x = force_y = elastic_y = ca.SX(0)
-    for k, (y, slope) in enumerate(zip(sampler.y, sampler.slope)):
-        engaged = y >= 0
-        elastic = ca.if_else(engaged, K * y, 0)
-        force = _clip(engaged, K * y + C * model.velocity(y))                   # eq I.9
-        model.element(f"contact_{name}_{k}", y, elastic, force - elastic, in_secant=False)
-        force_x, force_y, elastic_y = force_x - force * slope, force_y + force, elastic_y + elastic
-    return Contact(name, sampler, force_x, force_y, elastic_y)
+    sampler = RimSampler(center, R, terrain, segment_deg,
+                         half_range_deg=np.degrees(np.arcsin(0.5)), velocity=rate.velocity)
+    engaged = sampler.y >= 0
+    force = _clip(engaged, K * sampler.y + C * sampler.y_rate)                   # eq I.9
+    return (-ca.sum2(force * sampler.slope), ca.sum2(force),
+            ca.sum2(ca.if_else(engaged, K * sampler.y, 0)), sampler.rear, sampler.front,
+            sampler.in_contact)
 
 
-def _adaptive_footprint(model, name, kind, center, R, K, C, terrain, segment_deg):
+def _adaptive_footprint(kind, center, R, K, C, terrain, segment_deg, rate):
     """Radial springs along every ray of the lower rim: radial deflection y_k / cos psi_k (I.16),
     force along the ray onto the centre, components F sin psi, F cos psi (I.14)."""
-    sampler = RimSampler(center, R, terrain, segment_deg, half_range_deg=90.0 - segment_deg)
-    force_x = force_y = elastic_y = ca.SX(0)
-    for psi, y in zip(sampler.psi, sampler.y):
-        radial = y / np.cos(psi)
-        engaged = y >= 0
-        force = _clip(engaged, K * radial + C * model.velocity(radial))         # eq I.15
-        force_x -= force * np.sin(psi)
-        force_y += force * np.cos(psi)
-        elastic_y += ca.if_else(engaged, K * radial, 0) * np.cos(psi)
-    model.point_force(f"contact_{name}", center, ca.vertcat(force_x, force_y))
-    return Contact(name, sampler, force_x, force_y, elastic_y)
+    sampler = RimSampler(center, R, terrain, segment_deg, half_range_deg=90.0 - segment_deg,
+                         velocity=rate.velocity)
+    cos, sin = np.cos(sampler.psi)[None, :], np.sin(sampler.psi)[None, :]
+    engaged = sampler.y >= 0
+    force = _clip(engaged, (K * sampler.y + C * sampler.y_rate) / cos)          # eq I.15
+    return (-ca.sum2(force * sin), ca.sum2(force * cos),
+            ca.sum2(ca.if_else(engaged, K * sampler.y, 0)), sampler.rear, sampler.front,
+            sampler.in_contact)
 
 
-def _radial_spring(model, name, kind, center, R, K, C, terrain, segment_deg):
+def _radial_spring(kind, center, R, K, C, terrain, segment_deg, rate):
     """Continuous radial spring: F = 2 K R (sin a - a cos a) normal to the chord P1P2 (eq 2.24),
     plus damping C on the rate of the centre's normal deflection R (1 - cos a) (eqs 2.28-2.30,
     here the exact rate of that deflection). The adaptive variant (eq 4.2) adds
     K psi_step sum_k (dA_k - dI_k) cos(psi_k - mid) over the rays inside the patch, dA the
     radial distance from rim to terrain along the ray (terrain locally straight at slope gamma:
-    max(y, 0) cos(gamma) / cos(psi - gamma), eq 4.4) and dI that to the chord (R - R cos a / cos(psi -
-    mid), eq 4.5); on a straight patch dA = dI and the two models agree. The idealised model's
-    chord runs from the first to the last contact point, so when a second patch appears (the
-    wheel on flat ground touching an obstacle) its force jumps; in the adaptive model the rays
-    over the gap have no actual deflection, the correction removes their idealised share, and the
-    force stays continuous."""
-    sampler = RimSampler(center, R, terrain, segment_deg)
+    max(y, 0) cos(gamma) / cos(psi - gamma), eq 4.4) and dI that to the chord (R - R cos a /
+    cos(psi - mid), eq 4.5); on a straight patch dA = dI and the two models agree. The idealised
+    model's chord runs from the first to the last contact point, so when a second patch appears
+    (the wheel on flat ground touching an obstacle) its force jumps; in the adaptive model the
+    rays over the gap have no actual deflection, the correction removes their idealised share,
+    and the force stays continuous."""
+    sampler = RimSampler(center, R, terrain, segment_deg, velocity=rate.velocity)
     a, mid = sampler.half_angle, sampler.mid
     elastic = 2 * K * R * (ca.sin(a) - a * ca.cos(a))                            # eq 2.24
     if kind == "adaptive-spring":
-        correction = ca.SX(0)
-        for psi, y, slope in zip(sampler.psi, sampler.y, sampler.slope):
-            gamma = ca.atan(slope)
-            inside = ca.logic_and(psi >= sampler.rear, psi <= sampler.front)
-            # eq 4.4: a ray that does not touch has no actual deflection (so over a gap between
-            # two patches the correction removes the chord's over-estimate, as sec 4.2.1 says);
-            # it is singular where a ray runs parallel to a steep facet (a half-round's flank):
-            # keep the ray within 84° of the facet normal and the deflection within the radius.
-            actual = ca.fmin(ca.fmax(y, 0) * ca.cos(gamma) / ca.fmax(ca.cos(psi - gamma), 0.1), R)
-            ideal = R - R * ca.cos(a) / ca.cos(psi - mid)
-            correction += ca.if_else(inside, (actual - ideal) * ca.cos(psi - mid), 0)
-        elastic = elastic + K * sampler.step * correction
-    normal_deflection = R * (1 - ca.cos(a))
-    force = _clip(sampler.in_contact, elastic + C * model.velocity(normal_deflection))
+        psi = ca.DM(sampler.psi[None, :])
+        gamma = ca.atan(sampler.slope)
+        inside = ca.logic_and(psi >= sampler.rear, psi <= sampler.front)
+        # eq 4.4: a ray that does not touch has no actual deflection (so over a gap between two
+        # patches the correction removes the chord's over-estimate, as sec 4.2.1 says); it is
+        # singular where a ray runs parallel to a steep facet (a half-round's flank): keep the
+        # ray within 84° of the facet normal and the deflection within the radius.
+        actual = ca.fmin(ca.fmax(sampler.y, 0) * ca.cos(gamma)
+                         / ca.fmax(ca.cos(psi - gamma), 0.1), R)
+        ideal = R - R * ca.cos(a) / ca.cos(psi - mid)
+        elastic = elastic + K * sampler.step * ca.sum2(
+            ca.if_else(inside, (actual - ideal) * ca.cos(psi - mid), 0))
+    force = _clip(sampler.in_contact, elastic + C * rate(R * (1 - ca.cos(a))))
     direction = ca.vertcat(-ca.sin(mid), ca.cos(mid))          # from the patch onto the centre
-    model.point_force(f"contact_{name}", center, force * direction)
-    return Contact(name, sampler, force * direction[0], force * direction[1],
-                   ca.if_else(sampler.in_contact, ca.fmax(elastic, 0), 0) * ca.cos(mid))
+    return (force * direction[0], force * direction[1],
+            ca.if_else(sampler.in_contact, ca.fmax(elastic, 0), 0) * ca.cos(mid),
+            sampler.rear, sampler.front, sampler.in_contact)
 
 
 class PointContactWheel:

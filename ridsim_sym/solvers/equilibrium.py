@@ -36,6 +36,10 @@ def static_equilibrium(model, p, q0=None, t=0.0, tol=1e-9, max_iter=100) -> Equi
     residual, jacobian = evaluate(q)
     for iteration in range(1, max_iter + 1):
         norm = np.max(np.abs(residual))
+        if not (np.isfinite(norm) and np.all(np.isfinite(jacobian))):
+            raise SolveError("static equilibrium: the equations are not finite at the start or "
+                             "an iterate (a contact exactly at zero deflection has an infinite "
+                             "derivative: start from the estimated static deflections)", partial=q)
         if norm < tol:
             return Equilibrium(q, float(norm), iteration - 1, model.coordinate_names)
         try:

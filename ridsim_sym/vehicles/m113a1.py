@@ -1,14 +1,16 @@
 """M113A1 armoured personnel carrier (thesis Ch. 3, Tables 3.4, 5.1, 5.2; data_and_targets.md §2).
 
 This first layout is the simplified MODEL I used to prove the pipeline end to end: hull bounce
-and pitch, five vertical independent stations with linear springs and dampers, point-contact road
-wheels, driver's seat rigid on the hull (option (b), eq 2.5), no track and no hull-wheel contact.
+and pitch, five vertical independent stations with linear springs and dampers, road wheels with
+any of the six contact models (point contact by default), driver's seat rigid on the hull
+(option (b), eq 2.5), no track and no hull-wheel contact.
 The full MODEL I/II/III layouts (look-up-table springs, bump stops, trailing arms, track) replace
 it as later components land; the name and CLI stay.
 """
 from __future__ import annotations
 
-from ..components import Hull, PointContactWheel, RigidSeat, UnitLaw, VerticalStation
+from ..components import Hull, RigidSeat, UnitLaw, VerticalStation, wheel_contact
+from ..components.wheels import ROAD_WHEEL
 from ..core import Model
 from ..errors import InputError
 from .registry import Vehicle
@@ -22,8 +24,8 @@ UNLADEN = {
     "a": [1.327, 0.654, 0.004, -0.679, -1.347],
     "b_s": -0.311, "a_0": 0.998, "b_0": 0.211, "a_F": 2.337, "a_R": -2.527, "b_T": 0.803, "b_B": -0.311,
 }
-# Point-contact road wheel/track constants (Table 4.3).
-K_POINT, C_POINT = 612_913.0, 5_000.0
+# Point-contact road wheel/track rate (Table 4.3), for the zero-force estimate only.
+K_POINT = 612_913.0
 # Torsion bar and arm (Tables 5.1-5.2), used to derive the equivalent vertical rates below.
 K_T, R_A, C_T = 9_884.0, 0.317, 150.0
 
@@ -50,8 +52,6 @@ def build(config: str, course, model="I", wheel="point", track="none", speed=0.0
     if model != "I":
         raise InputError(f"m113a1-{config}: MODEL {model} is not built yet (only the simplified "
                          f"MODEL I layout exists so far)")
-    if wheel != "point":
-        raise InputError(f"wheel model {wheel!r} is not built yet (available: point)")
     if track != "none":
         raise InputError(f"track model {track!r} is not built yet (available: none)")
     d = UNLADEN
@@ -63,7 +63,8 @@ def build(config: str, course, model="I", wheel="point", track="none", speed=0.0
     # Newton then finds the exact static equilibrium from there.
     sprung_load = d["m_h"] * G / n
     wheel_load = sprung_load + d["m_w"] * G
-    y_cg0 = d["h_cg"] + sprung_load / estimate["k_s"] + wheel_load / K_POINT
+    y_cg0 = d["h_cg"] + sprung_load / estimate["k_s"] + wheel_load / K_POINT   # an estimate:
+    # Newton removes its error, whatever the wheel model
 
     m = Model(f"m113a1-{config}-I")
     hull = Hull(m, d["m_h"], estimate["I_h"], y_cg0=y_cg0, x_cg0=-d["a_F"], speed=speed)
@@ -72,13 +73,15 @@ def build(config: str, course, model="I", wheel="point", track="none", speed=0.0
         damping = estimate["c_friction"] + (estimate["c_shock"] if i in (1, n) else 0.0)
         law = UnitLaw(k=estimate["k_s"], c=damping)
         station = VerticalStation(hull, i, a, d["b_s"], d["R_w"], d["m_w"], law)
-        PointContactWheel(m, f"wheel{i}", station.wheels[0].center, d["R_w"], K_POINT, C_POINT,
-                          course)
+        wheel_contact(m, f"wheel{i}", wheel, station.wheels[0].center, d["R_w"], course)
     spec = {
         "vehicle": f"m113a1-{config}", "model": model, "wheel": wheel, "track": track,
         "description": "M113A1 APC, unladen, simplified MODEL I (pipeline proof)",
         "geometry": d, "zero_force": {"Y_cg0_m": y_cg0, "Y_w0_m": d["R_w"]},
-        "wheel_constants": {"K_point_N_m": K_POINT, "C_point_N_s_m": C_POINT},
+        "wheel_constants": {"model": wheel, "K": ROAD_WHEEL[wheel][0],
+                            "C_N_s_m": ROAD_WHEEL[wheel][1], "source": "Table 4.3"},
         "estimates": ESTIMATES,
     }
-    return Vehicle(f"m113a1-{config}", m, spec, ESTIMATES)
+    guess = {"y_h": -(sprung_load / estimate["k_s"] + wheel_load / K_POINT)}
+    guess.update({f"y_w{i}": -wheel_load / K_POINT for i in range(1, n + 1)})
+    return Vehicle(f"m113a1-{config}", m, spec, ESTIMATES, guess)

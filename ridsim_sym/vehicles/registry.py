@@ -14,6 +14,11 @@ class Vehicle:
     model: Model
     spec: dict                      # JSON-able description, written to every archive
     estimates: list[dict] = field(default_factory=list)   # named estimates with their source
+    # Newton's start (thesis sec 2.5: static deflections estimated from approximate loads), by
+    # coordinate name; missing coordinates start at 0 (the zero-force configuration). Contact
+    # models with zero stiffness at zero deflection (continuous radial springs, F ~ d^1.5)
+    # need the wheels already pressed in.
+    initial_guess: dict = field(default_factory=dict)
 
 
 def vehicle(name: str, course, model: str = "I", wheel: str = "point", track: str = "none",
@@ -28,5 +33,5 @@ def vehicle(name: str, course, model: str = "I", wheel: str = "point", track: st
 
 VEHICLES = {
     "m113a1-B": "M113A1 APC, unladen, nominal track tension — simplified MODEL I "
-                "(5 vertical stations, linear springs/dampers, point-contact wheels, no track)",
+                "(5 vertical stations, linear springs/dampers, any wheel model, no track)",
 }
