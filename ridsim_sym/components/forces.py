@@ -32,14 +32,7 @@ class Table:
     source: str = ""                 # where the numbers came from (estimates say so)
 
     def __post_init__(self):
-        self.x = np.asarray(self.x, dtype=float).ravel()
-        self.y = np.asarray(self.y, dtype=float).ravel()
-        if self.x.size < 2 or self.x.size != self.y.size:
-            raise InputError(f"table {self.name}: needs at least two points of equal length")
-        if not (np.all(np.isfinite(self.x)) and np.all(np.isfinite(self.y))):
-            raise InputError(f"table {self.name}: non-finite values")
-        if np.any(np.diff(self.x) <= 0):
-            raise InputError(f"table {self.name}: x must increase strictly")
+        self.x, self.y = validated_points(f"table {self.name}", self.x, self.y)
         if self.beyond not in ("extrapolate", "clamp"):
             raise InputError(f"table {self.name}: beyond must be 'extrapolate' or 'clamp'")
         self._function = ca.interpolant(f"table_{_identifier(self.name)}", "linear",
@@ -58,6 +51,19 @@ class Table:
     def spec(self):
         return {"name": self.name, "x": self.x.tolist(), "y": self.y.tolist(),
                 "beyond": self.beyond, "source": self.source}
+
+
+def validated_points(label, x, y):
+    """(x, y) as float arrays: at least two, equal counts, finite, x strictly increasing."""
+    x, y = np.asarray(x, dtype=float).ravel(), np.asarray(y, dtype=float).ravel()
+    if x.size < 2 or x.size != y.size:
+        raise InputError(f"{label}: needs at least two (x, y) points of equal count")
+    if not (np.all(np.isfinite(x)) and np.all(np.isfinite(y))):
+        raise InputError(f"{label}: non-finite values")
+    if np.any(np.diff(x) <= 0):
+        bad = int(np.argmax(np.diff(x) <= 0)) + 1
+        raise InputError(f"{label}: x must increase strictly (point {bad + 1}: x = {x[bad]:g})")
+    return x, y
 
 
 def bump_stop(deflection, clearance, rate):

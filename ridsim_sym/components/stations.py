@@ -73,18 +73,16 @@ class UnitLaw:
             smoothing = model.parameter(f"{prefix}_friction_vs", self.friction_vs, rate_unit,
                                         1e-6, 10.0, f"{doc}: friction smoothing rate")
             damping = damping + smooth_friction(rate, level, smoothing)
-        if self.upper_limit is not None:
-            limit = model.parameter(f"{prefix}_upper_limit", self.upper_limit, unit, -10, 10,
-                                    f"{doc}: upper (jounce) stop engages beyond this deflection")
-            stop_rate = model.parameter(f"{prefix}_upper_rate", self.upper_rate, stiffness_unit,
-                                        0.0, 1e11, f"{doc}: upper stop rate")
-            elastic = elastic + bump_stop(deflection, limit, stop_rate)
-        if self.lower_limit is not None:
-            limit = model.parameter(f"{prefix}_lower_limit", self.lower_limit, unit, -10, 10,
-                                    f"{doc}: lower (rebound) stop engages below this deflection")
-            stop_rate = model.parameter(f"{prefix}_lower_rate", self.lower_rate, stiffness_unit,
-                                        0.0, 1e11, f"{doc}: lower stop rate")
-            elastic = elastic - bump_stop(-deflection, -limit, stop_rate)
+        for side, limit_value, rate_value, sign, where in (
+                ("upper", self.upper_limit, self.upper_rate, 1, "upper (jounce) stop engages beyond"),
+                ("lower", self.lower_limit, self.lower_rate, -1, "lower (rebound) stop engages below")):
+            if limit_value is None:
+                continue
+            limit = model.parameter(f"{prefix}_{side}_limit", limit_value, unit, -10, 10,
+                                    f"{doc}: {where} this deflection")
+            stop_rate = model.parameter(f"{prefix}_{side}_rate", rate_value, stiffness_unit,
+                                        0.0, 1e11, f"{doc}: {side} stop rate")
+            elastic = elastic + sign * bump_stop(sign * deflection, sign * limit, stop_rate)
         linear_only = self.spring is None and self.upper_limit is None and self.lower_limit is None
         model.element(prefix, deflection, elastic, damping,
                       energy=0.5 * k * deflection ** 2 if linear_only else None)

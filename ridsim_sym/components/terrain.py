@@ -14,6 +14,7 @@ import casadi as ca
 import numpy as np
 
 from ..errors import InputError
+from .forces import validated_points
 
 EXTENT = 1000.0   # m: the profile is extended flat to +-EXTENT (sec 2.3.2)
 
@@ -28,16 +29,7 @@ class Profile:
     description: str = ""
 
     def __post_init__(self):
-        self.x = np.asarray(self.x, dtype=float).ravel()
-        self.y = np.asarray(self.y, dtype=float).ravel()
-        if self.x.size < 2 or self.x.size != self.y.size:
-            raise InputError(f"course {self.name}: needs at least two (x, y) points of equal count")
-        if not (np.all(np.isfinite(self.x)) and np.all(np.isfinite(self.y))):
-            raise InputError(f"course {self.name}: profile has non-finite values")
-        if np.any(np.diff(self.x) <= 0):
-            bad = int(np.argmax(np.diff(self.x) <= 0))
-            raise InputError(f"course {self.name}: x must increase strictly "
-                             f"(point {bad + 1}: x = {self.x[bad + 1]:g} m)")
+        self.x, self.y = validated_points(f"course {self.name}", self.x, self.y)
         if self.x[0] <= -EXTENT or self.x[-1] >= EXTENT:
             raise InputError(f"course {self.name}: x must lie inside (-{EXTENT:g}, {EXTENT:g}) m")
         self._interpolant = None
