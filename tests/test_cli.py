@@ -36,8 +36,11 @@ def test_simulate_json_has_the_contract_keys_and_writes_archive_and_figure(capsy
     metrics = summary["metrics"]
     # The obstacle is felt: the seat sees several tenths of a g, the 25 Hz filter bounds the peak.
     assert 0.2 < metrics["seat_peak_g"] < 5.0 and 0 < metrics["seat_rms_g"] < metrics["seat_peak_g"]
-    for key in ("absorbed_power_w", "seat_wk_rms_m_s2", "seat_vdv_m_s175"):
-        assert metrics[key] is None               # not implemented yet: null, never a placeholder
+    # weighted rms below the 25 Hz rms bound by Wk (<= 1.06) and above zero; VDV of a 1.2 s
+    # record is at least rms * T^(1/4); absorbed power positive
+    assert 0 < metrics["seat_wk_rms_m_s2"] < 1.1 * metrics["seat_rms_g"] * 9.81 * 1.5
+    assert metrics["seat_vdv_m_s175"] >= metrics["seat_wk_rms_m_s2"] * 1.2 ** 0.25
+    assert metrics["absorbed_power_w"] > 0
     assert summary["t_end_s"] == 1.2 and summary["speed_kmh"] == 14.3
     with h5py.File(out) as archive:
         (run_id,) = archive["runs"]

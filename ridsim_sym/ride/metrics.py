@@ -1,8 +1,12 @@
-"""Ride metrics as the field data were reduced (thesis sec 3.5): 25 Hz low-pass, peak and rms."""
+"""Ride metrics as the field data were reduced (thesis sec 3.5): 25 Hz low-pass, peak and rms;
+ISO 2631-1 weighted rms and VDV; absorbed power."""
 from __future__ import annotations
 
 import numpy as np
 import scipy.signal
+
+from .absorbed_power import absorbed_power
+from .iso2631 import vdv, weighted
 
 G = 9.81  # m/s^2 per g, as the thesis reports accelerations
 
@@ -26,7 +30,9 @@ def rms(signal) -> float:
 
 
 def ride_metrics(result, cutoff=25.0) -> dict:
-    """The metric set of the CLI contract. Metrics not implemented yet are None, never a number."""
+    """The metric set of the CLI contract: peak and rms after the 25 Hz low-pass (as the field
+    data); ISO 2631 weighting and absorbed power act on the unfiltered seat acceleration (they
+    weight frequencies themselves)."""
     fs = 1.0 / (result.t[1] - result.t[0])
     seat = lowpass(result["seat_acc_y"], fs, cutoff)
     hull = lowpass(result["hull_acc_y"], fs, cutoff)
@@ -36,7 +42,7 @@ def ride_metrics(result, cutoff=25.0) -> dict:
         "seat_rms_g": rms(seat) / G,
         "pitch_rms_rad_s2": rms(pitch),
         "hull_peak_g": peak(hull) / G,
-        "absorbed_power_w": None,
-        "seat_wk_rms_m_s2": None,
-        "seat_vdv_m_s175": None,
+        "absorbed_power_w": absorbed_power(result["seat_acc_y"], fs),
+        "seat_wk_rms_m_s2": rms(weighted(result["seat_acc_y"], fs, "Wk")),
+        "seat_vdv_m_s175": vdv(weighted(result["seat_acc_y"], fs, "Wk"), fs),
     }
