@@ -43,6 +43,8 @@ def _parser():
     sim.add_argument("--course", default="half-round-6in")
     sim.add_argument("--speed", type=float, default=14.3, help="km/h")
     sim.add_argument("--t-end", type=float, default=2.5, help="seconds simulated")
+    sim.add_argument("--rtol", type=float, default=None,
+                     help="IDAS relative tolerance (default 1e-3; absolute = rtol / 100)")
     sim.add_argument("--out", default="results/ridsim_runs.h5", help="HDF5 archive to add the run to")
     sim.add_argument("--plot", default=None, help="PNG figure of the acceleration traces")
     return parser
@@ -92,13 +94,16 @@ def cmd_simulate(args):
     from .io import write_run
     if not (math.isfinite(args.t_end) and args.t_end > 0):
         raise InputError(f"--t-end must be a positive number of seconds, got {args.t_end}")
+    if args.rtol is not None and not (1e-12 < args.rtol < 0.1):
+        raise InputError(f"--rtol must lie between 1e-12 and 0.1, got {args.rtol}")
     start = time.perf_counter()
     case = pipeline.prepare(args.vehicle, args.course, args.model, args.wheel, args.track,
                             args.speed, _overrides(args.set))
     run_id = f"{args.vehicle}_{case.course.name}_{args.speed:g}kmh_{datetime.now():%Y%m%dT%H%M%S}"
     spec = dict(case.vehicle.spec, course=case.course.spec(), speed_kmh=args.speed)
     try:
-        result, settled, modes, metrics = pipeline.run(case, args.t_end)
+        result, settled, modes, metrics = pipeline.run(case, args.t_end,
+                                                       rtol=args.rtol or pipeline.RIDE_RTOL)
     except SolveError as error:
         if error.partial is not None and hasattr(error.partial, "t"):
             write_run(args.out, run_id, error.partial, spec, None, None, {"status": "failed"})

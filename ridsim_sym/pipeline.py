@@ -48,8 +48,17 @@ def modes(case: Case, stiffness="tangent"):
     return settled, natural_modes(case.model, case.p, settled.q, stiffness=stiffness)
 
 
-def run(case: Case, t_end: float, dt_out=1 / 150, rtol=1e-6, atol=1e-8):
-    """Settle on flat ground, then cross the course; returns (result, equilibrium, modes, metrics)."""
+# Ride runs: peak/rms of 25 Hz filtered accelerations converge fast with the tolerance. Measured on
+# m113a1-B over the 6" half-round at 14.3 km/h: point contact, rtol 1e-6 -> 1e-3 changes the seat
+# peak, seat rms and pitch rms by < 0.05 % (6383 -> 1158 IDAS steps); adaptive spring,
+# 1e-4 -> 1e-3 by < 0.15 % (33 s -> 7 s). Tighten with --rtol.
+RIDE_RTOL = 1e-3
+
+
+def run(case: Case, t_end: float, dt_out=1 / 150, rtol=RIDE_RTOL, atol=None):
+    """Settle on flat ground, then cross the course; returns (result, equilibrium, modes, metrics).
+    atol defaults to rtol / 100 (m, rad and their rates)."""
+    atol = rtol / 100 if atol is None else atol
     settled, linear = modes(case)
     speed = case.p[case.model.parameters.names.index("V")]
     max_step = case.course.feature_length / (STEPS_PER_FEATURE * speed) if speed > 0 else None

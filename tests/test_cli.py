@@ -67,6 +67,7 @@ def test_modes_json_lists_sorted_frequencies_with_shapes(capsys):
     (["simulate", "m113a1-B", "--course", "/no/such/profile.csv"], "cannot read course file"),
     (["simulate", "m113a1-B", "--course", "moon"], "unknown course"),
     (["simulate", "m113a1-B", "--t-end", "0"], "--t-end"),
+    (["simulate", "m113a1-B", "--rtol", "5"], "--rtol"),
     (["simulate", "m113a1-B", "--set", "k_s9=1"], "unknown parameter"),
     (["simulate", "m113a1-B", "--set", "m_h=abc"], "NAME=VALUE"),
     (["simulate", "m113a1-B", "--set", "m_h=-3"], "outside its valid range"),

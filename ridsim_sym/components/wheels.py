@@ -63,9 +63,9 @@ UNITS = {"point": "N/m", "tread-band": "N/m", "fixed-footprint": "N/m per segmen
 class RimSampler:
     """Rays over the lower rim of one wheel; see the module docstring.
 
-    The per-ray work is one CasADi Function mapped over the rays and the searches along the rim
-    are `mapaccum` scans, so the generated C is a loop whatever the number of rays (unrolled,
-    91 rays made each wheel model thousands of expression nodes and minutes of C compilation).
+    The per-ray work is one CasADi Function mapped over the rays (a loop in the generated C;
+    unrolled, 91 rays made each wheel model thousands of expression nodes and minutes of C
+    compilation); the searches along the rim are masked reductions over the ray rows.
     Per ray k: rim abscissa x_k, terrain height h_k and slope s_k, vertical penetration y_k and
     its rate (from the centre's velocity; the terrain is fixed in time).
     """
@@ -92,15 +92,20 @@ class RimSampler:
         rim leaves the terrain between them is the circle-line intersection (eqs 2.37-2.38)
         with the terrain chord through their terrain points (exact on a straight stretch). The
         inside terrain point lies within the circle, so exactly one root lies on the chord. If
-        the patch reaches the end of the range, the inside ray's angle stands."""
-        nxt = order[1:] + order[-1:]
-        sentinel = ca.DM.ones(1, len(order))
-        sentinel[-1] = 0                                   # the last ray has no ray after it
-        inputs = ca.vertcat(self.x[order], self.height[order], self.psi[order][None, :],
-                            self.y[order], self.x[nxt], self.height[nxt],
-                            ca.if_else(self.y[nxt] < 0, sentinel, 0))
-        state = _SCAN.mapaccum(len(order))(ca.SX.zeros(6), inputs)[:, -1]
-        x_in, h_in, psi_in, x_out, h_out, has_out = (state[i] for i in range(6))
+        the patch reaches the end of the range, the inside ray's angle stands. The last inside
+        ray is found by a max over masked ray positions and its values picked by one-hot sums:
+        elementwise operations on the ray rows, no sequential scan."""
+        n = len(order)
+        position = ca.DM(np.arange(n)[None, :])
+        y = self.y[order]
+        last = ca.mmax(ca.if_else(y >= 0, position, -1))
+        here = ca.if_else(position == last, 1, 0)
+        nxt = ca.if_else(position == last + 1, 1, 0)
+        pick = lambda row, mask: ca.sum2(mask * row)
+        x_in, h_in = pick(self.x[order], here), pick(self.height[order], here)
+        psi_in = pick(ca.DM(self.psi[order][None, :]), here)
+        x_out, h_out = pick(self.x[order], nxt), pick(self.height[order], nxt)
+        has_out = ca.logic_and(last < n - 1, pick(y, nxt) < 0)
         C = self.center
         A = ca.vertcat(x_in, h_in) - C
         d = ca.vertcat(x_out, h_out) - C - A
@@ -110,17 +115,6 @@ class RimSampler:
         return ca.if_else(has_out, ca.atan2(point[0], -point[1]), psi_in)
 
 
-def _scan_function():
-    """One step of the crossing scan: keep the latest inside ray and its successor."""
-    state, ray = ca.SX.sym("state", 6), ca.SX.sym("ray", 7)
-    x, h, psi, y, x_next, h_next, next_outside = (ray[i] for i in range(7))
-    inside = y >= 0
-    new = ca.vertcat(x, h, psi, x_next, h_next, next_outside)
-    return ca.Function("rim_scan", [state, ray], [ca.if_else(inside, new, state)],
-                       {"never_inline": True})
-
-
-_SCAN = _scan_function()
 _RAYS: dict = {}
 
 
