@@ -174,3 +174,14 @@ def test_every_wheel_model_crosses_the_obstacle_on_the_m113(kind):
     impact = result.t > 0.2
     assert result["wheel1_Fy"][impact].max() > 2 * result["wheel1_Fy"][0]   # it hit the obstacle
     assert 0.1 < metrics["seat_peak_g"] < 5.0
+
+
+def test_contact_points_for_the_track_lie_on_the_rim_and_on_flat_ground():
+    m = Model("wheel")
+    X, Y = ca.SX.sym("X"), ca.SX.sym("Y")
+    c = wheel_contact(m, "w", "ideal-spring", ca.vertcat(X, Y), R, course("flat"))
+    points = ca.Function("p", [X, Y, m.parameters.symbols], list(c.contact_points))
+    rear, front = (np.array(v).ravel() for v in points(1.0, R - DELTA, m.parameters.values()))
+    half_chord = np.sqrt(R ** 2 - (R - DELTA) ** 2)
+    np.testing.assert_allclose(rear, [1.0 - half_chord, 0.0], atol=1e-12)
+    np.testing.assert_allclose(front, [1.0 + half_chord, 0.0], atol=1e-12)

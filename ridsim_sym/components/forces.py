@@ -43,11 +43,6 @@ class Table:
             x = ca.fmin(ca.fmax(x, self.x[0]), self.x[-1])
         return self._function(x)
 
-    @classmethod
-    def linear(cls, name, rate, span=1.0, source=""):
-        """A straight line through the origin, force = rate * x, as a table."""
-        return cls(name, [-span, span], [-rate * span, rate * span], source=source)
-
     def spec(self):
         return {"name": self.name, "x": self.x.tolist(), "y": self.y.tolist(),
                 "beyond": self.beyond, "source": self.source}

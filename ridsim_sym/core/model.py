@@ -15,7 +15,7 @@ from dataclasses import dataclass, field
 
 import casadi as ca
 
-from .parameters import ParameterSet, unknown_name_message
+from .parameters import ParameterSet
 
 
 @dataclass(frozen=True)
@@ -172,12 +172,6 @@ class Model:
     @property
     def coordinate_names(self) -> list[str]:
         return [c.name for c in self.coordinates]
-
-    def coordinate_named(self, name) -> Coordinate:
-        for c in self.coordinates:
-            if c.name == name:
-                return c
-        raise KeyError(unknown_name_message("coordinate", name, [c.name for c in self.coordinates]))
 
     def velocity(self, expr) -> ca.SX:
         """Total time derivative of an expression of (t, q, qd): d/dt = q' d/dq + q'' d/dq' + d/dt."""
