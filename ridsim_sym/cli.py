@@ -92,6 +92,7 @@ def cmd_modes(args):
 def cmd_simulate(args):
     from . import pipeline
     from .io import write_run
+    from .solvers import Result
     if not (math.isfinite(args.t_end) and args.t_end > 0):
         raise InputError(f"--t-end must be a positive number of seconds, got {args.t_end}")
     if args.rtol is not None and not (1e-12 < args.rtol < 0.1):
@@ -100,19 +101,18 @@ def cmd_simulate(args):
     case = pipeline.prepare(args.vehicle, args.course, args.model, args.wheel, args.track,
                             args.speed, _overrides(args.set))
     run_id = f"{args.vehicle}_{case.course.name}_{args.speed:g}kmh_{datetime.now():%Y%m%dT%H%M%S}"
-    spec = dict(case.vehicle.spec, course=case.course.spec(), speed_kmh=args.speed)
+    attrs = {"course": case.course.spec(), "speed_kmh": args.speed,
+             "build": case.model.build_info}
     try:
         result, settled, modes, metrics = pipeline.run(case, args.t_end,
                                                        rtol=args.rtol or pipeline.RIDE_RTOL)
     except SolveError as error:
-        if error.partial is not None and hasattr(error.partial, "t"):
-            write_run(args.out, run_id, error.partial, spec, None, None, {"status": "failed"})
+        if isinstance(error.partial, Result):        # the solve failed part-way: keep it
+            write_run(args.out, run_id, error.partial, case.vehicle.spec, attrs=attrs)
         raise
     wall = time.perf_counter() - start
-    run_id = write_run(args.out, run_id, result, spec, metrics, modes,
-                       {"course": json.dumps(case.course.spec()), "speed_kmh": args.speed,
-                        "equilibrium_residual": settled.residual,
-                        "build": json.dumps(case.model.build_info)})
+    run_id = write_run(args.out, run_id, result, case.vehicle.spec, metrics, modes,
+                       dict(attrs, equilibrium_residual=settled.residual))
     if args.plot:
         from .plot import ride_traces
         Path(args.plot).parent.mkdir(parents=True, exist_ok=True)
@@ -131,7 +131,7 @@ def cmd_simulate(args):
     print(f"{args.vehicle} MODEL {args.model} over {case.course.name} at {args.speed:g} km/h, "
           f"{args.t_end:g} s simulated in {result.wall_s:.3f} s ({wall:.2f} s with set-up)")
     for key, value in metrics.items():
-        print(f"  {key:18s} {'not computed yet' if value is None else f'{value:.4g}'}")
+        print(f"  {key:18s} {value:.4g}")
     print(f"  IDAS: {result.stats['nsteps']} steps, {result.stats['nfevals']} residual evaluations")
     print(f"  archive: {args.out} (run {run_id})" + (f"; figure: {args.plot}" if args.plot else ""))
 

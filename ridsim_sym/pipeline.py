@@ -22,7 +22,6 @@ class Case:
     course: Profile
     model: CompiledModel
     p: np.ndarray
-    speed_kmh: float
 
 
 def prepare(vehicle_name="m113a1-B", course_name="flat", model="I", wheel="point", track="none",
@@ -34,7 +33,7 @@ def prepare(vehicle_name="m113a1-B", course_name="flat", model="I", wheel="point
     compiled = build(chosen.model)
     values = dict(overrides or {})
     values.setdefault("V", speed_kmh * KMH)
-    return Case(chosen, profile, compiled, compiled.p(values), float(speed_kmh))
+    return Case(chosen, profile, compiled, compiled.p(values))
 
 
 def equilibrium(case: Case):

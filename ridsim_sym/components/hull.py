@@ -36,6 +36,6 @@ class Hull:
         """Global position of the hull-fixed point (a forward, b up from the c.g.)."""
         return self.frame.point(a, b)
 
-    def rest_point(self, a, b):
-        """The same point in the zero-force configuration at t = 0 (numbers, for set-up)."""
-        return (float(self.model.parameters["X_cg0"].default) + a, self.y_cg0 + b)
+    def zero_force_height(self, b):
+        """Height of any hull point at ordinate b in the zero-force configuration (level hull)."""
+        return self.y_cg0 + b

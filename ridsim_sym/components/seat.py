@@ -7,8 +7,6 @@
 Both (b) and (c) provide the output seat_acc_y (vertical acceleration of the seat)."""
 from __future__ import annotations
 
-import casadi as ca
-
 from ..core import Frame
 from .hull import Hull
 from .stations import UnitLaw, perpendicular_slider

@@ -19,7 +19,7 @@ trailing arm is a full Lagrangian body (eq 5.11).
 """
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import casadi as ca
 
@@ -155,7 +155,7 @@ class VerticalStation(_Station):
         m.body(f"wheel{index}", self._mass(f"m_w{index}", wheel_mass, f"wheel assembly mass, "
                                            f"station {index}"), 0.0, Frame(center, 0),
                fore_aft_inertia=False)
-        r = self.coordinate.q - (attachment[1] - hull.rest_point(a, b)[1])
+        r = self.coordinate.q - (attachment[1] - hull.zero_force_height(b))
         law.declare(m, f"susp{index}", r, "m", f"suspension {index}")
         self.wheels.append(Wheel(wheel_number or index, center, index))
 
@@ -205,8 +205,8 @@ class TrailingArmStation(_Station):
     (eq 5.7): the arm trails, a positive angle puts the wheel below the bar, jounce decreases it.
     Arm + wheel: mass m_w at the wheel centre and inertia I_w about it (eqs 5.11, 5.15-5.17).
 
-    Torsion bar (eq 5.32) on the jounce rotation d = -theta_w{i}. Bump-stop clearances (Table 5.2 "radial clearance", θ^U = 26°, θ^L = 0°) are read
-    as rotations from that zero-force angle: the lower (rebound) stop engages as soon as the arm
+    Torsion bar (eq 5.32) on the jounce rotation d = -theta_w{i}. Bump-stop clearances (Table
+    5.2 "radial clearance", θ^U = 26°, θ^L = 0°) are read as rotations from that zero-force angle: the lower (rebound) stop engages as soon as the arm
     droops below theta_w0 (so the zero-force configuration is still force-free), the upper
     (jounce) stop after 26° of upward rotation. Consequences checked in the tests: travel between
     the stops R_a (sin theta_w0 - sin(theta_w0 - 26°)) ~ 0.13 m for the M113A1 (no reading of
@@ -224,7 +224,6 @@ class TrailingArmStation(_Station):
         self.R_a = m.parameter(f"R_a{i}", arm_length, "m", 0.01, 5.0, f"road arm length, station {i}")
         self.coordinate = m.coordinate(f"theta_w{i}", "rad", f"station {i}",
                                        f"road arm {i} rotation from its zero-force angle")
-        self.arm_angle0 = arm_angle0
         self.pivot = hull.point(a_t, b_t)
         absolute = hull.pitch.q + arm_angle0 + self.coordinate.q
         center = self.pivot - self.R_a * ca.vertcat(ca.cos(absolute), ca.sin(absolute))
@@ -239,9 +238,8 @@ class TrailingArmStation(_Station):
             B = hull.point(unit.a_s, unit.b_s)
             D = self.pivot - unit.S_a * ca.vertcat(ca.cos(absolute + unit.xi),
                                                     ca.sin(absolute + unit.xi))       # eq 5.28
-            length = ca.norm_2(B - D)
-            unit.law.declare(m, f"{unit.kind}{i}", _at_zero_force(m, length) - length, "m",
-                             f"{unit.kind} unit {i}")
+            length = _rectilinear_unit(m, f"{unit.kind}{i}", B, D, unit.law,
+                                       f"{unit.kind} unit {i}")
             m.output(f"{unit.kind}{i}_length", length, "m", f"{unit.kind} unit {i} length")
         m.output(f"arm{i}_acc", m.acceleration(self.coordinate.q), "rad/s^2",
                  f"road arm {i} angular acceleration")
@@ -260,9 +258,9 @@ class OutboardShock:
 
 class WalkingBeamStation(_Station):
     """Walking beam (eqs II.29-II.44): pivot C on an independent unit perpendicular to the hull,
-    beam of absolute angle theta_w with wheels at l_front > 0 and l_rear < 0 along it.
+    beam of absolute angle theta_b with wheels at l_front > 0 and l_rear < 0 along it.
 
-    Pivot mass m_w (both wheel sets, vertical inertia) and beam inertia I_w about C; the beam
+    Pivot mass m_b (both wheel sets, vertical inertia) and beam inertia I_b about C; the beam
     torque (eq II.34) acts on the beam angle relative to the hull, zero at the horizontal
     (zero-force reference: beam horizontal, eq II.44).
     """
@@ -288,16 +286,17 @@ class WalkingBeamStation(_Station):
             beam_law.declare(m, f"beam{i}", self.beam_coordinate.q - hull.pitch.q, "rad",
                              f"walking beam {i} rotation")
         for n, shock in enumerate(shocks, start=1):
-            _outboard(m, f"shock{i}_{n}", hull.point(shock.a, shock.b), beam.point(shock.l, 0),
-                      shock.law, f"walking beam {i} outboard shock {n}")
+            _rectilinear_unit(m, f"shock{i}_{n}", hull.point(shock.a, shock.b),
+                              beam.point(shock.l, 0), shock.law,
+                              f"walking beam {i} outboard shock {n}")
         numbers = wheel_numbers or (i, i + 1)
         for number, l in zip(numbers, (l_front, l_rear)):
             self.wheels.append(Wheel(number, beam.point(l, 0), i))
 
 
 class BogieStation(_Station):
-    """Bogie (eqs II.49-II.60): beam pivoted on the hull at (a, b), absolute angle theta_w and
-    inertia I_w about the pivot; each wheel slides on a unit perpendicular to the beam at
+    """Bogie (eqs II.49-II.60): beam pivoted on the hull at (a, b), absolute angle theta_b and
+    inertia I_b about the pivot; each wheel slides on a unit perpendicular to the beam at
     l_front > 0 / l_rear < 0 (coordinates: vertical wheel displacements, vertical inertia only)."""
 
     def __init__(self, hull, index, a, b, inertia, l_front, l_rear, wheel_b0, wheel_masses,
@@ -315,10 +314,9 @@ class BogieStation(_Station):
             beam_law.declare(m, f"beam{i}", self.beam_coordinate.q - hull.pitch.q, "rad",
                              f"bogie {i} beam rotation")
         numbers = wheel_numbers or (i, i + 1)
-        zero_force_pivot_y = hull.rest_point(a, b)[1]
+        zero_force_pivot_y = hull.zero_force_height(b)
         centers = []
-        for n, (number, l, mass, law) in enumerate(zip(numbers, (l_front, l_rear), wheel_masses,
-                                                       wheel_laws), start=1):
+        for number, l, mass, law in zip(numbers, (l_front, l_rear), wheel_masses, wheel_laws):
             y = m.coordinate(f"y_w{number}", "m", f"station {i}",
                              f"bogie {i} wheel {number} vertical displacement")
             center, s = perpendicular_slider(beam, l, zero_force_pivot_y + wheel_b0 + y.q)
@@ -327,17 +325,16 @@ class BogieStation(_Station):
             law.declare(m, f"susp{number}", s - wheel_b0, "m", f"bogie {i} wheel {number} unit")
             centers.append(center)
             self.wheels.append(Wheel(number, center, i))
-        for n, shock in enumerate(shocks, start=1):
-            _outboard(m, f"shock{i}_{n}", hull.point(shock.a, shock.b), centers[n - 1],
-                      shock.law, f"bogie {i} outboard shock {n}")
+        for n, (shock, center) in enumerate(zip(shocks, centers), start=1):
+            _rectilinear_unit(m, f"shock{i}_{n}", hull.point(shock.a, shock.b), center,
+                              shock.law, f"bogie {i} outboard shock {n}")
 
 
-def _outboard(model, prefix, hull_point, moving_point, law, doc):
-    """A rectilinear damper between a hull point and a moving point, acting on its shortening."""
-    length = ca.norm_2(hull_point - moving_point)
-    law.declare(model, prefix, _at_zero_force(model, length) - length, "m", doc)
-
-
-def _at_zero_force(model, expr):
-    """Value of expr in the zero-force configuration (q = 0) at t = 0: a unit's free length."""
-    return ca.substitute(ca.substitute(expr, model.q, ca.DM.zeros(model.q.shape)), model.time, 0)
+def _rectilinear_unit(model, prefix, point_a, point_b, law, doc):
+    """A unit (shock absorber, hydrogas, outboard damper) between two points, its law acting on
+    the shortening from its free length (the zero-force configuration, q = 0, t = 0)."""
+    length = ca.norm_2(point_a - point_b)
+    free = ca.substitute(ca.substitute(length, model.q, ca.DM.zeros(model.q.shape)),
+                         model.time, 0)
+    law.declare(model, prefix, free - length, "m", doc)
+    return length

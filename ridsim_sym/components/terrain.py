@@ -7,6 +7,7 @@ part of the compiled graph. x = 0 is the start of the rough section.
 from __future__ import annotations
 
 import csv
+import hashlib
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -34,14 +35,10 @@ class Profile:
             raise InputError(f"course {self.name}: x must lie inside (-{EXTENT:g}, {EXTENT:g}) m")
         self._interpolant = None
         self._slope = None
-
-    @property
-    def identifier(self) -> str:
-        """A C identifier from the name and the points: equal profiles give equal names, so a
-        rebuilt model hashes to the same compiled library."""
-        import hashlib
+        # A C identifier from the name and the points: equal profiles give equal names, so a
+        # rebuilt model hashes to the same compiled library.
         digest = hashlib.sha1(self.x.tobytes() + self.y.tobytes()).hexdigest()[:8]
-        return f"{_identifier(self.name)}_{digest}"
+        self.identifier = f"{_identifier(self.name)}_{digest}"
 
     @property
     def length(self) -> float:

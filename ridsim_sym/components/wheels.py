@@ -70,14 +70,13 @@ class RimSampler:
     its rate (from the centre's velocity; the terrain is fixed in time).
     """
 
-    def __init__(self, center, radius, terrain: Profile, segment_deg=2.0, half_range_deg=90.0,
-                 velocity=None):
+    def __init__(self, center, velocity, radius, terrain: Profile, segment_deg=2.0,
+                 half_range_deg=90.0):
         steps = int(round(half_range_deg / segment_deg))
         self.psi = np.radians(segment_deg) * np.arange(-steps, steps + 1)
         self.step = np.radians(segment_deg)
         self.center, self.radius = center, radius
         n = self.psi.size
-        velocity = ca.SX.zeros(2) if velocity is None else velocity
         rays = _ray_function(terrain).map(n)
         self.x, self.height, self.slope, self.y, self.y_rate = (
             rays(self.psi[None, :], center, velocity, radius))
@@ -126,11 +125,10 @@ def _ray_function(terrain: Profile) -> ca.Function:
         x = center[0] + R * ca.sin(psi)
         height = terrain.height(x)
         y = height - (center[1] - R * ca.cos(psi))
-        _RAYS[key] = (ca.Function(f"rays_{key}", [psi, center, velocity, R],
-                                  [x, height, terrain.slope(x), y,
-                                   ca.jtimes(y, center, velocity)],
-                                  {"never_inline": True}), terrain)
-    return _RAYS[key][0]
+        _RAYS[key] = ca.Function(f"rays_{key}", [psi, center, velocity, R],
+                                 [x, height, terrain.slope(x), y, ca.jtimes(y, center, velocity)],
+                                 {"never_inline": True})
+    return _RAYS[key]
 
 
 @dataclass
@@ -193,7 +191,7 @@ _FUNCTIONS: dict = {}
 def contact_function(kind, terrain: Profile, segment_deg=2.0) -> ca.Function:
     """(center, center velocity, K, C, R) -> (F_x, F_y, elastic F_y, psi_rear, psi_front, in
     contact) for one wheel model on one terrain."""
-    key = (kind, id(terrain), segment_deg)
+    key = (kind, terrain.identifier, segment_deg)
     if key not in _FUNCTIONS:
         center, velocity = ca.SX.sym("center", 2), ca.SX.sym("velocity", 2)
         K, C, R = ca.SX.sym("K"), ca.SX.sym("C"), ca.SX.sym("R")
@@ -203,9 +201,9 @@ def contact_function(kind, terrain: Profile, segment_deg=2.0) -> ca.Function:
                  "adaptive-spring": _radial_spring}[kind]
         outputs = build(kind, center, R, K, C, terrain, segment_deg, rate)
         name = f"contact_{kind}_{terrain.identifier}_{int(segment_deg * 100)}".replace("-", "_")
-        _FUNCTIONS[key] = (ca.Function(name, [center, velocity, K, C, R], list(outputs),
-                                       {"never_inline": True}), terrain)
-    return _FUNCTIONS[key][0]
+        _FUNCTIONS[key] = ca.Function(name, [center, velocity, K, C, R], list(outputs),
+                                      {"never_inline": True})
+    return _FUNCTIONS[key]
 
 
 class _Rate:
@@ -237,7 +235,7 @@ def _point(kind, center, R, K, C, terrain, segment_deg, rate):
 
 def _tread_band(kind, center, R, K, C, terrain, segment_deg, rate):
     """The roller of radius R touches where its penetration is largest (eqs I.4-I.5)."""
-    sampler = RimSampler(center, R, terrain, segment_deg, velocity=rate.velocity)
+    sampler = RimSampler(center, rate.velocity, R, terrain, segment_deg)
     delta = ca.mmax(sampler.y)
     deepest = ca.if_else(sampler.y >= delta, 1, 0)
     count = ca.sum2(deepest)
@@ -251,8 +249,8 @@ def _tread_band(kind, center, R, K, C, terrain, segment_deg, rate):
 
 def _fixed_footprint(kind, center, R, K, C, terrain, segment_deg, rate):
     """Vertical springs K and dashpots C per segment over |psi| <= asin(L / 2R), L = R (I.7)."""
-    sampler = RimSampler(center, R, terrain, segment_deg,
-                         half_range_deg=np.degrees(np.arcsin(0.5)), velocity=rate.velocity)
+    sampler = RimSampler(center, rate.velocity, R, terrain, segment_deg,
+                         half_range_deg=np.degrees(np.arcsin(0.5)))
     engaged = sampler.y >= 0
     force = _clip(engaged, K * sampler.y + C * sampler.y_rate)                   # eq I.9
     return (-ca.sum2(force * sampler.slope), ca.sum2(force),
@@ -263,8 +261,8 @@ def _fixed_footprint(kind, center, R, K, C, terrain, segment_deg, rate):
 def _adaptive_footprint(kind, center, R, K, C, terrain, segment_deg, rate):
     """Radial springs along every ray of the lower rim: radial deflection y_k / cos psi_k (I.16),
     force along the ray onto the centre, components F sin psi, F cos psi (I.14)."""
-    sampler = RimSampler(center, R, terrain, segment_deg, half_range_deg=90.0 - segment_deg,
-                         velocity=rate.velocity)
+    sampler = RimSampler(center, rate.velocity, R, terrain, segment_deg,
+                         half_range_deg=90.0 - segment_deg)
     cos, sin = np.cos(sampler.psi)[None, :], np.sin(sampler.psi)[None, :]
     engaged = sampler.y >= 0
     force = _clip(engaged, (K * sampler.y + C * sampler.y_rate) / cos)          # eq I.15
@@ -285,7 +283,7 @@ def _radial_spring(kind, center, R, K, C, terrain, segment_deg, rate):
     (the wheel on flat ground touching an obstacle) its force jumps; in the adaptive model the
     rays over the gap have no actual deflection, the correction removes their idealised share,
     and the force stays continuous."""
-    sampler = RimSampler(center, R, terrain, segment_deg, velocity=rate.velocity)
+    sampler = RimSampler(center, rate.velocity, R, terrain, segment_deg)
     a, mid = sampler.half_angle, sampler.mid
     elastic = 2 * K * R * (ca.sin(a) - a * ca.cos(a))                            # eq 2.24
     if kind == "adaptive-spring":

@@ -47,7 +47,7 @@ class Equations:
 
     @property
     def coordinate_names(self) -> list[str]:
-        return [c.name for c in self.model.coordinates]
+        return self.model.coordinate_names
 
     @property
     def output_names(self) -> list[str]:

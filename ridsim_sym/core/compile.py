@@ -16,6 +16,7 @@ import os
 import shutil
 import subprocess
 import tempfile
+import time
 from pathlib import Path
 
 import casadi as ca
@@ -66,7 +67,6 @@ def compile_functions(functions: list[ca.Function], differentiable: tuple[str, .
     library = cache_dir() / f"{key}.so"
     info = {"backend": "c", "compile_s": 0.0, "cached": library.exists(), "library": str(library)}
     if not library.exists():
-        import time
         start = time.perf_counter()
         library.parent.mkdir(parents=True, exist_ok=True)
         with tempfile.TemporaryDirectory(dir=library.parent) as work:

@@ -70,7 +70,7 @@ def simulate(model, p, q0, t_end, qd0=None, dt_out=1 / 150, max_step=None, rtol=
     x = np.concatenate([q0, qd0])
     z = _consistent_acceleration(model, 0.0, q0, qd0, p)
     xs, zs, stats = [x[:, None]], [z[:, None]], dict.fromkeys(STAT_KEYS, 0)
-    start, done, status, message = time.perf_counter(), 0, "ok", ""
+    start, done, segments, status, message = time.perf_counter(), 0, 0, "ok", ""
     while done < n_total:
         k = min(per_segment, n_total - done)
         t_offset = done * dt_out
@@ -92,10 +92,11 @@ def simulate(model, p, q0, t_end, qd0=None, dt_out=1 / 150, max_step=None, rtol=
             stats[key] += int(integrator.stats().get(key, 0))
         x, z = x_seg[:, -1], z_seg[:, -1]
         done += k
+        segments += 1
     wall = time.perf_counter() - start
     X, Z = np.hstack(xs), np.hstack(zs)
     t = dt_out * np.arange(X.shape[1])
-    stats.update(segments=int(np.ceil(n_total / per_segment)), rtol=rtol, atol=atol,
+    stats.update(segments=segments, rtol=rtol, atol=atol,
                  max_step_s=max_step, dt_out_s=dt_out)
     result = Result(t, X[:n].T, X[n:].T, Z.T, list(model.coordinate_names),
                     evaluate_outputs(model, t, X[:n], X[n:], Z, p),

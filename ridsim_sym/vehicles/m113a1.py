@@ -48,7 +48,7 @@ ESTIMATES = [
 ]
 
 
-def build(config: str, course, model="I", wheel="point", track="none", speed=0.0) -> Vehicle:
+def build(config: str, course, model="I", wheel="point", track="none") -> Vehicle:
     if model != "I":
         raise InputError(f"m113a1-{config}: MODEL {model} is not built yet (only the simplified "
                          f"MODEL I layout exists so far)")
@@ -67,7 +67,7 @@ def build(config: str, course, model="I", wheel="point", track="none", speed=0.0
     # Newton removes its error, whatever the wheel model
 
     m = Model(f"m113a1-{config}-I")
-    hull = Hull(m, d["m_h"], estimate["I_h"], y_cg0=y_cg0, x_cg0=-d["a_F"], speed=speed)
+    hull = Hull(m, d["m_h"], estimate["I_h"], y_cg0=y_cg0, x_cg0=-d["a_F"])
     RigidSeat(hull, d["a_0"], d["b_0"])
     for i, a in enumerate(d["a"], start=1):
         damping = estimate["c_friction"] + (estimate["c_shock"] if i in (1, n) else 0.0)

@@ -21,14 +21,14 @@ class Vehicle:
     initial_guess: dict = field(default_factory=dict)
 
 
-def vehicle(name: str, course, model: str = "I", wheel: str = "point", track: str = "none",
-            speed: float = 0.0) -> Vehicle:
+def vehicle(name: str, course, model: str = "I", wheel: str = "point", track: str = "none"
+            ) -> Vehicle:
     from . import m113a1
     builders = {f"m113a1-{c}": (m113a1.build, c) for c in m113a1.CONFIGS}
     if name not in builders:
         raise InputError(unknown_name_message("vehicle", name, VEHICLES))
     builder, config = builders[name]
-    return builder(config, course, model=model, wheel=wheel, track=track, speed=speed)
+    return builder(config, course, model=model, wheel=wheel, track=track)
 
 
 VEHICLES = {
