@@ -23,7 +23,7 @@ def sine(f, amplitude, seconds=20.0):
 def test_weighted_rms_of_a_sine_is_gain_times_amplitude_over_sqrt2():
     _, a = sine(6.31, 2.0)
     w = weighted(a, FS, "Wk")
-    steady = w[FS.__int__() * 2: -FS.__int__() * 2]          # away from the record's ends
+    steady = w[int(2 * FS):-int(2 * FS)]                      # away from the record's ends
     assert rms(steady) == pytest.approx(1.054 * 2.0 / np.sqrt(2), rel=2e-3)
 
 

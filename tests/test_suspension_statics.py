@@ -7,12 +7,13 @@ from ridsim_sym.components import (BogieStation, Hull, HydrogasLaw, InclinedUnit
                                    PerpendicularStation, PointContactWheel, SuspendedSeat,
                                    TrailingArmStation, UnitLaw, UnsprungStation, VerticalStation,
                                    WalkingBeamStation, course)
-from ridsim_sym.core import Frame, Model
+from ridsim_sym.core import Model
 from ridsim_sym.solvers import build, natural_modes, simulate, static_equilibrium
 
 G = 9.81
 R_W = 0.3
 K_WHEEL = 6.0e5
+JOUNCE_CLEARANCE = np.radians(26.0)    # Table 5.2: upper bump stop 26° from the zero-force angle
 
 
 def mixed_vehicle():
@@ -78,7 +79,7 @@ def held_hull(m):
     return hull
 
 
-def torsion_only(upper=np.radians(26.0), lower=0.0, rate=133520.0):
+def torsion_only(upper=JOUNCE_CLEARANCE, lower=0.0, rate=133520.0):
     """A held hull with one trailing arm: the torsion law alone."""
     m = Model("arm")
     hull = held_hull(m)
@@ -107,21 +108,31 @@ def test_bump_stops_engage_at_the_documented_rotations():
 
 
 def test_m113a1_travel_between_stops_and_the_softer_upper_stop():
-    """Zero-force arm angle from the static angle (eqs 5.41-5.44): static 23.5° (wheel centre
-    0.1265 m below the bar), static torque ~ 7181 N x 0.29 m over K_T -> ~ 12° of preload.
-    Travel between the stops R_a (sin th0 - sin(th0 - 26°)) is ~ 0.13 m: short of the 0.216 m
-    quoted for the MODEL I spring (unreachable: a 26° swing gives at most 2 R_a sin 13°)."""
+    """M113A1 road arm on a held hull. Zero-force arm angle from the static angle (eqs
+    5.41-5.44): static 23.5° (wheel centre 0.1265 m below the bar) plus the preload rotation
+    (7181 N on a 0.29 m lever over K_T). The model's wheel rises R_a (sin th0 - sin(th0 - 26°))
+    ~ 0.13 m between the stops, short of the 0.216 m quoted for the MODEL I spring (unreachable
+    with 26°: at most 2 R_a sin 13° = 0.143 m); seen at the wheel, a stop's torsional rate
+    becomes K / (dY/dtheta)^2, so the upper (jounce) stop, engaged nearer the horizontal, is
+    the softer one, as the Fig 3.15 text says."""
     R_a, K_T = 0.317, 9884.0
     static = np.arcsin(0.1265 / R_a)
-    preload = 3660.0 * G / 5 * R_a * np.cos(static) / K_T
-    zero_force = static + preload
-    travel = R_a * (np.sin(zero_force) - np.sin(zero_force - np.radians(26.0)))
-    assert 0.12 < travel < 0.14
-    assert 2 * R_a * np.sin(np.radians(13.0)) < 0.216
-    # Seen at the wheel, a torsional rate K becomes K / (R_a cos th)^2: the upper (jounce) stop
-    # engages nearer the horizontal than the lower one, so it is the softer of the two.
-    upper_angle, lower_angle = zero_force - np.radians(26.0), zero_force
-    assert np.cos(upper_angle) > np.cos(lower_angle)
+    zero_force = static + 3660.0 * G / 5 * R_a * np.cos(static) / K_T
+    m = Model("m113 arm")
+    hull = held_hull(m)
+    law = UnitLaw(k=K_T, upper_limit=np.radians(26.0), lower_limit=0.0, upper_rate=133520.0,
+                  lower_rate=133520.0)
+    station = TrailingArmStation(hull, 1, 1.619, -0.514, R_a, zero_force, 113.5, 5.0, law)
+    Y = station.wheels[0].center[1]
+    f = ca.Function("Y", [m.q, m.parameters.symbols], [Y, ca.jacobian(Y, m.q)[2]])
+    p = m.parameters.values()
+    at_rebound_stop, lever_lower = (float(v) for v in f([0.0, 0.0, 0.0], p))
+    at_jounce_stop, lever_upper = (float(v) for v in f([0.0, 0.0, -np.radians(26.0)], p))
+    travel = at_jounce_stop - at_rebound_stop
+    assert travel == pytest.approx(R_a * (np.sin(zero_force) - np.sin(zero_force - np.radians(26))),
+                                   rel=1e-12)
+    assert 0.12 < travel < 0.14 < 2 * R_a * np.sin(np.radians(13.0)) < 0.216
+    assert 133520.0 / lever_upper ** 2 < 133520.0 / lever_lower ** 2
 
 
 def test_single_trailing_arm_frequency_matches_closed_form():
@@ -197,3 +208,26 @@ def test_hydrogas_spring_stiffens_progressively():
     static_rate = law.n * law.static_force * law.area / law.static_volume
     i = np.argmin(np.abs(x - law.static_compression))
     assert slope[i] == pytest.approx(static_rate, rel=0.05)
+
+
+def test_unit_law_tables_friction_and_scales_give_the_stated_force():
+    """Spring table (linear between points, extrapolated with the end slope), damper table
+    clamped at its ends, smoothed Coulomb friction F0 tanh(v / v_s), and the table scales."""
+    from ridsim_sym.components import Table
+    m = Model("law")
+    x = m.coordinate("x")
+    spring = Table("spring", [-0.1, 0.0, 0.05, 0.1], [-1000.0, 0.0, 2000.0, 6000.0])
+    damper = Table("damper", [-1.0, 0.0, 1.0], [-300.0, 0.0, 500.0], beyond="clamp")
+    UnitLaw(spring=spring, damper=damper, friction=40.0, friction_vs=0.02).declare(
+        m, "unit", x.q, "m", "test unit")
+    symbols = ca.vertcat(*[m.parameters[n].symbol for n in m.parameters.names])
+    force = ca.Function("f", [m.q, m.qd, symbols], [m.outputs["unit_force"].expr])
+    p = m.parameters.values()
+    at = lambda q, v, params=p: float(force([q], [v], params))
+    assert at(0.025, 0.0) == pytest.approx(1000.0, rel=1e-12)              # interpolated
+    assert at(0.15, 0.0) == pytest.approx(6000.0 + 80000.0 * 0.05, rel=1e-12)  # end slope
+    assert at(0.0, 3.0) == pytest.approx(500.0 + 40.0 * np.tanh(150.0), rel=1e-12)  # clamped
+    assert at(0.0, -0.01) == pytest.approx(-3.0 - 40.0 * np.tanh(0.5), rel=1e-12)
+    scaled = m.parameters.values({"unit_spring_scale": 2.0, "unit_damper_scale": 0.5})
+    assert at(0.025, 0.5, scaled) == pytest.approx(2 * 1000.0 + 0.5 * 250.0
+                                                   + 40.0 * np.tanh(25.0), rel=1e-12)

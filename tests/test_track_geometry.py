@@ -73,5 +73,10 @@ def test_m113a1_feeler_inclinations_against_table_3_4():
     spans, _, _ = belt_path([ca.DM(c) for c in centers], radii)
     front = np.degrees(float(span_inclination(*spans[4][:2])))        # road wheel 1 -> sprocket
     rear = -np.degrees(float(span_inclination(*spans[6][:2])))        # idler -> road wheel 5
+    # independent: the outer tangent of two circles leaves at atan2(dy, dx) + asin((r1 - r2)/L)
+    (x1, y1), (x2, y2), r1, r2 = centers[4], centers[5], radii[4], radii[5]
+    L = np.hypot(x2 - x1, y2 - y1)
+    closed_form = np.degrees(np.arctan2(y2 - y1, x2 - x1) + np.arcsin((r1 - r2) / L))
+    assert front == pytest.approx(closed_form, abs=1e-9)
     assert rear == pytest.approx(15.0, abs=0.3)
-    assert front == pytest.approx(23.45, abs=0.05) and front - 21.5 > 1.5
+    assert front - 21.5 > 1.5                      # the published front angle is not geometric

@@ -67,8 +67,12 @@ def test_table_4_3_footprint_constants_and_their_inconsistency():
     assert 5_000.0 / np.cos(rays[radial > 0]).sum() == pytest.approx(223.0, rel=2e-3)
     fixed = contact_function("fixed-footprint", course("flat"))(2.0, R - DELTA)[1]
     adaptive = contact_function("adaptive-footprint", course("flat"))(2.0, R - DELTA)[1]
-    assert fixed == pytest.approx(18_566.0, rel=1e-3)        # 19 % above P
-    assert adaptive == pytest.approx(15_302.0, rel=1e-3)     # 1.7 % below P
+    assert fixed == pytest.approx(46_673.0 * gaps[gaps > 0].sum(), rel=1e-12)
+    assert fixed / P == pytest.approx(1.19, abs=0.005)       # 18 566 N: 19 % above P
+    in_contact = radial > 0
+    assert adaptive == pytest.approx(38_469.0 * (radial * np.cos(rays))[in_contact].sum(),
+                                     rel=1e-12)
+    assert adaptive / P == pytest.approx(0.983, abs=0.001)   # 15 302 N: 1.7 % below P
 
 
 def exact_crossings(X, Y, radius=0.1524):
