@@ -37,9 +37,20 @@ def prepare(vehicle_name="m113a1-B", course_name="flat", model="I", wheel="point
 
 
 def equilibrium(case: Case):
+    """Static equilibrium on flat ground. A parameter that is the model's own static state (the
+    track's loop length at the initial setting) is found first: settle with its switch on, set
+    it to the output's value there, switch off, and settle again; case.p keeps the values."""
     names = case.model.coordinate_names
-    q0 = [case.vehicle.initial_guess.get(name, 0.0) for name in names]
-    return static_equilibrium(case.model, case.p, q0=q0)
+    q = [case.vehicle.initial_guess.get(name, 0.0) for name in names]
+    index = case.model.parameters.names.index
+    for parameter, output, switch in case.vehicle.references:
+        case.p[index(switch)] = 1.0
+        q = static_equilibrium(case.model, case.p, q0=q).q
+        outputs = case.model.functions["outputs"](0.0, q, np.zeros(len(q)), np.zeros(len(q)),
+                                                  case.p)
+        case.p[index(parameter)] = float(outputs[case.model.output_names.index(output)])
+        case.p[index(switch)] = 0.0
+    return static_equilibrium(case.model, case.p, q0=q)
 
 
 def modes(case: Case, stiffness="tangent"):

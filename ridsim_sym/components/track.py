@@ -1,17 +1,49 @@
-"""Track path geometry (thesis eqs 2.42-2.49): tangent spans and wraps of a belt around wheels.
+"""Track (thesis secs 2.4.2, 4.2.2, App. I.2): belt path geometry and the four track models.
 
-The track is traversed counter-clockwise (X forward, Y up): along the ground from rear to front,
-up the front feeler to the sprocket, back along the top, down the rear feeler. With the wheels
-inside the loop, the belt's outward normal at every wheel lies to the right of the direction of
-travel, so one formula gives every span: the tangent leaving circle 1 towards circle 2 touches
-them at c + r n with n = d rotated clockwise by theta, d the unit vector from c1 to c2 and
-cos(theta) = (r1 - r2) / |c2 - c1| (eqs 2.44-2.45; a point is a circle of radius 0, eq 2.47).
-All functions take CasADi or numeric arguments, so the same code serves the symbolic model.
+Geometry. The belt is traversed counter-clockwise (X forward, Y up): along the ground from rear
+to front, up the front feeler to the sprocket, back along the top, down the rear feeler. With
+the wheels inside the loop, the belt's outward normal at every wheel lies to the right of the
+direction of travel, so one formula gives every span: the tangent leaving circle 1 towards
+circle 2 touches them at c + r n with n = d rotated clockwise by theta, d the unit vector from
+c1 to c2 and cos(theta) = (r1 - r2) / |c2 - c1| (eqs 2.44-2.45; a point is a circle of radius 0,
+eq 2.47). The loop length is spans + wraps (eqs 2.42, 2.48). The spans below the wheels (front
+feeler, between road wheels, rear feeler) meet the terrain:
+  * a span end on a wheel pressed into the terrain is lifted vertically onto the terrain: the
+    track lies on the ground under a loaded wheel (the pad's compression is the wheel model's
+    business), so on flat ground the bottom run is the ground between the contact patches; the
+    end moves continuously from the rim tangency point towards the patch edge P1/P2 as the wheel
+    sinks in (the thesis switches between the two points, eqs 2.46, 4.19);
+  * a span pushed up by the terrain follows eqs 2.50-2.56: M points along the chord, the
+    terrain above the chord deflects it (2.52), straight lines from both ends to the point of
+    largest perpendicular deflection (2.53-2.54) raised onto the terrain where it is higher
+    (2.55), and the length of that polyline (2.56). With no terrain above the chord the lines
+    are the chord itself, so the construction is continuous in the wheel positions.
+A road wheel's wrap angle is signed: a wheel lifted above the line of its neighbours (the
+thesis's state (c), eq 4.20) stays threaded with a negative wrap, which keeps the loop length
+exact to second order in that wheel's offset (equal radii: the triangle excess) but pulls the
+wheel towards the belt by about 2 T theta instead of releasing it — a simplification of ours.
 
-This is the geometric core of track models #1-#4; tension, sag and terrain-deflected spans are
-still to come.
+Models (CLI names 1-4):
+  1  pre-tension + belt extensibility, T = T0 + K_tr max(L - L0, 0) over the whole loop (eq
+     2.41). A potential: tension times the loop length's gradient is the force on every wheel
+     centre (eqs 2.11-2.19 are its components), and T0 L + K_tr max(L - L0, 0)^2 / 2 its energy.
+  2  1 + track sag: the upper strand hangs between sprocket and idler as the quadratic through
+     A, B and the sag point D (eqs 4.7-4.17); its tension follows the hanging length
+     L_h = L_h0 - (L - L0) through the pre-computed sag law S_T(L_h) (eq 4.18) while slack, and
+     the belt stretches (K_tr) beyond the point of stretching L_h1, T1 where dT/dL = K_tr
+     (eqs 4.21-4.26). The lower run carries T_tr = (T_A + T_B) / 2; sprocket and idler take the
+     upper strand's own tension vectors (eq 4.27).
+  3  2 with the ideal catenary of Table I.1 for the slack strand (eqs I.22-I.25).
+  4  VEHDYN II: vertical springs between adjacent road wheels and feeler springs normal to the
+     feeler at its largest terrain deflection, no overall tension (eqs I.26-I.30, Table 4.8).
+The point of stretching is found as the thesis does (sag grown in steps of 0.0254 m, or the rows
+of Table I.1, and the slope of consecutive points compared with K_tr): it is the first point,
+from taut to slack, whose slope to the next slacker point is at most K_tr.
 """
+
 from __future__ import annotations
+
+from dataclasses import dataclass
 
 import casadi as ca
 import numpy as np
@@ -34,23 +66,394 @@ def span_inclination(T1, T2):
     return ca.atan2(T2[1] - T1[1], T2[0] - T1[0])
 
 
-def belt_path(centers, radii):
+def belt_path(centers, radii, signed=None):
     """Spans and wraps of a belt around circles given in counter-clockwise order.
 
     Returns (spans, wraps, length): spans[i] = (T1, T2, n) from circle i to circle i+1 (cyclic),
     wraps[i] = angle the belt turns through on circle i (between its arriving and leaving
-    normals, counter-clockwise, in [0, 2 pi)), length = sum of span lengths + sum r_i wrap_i
-    (eq 2.42).
+    normals, counter-clockwise, in [0, 2 pi); in (-pi, pi] where signed[i], for road wheels that
+    may sit inside the loop), length = sum of span lengths + sum r_i wrap_i (eq 2.42).
     """
     count = len(centers)
+    signed = signed or [False] * count
     spans = [belt_tangent(centers[i], radii[i], centers[(i + 1) % count], radii[(i + 1) % count])
              for i in range(count)]
-    wraps = []
-    for i in range(count):
-        arriving, leaving = spans[i - 1][2], spans[i][2]
-        turn = ca.atan2(arriving[0] * leaving[1] - arriving[1] * leaving[0],
-                        ca.dot(arriving, leaving))
-        wraps.append(ca.if_else(turn < 0, turn + 2 * np.pi, turn))
+    wraps = [_turn(spans[i - 1][2], spans[i][2], signed[i]) for i in range(count)]
     length = sum(ca.norm_2(T2 - T1) for T1, T2, _ in spans) + sum(
         r * w for r, w in zip(radii, wraps))
     return spans, wraps, length
+
+
+def _turn(arriving, leaving, signed):
+    turn = ca.atan2(arriving[0] * leaving[1] - arriving[1] * leaving[0], ca.dot(arriving, leaving))
+    return turn if signed else ca.if_else(turn < 0, turn + 2 * np.pi, turn)
+
+
+def deflected_span(P, Q, terrain, samples=16):
+    """A straight span from P to Q pushed up by the terrain (eqs 2.50-2.56).
+
+    Returns (length, deflection, peak): the length of the deflected polyline, the largest
+    perpendicular deflection h (eq 2.53, 0 when the terrain stays below the chord) and the point
+    of largest deflection on the track (on the chord when h = 0).
+    """
+    u = ca.DM(np.arange(1, samples + 1)[None, :] / (samples + 1))
+    x = P[0] + u * (Q[0] - P[0])
+    chord = P[1] + u * (Q[1] - P[1])
+    ground = terrain.height(x)
+    cos_phi = ca.fabs(Q[0] - P[0]) / ca.fmax(ca.norm_2(Q - P), 1e-12)
+    normal = (ground - chord) * cos_phi                                             # eq 2.53
+    deflection = ca.fmax(ca.mmax(normal), 0)
+    # the last sample of largest deflection, as a one-hot row (no sequential scan)
+    position = ca.DM(np.arange(samples)[None, :])
+    last = ca.mmax(ca.if_else(normal >= ca.mmax(normal), position, -1))
+    here = ca.if_else(position == last, 1, 0)
+    u_peak = ca.sum2(here * u)
+    y_peak = ca.sum2(here * ca.fmax(ground, chord))
+    # two lines from the ends through the peak (eq 2.54), raised onto the terrain (eq 2.55)
+    left = P[1] + (y_peak - P[1]) * u / u_peak
+    right = y_peak + (Q[1] - y_peak) * (u - u_peak) / (1 - u_peak)
+    track = ca.fmax(ground, ca.if_else(u <= u_peak, left, right))
+    xs = ca.horzcat(P[0], x, Q[0])
+    ys = ca.horzcat(P[1], track, Q[1])
+    pieces = ca.sqrt(ca.diff(xs, 1, 1) ** 2 + ca.diff(ys, 1, 1) ** 2)
+    length = ca.sum2(pieces)                                                          # eq 2.56
+    # unit vectors of the end pieces, pointing into the span (eq 2.57's inclinations)
+    leaving_P = ca.vertcat(xs[1] - xs[0], ys[1] - ys[0]) / pieces[0]
+    leaving_Q = ca.vertcat(xs[-2] - xs[-1], ys[-2] - ys[-1]) / pieces[-1]
+    return (length, deflection, ca.vertcat(P[0] + u_peak * (Q[0] - P[0]), y_peak), leaving_P,
+            leaving_Q)
+
+
+def _lifted(point, terrain):
+    """A span end under the terrain surface, raised vertically onto it."""
+    return ca.vertcat(point[0], ca.fmax(point[1], terrain.height(point[0])))
+
+
+_LOOPS: dict = {}
+
+
+def loop_function(terrain, road_wheels: int, samples: int = 16) -> ca.Function:
+    """(centers 2 x (N + 2), radii) -> loop length L, upper strand d, the pull of unit tension on
+    every wheel (2 x (N + 2)) and per feeler (front, rear) its largest terrain deflection, its
+    two ends and the deflected point.
+
+    Centres in loop order: idler, road wheels N..1, sprocket. A wheel's pull is the sum of the
+    unit vectors of the span ends that leave it (eqs 2.14, 2.18): the thesis's track load per
+    unit tension. Off the terrain it is exactly -dL/d(centre), so model 1 is then a potential;
+    on the terrain it is the thesis's load, which a loaded wheel passes through its patch to the
+    ground. One never-inlined Function per (terrain, N, samples): its derivatives are generated
+    once (as for the wheel contacts)."""
+    key = (terrain.identifier, road_wheels, samples)
+    if key not in _LOOPS:
+        n = road_wheels + 2
+        C, R = ca.SX.sym("centers", 2, n), ca.SX.sym("radii", n)
+        centers = [C[:, i] for i in range(n)]
+        radii = [R[i] for i in range(n)]
+        signed = [False] + [True] * road_wheels + [False]
+        spans, wraps, _ = belt_path(centers, radii, signed)
+        length = sum(r * w for r, w in zip(radii, wraps))
+        pulls = [ca.SX.zeros(2) for _ in range(n)]
+        feelers = {}
+        for i, (T1, T2, _n) in enumerate(spans[:-1]):                  # the spans below
+            P, Q = _lifted(T1, terrain), _lifted(T2, terrain)
+            span_length, deflection, peak, leaving_P, leaving_Q = deflected_span(
+                P, Q, terrain, samples)
+            length += span_length
+            pulls[i] += leaving_P
+            pulls[i + 1] += leaving_Q
+            if i in (0, n - 2):
+                feelers["rear" if i == 0 else "front"] = (deflection, P, Q, peak)
+        T1, T2, _n = spans[-1]
+        top = ca.norm_2(T2 - T1)
+        pulls[n - 1] += (T2 - T1) / top
+        pulls[0] += (T1 - T2) / top
+        outputs = [length + top, top, ca.horzcat(*pulls)]
+        for side in ("front", "rear"):
+            outputs += list(feelers[side])
+        names = ["L", "d", "pull"] + [f"{side}_{item}" for side in ("front", "rear")
+                                      for item in ("deflection", "P", "Q", "peak")]
+        _LOOPS[key] = ca.Function(f"track_loop_{terrain.identifier}_{road_wheels}_{samples}",
+                                  [C, R], outputs, ["centers", "radii"], names,
+                                  {"never_inline": True})
+    return _LOOPS[key]
+
+
+# -- tension laws of the upper strand (models 2 and 3) ------------------------------------------
+
+SAG_STEP = 0.0254        # m: the thesis grows the sag in steps of 1 in (sec 4.2.2.1)
+
+# Table I.1 (McCullough et al.): ideal catenary, columns T/(a w), l/a, a/c; a = half the span,
+# l = half the hanging length, c = T0 / w.
+CATENARY_TABLE = np.array([
+    [1000.00, 1.0000001, 0.001], [100.01, 1.00002, 0.01], [10.05, 1.002, 0.10],
+    [3.48, 1.015, 0.30], [2.26, 1.042, 0.50], [1.976, 1.061, 0.60], [1.793, 1.084, 0.70],
+    [1.672, 1.110, 0.80], [1.592, 1.141, 0.90], [1.54, 1.175, 1.00], [1.52, 1.214, 1.10],
+    [1.51, 1.260, 1.20], [1.52, 1.306, 1.30], [1.54, 1.360, 1.40]])
+
+
+def quadratic_strand(A, B, sag, weight, hanging_length=None):
+    """The upper strand as the quadratic through A (idler top, rear), B (sprocket top) and the
+    sag point D (eqs 4.7-4.9), in coordinates relative to A. Returns (arc length (eq 4.10),
+    T_A, T_B, tan theta_A, tan theta_B) with the horizontal tension w L_h / (tan B - tan A)
+    (eq 4.17, L_h = the arc length unless given) and T = T0 / cos theta (eq 4.16)."""
+    span = B - A
+    d = ca.norm_2(span)
+    theta = ca.atan2(span[1], span[0])
+    XD = 0.5 * d * ca.cos(theta) + sag * ca.sin(theta)                              # eq 4.8
+    YD = 0.5 * d * ca.sin(theta) - sag * ca.cos(theta)
+    XB, YB = span[0], span[1]
+    half = (YB - YD) / (XB - XD)
+    a2 = (half - YD / XD) / XB                                                       # eq 4.9
+    a1 = half - a2 * (XB + XD)
+    tan_A, tan_B = a1, a1 + 2 * a2 * XB                                              # eq 4.13
+    primitive = lambda u: (u * ca.sqrt(1 + u ** 2) + ca.asinh(u)) / (4 * a2)
+    arc = primitive(tan_B) - primitive(tan_A)
+    length = arc if hanging_length is None else hanging_length
+    horizontal = weight * length / (tan_B - tan_A)                                   # eq 4.17
+    return (arc, horizontal * ca.sqrt(1 + tan_A ** 2), horizontal * ca.sqrt(1 + tan_B ** 2),
+            tan_A, tan_B)
+
+
+def stretching_point(lengths, tensions, stiffness):
+    """Index of the first point (ordered from taut to slack) whose slope |dT/dL| to the next
+    slacker point is at most K_tr (secs 4.2.2.1, App. I.2)."""
+    slopes = np.abs(np.diff(tensions) / np.diff(lengths))
+    below = np.flatnonzero(slopes <= stiffness)
+    if below.size == 0:
+        raise ValueError("the strand never becomes softer than the belt: no point of stretching")
+    return int(below[0])
+
+
+@dataclass
+class StrandLaw:
+    """Pre-computed tension law of the slack upper strand (prior to simulation, sec 4.2.2.4 a).
+
+    kind "2" (quadratic sag) or "3" (catenary); L_h1, T1: point of stretching; L_h0: hanging
+    length of the initial setting T0 (L_h1 - (T0 - T1) / K_tr when T0 > T1: pre-stretched);
+    sag_fit: b0, b1, b2 of S_T = b0 + b1 L_h + b2 L_h^2 (eq 4.18, model 2 only)."""
+
+    kind: str
+    weight: float
+    stiffness: float
+    span: float
+    L_h1: float
+    T1: float
+    L_h0: float
+    S1: float = 0.0
+    sag_fit: tuple = ()
+
+    @classmethod
+    def quadratic(cls, A, B, weight, stiffness, pretension):
+        A, B = ca.DM(A), ca.DM(B)
+        sags = SAG_STEP * np.arange(1, 200)
+        states = np.array([[float(v) for v in quadratic_strand(A, B, s, weight)[:3]] for s in sags])
+        lengths, tensions = states[:, 0], 0.5 * (states[:, 1] + states[:, 2])
+        k = stretching_point(lengths, tensions, stiffness)
+        S1 = sags[k]
+        fit_sags = np.array([S1, 2 * S1, 3 * S1])              # the thesis's three points
+        fit_lengths = np.array([float(quadratic_strand(A, B, s, weight)[0]) for s in fit_sags])
+        b2, b1, b0 = np.polyfit(fit_lengths, fit_sags, 2)
+        law = cls("2", weight, stiffness, float(ca.norm_2(B - A)), fit_lengths[0],
+                  tensions[k], 0.0, S1, (b0, b1, b2))
+        law.L_h0 = law._initial_length(pretension, A, B, fit_lengths[-1] + 0.5)
+        return law
+
+    @classmethod
+    def catenary(cls, A, B, weight, stiffness, pretension):
+        span = float(ca.norm_2(ca.DM(B) - ca.DM(A)))
+        a = span / 2
+        tensions, lengths = a * weight * CATENARY_TABLE[:, 0], span * CATENARY_TABLE[:, 1]
+        k = stretching_point(lengths, tensions, stiffness)
+        law = cls("3", weight, stiffness, span, lengths[k], tensions[k], 0.0)
+        law.L_h0 = law._initial_length(pretension, A, B, lengths[-1])
+        return law
+
+    def _initial_length(self, pretension, A, B, slack_end):
+        if pretension >= self.T1:
+            return self.L_h1 - (pretension - self.T1) / self.stiffness
+        from scipy.optimize import brentq
+        tension = lambda L: float(self.slack_tension(ca.DM(A), ca.DM(B), L)[0]) - pretension
+        return brentq(tension, self.L_h1, slack_end, xtol=1e-12)
+
+    def sag(self, hanging_length):
+        b0, b1, b2 = self.sag_fit
+        return b0 + b1 * hanging_length + b2 * hanging_length ** 2                  # eq 4.18
+
+    def slack_tension(self, A, B, hanging_length):
+        """(T_tr, unit pull on the idler at A, unit pull on the sprocket at B, sag) of the slack
+        strand at its current A, B (world frame: gravity is -Y)."""
+        span = B - A
+        along = span / ca.norm_2(span)
+        if self.kind == "2":
+            sag = ca.fmax(self.sag(hanging_length), 1e-4)
+            _, T_A, T_B, tan_A, tan_B = quadratic_strand(A, B, sag, self.weight, hanging_length)
+            pull_A = ca.vertcat(1, tan_A) / ca.sqrt(1 + tan_A ** 2)
+            pull_B = -ca.vertcat(1, tan_B) / ca.sqrt(1 + tan_B ** 2)
+            return 0.5 * (T_A + T_B), T_A * pull_A, T_B * pull_B, sag
+        ratio = hanging_length / self.span                                             # l / a
+        table = CATENARY_TABLE
+        T = 0.5 * self.span * self.weight * _interpolant("catenary_T", table[:, 1], table[:, 0])(ratio)
+        a_over_c = _interpolant("catenary_a_c", table[:, 1], table[:, 2])(ratio)
+        delta = ca.atan(ratio * a_over_c)                                # eq I.25: tan = l / c
+        rotate = lambda v, angle: ca.vertcat(ca.cos(angle) * v[0] - ca.sin(angle) * v[1],
+                                             ca.sin(angle) * v[0] + ca.cos(angle) * v[1])
+        c = 1 / a_over_c                                                 # c / a
+        sag = 0.5 * self.span * (ca.cosh(a_over_c) - 1) * c              # catenary dip at mid-span
+        return T, T * rotate(along, -delta), T * rotate(-along, delta), sag    # eq I.24
+
+    def tension(self, A, B, hanging_length):
+        """(T_tr, force on the idler, force on the sprocket, sag): slack law beyond the point of
+        stretching, belt extensibility T1 + K_tr (L_h1 - L_h) short of it (eqs 4.21-4.22)."""
+        T_slack, on_idler, on_sprocket, sag = self.slack_tension(A, B, hanging_length)
+        slack = hanging_length > self.L_h1
+        T_stretched = self.T1 + self.stiffness * (self.L_h1 - hanging_length)
+        along = (B - A) / ca.norm_2(B - A)
+        T = ca.if_else(slack, T_slack, T_stretched)
+        return (T, ca.if_else(slack, on_idler, T * along), ca.if_else(slack, on_sprocket, -T * along),
+                ca.if_else(slack, sag, 0))
+
+    def spec(self) -> dict:
+        return {"kind": {"2": "quadratic sag", "3": "ideal catenary"}[self.kind],
+                "point_of_stretching": {"L_h1_m": self.L_h1, "T1_N": self.T1, "S_T1_m": self.S1},
+                "initial_hanging_length_m": self.L_h0, "span_d_m": self.span,
+                "sag_fit_b": list(self.sag_fit)}
+
+
+_TABLES: dict = {}
+
+
+def _interpolant(name, x, y):
+    if name not in _TABLES:
+        _TABLES[name] = ca.interpolant(name, "linear", [x], y)
+    return _TABLES[name]
+
+
+# -- the track component -------------------------------------------------------------------------
+
+TRACK_MODELS = ("1", "2", "3", "4", "none")
+
+
+@dataclass
+class TrackData:
+    """Belt and set-up data (M113A1 Diehl 213G defaults: secs 3.2, 4.2.2, Table 4.8)."""
+
+    weight: float = 670.0                # w, N/m
+    stiffness: float = 304_147.0         # K_tr, N/m
+    pretension: float = 10_000.0         # T0, N (initial setting on flat ground)
+    feeler_spring: float = 105_071.0     # model 4, front and rear feelers, N/m
+    wheel_spring: float = 65_670.0       # model 4, between road wheels, N/m
+    samples: int = 16                    # chord points per span below the wheels (eq 2.50)
+
+
+class Track:
+    """One side's track around sprocket, road wheels (front to rear) and idler, by model `kind`.
+
+    Every wheel is (center, radius) with symbolic centres. Models 1-3 need the loop length at
+    the initial setting: parameter `L0_track`, which the vehicle lists in `references` so that the
+    static solution sets it to the loop length it finds (the thesis's "initial value at t = 0").
+    """
+
+    def __init__(self, model, kind, sprocket, idler, road_wheels, terrain, data: TrackData):
+        if kind not in TRACK_MODELS or kind == "none":
+            raise ValueError(f"track model {kind!r}")
+        self.model, self.kind, self.data, self.terrain = model, kind, data, terrain
+        self.names = ["sprocket"] + [f"wheel{i}" for i in range(1, len(road_wheels) + 1)] + ["idler"]
+        wheels = [sprocket, *road_wheels, idler]                      # front to rear
+        self.centers = [c for c, _ in wheels]
+        self.radii = [r for _, r in wheels]
+        forces = self._models_4() if kind == "4" else self._models_1_to_3()
+        for name, center, force in zip(self.names, self.centers, forces):
+            model.point_force(f"track_{name}", center, force)
+            model.output(f"track_Fx_{name}", force[0], "N", f"track load on {name}, fore-aft")
+            model.output(f"track_Fy_{name}", force[1], "N", f"track load on {name}, vertical")
+
+    def _loop(self):
+        """Loop Function values, and the pull of unit tension on each wheel in the
+        front-to-rear order of self.centers."""
+        n = len(self.centers)
+        order = [n - 1, *range(n - 2, 0, -1), 0]                   # idler, wheels N..1, sprocket
+        function = loop_function(self.terrain, n - 2, self.data.samples)
+        values = function(ca.horzcat(*[self.centers[i] for i in order]),
+                          ca.vertcat(*[self.radii[i] for i in order]))
+        pulls = [None] * n
+        for column, wheel in enumerate(order):
+            pulls[wheel] = values[2][:, column]
+        return values, pulls
+
+    def _level_tops(self):
+        """Idler and sprocket tops A, B with the hull level (q = 0, t = 0, default parameters):
+        the upper strand's set-up geometry (sec 4.2.2.4 a)."""
+        m = self.model
+        B, A, _ = belt_tangent(self.centers[0], self.radii[0], self.centers[-1], self.radii[-1])
+        level = ca.Function("tops", [m.time, m.q, m.parameters.symbols], [A, B])
+        A0, B0 = level(0, 0, m.parameters.values())
+        return A0, B0
+
+    def _models_1_to_3(self):
+        m, data = self.model, self.data
+        values, pulls = self._loop()
+        L, top = values[0], values[1]
+        self.L0 = m.parameter("L0_track", 0.0, "m", 0.0, 1e3,
+                              "loop length at the initial setting (set by the static solution)")
+        K = m.parameter("K_tr", data.stiffness, "N/m", 0.0, 1e9, "track belt longitudinal stiffness")
+        # Set-up switch: 1 holds the belt at its initial setting (tension T0, hanging length
+        # L_h0) while the static solution finds the loop length there (L0_track); 0 is the
+        # track model proper, which then starts from that very state.
+        setup = m.parameter("track_setup", 0.0, "-", 0.0, 1.0,
+                            "1 while setting up: tension held at the pre-tension")
+        B, A, _ = belt_tangent(self.centers[0], self.radii[0], self.centers[-1], self.radii[-1])
+        if self.kind == "1":
+            T0 = m.parameter("T0_track", data.pretension, "N", 0.0, 1e6, "track pre-tension")
+            stretch = (1 - setup) * ca.if_else(L - self.L0 > 1e-9, L - self.L0, 0)
+            tension = T0 + K * stretch                                                # eq 2.41
+            hanging, sag = top, ca.SX(0)
+            m.element("track_energy", L, tension, energy=T0 * L + 0.5 * K * stretch ** 2,
+                      applies_force=False, in_secant=False)
+            on_sprocket = on_idler = ca.SX.zeros(2)
+        else:
+            law_of = StrandLaw.quadratic if self.kind == "2" else StrandLaw.catenary
+            self.law = law_of(*self._level_tops(), data.weight, data.stiffness, data.pretension)
+            hanging = self.law.L_h0 - (1 - setup) * (L - self.L0)                  # eqs 4.24-4.26
+            tension, pull_idler, pull_sprocket, sag = self.law.tension(A, B, hanging)
+            along = (B - A) / ca.norm_2(B - A)
+            # the loop's gradient pulls sprocket and idler along AB with T_tr; the strand's own
+            # tension vectors replace that pull (eq 4.27)
+            on_idler, on_sprocket = pull_idler - tension * along, pull_sprocket + tension * along
+        forces = [tension * pull for pull in pulls]                             # eqs 2.14, 2.18
+        forces[0] = forces[0] + on_sprocket
+        forces[-1] = forces[-1] + on_idler
+        m.output("track_tension", tension, "N", "overall track tension T_tr")
+        m.output("track_loop_length", L, "m", "total track length around the wheels")
+        m.output("track_hanging_length", hanging, "m", "upper strand length L_h")
+        m.output("track_sag", sag, "m", "upper strand sag S_T (0 when stretched)")
+        return forces
+
+    def _models_4(self):
+        """VEHDYN II (eqs I.26-I.30): vertical springs between adjacent road wheels, and a spring
+        normal to each feeler at its largest terrain deflection, whose force the feeler carries
+        as a tension T = k delta / (sin A1 + sin A2) to the hull wheel and the end road wheel."""
+        m, data = self.model, self.data
+        n = len(self.centers)
+        forces = [ca.SX.zeros(2) for _ in range(n)]
+        k_w = m.parameter("k_track_wheels", data.wheel_spring, "N/m", 0.0, 1e9,
+                          "model 4: spring between adjacent road wheels (Table 4.8)")
+        k_f = m.parameter("k_track_feeler", data.feeler_spring, "N/m", 0.0, 1e9,
+                          "model 4: feeler spring (Table 4.8)")
+        for i in range(1, n - 2):                                                    # eq I.26
+            gap = self.centers[i][1] - self.centers[i + 1][1]
+            m.element(f"track_spring{i}", gap, k_w * gap, energy=0.5 * k_w * gap ** 2)
+        values, _ = self._loop()
+        front, rear = values[3:7], values[7:11]
+        for (deflection, P, Q, peak), ends in ((front, (1, 0)), (rear, (n - 1, n - 2))):
+            to_P, to_Q = peak - P, peak - Q
+            chord = (Q - P) / ca.norm_2(Q - P)
+            cross = lambda v: ca.fabs(chord[0] * v[1] - chord[1] * v[0]) / ca.fmax(ca.norm_2(v), 1e-12)
+            sines = cross(to_P) + cross(to_Q)
+            tension = ca.if_else(deflection > 1e-9, k_f * deflection / ca.fmax(sines, 1e-12), 0)
+            for end, towards in zip(ends, (to_P, to_Q)):       # P's wheel first (eqs I.27-I.30)
+                forces[end] = forces[end] + tension * towards / ca.fmax(ca.norm_2(towards), 1e-12)
+            side = "front" if ends[1] == 0 else "rear"
+            m.output(f"track_{side}_feeler_tension", tension, "N", f"model 4: {side} feeler tension")
+            m.output(f"track_{side}_feeler_deflection", deflection, "m",
+                     f"model 4: {side} feeler's largest terrain deflection")
+        return forces

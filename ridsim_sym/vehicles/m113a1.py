@@ -10,7 +10,8 @@ it as later components land; the name and CLI stay.
 from __future__ import annotations
 
 from ..components import Hull, RigidSeat, UnitLaw, VerticalStation, wheel_contact
-from ..components.wheels import ROAD_WHEEL
+from ..components.track import TRACK_MODELS, Track, TrackData
+from ..components.wheels import IDLER, ROAD_WHEEL, SPROCKET
 from ..core import Model
 from ..errors import InputError
 from .registry import Vehicle
@@ -23,6 +24,7 @@ UNLADEN = {
     "m_h": 3660.0, "m_w": 113.5, "R_w": 0.3048, "h_cg": 0.928,
     "a": [1.327, 0.654, 0.004, -0.679, -1.347],
     "b_s": -0.311, "a_0": 0.998, "b_0": 0.211, "a_F": 2.337, "a_R": -2.527, "b_T": 0.803, "b_B": -0.311,
+    "sprocket": (1.981, -0.406, 0.2438), "idler": (-2.005, -0.531, 0.2222),   # a, b, R
 }
 # Point-contact road wheel/track rate (Table 4.3), for the zero-force estimate only.
 K_POINT = 612_913.0
@@ -52,8 +54,8 @@ def build(config: str, course, model="I", wheel="point", track="none") -> Vehicl
     if model != "I":
         raise InputError(f"m113a1-{config}: MODEL {model} is not built yet (only the simplified "
                          f"MODEL I layout exists so far)")
-    if track != "none":
-        raise InputError(f"track model {track!r} is not built yet (available: none)")
+    if track not in TRACK_MODELS:
+        raise InputError(f"unknown track model {track!r}: use one of {', '.join(TRACK_MODELS)}")
     d = UNLADEN
     estimate = {e["name"]: e["value"] for e in ESTIMATES}
     n = len(d["a"])
@@ -69,11 +71,26 @@ def build(config: str, course, model="I", wheel="point", track="none") -> Vehicl
     m = Model(f"m113a1-{config}-I")
     hull = Hull(m, d["m_h"], estimate["I_h"], y_cg0=y_cg0, x_cg0=-d["a_F"])
     RigidSeat(hull, d["a_0"], d["b_0"])
+    road_wheels = []
     for i, a in enumerate(d["a"], start=1):
         damping = estimate["c_friction"] + (estimate["c_shock"] if i in (1, n) else 0.0)
         law = UnitLaw(k=estimate["k_s"], c=damping)
         station = VerticalStation(hull, i, a, d["b_s"], d["R_w"], d["m_w"], law)
         wheel_contact(m, f"wheel{i}", wheel, station.wheels[0].center, d["R_w"], course)
+        road_wheels.append((station.wheels[0].center, m.parameters[f"R_wheel{i}"].symbol))
+    references = []
+    if track != "none":
+        # The hull wheels meet the terrain through the track (sec 2.3.1, Table 4.3 constants);
+        # without a track there is no pad to carry them, and the layout leaves them out.
+        hull_wheels = []
+        for name, constants in (("sprocket", SPROCKET), ("idler", IDLER)):
+            a, b, radius = d[name]
+            center = hull.point(a, b)
+            wheel_contact(m, name, wheel, center, radius, course, constants=constants)
+            hull_wheels.append((center, m.parameters[f"R_{name}"].symbol))
+        Track(m, track, hull_wheels[0], hull_wheels[1], road_wheels, course, TrackData())
+        if track != "4":
+            references.append(("L0_track", "track_loop_length", "track_setup"))
     spec = {
         "vehicle": f"m113a1-{config}", "model": model, "wheel": wheel, "track": track,
         "description": "M113A1 APC, unladen, simplified MODEL I (pipeline proof)",
@@ -84,4 +101,4 @@ def build(config: str, course, model="I", wheel="point", track="none") -> Vehicl
     }
     guess = {"y_h": -(sprung_load / estimate["k_s"] + wheel_load / K_POINT)}
     guess.update({f"y_w{i}": -wheel_load / K_POINT for i in range(1, n + 1)})
-    return Vehicle(f"m113a1-{config}", m, spec, ESTIMATES, guess)
+    return Vehicle(f"m113a1-{config}", m, spec, ESTIMATES, guess, references)

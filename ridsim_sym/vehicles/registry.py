@@ -19,6 +19,10 @@ class Vehicle:
     # models with zero stiffness at zero deflection (continuous radial springs, F ~ d^1.5)
     # need the wheels already pressed in.
     initial_guess: dict = field(default_factory=dict)
+    # Parameters that are the model's own state at static equilibrium (the track's initial loop
+    # length): (parameter, output, switch). The pipeline settles with switch = 1, sets the
+    # parameter to the output's value there, and settles again with switch = 0.
+    references: list = field(default_factory=list)
 
 
 def vehicle(name: str, course, model: str = "I", wheel: str = "point", track: str = "none"
