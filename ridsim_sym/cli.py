@@ -12,6 +12,8 @@ import time
 from datetime import datetime
 from pathlib import Path
 
+from .components.track import TRACK_MODELS
+from .components.wheels import MODELS as WHEEL_MODELS
 from .errors import InputError, RidsimError, SolveError
 
 
@@ -28,8 +30,9 @@ def _parser():
     def common(p):
         p.add_argument("vehicle", help="bundled vehicle name (see `ridsim vehicles`)")
         p.add_argument("--model", default="I", choices=["I", "II", "III"])
-        p.add_argument("--wheel", default="point")
-        p.add_argument("--track", default="none")
+        p.add_argument("--wheel", default="point", choices=WHEEL_MODELS,
+                       help="wheel/track-terrain contact model")
+        p.add_argument("--track", default="none", choices=TRACK_MODELS, help="track model")
         p.add_argument("--set", action="append", default=[], metavar="NAME=VALUE",
                        help="override a model parameter (SI units), repeatable")
         p.add_argument("--json", action="store_true", help="print one JSON object")

@@ -72,6 +72,8 @@ def test_modes_json_lists_sorted_frequencies_with_shapes(capsys):
     (["simulate", "m113a1-B", "--set", "m_h=abc"], "NAME=VALUE"),
     (["simulate", "m113a1-B", "--set", "m_h=-3"], "outside its valid range"),
     (["modes", "m113a1-B", "--model", "IV"], "invalid choice"),
+    (["simulate", "m113a1-B", "--track", "5"], "invalid choice"),
+    (["simulate", "m113a1-B", "--wheel", "square"], "invalid choice"),
     (["frobnicate"], "invalid choice"),
 ])
 def test_bad_input_gives_one_line_and_exit_code_2(capsys, argv, fragment):

@@ -32,7 +32,9 @@ Models (CLI names 1-4):
      L_h = L_h0 - (L - L0) through the pre-computed sag law S_T(L_h) (eq 4.18) while slack, and
      the belt stretches (K_tr) beyond the point of stretching L_h1, T1 where dT/dL = K_tr
      (eqs 4.21-4.26). The lower run carries T_tr = (T_A + T_B) / 2; sprocket and idler take the
-     upper strand's own tension vectors (eq 4.27).
+     upper strand's own tension vectors (eq 4.27); the spans below pull their wheels along the
+     tangents from their middle points while they lie on the ground (improved bridging,
+     sec 4.2.2.3).
   3  2 with the ideal catenary of Table I.1 for the slack strand (eqs I.22-I.25).
   4  VEHDYN II: vertical springs between adjacent road wheels and feeler springs normal to the
      feeler at its largest terrain deflection, no overall tension (eqs I.26-I.30, Table 4.8).
@@ -92,9 +94,10 @@ def _turn(arriving, leaving, signed):
 def deflected_span(P, Q, terrain, samples=16):
     """A straight span from P to Q pushed up by the terrain (eqs 2.50-2.56).
 
-    Returns (length, deflection, peak): the length of the deflected polyline, the largest
-    perpendicular deflection h (eq 2.53, 0 when the terrain stays below the chord) and the point
-    of largest deflection on the track (on the chord when h = 0).
+    Returns a DeflectedSpan: the length of the deflected polyline, the largest perpendicular
+    deflection h (eq 2.53, 0 when the terrain stays below the chord), the point of largest
+    deflection on the track (on the chord when h = 0), the end pieces' directions and the
+    track's middle point.
     """
     u = ca.DM(np.arange(1, samples + 1)[None, :] / (samples + 1))
     x = P[0] + u * (Q[0] - P[0])
@@ -120,8 +123,41 @@ def deflected_span(P, Q, terrain, samples=16):
     # unit vectors of the end pieces, pointing into the span (eq 2.57's inclinations)
     leaving_P = ca.vertcat(xs[1] - xs[0], ys[1] - ys[0]) / pieces[0]
     leaving_Q = ca.vertcat(xs[-2] - xs[-1], ys[-2] - ys[-1]) / pieces[-1]
-    return (length, deflection, ca.vertcat(P[0] + u_peak * (Q[0] - P[0]), y_peak), leaving_P,
-            leaving_Q)
+    x_mid = 0.5 * (P[0] + Q[0])
+    line_mid = ca.if_else(u_peak >= 0.5, P[1] + (y_peak - P[1]) * 0.5 / u_peak,
+                          y_peak + (Q[1] - y_peak) * (0.5 - u_peak) / (1 - u_peak))
+    middle = ca.vertcat(x_mid, ca.fmax(terrain.height(x_mid), line_mid))
+    return DeflectedSpan(length, deflection, ca.vertcat(P[0] + u_peak * (Q[0] - P[0]), y_peak),
+                         leaving_P, leaving_Q, middle)
+
+
+@dataclass
+class DeflectedSpan:
+    length: ca.SX
+    deflection: ca.SX          # largest perpendicular deflection h (eq 2.53), >= 0
+    peak: ca.SX                # the track's point of largest deflection
+    leaving_P: ca.SX           # unit vectors of the end pieces, pointing into the span
+    leaving_Q: ca.SX
+    middle: ca.SX              # the track's point half-way along the span
+
+
+BRIDGING_DEFLECTION = 0.005   # m: terrain deflection over which the improved bridging hands over
+
+
+def _bridged(center, radius, middle, end_piece, deflection, middle_is_ahead):
+    """Pull direction at a span end with the improved bridging of sec 4.2.2.3: along the tangent
+    from the span's middle point onto the wheel (Fig 2.17, eq 2.47) while the span lies on the
+    ground or runs free (then it is the span's own tangent), handing over to the deflected end
+    piece (eq 2.57) as the terrain lifts the span by up to BRIDGING_DEFLECTION. The belt runs
+    counter-clockwise: from the wheel to a middle ahead of it, or from a middle behind it."""
+    if middle_is_ahead:
+        touch, _, _ = belt_tangent(center, radius, middle, 0)
+    else:
+        _, touch, _ = belt_tangent(middle, 0, center, radius)
+    towards = (middle - touch) / ca.norm_2(middle - touch)
+    weight = ca.fmin(deflection / BRIDGING_DEFLECTION, 1)
+    blend = (1 - weight) * towards + weight * end_piece
+    return blend / ca.norm_2(blend)
 
 
 def _lifted(point, terrain):
@@ -132,7 +168,7 @@ def _lifted(point, terrain):
 _LOOPS: dict = {}
 
 
-def loop_function(terrain, road_wheels: int, samples: int = 16) -> ca.Function:
+def loop_function(terrain, road_wheels: int, samples: int = 16, bridging=False) -> ca.Function:
     """(centers 2 x (N + 2), radii) -> loop length L, upper strand d, the pull of unit tension on
     every wheel (2 x (N + 2)) and per feeler (front, rear) its largest terrain deflection, its
     two ends and the deflected point.
@@ -141,9 +177,10 @@ def loop_function(terrain, road_wheels: int, samples: int = 16) -> ca.Function:
     unit vectors of the span ends that leave it (eqs 2.14, 2.18): the thesis's track load per
     unit tension. Off the terrain it is exactly -dL/d(centre), so model 1 is then a potential;
     on the terrain it is the thesis's load, which a loaded wheel passes through its patch to the
-    ground. One never-inlined Function per (terrain, N, samples): its derivatives are generated
-    once (as for the wheel contacts)."""
-    key = (terrain.identifier, road_wheels, samples)
+    ground. With `bridging` the pulls of the spans below follow sec 4.2.2.3 (see _bridged). One
+    never-inlined Function per (terrain, N, samples, bridging): its derivatives are generated once
+    (as for the wheel contacts)."""
+    key = (terrain.identifier, road_wheels, samples, bridging)
     if key not in _LOOPS:
         n = road_wheels + 2
         C, R = ca.SX.sym("centers", 2, n), ca.SX.sym("radii", n)
@@ -156,13 +193,18 @@ def loop_function(terrain, road_wheels: int, samples: int = 16) -> ca.Function:
         feelers = {}
         for i, (T1, T2, _n) in enumerate(spans[:-1]):                  # the spans below
             P, Q = _lifted(T1, terrain), _lifted(T2, terrain)
-            span_length, deflection, peak, leaving_P, leaving_Q = deflected_span(
-                P, Q, terrain, samples)
-            length += span_length
-            pulls[i] += leaving_P
-            pulls[i + 1] += leaving_Q
+            span = deflected_span(P, Q, terrain, samples)
+            length += span.length
+            if bridging:
+                pulls[i] += _bridged(centers[i], radii[i], span.middle, span.leaving_P,
+                                     span.deflection, True)
+                pulls[i + 1] += _bridged(centers[i + 1], radii[i + 1], span.middle,
+                                         span.leaving_Q, span.deflection, False)
+            else:
+                pulls[i] += span.leaving_P
+                pulls[i + 1] += span.leaving_Q
             if i in (0, n - 2):
-                feelers["rear" if i == 0 else "front"] = (deflection, P, Q, peak)
+                feelers["rear" if i == 0 else "front"] = (span.deflection, P, Q, span.peak)
         T1, T2, _n = spans[-1]
         top = ca.norm_2(T2 - T1)
         pulls[n - 1] += (T2 - T1) / top
@@ -172,7 +214,8 @@ def loop_function(terrain, road_wheels: int, samples: int = 16) -> ca.Function:
             outputs += list(feelers[side])
         names = ["L", "d", "pull"] + [f"{side}_{item}" for side in ("front", "rear")
                                       for item in ("deflection", "P", "Q", "peak")]
-        _LOOPS[key] = ca.Function(f"track_loop_{terrain.identifier}_{road_wheels}_{samples}",
+        _LOOPS[key] = ca.Function(f"track_loop_{terrain.identifier}_{road_wheels}_{samples}"
+                                  f"{'_bridged' if bridging else ''}",
                                   [C, R], outputs, ["centers", "radii"], names,
                                   {"never_inline": True})
     return _LOOPS[key]
@@ -255,7 +298,7 @@ class StrandLaw:
         b2, b1, b0 = np.polyfit(fit_lengths, fit_sags, 2)
         law = cls("2", weight, stiffness, float(ca.norm_2(B - A)), fit_lengths[0],
                   tensions[k], 0.0, S1, (b0, b1, b2))
-        law.L_h0 = law._initial_length(pretension, A, B, fit_lengths[-1] + 0.5)
+        law.L_h0 = law._initial_length(pretension, A, B, fit_lengths[-1])
         return law
 
     @classmethod
@@ -319,6 +362,11 @@ class StrandLaw:
                 "sag_fit_b": list(self.sag_fit)}
 
 
+def _sine(unit, v):
+    """|sin| of the angle between a unit vector and v."""
+    return ca.fabs(unit[0] * v[1] - unit[1] * v[0]) / ca.fmax(ca.norm_2(v), 1e-12)
+
+
 _TABLES: dict = {}
 
 
@@ -326,6 +374,12 @@ def _interpolant(name, x, y):
     if name not in _TABLES:
         _TABLES[name] = ca.interpolant(name, "linear", [x], y)
     return _TABLES[name]
+
+
+def touches_terrain(x, road_wheel_xs) -> bool:
+    """Sec 6.2: a hull wheel between the frontmost and rearmost road wheels (a support roller)
+    can never reach the terrain and is left out of the contact computation."""
+    return x > max(road_wheel_xs) or x < min(road_wheel_xs)
 
 
 # -- the track component -------------------------------------------------------------------------
@@ -348,7 +402,9 @@ class TrackData:
 class Track:
     """One side's track around sprocket, road wheels (front to rear) and idler, by model `kind`.
 
-    Every wheel is (center, radius) with symbolic centres. Models 1-3 need the loop length at
+    Every wheel is (center, radius) with symbolic centres. Pass only the road wheels the track
+    confines: the others take no track load (Fig 6.2c). Support rollers under the upper strand
+    are not modelled (the M113A1 has none). Models 1-3 need the loop length at
     the initial setting: parameter `L0_track`, which the vehicle lists in `references` so that the
     static solution sets it to the loop length it finds (the thesis's "initial value at t = 0").
     """
@@ -372,7 +428,8 @@ class Track:
         front-to-rear order of self.centers."""
         n = len(self.centers)
         order = [n - 1, *range(n - 2, 0, -1), 0]                   # idler, wheels N..1, sprocket
-        function = loop_function(self.terrain, n - 2, self.data.samples)
+        function = loop_function(self.terrain, n - 2, self.data.samples,
+                                 bridging=self.kind in ("2", "3"))
         values = function(ca.horzcat(*[self.centers[i] for i in order]),
                           ca.vertcat(*[self.radii[i] for i in order]))
         pulls = [None] * n
@@ -441,14 +498,17 @@ class Track:
                           "model 4: feeler spring (Table 4.8)")
         for i in range(1, n - 2):                                                    # eq I.26
             gap = self.centers[i][1] - self.centers[i + 1][1]
-            m.element(f"track_spring{i}", gap, k_w * gap, energy=0.5 * k_w * gap ** 2)
+            forces[i] = forces[i] - ca.vertcat(0, k_w * gap)
+            forces[i + 1] = forces[i + 1] + ca.vertcat(0, k_w * gap)
+            # applied with the other track loads; declared for the secant matrix and energy
+            m.element(f"track_spring{i}", gap, k_w * gap, energy=0.5 * k_w * gap ** 2,
+                      applies_force=False)
         values, _ = self._loop()
         front, rear = values[3:7], values[7:11]
         for (deflection, P, Q, peak), ends in ((front, (1, 0)), (rear, (n - 1, n - 2))):
             to_P, to_Q = peak - P, peak - Q
             chord = (Q - P) / ca.norm_2(Q - P)
-            cross = lambda v: ca.fabs(chord[0] * v[1] - chord[1] * v[0]) / ca.fmax(ca.norm_2(v), 1e-12)
-            sines = cross(to_P) + cross(to_Q)
+            sines = _sine(chord, to_P) + _sine(chord, to_Q)
             tension = ca.if_else(deflection > 1e-9, k_f * deflection / ca.fmax(sines, 1e-12), 0)
             for end, towards in zip(ends, (to_P, to_Q)):       # P's wheel first (eqs I.27-I.30)
                 forces[end] = forces[end] + tension * towards / ca.fmax(ca.norm_2(towards), 1e-12)

@@ -10,7 +10,7 @@ it as later components land; the name and CLI stay.
 from __future__ import annotations
 
 from ..components import Hull, RigidSeat, UnitLaw, VerticalStation, wheel_contact
-from ..components.track import TRACK_MODELS, Track, TrackData
+from ..components.track import TRACK_MODELS, Track, TrackData, touches_terrain
 from ..components.wheels import IDLER, ROAD_WHEEL, SPROCKET
 from ..core import Model
 from ..errors import InputError
@@ -86,7 +86,10 @@ def build(config: str, course, model="I", wheel="point", track="none") -> Vehicl
         for name, constants in (("sprocket", SPROCKET), ("idler", IDLER)):
             a, b, radius = d[name]
             center = hull.point(a, b)
-            wheel_contact(m, name, wheel, center, radius, course, constants=constants)
+            if touches_terrain(a, d["a"]):
+                wheel_contact(m, name, wheel, center, radius, course, constants=constants)
+            else:
+                m.parameter(f"R_{name}", radius, "m", 0.01, 5.0, f"{name}: wheel radius")
             hull_wheels.append((center, m.parameters[f"R_{name}"].symbol))
         Track(m, track, hull_wheels[0], hull_wheels[1], road_wheels, course, TrackData())
         if track != "4":

@@ -1,0 +1,301 @@
+"""Track models 1-4: terrain-deflected spans, strand laws, loads, continuity and conservation."""
+import casadi as ca
+import numpy as np
+import pytest
+from scipy.integrate import quad
+
+from ridsim_sym.components import Hull, UnitLaw, VerticalStation, course
+from ridsim_sym.components.track import (CATENARY_TABLE, SAG_STEP, StrandLaw, Track, TrackData,
+                                         belt_tangent, deflected_span, loop_function,
+                                         quadratic_strand)
+from ridsim_sym.core import Model
+from ridsim_sym.solvers import build, simulate
+
+R6 = 0.1524
+W, K_TR = 670.0, 304_147.0
+
+
+def num(v):
+    return np.array(ca.DM(v)).ravel()
+
+
+def m113a1_tops():
+    """Idler top A and sprocket top B of the unladen M113A1 (Table 3.4), hull level."""
+    B, A, _ = belt_tangent(ca.DM([1.981, -0.406]), 0.2438, ca.DM([-2.005, -0.531]), 0.2222)
+    return A, B
+
+
+# -- spans deflected by the terrain (eqs 2.50-2.56) -----------------------------------------------
+
+@pytest.mark.parametrize("half_span", [0.3, 0.5])
+def test_span_over_a_half_round_is_within_one_percent_of_the_taut_string(half_span):
+    """Ends on the ground either side of the 6" half-round: the taut string is two tangents and
+    the arc between them, 2 sqrt(D^2 - r^2) + r (pi - 2 acos(r / D)). The thesis's construction
+    (lines to the peak, raised onto the terrain) can only be longer; the peak it finds is the
+    obstacle's top within the chord's sample spacing."""
+    terrain = course("half-round-6in")
+    P, Q = ca.DM([R6 - half_span, 0.0]), ca.DM([R6 + half_span, 0.0])
+    samples = 16
+    span = deflected_span(P, Q, terrain, samples)
+    length, deflection, peak = num(span.length), num(span.deflection), num(span.peak)
+    taut = 2 * np.sqrt(half_span ** 2 - R6 ** 2) + R6 * (np.pi - 2 * np.arccos(R6 / half_span))
+    assert taut * (1 - 1e-9) <= length[0] <= taut * 1.01
+    spacing = 2 * half_span / (samples + 1)
+    polygon = R6 * (1 - np.cos(np.radians(1.0)))       # the course is a 2-degree polygon
+    assert R6 - np.sqrt(R6 ** 2 - (spacing / 2) ** 2) + polygon + 1e-6 >= R6 - deflection[0] >= 0
+    assert abs(peak[0] - R6) <= spacing / 2 + 1e-12
+
+
+def test_span_above_the_terrain_is_the_chord():
+    terrain = course("half-round-6in")
+    P, Q = ca.DM([-1.0, 0.5]), ca.DM([1.5, 0.3])
+    span = deflected_span(P, Q, terrain)
+    length, deflection = num(span.length), num(span.deflection)
+    leaving_P, leaving_Q, middle = num(span.leaving_P), num(span.leaving_Q), num(span.middle)
+    chord = num(Q) - num(P)
+    assert length[0] == pytest.approx(np.linalg.norm(chord), rel=1e-12)
+    assert deflection[0] == 0
+    assert leaving_P == pytest.approx(chord / np.linalg.norm(chord))
+    assert leaving_Q == pytest.approx(-chord / np.linalg.norm(chord))
+    assert middle == pytest.approx(0.5 * (num(P) + num(Q)))
+
+
+# -- the upper strand (secs 4.2.2.1, App. I.2) ----------------------------------------------------
+
+def test_quadratic_strand_against_the_level_parabola():
+    """Level supports d apart, sag S: slopes -+4S/d, horizontal tension w L / (8 S / d) (eq 4.17)
+    and the arc length of y = 4 S x (x - d) / d^2 by quadrature."""
+    d, S = 4.0, 0.13
+    arc, T_A, T_B, tan_A, tan_B = (float(v) for v in
+                                   quadratic_strand(ca.DM([0, 0]), ca.DM([d, 0]), S, W))
+    exact_arc = quad(lambda x: np.sqrt(1 + (4 * S * (2 * x - d) / d ** 2) ** 2), 0, d)[0]
+    assert arc == pytest.approx(exact_arc, rel=1e-12)
+    assert (tan_A, tan_B) == pytest.approx((-4 * S / d, 4 * S / d), rel=1e-12)
+    horizontal = W * arc / (8 * S / d)
+    assert T_A == pytest.approx(T_B, rel=1e-12)
+    assert T_A == pytest.approx(horizontal * np.sqrt(1 + (4 * S / d) ** 2), rel=1e-12)
+
+
+def test_sag_law_rises_with_decreasing_sag_and_sprocket_side_is_tighter():
+    """Fig 4.4: T_avg grows as the sag shrinks; T_B (sprocket, the higher support) > T_A."""
+    A, B = m113a1_tops()
+    states = np.array([[float(v) for v in quadratic_strand(A, B, s, W)[:3]]
+                       for s in SAG_STEP * np.arange(1, 12)])
+    average = 0.5 * (states[:, 1] + states[:, 2])
+    assert np.all(np.diff(average) < 0)
+    assert np.all(np.diff(states[:, 0]) > 0)                     # slacker strand is longer
+    assert np.all(states[:, 2] > states[:, 1])
+
+
+def test_point_of_stretching_quadratic_and_catenary():
+    """Independent closed form for the quadratic: a shallow parabola has L = d + 8 S^2 / (3 d)
+    and T = w d^2 / (8 S), so dT/dL = K_tr at S^3 = 3 w d^3 / (128 K_tr). The thesis's stepped
+    search (0.0254 m) must land within one step of it. Its stated values (Fig 4.6, App. I.2:
+    T1 = 10.5 kN quadratic, 12.5 kN catenary) are not reproduced by the data it gives: with
+    w = 670 N/m, d = 3.988 m, K_tr = 304 147 N/m the closed form gives 8.97 kN. The catenary's
+    point is a row of Table I.1 (the 3rd: T = 10.05 a w); both laws agree that the catenary
+    point lies higher."""
+    A, B = m113a1_tops()
+    quadratic = StrandLaw.quadratic(A, B, W, K_TR, 10_000.0)
+    d = quadratic.span
+    S_closed = (3 * W * d ** 3 / (128 * K_TR)) ** (1 / 3)
+    assert abs(quadratic.S1 - S_closed) < SAG_STEP
+    assert quadratic.T1 == pytest.approx(W * d ** 2 / (8 * S_closed), rel=0.05)
+    catenary = StrandLaw.catenary(A, B, W, K_TR, 10_000.0)
+    assert catenary.T1 == pytest.approx(10.05 * 0.5 * d * W, rel=1e-12)
+    assert catenary.T1 > quadratic.T1
+    assert quadratic.T1 == pytest.approx(10_500, rel=0.2)
+    assert catenary.T1 == pytest.approx(12_500, rel=0.1)
+
+
+def test_catenary_table_is_the_nondimensional_catenary():
+    """Table I.1 rows: T / (a w) = cosh X / X and l / a = sinh X / X with X = a / c (eq I.22),
+    to the printed precision."""
+    X = CATENARY_TABLE[:, 2]
+    assert CATENARY_TABLE[:, 0] == pytest.approx(np.cosh(X) / X, rel=6e-3)
+    assert CATENARY_TABLE[:, 1] == pytest.approx(np.sinh(X) / X, rel=2e-3)
+
+
+@pytest.mark.parametrize("law_of", [StrandLaw.quadratic, StrandLaw.catenary])
+@pytest.mark.parametrize("pretension", [7_500.0, 10_000.0, 12_500.0])
+def test_strand_law_starts_at_the_pretension_and_stretches_at_K_tr(law_of, pretension):
+    """The initial setting gives T0 (slack or pre-stretched, configs C, B, D); the law is
+    continuous at the point of stretching and has slope K_tr short of it (eqs 4.21-4.22)."""
+    A, B = m113a1_tops()
+    law = law_of(A, B, W, K_TR, pretension)
+    tension = lambda L: float(law.tension(A, B, L)[0])
+    assert tension(law.L_h0) == pytest.approx(pretension, rel=1e-9)
+    assert tension(law.L_h1 + 1e-9) == pytest.approx(tension(law.L_h1 - 1e-9), rel=1e-5)
+    assert (tension(law.L_h1 - 2e-3) - tension(law.L_h1 - 1e-3)) / 1e-3 == pytest.approx(K_TR)
+    assert (pretension > law.T1) == (law.L_h0 < law.L_h1)
+
+
+# -- the loop on the M113A1 -----------------------------------------------------------------------
+
+def m113a1_loop(terrain, wheel_y=0.3048 - 0.02, wheel1=None, shift=0.0):
+    """Centres in loop order (idler, road wheels 5..1, sprocket), c.g. 0.928 m up, level,
+    everything moved forward by `shift`."""
+    a = [1.327, 0.654, 0.004, -0.679, -1.347]
+    wheels = [[x, wheel_y] for x in a]
+    if wheel1 is not None:
+        wheels[0] = list(wheel1)
+    centers = np.array([[-2.005, 0.928 - 0.531], *reversed(wheels), [1.981, 0.928 - 0.406]])
+    centers[:, 0] += shift
+    radii = [0.2222] + [0.3048] * 5 + [0.2438]
+    values = loop_function(terrain, 5)(ca.DM(centers).T, ca.DM(radii))
+    return float(values[0]), np.array(values[2])
+
+
+def test_flat_ground_loads_follow_the_feeler_geometry():
+    """On flat ground the bottom run lies on the ground: a middle wheel takes no track load,
+    the front wheel takes T (cos e - 1, sin e) with e the inclination of the outer tangent to
+    wheel and sprocket (closed form atan2(dy, dx) + asin((r1 - r2) / L), eq 2.14), and the
+    loads on the five road wheels and two hull wheels sum to zero (internal forces)."""
+    wheel_y = 0.3048 - 0.02
+    _, pulls = m113a1_loop(course("flat"), wheel_y)
+    assert pulls[:, 3] == pytest.approx([0, 0], abs=1e-12)                # road wheel 3
+    dx, dy = 1.981 - 1.327, 0.928 - 0.406 - wheel_y
+    e = np.arctan2(dy, dx) + np.arcsin((0.3048 - 0.2438) / np.hypot(dx, dy))
+    assert pulls[:, 5] == pytest.approx([np.cos(e) - 1, np.sin(e)], abs=1e-12)
+    assert pulls.sum(axis=1) == pytest.approx([0, 0], abs=1e-12)
+
+
+def test_loop_length_and_loads_are_continuous_as_the_vehicle_meets_the_obstacle():
+    """The whole layout moved over the 6" half-round at a fixed height, so the front feeler and
+    then road wheel 1 (pressed 2 cm into the ground) reach it. The loop length and the front
+    wheel's track load change fast where a span end climbs the obstacle's vertical flank, but
+    they are continuous: refining the step tenfold around the largest change shrinks it at least
+    threefold (a jump would stay)."""
+    terrain = course("half-round-6in")
+
+    def largest_changes(shifts):
+        results = [m113a1_loop(terrain, shift=s) for s in shifts]
+        L = np.array([r[0] for r in results])
+        pulls = np.array([r[1][:, 5] for r in results])
+        return np.abs(np.diff(L)), np.linalg.norm(np.diff(pulls, axis=0), axis=1)
+
+    coarse = np.arange(-2.4, -0.9, 0.002)
+    dL, dpull = largest_changes(coarse)
+    assert dL.max() > 1e-3                                     # the obstacle is felt
+    for changes in (dL, dpull):
+        worst = coarse[np.argmax(changes)]
+        fine = largest_changes(np.arange(worst - 0.002, worst + 0.004, 0.0002))
+        refined = fine[0] if changes is dL else fine[1]
+        assert refined.max() < changes.max() / 3
+
+
+@pytest.mark.parametrize("height", [-1.0, 10.0])
+def test_loop_is_finite_for_a_wheel_deep_in_or_far_above_the_terrain(height):
+    L, pulls = m113a1_loop(course("half-round-6in"), wheel1=(0.1, height))
+    assert np.isfinite(L) and np.all(np.isfinite(pulls))
+
+
+# -- conservation and the vehicle ---------------------------------------------------------------
+
+def lifted_track_model():
+    """Hull with two sprung road wheels, sprocket and idler, track model 1, all 2 m above flat
+    ground, no gravity and no damping: an isolated elastic system."""
+    m = Model("track_in_the_air")
+    hull = Hull(m, 3000.0, 5000.0, y_cg0=3.0, x_cg0=0.0)
+    wheels = [VerticalStation(hull, i, a, -0.3, 3.0 - 0.6, 100.0, UnitLaw(k=1.0e5)).wheels[0]
+              for i, a in ((1, 0.8), (2, -0.8))]
+    Track(m, "1", (hull.point(1.9, -0.4), 0.24), (hull.point(-1.9, -0.5), 0.22),
+          [(w.center, 0.3) for w in wheels], course("flat"), TrackData())
+    return m
+
+
+def test_track_model_1_off_the_ground_conserves_energy():
+    """Belt stretched 5 mm beyond L0 (T = T0 + K_tr max(L - L0, 0) is a potential); the wheels
+    start displaced. IDAS at rtol 1e-9 keeps the energy to 1e-6 of its swing."""
+    model = build(lifted_track_model())
+    names = model.parameters.names
+    q0 = np.array([0.0, 0.0, -0.03, 0.02])
+    loop = model.output_names.index("track_loop_length")
+    outputs = model.functions["outputs"]
+    p = model.p({"g": 0.0})
+    p[names.index("L0_track")] = float(outputs(0, q0, 0 * q0, 0 * q0, p)[loop]) - 0.005
+    result = simulate(model, p, q0, 1.0, rtol=1e-9, atol=1e-11, dt_out=0.005)
+    assert result["track_tension"].max() > 10_000 + 0.004 * K_TR      # the belt is stretched
+    energy = model.functions["energy"]
+    E = np.array([float(energy(t, q, qd, p)) for t, q, qd in zip(result.t, result.q, result.qd)])
+    potential = np.array([float(energy(t, q, 0 * qd, p))
+                          for t, q, qd in zip(result.t, result.q, result.qd)])
+    assert np.ptp(result["y_w1"]) > 0.01
+    assert np.ptp(E) < 1e-6 * np.max(E - potential)        # drift against the kinetic swing
+
+
+def test_vehicle_track_model_4_springs_are_linear_between_wheels():
+    """Model 4 on flat ground: with the road wheels lined up there is no track load; a wheel
+    displaced by dy feels k_t dy from each neighbour spring (eq I.26)."""
+    m = Model("vehdyn")
+    hull = Hull(m, 3000.0, 5000.0, y_cg0=3.0, x_cg0=0.0)
+    wheels = [VerticalStation(hull, i, a, -0.3, 3.0 - 0.6, 100.0, UnitLaw(k=1.0e5)).wheels[0]
+              for i, a in ((1, 0.7), (2, 0.0), (3, -0.7))]
+    Track(m, "4", (hull.point(1.9, -0.4), 0.24), (hull.point(-1.9, -0.5), 0.22),
+          [(w.center, 0.3) for w in wheels], course("flat"), TrackData())
+    model = build(m)
+    p = model.p()
+    index = model.output_names.index
+    outputs = model.functions["outputs"]
+    y = lambda q: np.array(outputs(0, q, 0 * q, 0 * q, p)).ravel()
+    level = y(np.zeros(5))
+    assert level[index("track_Fy_wheel2")] == 0
+    dy = 0.01
+    moved = y(np.array([0, 0, 0, dy, 0]))
+    k = TrackData().wheel_spring
+    assert moved[index("track_Fy_wheel2")] == pytest.approx(-2 * k * dy)
+    assert moved[index("track_Fy_wheel1")] == pytest.approx(k * dy)
+
+
+@pytest.mark.parametrize("track", ["1", "2", "3", "4"])
+def test_every_track_model_carries_the_m113_over_the_obstacle(track):
+    """1 s of the 6" run at 14.3 km/h with the track fitted: the static state holds the initial
+    setting (T0 = 10 kN), the obstacle under the front feeler and wheel 1 stretches the belt
+    (models 1-3) or loads the front feeler spring (model 4). At rest the track loads on the seven
+    wheels cancel (models 1, 4); with the improved bridging (2, 3) a middle wheel is held up."""
+    from ridsim_sym import pipeline
+    case = pipeline.prepare("m113a1-B", "half-round-6in", track=track, speed_kmh=14.3)
+    result, settled, _, metrics = pipeline.run(case, 1.0)
+    assert settled.residual < 1e-6 and result.status == "ok"
+    names = ["sprocket", *(f"wheel{i}" for i in range(1, 6)), "idler"]
+    total_y = sum(result[f"track_Fy_{name}"] for name in names)[0]
+    if track in ("1", "4"):
+        assert abs(total_y) < 1e-6 * 10_000
+    else:       # the ground carries the bridging support of the wheels it lies under
+        assert result["track_Fy_wheel3"][0] > 100
+    if track == "4":
+        assert result["track_front_feeler_tension"].max() > 1_000
+    else:
+        assert result["track_tension"][0] == pytest.approx(10_000, rel=1e-6)
+        assert result["track_tension"].max() > 15_000
+    assert 0.1 < metrics["seat_peak_g"] < 5.0
+
+
+def test_improved_bridging_supports_a_middle_wheel_on_flat_ground():
+    """Sec 4.2.2.3: with the bottom run on the ground, the spans either side of a road wheel
+    pull it along the tangents from their middle points (Fig 2.17). Road wheel 3 pressed 2 cm
+    in: its upward pull per unit tension is the sum of sin(e) of the two tangents, each from the
+    ground point half-way to the neighbour, e = asin(R / r) - atan(h / dx) with r, h, dx the
+    distance, height and run from the wheel centre to that point (closed form)."""
+    wheel_y = 0.3048 - 0.02
+    m113 = lambda bridging: loop_function(course("flat"), 5, bridging=bridging)
+    a = [1.327, 0.654, 0.004, -0.679, -1.347]
+    centers = ca.DM([[-2.005, 0.928 - 0.531], *[[x, wheel_y] for x in reversed(a)],
+                     [1.981, 0.928 - 0.406]]).T
+    radii = ca.DM([0.2222] + [0.3048] * 5 + [0.2438])
+    plain, bridged = (np.array(m113(b)(centers, radii)[2])[:, 3] for b in (False, True))
+    assert plain == pytest.approx([0, 0], abs=1e-12)
+    expected = 0.0
+    for neighbour in (a[1], a[3]):
+        dx, h = abs(neighbour - a[2]) / 2, wheel_y
+        r = np.hypot(dx, h)
+        expected += np.sin(np.arcsin(0.3048 / r) - np.arctan2(h, dx))
+    assert bridged[1] == pytest.approx(expected, rel=1e-9)
+    assert 0.01 < bridged[1] < 0.2                            # "a little support"
+
+
+def test_only_hull_wheels_outside_the_road_wheels_can_touch_the_terrain():
+    from ridsim_sym.components.track import touches_terrain
+    road = [1.327, 0.654, 0.004, -0.679, -1.347]
+    assert touches_terrain(1.981, road) and touches_terrain(-2.005, road)   # sprocket, idler
+    assert not touches_terrain(0.3, road)                                   # a support roller
