@@ -357,9 +357,10 @@ class StrandLaw:
 
     def spec(self) -> dict:
         return {"kind": {"2": "quadratic sag", "3": "ideal catenary"}[self.kind],
-                "point_of_stretching": {"L_h1_m": self.L_h1, "T1_N": self.T1, "S_T1_m": self.S1},
-                "initial_hanging_length_m": self.L_h0, "span_d_m": self.span,
-                "sag_fit_b": list(self.sag_fit)}
+                "point_of_stretching": {"L_h1_m": float(self.L_h1), "T1_N": float(self.T1),
+                                        "S_T1_m": float(self.S1)},
+                "initial_hanging_length_m": float(self.L_h0), "span_d_m": float(self.span),
+                "sag_fit_b": [float(b) for b in self.sag_fit]}
 
 
 def _sine(unit, v):
@@ -422,6 +423,13 @@ class Track:
             model.point_force(f"track_{name}", center, force)
             model.output(f"track_Fx_{name}", force[0], "N", f"track load on {name}, fore-aft")
             model.output(f"track_Fy_{name}", force[1], "N", f"track load on {name}, vertical")
+
+    def spec(self) -> dict:
+        """JSON-able description for the archive: the model, its data and set-up results."""
+        from dataclasses import asdict
+        law = getattr(self, "law", None)
+        return {"model": self.kind, "data": asdict(self.data), "wheels": self.names,
+                "strand_law": law.spec() if law else None}
 
     def _loop(self):
         """Loop Function values, and the pull of unit tension on each wheel in the

@@ -3,7 +3,8 @@
 This first layout is the simplified MODEL I used to prove the pipeline end to end: hull bounce
 and pitch, five vertical independent stations with linear springs and dampers, road wheels with
 any of the six contact models (point contact by default), driver's seat rigid on the hull
-(option (b), eq 2.5), no track and no hull-wheel contact.
+(option (b), eq 2.5), and optionally a track (models 1-4, Diehl 213G data of sec 3.2 at the
+nominal 10 kN) with sprocket and idler meeting the terrain through it.
 The full MODEL I/II/III layouts (look-up-table springs, bump stops, trailing arms, track) replace
 it as later components land; the name and CLI stay.
 """
@@ -91,7 +92,7 @@ def build(config: str, course, model="I", wheel="point", track="none") -> Vehicl
             else:
                 m.parameter(f"R_{name}", radius, "m", 0.01, 5.0, f"{name}: wheel radius")
             hull_wheels.append((center, m.parameters[f"R_{name}"].symbol))
-        Track(m, track, hull_wheels[0], hull_wheels[1], road_wheels, course, TrackData())
+        fitted = Track(m, track, hull_wheels[0], hull_wheels[1], road_wheels, course, TrackData())
         if track != "4":
             references.append(("L0_track", "track_loop_length", "track_setup"))
     spec = {
@@ -101,6 +102,7 @@ def build(config: str, course, model="I", wheel="point", track="none") -> Vehicl
         "wheel_constants": {"model": wheel, "K": ROAD_WHEEL[wheel][0],
                             "C_N_s_m": ROAD_WHEEL[wheel][1], "source": "Table 4.3"},
         "estimates": ESTIMATES,
+        "track": fitted.spec() if track != "none" else None,
     }
     guess = {"y_h": -(sprung_load / estimate["k_s"] + wheel_load / K_POINT)}
     guess.update({f"y_w{i}": -wheel_load / K_POINT for i in range(1, n + 1)})
