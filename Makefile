@@ -17,7 +17,7 @@ venv: $(STAMP)
 
 demo: $(STAMP)
 	mkdir -p results
-	$(BIN)/ridsim simulate m113a1-B --course half-round-6in --speed 14.3 --t-end 2.5 \
+	$(BIN)/ridsim simulate m113a1-B --model III --course half-round-6in --speed 14.3 --t-end 2.5 \
 	    --out results/demo.h5 --plot results/demo.png
 
 test: $(STAMP)

@@ -53,10 +53,19 @@ def measure(wheel, track, t_end=2.5):
     result, *_ = pipeline.run(case, t_end)
     wall = time.perf_counter() - start
     library = Path(info.get("library", ""))
+    # symbolic graph: the assembled DAE's own instructions, plus those of the shared
+    # never-inlined contact and track Functions it calls (each generated once)
+    from ridsim_sym.components.track import loop_function
+    from ridsim_sym.components.wheels import contact_function
+    nodes = {"dae": case.model.equations.dae_function().n_instructions(),
+             "contact": contact_function(wheel, case.course).n_instructions()}
+    if track not in ("none",):
+        nodes["track_loop"] = loop_function(case.course, 5, bridging=track in ("2", "3")
+                                            ).n_instructions()
     return {"wheel": wheel, "track": track, "compile_s": info.get("compile_s", 0.0),
             "library_kB": library.stat().st_size / 1e3 if library.is_file() else None,
             "residual_us": residual_s * 1e6, "jacobian_us": jacobian_s * 1e6,
-            "obstacle_wall_s": wall, "nsteps": result.stats.get("nsteps"),
+            "graph_nodes": nodes, "obstacle_wall_s": wall, "nsteps": result.stats.get("nsteps"),
             "status": result.status}
 
 
@@ -74,10 +83,13 @@ def main():
     if args.json:
         print(json.dumps({"cases": rows, "microvax_obstacle_s": MICROVAX_OBSTACLE_S}, indent=1))
         return
-    print(f"{'wheel':<20}{'track':>6}{'compile s':>11}{'lib kB':>9}{'residual us':>13}"
-          f"{'jacobian us':>13}{'6in run s':>11}{'steps':>7}{'vs 293 s':>10}")
+    print(f"{'wheel':<20}{'track':>6}{'compile s':>11}{'lib kB':>9}{'nodes dae/contact/track':>25}"
+          f"{'residual us':>13}{'jacobian us':>13}{'6in run s':>11}{'steps':>7}{'vs 293 s':>10}")
     for r in rows:
+        g = r["graph_nodes"]
+        sizes = f"{g['dae']}/{g['contact']}/{g.get('track_loop', 0)}"
         print(f"{r['wheel']:<20}{r['track']:>6}{r['compile_s']:>11.1f}{r['library_kB'] or 0:>9.0f}"
+              f"{sizes:>25}"
               f"{r['residual_us']:>13.1f}{r['jacobian_us']:>13.1f}{r['obstacle_wall_s']:>11.2f}"
               f"{r['nsteps']:>7}{293.0 / r['obstacle_wall_s']:>9.0f}x")
 

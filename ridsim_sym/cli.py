@@ -29,10 +29,12 @@ def _parser():
 
     def common(p):
         p.add_argument("vehicle", help="bundled vehicle name (see `ridsim vehicles`)")
-        p.add_argument("--model", default="I", choices=["I", "II", "III"])
-        p.add_argument("--wheel", default="point", choices=WHEEL_MODELS,
-                       help="wheel/track-terrain contact model")
-        p.add_argument("--track", default="none", choices=TRACK_MODELS, help="track model")
+        p.add_argument("--model", default=None, choices=["I", "II", "III"],
+                       help="thesis MODEL variant (default: the vehicle's, MODEL III for the M113A1)")
+        p.add_argument("--wheel", default=None, choices=WHEEL_MODELS,
+                       help="wheel/track-terrain contact model (default: the MODEL's)")
+        p.add_argument("--track", default=None, choices=TRACK_MODELS,
+                       help="track model (default: the MODEL's)")
         p.add_argument("--set", action="append", default=[], metavar="NAME=VALUE",
                        help="override a model parameter (SI units), repeatable")
         p.add_argument("--json", action="store_true", help="print one JSON object")
@@ -68,9 +70,38 @@ def _overrides(pairs):
 
 
 def cmd_vehicles(args):
-    from .vehicles import VEHICLES
-    for name, text in VEHICLES.items():
+    from .vehicles import vehicles
+    for name, text in vehicles().items():
         print(f"{name:12s} {text}")
+
+
+class ProgressBar:
+    """Simulated time on one stderr line, shown once a run has taken more than a few seconds."""
+
+    DELAY_S = 3.0
+
+    def __init__(self, stream, width=30):
+        self.stream, self.width, self.start, self.shown = stream, width, time.perf_counter(), False
+
+    def __call__(self, done, total):
+        elapsed = time.perf_counter() - self.start
+        if elapsed < self.DELAY_S:
+            return
+        filled = int(self.width * done / total)
+        self.stream.write(f"\r[{'#' * filled}{'.' * (self.width - filled)}] "
+                          f"t = {done:.2f} / {total:.2f} s, {elapsed:.0f} s")
+        self.stream.flush()
+        self.shown = True
+
+    def close(self):
+        if self.shown:
+            self.stream.write("\n")
+            self.stream.flush()
+
+
+def _layout(case):
+    spec = case.vehicle.spec
+    return f"MODEL {spec['model']} ({spec['wheel']} wheels, track {spec['track']})"
 
 
 def cmd_modes(args):
@@ -79,14 +110,14 @@ def cmd_modes(args):
                             _overrides(args.set))
     settled, modes = pipeline.modes(case, args.stiffness)
     if args.json:
-        print(json.dumps({"vehicle": args.vehicle, "model": args.model,
+        print(json.dumps({"vehicle": args.vehicle, "model": case.vehicle.spec["model"],
                           "stiffness": args.stiffness, "coordinates": modes.coordinate_names,
                           "equilibrium": settled.as_dict(), "residual": settled.residual,
                           "modes": modes.as_list(),
                           "damped": [{"f_hz": float(f), "damping_ratio": float(z)} for f, z in
                                      zip(modes.damped_f_hz, modes.damping_ratio)]}))
         return
-    print(f"{args.vehicle} MODEL {args.model}: static equilibrium residual {settled.residual:.2e}")
+    print(f"{args.vehicle} {_layout(case)}: static equilibrium residual {settled.residual:.2e}")
     print(f"{'mode':>4} {'f (Hz)':>9}  dominant")
     for k, row in enumerate(modes.as_list(), start=1):
         print(f"{k:4d} {row['f_hz']:9.3f}  {row['dominant']}")
@@ -107,8 +138,14 @@ def cmd_simulate(args):
     attrs = {"course": case.course.spec(), "speed_kmh": args.speed,
              "build": case.model.build_info}
     try:
-        result, settled, modes, metrics = pipeline.run(case, args.t_end,
-                                                       rtol=args.rtol or pipeline.RIDE_RTOL)
+        bar = None if args.json else ProgressBar(sys.stderr)
+        try:
+            result, settled, modes, metrics = pipeline.run(case, args.t_end,
+                                                           rtol=args.rtol or pipeline.RIDE_RTOL,
+                                                           progress=bar)
+        finally:
+            if bar is not None:
+                bar.close()
     except SolveError as error:
         if isinstance(error.partial, Result):        # the solve failed part-way: keep it
             write_run(args.out, run_id, error.partial, case.vehicle.spec, attrs=attrs)
@@ -121,8 +158,9 @@ def cmd_simulate(args):
         Path(args.plot).parent.mkdir(parents=True, exist_ok=True)
         ride_traces(result, args.plot,
                     f"{args.vehicle} over {case.course.name} at {args.speed:g} km/h")
-    summary = {"vehicle": args.vehicle, "model": args.model, "wheel": args.wheel,
-               "track": args.track, "course": case.course.name,
+    spec = case.vehicle.spec
+    summary = {"vehicle": args.vehicle, "model": spec["model"], "wheel": spec["wheel"],
+               "track": spec["track"], "course": case.course.name,
                "course_synthetic": case.course.synthetic, "speed_kmh": args.speed,
                "t_end_s": args.t_end, "wall_s": wall, "simulate_wall_s": result.wall_s,
                "metrics": metrics, "solver": result.stats, "build": case.model.build_info,
@@ -131,7 +169,7 @@ def cmd_simulate(args):
     if args.json:
         print(json.dumps(summary))
         return
-    print(f"{args.vehicle} MODEL {args.model} over {case.course.name} at {args.speed:g} km/h, "
+    print(f"{args.vehicle} {_layout(case)} over {case.course.name} at {args.speed:g} km/h, "
           f"{args.t_end:g} s simulated in {result.wall_s:.3f} s ({wall:.2f} s with set-up)")
     for key, value in metrics.items():
         print(f"  {key:18s} {value:.4g}")

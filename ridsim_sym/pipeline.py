@@ -7,7 +7,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .components import Profile, course
-from .errors import InputError
+from .errors import InputError, SolveError
 from .ride import ride_metrics
 from .solvers import CompiledModel, build, natural_modes, simulate, static_equilibrium
 from .vehicles import Vehicle, vehicle
@@ -24,7 +24,7 @@ class Case:
     p: np.ndarray
 
 
-def prepare(vehicle_name="m113a1-B", course_name="flat", model="I", wheel="point", track="none",
+def prepare(vehicle_name="m113a1-B", course_name="flat", model=None, wheel=None, track=None,
             speed_kmh=0.0, overrides: dict | None = None) -> Case:
     if not (np.isfinite(speed_kmh) and speed_kmh >= 0):
         raise InputError(f"speed must be a non-negative number of km/h, got {speed_kmh}")
@@ -36,21 +36,38 @@ def prepare(vehicle_name="m113a1-B", course_name="flat", model="I", wheel="point
     return Case(chosen, profile, compiled, compiled.p(values))
 
 
-def equilibrium(case: Case):
-    """Static equilibrium on flat ground. A parameter that is the model's own static state (the
-    track's loop length at the initial setting) is found first: settle with its switch on, set
-    it to the output's value there, switch off, and settle again; case.p keeps the values."""
+def equilibrium(case: Case, tol=1e-9, max_rounds=20):
+    """Static equilibrium on flat ground, with the vehicle's set-up parameters found first.
+
+    Targets (the zero-force c.g. height, until the static one is the measured height): settle,
+    move the parameter by the output's miss (the output follows it one to one, nearly), repeat.
+    References (the track's loop length at its initial setting): settle with the switch on, set
+    the parameter to the output's value there, switch off. case.p keeps the values found."""
     names = case.model.coordinate_names
-    q = [case.vehicle.initial_guess.get(name, 0.0) for name in names]
+    q = np.array([case.vehicle.initial_guess.get(name, 0.0) for name in names])
     index = case.model.parameters.names.index
-    for parameter, output, switch in case.vehicle.references:
-        case.p[index(switch)] = 1.0
+    switches = [index(switch) for _, _, switch in case.vehicle.references]
+    case.p[switches] = 1.0
+    for _ in range(max_rounds):
         q = static_equilibrium(case.model, case.p, q0=q).q
-        outputs = case.model.functions["outputs"](0.0, q, np.zeros(len(q)), np.zeros(len(q)),
-                                                  case.p)
-        case.p[index(parameter)] = float(outputs[case.model.output_names.index(output)])
-        case.p[index(switch)] = 0.0
+        misses = [(index(parameter), value - _output(case, q, output))
+                  for parameter, output, value in case.vehicle.targets]
+        for position, miss in misses:
+            case.p[position] += miss
+        if all(abs(miss) < tol for _, miss in misses):
+            break
+    else:
+        raise SolveError(f"static set-up: {case.vehicle.targets} not met in {max_rounds} rounds")
+    for parameter, output, _switch in case.vehicle.references:
+        case.p[index(parameter)] = _output(case, q, output)
+    case.p[switches] = 0.0
     return static_equilibrium(case.model, case.p, q0=q)
+
+
+def _output(case, q, name):
+    zeros = np.zeros(len(q))
+    values = case.model.functions["outputs"](0.0, q, zeros, zeros, case.p)
+    return float(values[case.model.output_names.index(name)])
 
 
 def modes(case: Case, stiffness="tangent"):
@@ -65,7 +82,7 @@ def modes(case: Case, stiffness="tangent"):
 RIDE_RTOL = 1e-3
 
 
-def run(case: Case, t_end: float, dt_out=1 / 150, rtol=RIDE_RTOL, atol=None):
+def run(case: Case, t_end: float, dt_out=1 / 150, rtol=RIDE_RTOL, atol=None, progress=None):
     """Settle on flat ground, then cross the course; returns (result, equilibrium, modes, metrics).
     atol defaults to rtol / 100 (m, rad and their rates)."""
     atol = rtol / 100 if atol is None else atol
@@ -73,5 +90,5 @@ def run(case: Case, t_end: float, dt_out=1 / 150, rtol=RIDE_RTOL, atol=None):
     speed = case.p[case.model.parameters.names.index("V")]
     max_step = case.course.feature_length / (STEPS_PER_FEATURE * speed) if speed > 0 else None
     result = simulate(case.model, case.p, settled.q, t_end, dt_out=dt_out, max_step=max_step,
-                      rtol=rtol, atol=atol)
+                      rtol=rtol, atol=atol, progress=progress)
     return result, settled, linear, ride_metrics(result)

@@ -6,6 +6,8 @@ import pytest
 
 from ridsim_sym.cli import main
 
+# The lightest M113A1 layout (MODEL I, point contact, no track): the CLI contract, not the physics.
+LIGHT = ("--model", "I", "--wheel", "point", "--track", "none")
 METRIC_KEYS = {"seat_peak_g", "seat_rms_g", "pitch_rms_rad_s2", "hull_peak_g", "absorbed_power_w",
                "seat_wk_rms_m_s2", "seat_vdv_m_s175"}
 
@@ -25,7 +27,7 @@ def run_cli(capsys, *argv):
 
 def test_simulate_json_has_the_contract_keys_and_writes_archive_and_figure(capsys, simulated):
     out, plot = simulated
-    code, stdout, _ = run_cli(capsys, "simulate", "m113a1-B", "--course", "half-round-6in",
+    code, stdout, _ = run_cli(capsys, "simulate", "m113a1-B", *LIGHT, "--course", "half-round-6in",
                               "--speed", "14.3", "--t-end", "1.2", "--out", str(out),
                               "--plot", str(plot), "--json")
     assert code == 0
@@ -50,7 +52,7 @@ def test_simulate_json_has_the_contract_keys_and_writes_archive_and_figure(capsy
 
 
 def test_modes_json_lists_sorted_frequencies_with_shapes(capsys):
-    code, stdout, _ = run_cli(capsys, "modes", "m113a1-B", "--json")
+    code, stdout, _ = run_cli(capsys, "modes", "m113a1-B", *LIGHT, "--json")
     assert code == 0
     modes = json.loads(stdout)
     assert modes["coordinates"][:2] == ["y_h", "theta_h"]
@@ -68,7 +70,7 @@ def test_modes_json_lists_sorted_frequencies_with_shapes(capsys):
     (["simulate", "m113a1-B", "--course", "moon"], "unknown course"),
     (["simulate", "m113a1-B", "--t-end", "0"], "--t-end"),
     (["simulate", "m113a1-B", "--rtol", "5"], "--rtol"),
-    (["simulate", "m113a1-B", "--set", "k_s9=1"], "unknown parameter"),
+    (["simulate", "m113a1-B", *LIGHT, "--set", "k_s9=1"], "unknown parameter"),
     (["simulate", "m113a1-B", "--set", "m_h=abc"], "NAME=VALUE"),
     (["simulate", "m113a1-B", "--set", "m_h=-3"], "outside its valid range"),
     (["modes", "m113a1-B", "--model", "IV"], "invalid choice"),
@@ -85,5 +87,5 @@ def test_bad_input_gives_one_line_and_exit_code_2(capsys, argv, fragment):
 def test_bad_csv_profile_is_refused(capsys, tmp_path):
     profile = tmp_path / "p.csv"
     profile.write_text("x,y\n0,0\n1,0.1\n0.5,0\n")
-    code, _, stderr = run_cli(capsys, "simulate", "m113a1-B", "--course", str(profile))
+    code, _, stderr = run_cli(capsys, "simulate", "m113a1-B", *LIGHT, "--course", str(profile))
     assert code == 2 and "increase strictly" in stderr

@@ -254,7 +254,8 @@ def test_every_track_model_carries_the_m113_over_the_obstacle(track):
     (models 1-3) or loads the front feeler spring (model 4). At rest the track loads on the seven
     wheels cancel (models 1, 4); with the improved bridging (2, 3) a middle wheel is held up."""
     from ridsim_sym import pipeline
-    case = pipeline.prepare("m113a1-B", "half-round-6in", track=track, speed_kmh=14.3)
+    case = pipeline.prepare("m113a1-B", "half-round-6in", model="I", wheel="point", track=track,
+                            speed_kmh=14.3)
     result, settled, _, metrics = pipeline.run(case, 1.0)
     assert settled.residual < 1e-6 and result.status == "ok"
     names = ["sprocket", *(f"wheel{i}" for i in range(1, 6)), "idler"]

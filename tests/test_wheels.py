@@ -172,7 +172,8 @@ def test_iso_8608_profile_has_the_class_psd():
 def test_every_wheel_model_crosses_the_obstacle_on_the_m113(kind):
     """0.5 s of the 6" run at 14.3 km/h: the front road wheel meets the obstacle at ~0.25 s."""
     from ridsim_sym import pipeline
-    case = pipeline.prepare("m113a1-B", "half-round-6in", wheel=kind, speed_kmh=14.3)
+    case = pipeline.prepare("m113a1-B", "half-round-6in", model="I", wheel=kind, track="none",
+                            speed_kmh=14.3)
     result, settled, _, metrics = pipeline.run(case, 0.5)
     assert settled.residual < 1e-6 and result.status == "ok"
     impact = result.t > 0.2

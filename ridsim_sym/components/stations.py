@@ -203,7 +203,8 @@ class TrailingArmStation(_Station):
     from the zero-force angle theta_w0 (so q = 0 is the zero-force configuration, as for every
     station). Wheel centre at the torsion bar centre T + R_a (-cos(th + angle), -sin(th + angle))
     (eq 5.7): the arm trails, a positive angle puts the wheel below the bar, jounce decreases it.
-    Arm + wheel: mass m_w at the wheel centre and inertia I_w about it (eqs 5.11, 5.15-5.17).
+    Arm + wheel: mass m_w with its c.g. on the arm at l_c from the torsion bar (the wheel centre,
+    l_c = R_a, unless given) and inertia I_w about it (eqs 5.11, 5.15-5.17).
 
     Torsion bar (eq 5.32) on the jounce rotation d = -theta_w{i}. Bump-stop clearances (Table
     5.2 "radial clearance", θ^U = 26°, θ^L = 0°) are read as rotations from that zero-force angle: the lower (rebound) stop engages as soon as the arm
@@ -217,7 +218,8 @@ class TrailingArmStation(_Station):
     """
 
     def __init__(self, hull, index, a_t, b_t, arm_length, arm_angle0, mass, inertia,
-                 torsion: UnitLaw | None, unit: InclinedUnit | None = None, wheel_number=None):
+                 torsion: UnitLaw | None, unit: InclinedUnit | None = None, wheel_number=None,
+                 cg_distance=None):
         super().__init__(hull, index)
         m = self.model
         i = index
@@ -227,10 +229,12 @@ class TrailingArmStation(_Station):
         self.pivot = hull.point(a_t, b_t)
         absolute = hull.pitch.q + arm_angle0 + self.coordinate.q
         center = self.pivot - self.R_a * ca.vertcat(ca.cos(absolute), ca.sin(absolute))
+        l_c = m.parameter(f"l_c{i}", arm_length if cg_distance is None else cg_distance, "m",
+                          0.0, 5.0, f"road arm + wheel c.g. from the torsion bar, station {i}")
         m.body(f"arm{i}", self._mass(f"m_w{i}", mass, f"road arm + wheel mass, station {i}"),
                m.parameter(f"I_w{i}", inertia, "kg m^2", 0.0, 1e4,
                            f"road arm + wheel inertia about its c.g., station {i}"),
-               Frame(center, absolute))
+               Frame(self.pivot - l_c * ca.vertcat(ca.cos(absolute), ca.sin(absolute)), absolute))
         jounce = -self.coordinate.q
         if torsion is not None:
             torsion.declare(m, f"torsion{i}", jounce, "rad", f"torsion bar {i}")

@@ -49,8 +49,9 @@ class Result:
 
 
 def simulate(model, p, q0, t_end, qd0=None, dt_out=1 / 150, max_step=None, rtol=1e-6,
-             atol=1e-8, segment_s=0.5) -> Result:
-    """Integrate from (q0, qd0) at t = 0 to t_end; outputs every dt_out (150 Hz as the field data)."""
+             atol=1e-8, segment_s=0.5, progress=None) -> Result:
+    """Integrate from (q0, qd0) at t = 0 to t_end; outputs every dt_out (150 Hz as the field data).
+    `progress(t_done, t_end)`, when given, is called after every segment."""
     if not (t_end > 0 and np.isfinite(t_end)):
         raise InputError(f"t_end must be a positive number of seconds, got {t_end}")
     n = model.n
@@ -93,6 +94,8 @@ def simulate(model, p, q0, t_end, qd0=None, dt_out=1 / 150, max_step=None, rtol=
         x, z = x_seg[:, -1], z_seg[:, -1]
         done += k
         segments += 1
+        if progress is not None:
+            progress(done * dt_out, n_total * dt_out)
     wall = time.perf_counter() - start
     X, Z = np.hstack(xs), np.hstack(zs)
     t = dt_out * np.arange(X.shape[1])

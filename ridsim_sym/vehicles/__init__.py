@@ -1,4 +1,4 @@
-"""Vehicles composed from components, and the registry of bundled vehicles."""
-from .registry import VEHICLES, Vehicle, vehicle
+"""Vehicles: bundled vehicle files (data/*.toml), the file reader and the layout composer."""
+from .registry import Vehicle, bundled, vehicle, vehicles
 
-__all__ = ["VEHICLES", "Vehicle", "vehicle"]
+__all__ = ["Vehicle", "bundled", "vehicle", "vehicles"]

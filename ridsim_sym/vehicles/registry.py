@@ -1,11 +1,16 @@
-"""Bundled vehicles by name; a Vehicle is the composed model plus its spec and set-up data."""
+"""Bundled vehicles by name (the TOML files in vehicles/data), or any vehicle file by path.
+
+A Vehicle is the composed model plus its spec and set-up data."""
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from pathlib import Path
 
 from ..core import Model
 from ..core.parameters import unknown_name_message
 from ..errors import InputError
+
+DATA = Path(__file__).parent / "data"
 
 
 @dataclass
@@ -23,19 +28,31 @@ class Vehicle:
     # length): (parameter, output, switch). The pipeline settles with switch = 1, sets the
     # parameter to the output's value there, and settles again with switch = 0.
     references: list = field(default_factory=list)
+    # Parameters adjusted until an output takes a value at static equilibrium (the zero-force
+    # c.g. height, until the static c.g. height is the measured one): (parameter, output, value).
+    targets: list = field(default_factory=list)
 
 
-def vehicle(name: str, course, model: str = "I", wheel: str = "point", track: str = "none"
-            ) -> Vehicle:
-    from . import m113a1
-    builders = {f"m113a1-{c}": (m113a1.build, c) for c in m113a1.CONFIGS}
-    if name not in builders:
-        raise InputError(unknown_name_message("vehicle", name, VEHICLES))
-    builder, config = builders[name]
-    return builder(config, course, model=model, wheel=wheel, track=track)
+def bundled() -> dict[str, Path]:
+    return {path.stem: path for path in sorted(DATA.glob("*.toml"))}
 
 
-VEHICLES = {
-    "m113a1-B": "M113A1 APC, unladen, nominal track tension — simplified MODEL I "
-                "(5 vertical stations, linear springs/dampers, any wheel model, no track)",
-}
+def vehicle(name: str, course, model: str | None = None, wheel: str | None = None,
+            track: str | None = None) -> Vehicle:
+    """A bundled vehicle by name, or a vehicle file by path, built for `course`."""
+    from .files import load
+    from .layout import build_vehicle
+    files = bundled()
+    if name in files:
+        path = files[name]
+    elif name.endswith(".toml") or Path(name).exists():
+        path = Path(name)
+    else:
+        raise InputError(unknown_name_message("vehicle", name, files))
+    return build_vehicle(load(path), course, model=model, wheel=wheel, track=track)
+
+
+def vehicles() -> dict[str, str]:
+    """Bundled vehicle names and their one-line descriptions."""
+    from .files import load
+    return {name: load(path)["description"] for name, path in bundled().items()}

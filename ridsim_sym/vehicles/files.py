@@ -1,0 +1,298 @@
+"""Vehicle files: TOML, read with the standard library's tomllib, checked against a schema.
+
+A file describes one vehicle: hull, seat, stations (each a suspension template with its
+parameters), contact, track, the thesis MODEL variants it offers, and the estimates it relies
+on. `extends = "other.toml"` starts from another file (tables merge key by key, arrays are
+replaced), so a configuration that differs in a few values is a few lines. Every number is SI.
+
+Validation happens at load time: an unknown key, a missing value, a value of the wrong type, sign
+or range, overlapping stations, a station outside the hull, or geometry a wheel cannot take
+gives one InputError naming the file, the key and the reason.
+"""
+from __future__ import annotations
+
+import math
+import tomllib
+from pathlib import Path
+
+from ..core.parameters import unknown_name_message
+from ..errors import InputError
+
+# key -> (kind, constraint, required, doc). kind: "num", "str", "section" (a table of its own
+# schema), "law", "shock", "point" ([a, b, radius]), "curve", "any" (checked separately).
+# Constraint for numbers: "+" > 0, "0+" >= 0, "-" < 0, "any"; for strings: the choices.
+NUM, POS, NONNEG, ANY = "num", "+", "0+", "any"
+
+LAW = {      # a suspension unit's law (components.stations.UnitLaw)
+    "k": (NUM, NONNEG, False, "linear rate, N/m or N m/rad"),
+    "c": (NUM, NONNEG, False, "linear damping, N s/m or N m s/rad"),
+    "spring": ("curve", None, False, "spring force table {x = [...], y = [...], source = ...}"),
+    "damper": ("curve", None, False, "damper force table over the rate"),
+    "friction": (NUM, NONNEG, False, "Coulomb friction level"),
+    "friction_vs": (NUM, POS, False, "friction smoothing rate"),
+    "upper_limit": (NUM, ANY, False, "jounce stop clearance"),
+    "lower_limit": (NUM, ANY, False, "rebound stop clearance"),
+    "upper_rate": (NUM, NONNEG, False, "jounce stop rate"),
+    "lower_rate": (NUM, NONNEG, False, "rebound stop rate"),
+    "source": ("str", None, False, "where the numbers come from"),
+}
+SHOCK = {
+    "a_s": (NUM, ANY, True, "hull point, forward of the c.g., m"),
+    "b_s": (NUM, ANY, True, "hull point, above the c.g., m"),
+    "S_a": (NUM, POS, True, "arm overhang length, m"),
+    "xi_deg": (NUM, ANY, True, "overhang angle beyond the arm, deg"),
+    "law": ("law", None, True, "shock absorber law"),
+}
+OUTBOARD = {
+    "a": (NUM, ANY, True, "hull point, m"), "b": (NUM, ANY, True, "hull point, m"),
+    "law": ("law", None, True, "damper law"),
+}
+STATION_COMMON = {
+    "type": ("str", ("unsprung", "vertical", "perpendicular", "trailing-arm", "walking-beam",
+                     "bogie"), True, "suspension template"),
+    "wheel_mass": (NUM, POS, True, "wheel (or arm + wheel) mass, kg; a beam's: both wheels"),
+    "radius": (NUM, POS, False, "wheel radius (default: [contact] radius), m"),
+    "contact_stiffness": (NUM, POS, False, "wheel contact constant (default: Table 4.3)"),
+    "contact_damping": (NUM, NONNEG, False, "wheel contact damping (default: Table 4.3)"),
+    "source": ("str", None, False, "data source"),
+}
+BEAM = {
+    "a": (NUM, ANY, True, "pivot, m"),
+    "beam_inertia": (NUM, NONNEG, True, "beam inertia about the pivot, kg m^2"),
+    "l_front": (NUM, POS, True, "front wheel along the beam, m"),
+    "l_rear": (NUM, "-", True, "rear wheel along the beam, m"),
+    "beam_law": ("law", None, False, "torque on the beam's rotation relative to the hull (rad)"),
+    "shocks": ("outboard", None, False, "dampers from the hull to the beam / wheels"),
+}
+STATIONS = {
+    "unsprung": {"a": (NUM, ANY, True, "wheel centre, m"), "b": (NUM, ANY, True, "m")},
+    "vertical": {"a": (NUM, ANY, True, "station, m"), "b": (NUM, ANY, True, "attachment, m"),
+                 "law": ("law", None, True, "suspension unit")},
+    "perpendicular": {"a": (NUM, ANY, True, "station, m"),
+                      "law": ("law", None, True, "suspension unit")},
+    "trailing-arm": {"a_t": (NUM, ANY, True, "torsion bar centre, m"),
+                     "b_t": (NUM, ANY, True, "torsion bar centre, m"),
+                     "arm_length": (NUM, POS, True, "road arm R_a, m"),
+                     "arm_inertia": (NUM, NONNEG, True, "arm + wheel inertia, kg m^2"),
+                     "cg_distance": (NUM, POS, False, "arm + wheel c.g. from the torsion bar "
+                                                      "(default: the wheel centre), m"),
+                     "torsion": ("law", None, True, "torsion bar law (rad)"),
+                     "shock": ("shock", None, False, "inclined shock absorber")},
+    "walking-beam": BEAM | {"law": ("law", None, True, "pivot unit (perpendicular to hull)")},
+    "bogie": BEAM | {"b": (NUM, ANY, True, "pivot on the hull, m"),
+                     "law": ("law", None, True, "each wheel's unit (perpendicular to beam)")},
+}
+SECTIONS = {
+    "extends": ("str", None, False, "file this one starts from"),
+    "name": ("str", None, True, "vehicle name"),
+    "description": ("str", None, True, "one line"),
+    "hull": ("section", {
+        "mass": (NUM, POS, True, "hull mass, half vehicle, kg"),
+        "pitch_inertia": (NUM, POS, True, "about the c.g., half vehicle, kg m^2"),
+        "cg_height": (NUM, POS, True, "static c.g. height above flat ground, m"),
+        "front": (NUM, POS, True, "front end a_F, m"), "rear": (NUM, "-", True, "rear end, m"),
+        "top": (NUM, POS, True, "top b_T, m"), "bottom": (NUM, "-", True, "bottom b_B, m"),
+    }, True, ""),
+    "seat": ("section", {
+        "type": ("str", ("none", "rigid", "suspended"), True, "seat option (Appendix II)"),
+        "a": (NUM, ANY, False, "m"), "b": (NUM, ANY, False, "m"),
+        "mass": (NUM, POS, False, "driver + seat, kg (suspended)"),
+        "free_length": (NUM, POS, False, "unit's free length above (a, b), m (suspended)"),
+        "law": ("law", None, False, "seat unit (suspended)"),
+    }, True, ""),
+    "contact": ("section", {
+        "model": ("str", ("point", "tread-band", "fixed-footprint", "adaptive-footprint",
+                          "ideal-spring", "adaptive-spring"), True, "default wheel model"),
+        "radius": (NUM, POS, True, "road wheel radius, m"),
+    }, True, ""),
+    "track": ("section", {
+        "model": ("str", ("none", "1", "2", "3", "4"), True, "default track model"),
+        "sprocket": ("point", None, True, "[a, b, radius], m"),
+        "idler": ("point", None, True, "[a, b, radius], m"),
+        "weight": (NUM, POS, False, "N/m"), "stiffness": (NUM, POS, False, "K_tr, N/m"),
+        "pretension": (NUM, POS, False, "T0, N"),
+    }, False, ""),
+    "models": ("any", None, True, "MODEL variants: name -> {stations, contact, track}"),
+    "default_model": ("str", None, True, "the MODEL used when none is asked for"),
+    "estimates": ("any", None, False, "named estimates with their sources"),
+}
+
+
+def load(path) -> dict:
+    """Read, merge (`extends`) and validate a vehicle file; returns the checked spec dict."""
+    path = Path(path)
+    data = _read(path, set())
+    _check(path, data)
+    data["file"] = str(path)
+    return data
+
+
+def _read(path: Path, seen: set) -> dict:
+    if path in seen:
+        raise InputError(f"{path}: extends itself (circular 'extends')")
+    try:
+        with open(path, "rb") as handle:
+            data = tomllib.load(handle)
+    except OSError as error:
+        raise InputError(f"cannot read vehicle file {path}: {error.strerror}") from None
+    except tomllib.TOMLDecodeError as error:
+        raise InputError(f"{path}: not valid TOML ({error})") from None
+    base = data.pop("extends", None)
+    if base is None:
+        return data
+    if not isinstance(base, str):
+        raise InputError(f"{path}: extends: must be a file name")
+    return _merge(_read((path.parent / base).resolve(), seen | {path}), data)
+
+
+def _merge(base: dict, override: dict) -> dict:
+    merged = dict(base)
+    for key, value in override.items():
+        if isinstance(value, dict) and isinstance(base.get(key), dict):
+            merged[key] = _merge(base[key], value)
+        else:
+            merged[key] = value
+    return merged
+
+
+class _Checker:
+    def __init__(self, path):
+        self.path = path
+
+    def fail(self, key, reason):
+        raise InputError(f"{self.path}: {key}: {reason}")
+
+    def table(self, key, value, schema):
+        if not isinstance(value, dict):
+            self.fail(key, "must be a table")
+        for name in value:
+            if name not in schema:
+                self.fail(f"{key}.{name}" if key else name, unknown_name_message("key", name, schema))
+        for name, (kind, constraint, required, _doc) in schema.items():
+            where = f"{key}.{name}" if key else name
+            if name not in value:
+                if required:
+                    self.fail(where, "missing")
+                continue
+            self.value(where, value[name], kind, constraint)
+
+    def value(self, where, v, kind, constraint):
+        if kind == NUM:
+            if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+                self.fail(where, f"must be a finite number, got {v!r}")
+            if constraint == POS and v <= 0:
+                self.fail(where, f"must be positive, got {v!r}")
+            if constraint == NONNEG and v < 0:
+                self.fail(where, f"must not be negative, got {v!r}")
+            if constraint == "-" and v >= 0:
+                self.fail(where, f"must be negative (behind/below the c.g.), got {v!r}")
+        elif kind == "str":
+            if not isinstance(v, str):
+                self.fail(where, f"must be a string, got {v!r}")
+            if constraint and v not in constraint:
+                self.fail(where, f"{v!r} is not one of {', '.join(constraint)}")
+        elif kind == "section":
+            self.table(where, v, constraint)
+        elif kind == "law":
+            self.table(where, v, LAW)
+            for curve in ("spring", "damper"):
+                if curve in v:
+                    self.curve(f"{where}.{curve}", v[curve])
+        elif kind == "shock":
+            self.table(where, v, SHOCK)
+        elif kind == "outboard":
+            if not isinstance(v, list):
+                self.fail(where, "must be an array of tables [{a, b, law}]")
+            for n, unit in enumerate(v, start=1):
+                self.table(f"{where}[{n}]", unit, OUTBOARD)
+        elif kind == "point":
+            if (not isinstance(v, list) or len(v) != 3
+                    or not all(isinstance(x, (int, float)) and not isinstance(x, bool) for x in v)):
+                self.fail(where, f"must be [a, b, radius] in metres, got {v!r}")
+            if v[2] <= 0:
+                self.fail(where, f"radius must be positive, got {v[2]!r}")
+        elif kind == "curve":
+            self.curve(where, v)
+
+    def curve(self, where, v):
+        from ..components.forces import validated_points
+        if not isinstance(v, dict) or set(v) - {"x", "y", "source", "beyond"} or not {"x", "y"} <= set(v):
+            self.fail(where, "must be a table {x = [...], y = [...], source = \"...\"}")
+        try:
+            validated_points("", v["x"], v["y"])
+        except (InputError, TypeError, ValueError) as error:
+            self.fail(where, str(error).lstrip(": ") or "bad points")
+
+
+def _check(path, data):
+    check = _Checker(path)
+    check.table("", data, SECTIONS)
+    hull = data["hull"]
+    seat = data["seat"]
+    needs = {"none": (), "rigid": ("a", "b"), "suspended": ("a", "b", "mass", "free_length", "law")}
+    for key in needs[seat["type"]]:
+        if key not in seat:
+            check.fail(f"seat.{key}", f"missing (a {seat['type']} seat needs it)")
+    models = data["models"]
+    if not isinstance(models, dict) or not models:
+        check.fail("models", "must be a table of MODEL variants, e.g. [models.I]")
+    if data["default_model"] not in models:
+        check.fail("default_model", unknown_name_message("model", data["default_model"], models))
+    for name, variant in models.items():
+        where = f"models.{name}"
+        check.table(where, variant, {
+            "stations": ("any", None, True, ""), "contact": ("str", SECTIONS["contact"][1]["model"][1],
+                                                             False, ""),
+            "track": ("str", ("none", "1", "2", "3", "4"), False, ""),
+            "description": ("str", None, False, "")})
+        stations = variant["stations"]
+        if not isinstance(stations, list) or not stations:
+            check.fail(f"{where}.stations", "must be a non-empty array of tables")
+        positions = []
+        for i, station in enumerate(stations, start=1):
+            key = f"{where}.stations[{i}]"
+            if not isinstance(station, dict):
+                check.fail(key, "must be a table")
+            kind = station.get("type")
+            if kind not in STATIONS:
+                check.value(f"{key}.type", kind, "str", STATION_COMMON["type"][1])
+            check.table(key, station, STATION_COMMON | STATIONS[kind])
+            a = station.get("a", station.get("a_t"))
+            wheels = ([a + station["l_front"], a + station["l_rear"]] if "l_front" in station
+                      else [a])
+            for x in wheels:
+                if not hull["rear"] < x < hull["front"]:
+                    check.fail(key, f"wheel at a = {x:g} m lies outside the hull "
+                                    f"({hull['rear']:g} .. {hull['front']:g} m)")
+            positions += wheels
+            if kind == "trailing-arm":
+                _check_arm(check, key, station, hull, station.get("radius", data["contact"]["radius"]))
+        order = sorted(positions, reverse=True)
+        if positions != order:
+            check.fail(f"{where}.stations", "stations (and a beam's wheels) must be listed "
+                                            "front to rear")
+        radius = data["contact"]["radius"]
+        for (i, a1), a2 in zip(enumerate(positions, start=1), positions[1:]):
+            if a1 - a2 < 2 * radius:
+                check.fail(f"{where}.stations", f"wheel {i + 1} overlaps wheel {i}: "
+                           f"{a1 - a2:.3f} m apart, less than a wheel diameter")
+        if variant.get("track", "none") != "none" and "track" not in data:
+            check.fail(f"{where}.track", "a track model needs a [track] section")
+    estimates = data.get("estimates", [])
+    if not isinstance(estimates, list):
+        check.fail("estimates", "must be an array of tables [[estimates]]")
+    for i, estimate in enumerate(estimates, start=1):
+        check.table(f"estimates[{i}]", estimate, {
+            "name": ("str", None, True, ""), "value": (NUM, ANY, True, ""),
+            "unit": ("str", None, True, ""), "source": ("str", None, True, ""),
+            "calibrated_against": ("str", None, True, "")})
+
+
+def _check_arm(check, key, station, hull, radius):
+    """The road arm must reach the ground: the torsion bar centre, at the static c.g. height
+    plus b_t, lies within R_a of the height the wheel centre takes on flat ground."""
+    pivot_height = hull["cg_height"] + station["b_t"]
+    if abs(pivot_height - radius) >= station["arm_length"]:
+        check.fail(key, f"the road arm (R_a = {station['arm_length']:g} m) cannot put a wheel of "
+                        f"radius {radius:g} m on the ground from a torsion bar "
+                        f"{pivot_height:.3f} m high")

@@ -1,0 +1,178 @@
+"""Compose a vehicle from a checked vehicle-file spec (files.load): no equations here, only
+components put together (DESIGN.md: templates are code, vehicles are data).
+
+Zero-force configuration (sec 2.5): every spring free and the wheels just touching flat ground.
+Its c.g. height is the parameter Y_cg0, which the pipeline sets so that the static c.g. height
+equals the file's `hull.cg_height` (a target, see Vehicle.targets); road arms take the angle at
+which their wheel touches the ground from there.
+"""
+from __future__ import annotations
+
+import casadi as ca
+import numpy as np
+
+from ..components import (BogieStation, Hull, InclinedUnit, OutboardShock, PerpendicularStation,
+                          RigidSeat, SuspendedSeat, Table, TrailingArmStation, UnitLaw,
+                          UnsprungStation, VerticalStation, WalkingBeamStation, wheel_contact)
+from ..components.track import Track, TrackData, touches_terrain
+from ..components.wheels import IDLER, SPROCKET
+from ..core import Model
+from ..core.parameters import unknown_name_message
+from ..errors import InputError
+from .registry import Vehicle
+
+G = 9.81
+# Static-deflection estimate of a wheel on the ground, only for Newton's starting point: the
+# point-contact rate of Table 4.3 (15 568 N at 0.0254 m for every model).
+CONTACT_RATE_GUESS = 612_913.0
+
+
+def build_vehicle(spec: dict, course, model=None, wheel=None, track=None) -> Vehicle:
+    model_name = model or spec["default_model"]
+    if model_name not in spec["models"]:
+        raise InputError(f"{spec['name']}: " + unknown_name_message("model", model_name,
+                                                                      spec["models"]))
+    variant = spec["models"][model_name]
+    wheel = wheel or variant.get("contact", spec["contact"]["model"])
+    track = track or variant.get("track", spec.get("track", {}).get("model", "none"))
+    if track != "none" and "track" not in spec:
+        raise InputError(f"{spec['name']}: has no track ([track] section) for track model {track}")
+    h = spec["hull"]
+    stations = variant["stations"]
+    m = Model(f"{spec['name']}-{model_name}")
+    sprung = h["mass"] * G / len(stations)
+    guess_sink = np.mean([_static_deflection(s, sprung) for s in stations])
+    wheel_load = sprung + np.mean([s["wheel_mass"] for s in stations]) * G
+    contact_sink = wheel_load / CONTACT_RATE_GUESS
+    y_cg0 = m.parameter("Y_cg0", h["cg_height"] + guess_sink + contact_sink, "m", 0.01, 20.0,
+                        "c.g. height in the zero-force configuration (set by the static "
+                        "solution: the static c.g. height is the file's cg_height)")
+    hull = Hull(m, h["mass"], h["pitch_inertia"], y_cg0=y_cg0, x_cg0=-h["front"])
+    m.output("hull_cg_height", hull.frame.origin[1], "m", "hull c.g. height above the datum")
+    guess = {}
+    seat = spec["seat"]
+    if seat["type"] == "rigid":
+        RigidSeat(hull, seat["a"], seat["b"])
+    elif seat["type"] == "suspended":
+        SuspendedSeat(hull, seat["a"], seat["b"], seat["free_length"], seat["mass"],
+                      unit_law(seat["law"]))
+        rate = seat["law"].get("k", 0.0)
+        guess["y_0"] = -seat["mass"] * G / rate if rate > 0 else 0.0
+    guess = {"y_h": -(guess_sink + contact_sink), **guess}
+    road_wheels = []
+    number = 0
+    for i, station in enumerate(stations, start=1):
+        radius = station.get("radius", spec["contact"]["radius"])
+        # a station's contact constants belong to the file's wheel model; another model
+        # takes its Table 4.3 defaults
+        own = wheel == variant.get("contact", spec["contact"]["model"])
+        for center in _station(hull, i, station, radius, y_cg0, guess, sprung, number + 1):
+            number += 1
+            wheel_contact(m, f"wheel{number}", wheel, center, radius, course,
+                          stiffness=station.get("contact_stiffness") if own else None,
+                          damping=station.get("contact_damping") if own else None)
+            road_wheels.append((center, m.parameters[f"R_wheel{number}"].symbol))
+    references = []
+    if track != "none":
+        t = spec["track"]
+        hull_wheels = []
+        for name, constants in (("sprocket", SPROCKET), ("idler", IDLER)):
+            a, b, radius = t[name]
+            center = hull.point(a, b)
+            if touches_terrain(a, [s.get("a", s.get("a_t")) for s in stations]):
+                wheel_contact(m, name, wheel, center, radius, course, constants=constants)
+            else:
+                m.parameter(f"R_{name}", radius, "m", 0.01, 5.0, f"{name}: wheel radius")
+            hull_wheels.append((center, m.parameters[f"R_{name}"].symbol))
+        data = TrackData(**{k: t[k] for k in ("weight", "stiffness", "pretension") if k in t})
+        fitted = Track(m, track, hull_wheels[0], hull_wheels[1], road_wheels, course, data)
+        if track != "4":
+            references.append(("L0_track", "track_loop_length", "track_setup"))
+    description = {k: spec[k] for k in ("name", "description", "hull", "seat", "contact",
+                                        "file") if k in spec}
+    description.update({"model": model_name, "wheel": wheel, "track": track,
+                        "stations": stations, "track_spec": fitted.spec() if track != "none"
+                        else None})
+    vehicle = Vehicle(spec["name"], m, description, spec.get("estimates", []), guess, references)
+    vehicle.targets = [("Y_cg0", "hull_cg_height", h["cg_height"])]
+    return vehicle
+
+
+def unit_law(law: dict) -> UnitLaw:
+    tables = {key: Table(f"{key}", law[key]["x"], law[key]["y"],
+                         law[key].get("beyond", "extrapolate"), law[key].get("source", ""))
+              for key in ("spring", "damper") if key in law}
+    numbers = {k: v for k, v in law.items() if k not in ("spring", "damper", "source")}
+    return UnitLaw(**numbers, **tables)
+
+
+def _static_deflection(station, load):
+    """Rough static deflection of a station's suspension under `load` (Newton's start only)."""
+    kind = station["type"]
+    if kind == "unsprung":
+        return 0.0
+    if kind == "trailing-arm":
+        rate = station["torsion"].get("k", 0.0) / station["arm_length"] ** 2
+    else:
+        rate = station["law"].get("k", 0.0)
+    return load / rate if rate > 0 else 0.05
+
+
+def _station(hull, i, s, radius, y_cg0, guess, sprung, first_wheel):
+    """Declare station i; returns its wheel centres (numbered from first_wheel)."""
+    kind = s["type"]
+    contact_sink = (sprung + s["wheel_mass"] * G) / CONTACT_RATE_GUESS
+    if kind == "unsprung":
+        return [UnsprungStation(hull, i, s["a"], s["b"], s["wheel_mass"], first_wheel
+                                ).wheels[0].center]
+    if kind == "vertical":
+        station = VerticalStation(hull, i, s["a"], s["b"], radius, s["wheel_mass"],
+                                  unit_law(s["law"]), first_wheel)
+        guess[f"y_w{i}"] = -contact_sink
+        return [station.wheels[0].center]
+    if kind == "perpendicular":
+        station = PerpendicularStation(hull, i, s["a"], radius - y_cg0, s["wheel_mass"],
+                                       unit_law(s["law"]), first_wheel)
+        guess[f"y_w{i}"] = -contact_sink
+        return [station.wheels[0].center]
+    if kind in ("walking-beam", "bogie"):
+        return _beam_station(hull, i, s, radius, y_cg0, guess, contact_sink, first_wheel)
+    # trailing arm: the zero-force angle puts the wheel on the ground (eq 5.7 solved for it)
+    reach = (y_cg0 + s["b_t"] - radius) / s["arm_length"]
+    arm_angle0 = ca.asin(reach)
+    unit = None
+    if "shock" in s:
+        sh = s["shock"]
+        unit = InclinedUnit(sh["a_s"], sh["b_s"], sh["S_a"], np.radians(sh["xi_deg"]),
+                            unit_law(sh["law"]))
+    station = TrailingArmStation(hull, i, s["a_t"], s["b_t"], s["arm_length"], arm_angle0,
+                                 s["wheel_mass"], s["arm_inertia"], unit_law(s["torsion"]), unit,
+                                 first_wheel, s.get("cg_distance"))
+    k_T = s["torsion"].get("k", 0.0)
+    if k_T > 0:
+        guess[f"theta_w{i}"] = -sprung * s["arm_length"] * 0.9 / k_T
+    return [station.wheels[0].center]
+
+
+def _beam_station(hull, i, s, radius, y_cg0, guess, contact_sink, first_wheel):
+    """Walking beam or bogie: two wheels along a beam, dampers to the beam (walking beam) or to
+    the wheel centres (bogie); zero-force: beam level, wheels on the ground."""
+    kind = s["type"]
+    numbers = (first_wheel, first_wheel + 1)
+    shocks = [OutboardShock(u["a"], u["b"], l, unit_law(u["law"]))
+              for u, l in zip(s.get("shocks", []), (s["l_front"], s["l_rear"]))]
+    beam_law = unit_law(s["beam_law"]) if "beam_law" in s else None
+    if kind == "walking-beam":
+        station = WalkingBeamStation(hull, i, s["a"], radius - y_cg0, s["wheel_mass"],
+                                     s["beam_inertia"], s["l_front"], s["l_rear"],
+                                     unit_law(s["law"]), beam_law, shocks, numbers)
+        guess[f"y_c{i}"] = -contact_sink
+        return [w.center for w in station.wheels]
+    half = s["wheel_mass"] / 2
+    station = BogieStation(hull, i, s["a"], s["b"], s["beam_inertia"], s["l_front"],
+                           s["l_rear"], radius - y_cg0 - s["b"], (half, half),
+                           (unit_law(s["law"]), unit_law(s["law"])), beam_law, shocks, numbers)
+    for n in numbers:
+        guess[f"y_w{n}"] = -contact_sink / 2
+    return [w.center for w in station.wheels]
+

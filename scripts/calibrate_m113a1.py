@@ -1,0 +1,142 @@
+"""Calibrate the M113A1's estimated values against the disclosed targets (data_and_targets.md
+sec 4) and print the table that docs/calibration.md holds. Anyone can rerun it:
+
+    .venv/bin/python scripts/calibrate_m113a1.py [--write docs/calibration.md]
+
+What is fitted (and only this), with the secant stiffness of the thesis's sec 2.6:
+  * K_EQUIVALENT, the equivalent vertical spring of MODEL I (Fig 3.15 is a figure only), and
+    I_h unladen (OCR-damaged) to config B's MODEL I bounce and pitch (Table 3.5);
+  * I_h laden (lost in the OCR) to config A's MODEL I pitch;
+  * ARM_CG, the road arm + wheel c.g. distance from the torsion bar (not in Table 5.1), to the
+    mean of config B's five MODEL III arm frequencies (Table 5.3).
+Everything else in the table - the wheel modes, configs C and D, MODEL III bounce and pitch and
+the other configs' arms - is a prediction with those values, shown beside the targets and beside
+the tangent-stiffness frequencies.
+"""
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+from ridsim_sym import pipeline  # noqa: E402
+
+TARGETS = {  # Table 3.5 (MODEL I) and Table 5.3 (MODEL III): bounce, pitch, wheels/arms 1-5
+    ("I", "A"): [1.654, 1.239, 11.39, 12.20, 12.26, 12.34, 11.97],
+    ("I", "B"): [1.856, 1.316, 11.32, 12.08, 12.05, 12.01, 11.41],
+    ("I", "C"): [1.866, 1.325, 11.47, 12.03, 12.00, 11.98, 11.53],
+    ("I", "D"): [1.848, 1.307, 11.17, 12.13, 12.09, 12.05, 11.29],
+    ("III", "A"): [1.539, 1.163, 9.253, 9.606, 9.522, 9.460, 9.110],
+    ("III", "B"): [1.699, 1.196, 8.971, 9.401, 9.313, 9.249, 8.834],
+    ("III", "C"): [1.702, 1.199, 9.071, 9.387, 9.303, 9.244, 8.929],
+    ("III", "D"): [1.694, 1.189, 8.778, 9.346, 9.254, 9.184, 8.648],
+}
+NAMES = ["bounce", "pitch", "wheel 1", "wheel 2", "wheel 3", "wheel 4", "wheel 5"]
+
+
+def frequencies(case, stiffness):
+    """Frequencies ordered as the targets: hull bounce, pitch, then station 1..5 by the
+    coordinate that dominates each mode."""
+    _, modes = pipeline.modes(case, stiffness=stiffness)
+    names = case.model.coordinate_names
+    by_coordinate = dict(zip(modes.dominant, modes.f_hz))
+    stations = [n for n in names if n not in ("y_h", "theta_h")]
+    if len(by_coordinate) < len(names):           # two modes share a dominant coordinate
+        wheel_modes = sorted(f for f, d in zip(modes.f_hz, modes.dominant) if d in stations)
+        return [by_coordinate.get("y_h", np.nan), by_coordinate.get("theta_h", np.nan),
+                *wheel_modes]
+    return [by_coordinate["y_h"], by_coordinate["theta_h"], *(by_coordinate[s] for s in stations)]
+
+
+def case_for(config, model, overrides):
+    case = pipeline.prepare(f"m113a1-{config}", "flat", model=model, overrides=overrides)
+    return case
+
+
+def fit(config, overrides, fit_spring):
+    """Fixed point: bounce ~ sqrt(k), pitch ~ sqrt(k / I_h)."""
+    target_bounce, target_pitch = TARGETS[("I", config)][:2]
+    case = case_for(config, "I", overrides)
+    names = case.model.parameters.names
+    for _ in range(8):
+        case.p = case.model.p(overrides)
+        bounce, pitch = frequencies(case, "secant")[:2]
+        if fit_spring:
+            scale = (target_bounce / bounce) ** 2
+            for i in range(1, 6):
+                overrides[f"susp{i}_k"] = overrides.get(f"susp{i}_k", case.p[names.index(
+                    f"susp{i}_k")]) * scale
+        overrides["I_h"] = overrides.get("I_h", case.p[names.index("I_h")]) * (pitch / target_pitch) ** 2 * (
+            (target_bounce / bounce) ** 2 if fit_spring else 1.0)
+        if abs(bounce / target_bounce - 1) < 1e-5 and abs(pitch / target_pitch - 1) < 1e-5:
+            break
+    return overrides
+
+
+def table(rows):
+    lines = ["| model | config | mode | target Hz | secant Hz | error % | tangent Hz |",
+             "|---|---|---|---|---|---|---|"]
+    for model, config, name, target, secant, tangent in rows:
+        lines.append(f"| {model} | {config} | {name} | {target:.3f} | {secant:.3f} | "
+                     f"{100 * (secant / target - 1):+.1f} | {tangent:.3f} |")
+    return "\n".join(lines)
+
+
+def fit_arm_cg(overrides):
+    """MODEL III: the arm + wheel c.g. distance l_c (not in the data: Table 5.1 gives the mass
+    and the inertia about the c.g., not where the c.g. is) to config B's mean arm frequency."""
+    targets = TARGETS[("III", "B")][2:]
+    case = case_for("B", "III", overrides)
+    names = case.model.parameters.names
+    m_w, I_w = case.p[names.index("m_w1")], case.p[names.index("I_w1")]
+    for _ in range(8):
+        case.p = case.model.p(overrides)
+        arms = frequencies(case, "secant")[2:]
+        l_c = case.p[names.index("l_c1")]
+        ratio = np.mean(arms) / np.mean(targets)
+        J = (m_w * l_c ** 2 + I_w) * ratio ** 2
+        l_c = float(np.sqrt(max(J - I_w, 0.0) / m_w))
+        overrides.update({f"l_c{i}": l_c for i in range(1, 6)})
+        if abs(ratio - 1) < 1e-5:
+            break
+    return overrides
+
+
+def main():
+    parser = argparse.ArgumentParser()
+    parser.add_argument("--write", default=None, help="markdown file for the result")
+    args = parser.parse_args()
+    unladen = fit("B", {}, fit_spring=True)
+    spring = {k: v for k, v in unladen.items() if k.startswith("susp")}
+    laden = fit("A", dict(spring), fit_spring=False)
+    arm = fit_arm_cg({"I_h": unladen["I_h"]})
+    arm = {k: v for k, v in arm.items() if k.startswith("l_c")}
+    fitted = {"A": laden, "B": unladen, "C": unladen, "D": unladen}
+    rows = []
+    for model in ("I", "III"):
+        for config in "ABCD":
+            overrides = {"I_h": fitted[config]["I_h"]}
+            overrides.update(spring if model == "I" else arm)
+            case = case_for(config, model, overrides)
+            secant = frequencies(case, "secant")
+            tangent = frequencies(case, "tangent")
+            for name, target, s, t in zip(NAMES, TARGETS[(model, config)], secant, tangent):
+                rows.append((model, config, name, target, s, t))
+    summary = (f"Fitted: K_EQUIVALENT = {spring['susp1_k']:.0f} N/m (all MODEL I/II stations), "
+               f"I_h unladen = {unladen['I_h']:.0f} kg m^2, I_h laden = {laden['I_h']:.0f} kg m^2, "
+               f"ARM_CG l_c = {arm['l_c1']:.4f} m (all MODEL III stations).")
+    worst = max(abs(r[4] / r[3] - 1) for r in rows) * 100
+    text = f"{summary} Largest error {worst:.1f} %.\n\n{table(rows)}\n"
+    print(text)
+    if args.write:
+        Path(args.write).write_text(
+            "# M113A1 calibration (scripts/calibrate_m113a1.py)\n\n" + (__doc__ or "") + "\n"
+            + text)
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,164 @@
+"""Vehicle files: a layout from a file alone, `extends`, and one clear line per mistake."""
+import json
+
+import pytest
+
+from ridsim_sym.cli import main
+from ridsim_sym.vehicles import bundled, vehicles
+from ridsim_sym.vehicles.files import load
+
+# A two-axle wheeled vehicle with rigid seat: vertical independent stations, point contact.
+SMALL = """
+name = "two-axle"
+description = "two-axle test vehicle"
+default_model = "I"
+
+[hull]
+mass = 1000.0
+pitch_inertia = 900.0
+cg_height = 0.8
+front = 1.8
+rear = -1.8
+top = 0.6
+bottom = -0.3
+
+[seat]
+type = "rigid"
+a = 0.5
+b = 0.3
+
+[contact]
+model = "point"
+radius = 0.4
+
+[models.I]
+[[models.I.stations]]
+type = "vertical"
+a = 1.2
+b = -0.2
+wheel_mass = 60.0
+law = { k = 40000.0, c = 2000.0 }
+[[models.I.stations]]
+type = "vertical"
+a = -1.3
+b = -0.2
+wheel_mass = 60.0
+law = { k = 40000.0, c = 2000.0, spring = { x = [-0.1, 0.0, 0.1], y = [-4000.0, 0.0, 4000.0], source = "test" } }
+
+[[estimates]]
+name = "pitch_inertia"
+value = 900.0
+unit = "kg m^2"
+source = "made up for the test"
+calibrated_against = "nothing"
+"""
+
+
+def write(tmp_path, text, name="vehicle.toml"):
+    path = tmp_path / name
+    path.write_text(text)
+    return path
+
+
+def test_a_layout_defined_only_in_a_file_settles_at_its_measured_height(tmp_path, capsys):
+    path = write(tmp_path, SMALL)
+    assert main(["modes", str(path), "--json"]) == 0
+    modes = json.loads(capsys.readouterr().out)
+    f = sorted(m["f_hz"] for m in modes["modes"])
+    assert len(f) == 4
+    # quarter-car check for the heave: k_total = 2 * (40 000 + 40 000 table) in series with the
+    # 612 913 N/m tyres, sprung 1000 kg -> f just above 1.9 Hz; wheel hop near 17 Hz
+    assert 1.5 < f[1] < 2.5 and 14 < f[-1] < 20
+
+
+def test_extends_merges_tables_and_replaces_values(tmp_path):
+    base = write(tmp_path, SMALL, "base.toml")
+    child = write(tmp_path, 'extends = "base.toml"\nname = "heavier"\n[hull]\nmass = 1500.0\n')
+    spec = load(child)
+    assert spec["name"] == "heavier" and spec["hull"]["mass"] == 1500.0
+    assert spec["hull"]["pitch_inertia"] == 900.0 and base.exists()
+
+
+def test_bundled_vehicles_load_and_say_what_they_are():
+    names = vehicles()
+    assert {"m113a1-A", "m113a1-B", "m113a1-C", "m113a1-D"} <= set(names)
+    assert {"sfav", "m923"} <= set(names)
+    for name, path in bundled().items():
+        spec = load(path)
+        if name.startswith("m113a1"):
+            assert set(spec["models"]) == {"I", "II", "III"} and spec["default_model"] == "III"
+        assert spec["estimates"] and all(e["source"] for e in spec["estimates"])
+    assert load(bundled()["m113a1-C"])["track"]["pretension"] == 7500.0
+
+
+MISTAKES = [
+    ("[hull]\nmass = 1000.0", "[hull]\nmass = 1000.0\nmass = 2.0", "not valid TOML"),
+    ("[hull]", "[hul]", "unknown key 'hul' (did you mean hull?)"),
+    ("mass = 1000.0\n", "", "hull.mass: missing"),
+    ("mass = 1000.0", "mass = -1000.0", "hull.mass: must be positive"),
+    ("mass = 1000.0", 'mass = "heavy"', "hull.mass: must be a finite number"),
+    ("mass = 1000.0", "mass = nan", "hull.mass: must be a finite number"),
+    ("rear = -1.8", "rear = 1.8", "hull.rear: must be negative"),
+    ('type = "vertical"\na = 1.2', 'type = "macpherson"\na = 1.2', "is not one of"),
+    ("wheel_mass = 60.0\nlaw = { k = 40000.0, c = 2000.0 }\n",
+     "law = { k = 40000.0, c = 2000.0 }\n", "stations[1].wheel_mass: missing"),
+    ("wheel_mass = 60.0\nlaw = { k = 40000.0, c = 2000.0 }\n",
+     "wheelmass = 60.0\nlaw = { k = 40000.0, c = 2000.0 }\n", "unknown key 'wheelmass'"),
+    ("a = -1.3", "a = 0.9", "wheel 2 overlaps wheel 1"),
+    ("a = -1.3", "a = -2.5", "outside the hull"),
+    ("a = -1.3", "a = 1.5", "front to rear"),
+    ("radius = 0.4", "radius = 0.0", "contact.radius: must be positive"),
+    ('model = "point"', 'model = "pointy"', "contact.model: 'pointy' is not one of"),
+    ("type = \"rigid\"\na = 0.5\n", "type = \"rigid\"\n", "seat.a: missing"),
+    ("law = { k = 40000.0, c = 2000.0 }\n[[models.I.stations]]",
+     "law = { k = 40000.0, c = -2000.0 }\n[[models.I.stations]]", "law.c: must not be negative"),
+    ("x = [-0.1, 0.0, 0.1]", "x = [-0.1, 0.1, 0.0]", "x must increase strictly"),
+    ('source = "made up for the test"\n', "", "estimates[1].source: missing"),
+    ('default_model = "I"', 'default_model = "IV"', "unknown model 'IV'"),
+    ("[models.I]\n", "[models.I]\ntrack = \"2\"\n", "a track model needs a [track] section"),
+    ('name = "two-axle"', 'extends = "nowhere.toml"\nname = "two-axle"', "cannot read vehicle file"),
+]
+
+
+@pytest.mark.parametrize("old, new, fragment", MISTAKES, ids=[m[2][:30] for m in MISTAKES])
+def test_a_mistake_in_a_vehicle_file_gives_one_line_and_exit_2(tmp_path, capsys, old, new,
+                                                               fragment):
+    assert old in SMALL
+    path = write(tmp_path, SMALL.replace(old, new, 1))
+    assert main(["modes", str(path)]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and fragment in err, err
+    assert str(path) in err or "cannot read" in err
+
+
+def test_a_trailing_arm_that_cannot_reach_the_ground_is_refused(tmp_path, capsys):
+    arm = SMALL.replace("""type = "vertical"
+a = 1.2
+b = -0.2
+wheel_mass = 60.0
+law = { k = 40000.0, c = 2000.0 }""", """type = "trailing-arm"
+a_t = 1.4
+b_t = 0.3
+arm_length = 0.3
+arm_inertia = 2.0
+wheel_mass = 60.0
+torsion = { k = 9000.0 }""")
+    path = write(tmp_path, arm)
+    assert main(["modes", str(path)]) == 2
+    assert "cannot put a wheel" in capsys.readouterr().err
+
+
+def test_static_c_g_height_is_the_files_measured_height(tmp_path):
+    """The zero-force c.g. height Y_cg0 is found so that the static one is cg_height."""
+    from ridsim_sym import pipeline
+    case = pipeline.prepare(str(write(tmp_path, SMALL)), "flat")
+    settled = pipeline.equilibrium(case)
+    assert pipeline._output(case, settled.q, "hull_cg_height") == pytest.approx(0.8, abs=1e-9)
+    Y_cg0 = case.p[case.model.parameters.names.index("Y_cg0")]
+    # by hand: the c.g. splits 1000 kg 52:48 between the axles at +1.2 and -1.3 m; front rate
+    # 40 kN/m, rear 80 kN/m (k plus the table's slope); tyres 612 913 N/m take the wheels too
+    g, K_tyre = 9.81, 612_913.0
+    front = 520 * g / 40_000 + 580 * g / K_tyre
+    rear = 480 * g / 80_000 + 540 * g / K_tyre
+    sink = (1.3 * front + 1.2 * rear) / 2.5
+    assert Y_cg0 - 0.8 == pytest.approx(sink, rel=0.01)   # small-angle pitch: 1 % is plenty
