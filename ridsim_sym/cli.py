@@ -29,8 +29,9 @@ def _parser():
 
     def common(p):
         p.add_argument("vehicle", help="bundled vehicle name (see `ridsim vehicles`)")
-        p.add_argument("--model", default=None, choices=["I", "II", "III"],
-                       help="thesis MODEL variant (default: the vehicle's, MODEL III for the M113A1)")
+        p.add_argument("--model", default=None,
+                       help="MODEL variant of the vehicle file: I, II, III, and for the M113A1 "
+                            "also III-shocks-125, III-shocks-all (default: the file's, III)")
         p.add_argument("--wheel", default=None, choices=WHEEL_MODELS,
                        help="wheel/track-terrain contact model (default: the MODEL's)")
         p.add_argument("--track", default=None, choices=TRACK_MODELS,
@@ -42,6 +43,7 @@ def _parser():
     modes = sub.add_parser("modes", help="static equilibrium, natural frequencies, mode shapes")
     common(modes)
     modes.add_argument("--stiffness", default="tangent", choices=["tangent", "secant"])
+    modes.add_argument("--plot", default=None, help="PNG of the mode shapes on the outline")
 
     sim = sub.add_parser("simulate", help="cross a course at constant speed")
     common(sim)
@@ -51,7 +53,9 @@ def _parser():
     sim.add_argument("--rtol", type=float, default=None,
                      help="IDAS relative tolerance (default 1e-3; absolute = rtol / 100)")
     sim.add_argument("--out", default="results/ridsim_runs.h5", help="HDF5 archive to add the run to")
-    sim.add_argument("--plot", default=None, help="PNG figure of the acceleration traces")
+    sim.add_argument("--plot", default=None, help="PNG figure of the acceleration traces "
+                     "(and FILE_components.png: road arms, track tension and sag)")
+    sim.add_argument("--animate", default=None, help="GIF animation of the run")
     return parser
 
 
@@ -109,6 +113,10 @@ def cmd_modes(args):
     case = pipeline.prepare(args.vehicle, "flat", args.model, args.wheel, args.track, 0.0,
                             _overrides(args.set))
     settled, modes = pipeline.modes(case, args.stiffness)
+    if args.plot:
+        from .plot import mode_shapes
+        Path(args.plot).parent.mkdir(parents=True, exist_ok=True)
+        mode_shapes(case.vehicle, case.p, settled.q, modes, args.plot)
     if args.json:
         print(json.dumps({"vehicle": args.vehicle, "model": case.vehicle.spec["model"],
                           "stiffness": args.stiffness, "coordinates": modes.coordinate_names,
@@ -153,11 +161,20 @@ def cmd_simulate(args):
     wall = time.perf_counter() - start
     run_id = write_run(args.out, run_id, result, case.vehicle.spec, metrics, modes,
                        dict(attrs, equilibrium_residual=settled.residual))
+    title = f"{args.vehicle} over {case.course.name} at {args.speed:g} km/h"
+    figures = []
     if args.plot:
-        from .plot import ride_traces
+        from .plot import component_traces, ride_traces
         Path(args.plot).parent.mkdir(parents=True, exist_ok=True)
-        ride_traces(result, args.plot,
-                    f"{args.vehicle} over {case.course.name} at {args.speed:g} km/h")
+        figures.append(ride_traces(result, args.plot, title))
+        stem = Path(args.plot)
+        figures.append(component_traces(result, stem.with_name(stem.stem + "_components.png"),
+                                        title))
+    if args.animate:
+        from .plot import animate
+        Path(args.animate).parent.mkdir(parents=True, exist_ok=True)
+        figures.append(animate(case.vehicle, result, case.course, case.p, args.animate))
+    figures = [str(f) for f in figures if f]
     spec = case.vehicle.spec
     summary = {"vehicle": args.vehicle, "model": spec["model"], "wheel": spec["wheel"],
                "track": spec["track"], "course": case.course.name,
@@ -165,7 +182,7 @@ def cmd_simulate(args):
                "t_end_s": args.t_end, "wall_s": wall, "simulate_wall_s": result.wall_s,
                "metrics": metrics, "solver": result.stats, "build": case.model.build_info,
                "equilibrium_residual": settled.residual, "archive": str(args.out),
-               "run_id": run_id}
+               "run_id": run_id, "figures": figures}
     if args.json:
         print(json.dumps(summary))
         return
@@ -174,7 +191,8 @@ def cmd_simulate(args):
     for key, value in metrics.items():
         print(f"  {key:18s} {value:.4g}")
     print(f"  IDAS: {result.stats['nsteps']} steps, {result.stats['nfevals']} residual evaluations")
-    print(f"  archive: {args.out} (run {run_id})" + (f"; figure: {args.plot}" if args.plot else ""))
+    print(f"  archive: {args.out} (run {run_id})"
+          + (f"; figures: {', '.join(figures)}" if figures else ""))
 
 
 def main(argv=None):

@@ -41,12 +41,13 @@ def equilibrium(case: Case, tol=1e-9, max_rounds=20):
 
     Targets (the zero-force c.g. height, until the static one is the measured height): settle,
     move the parameter by the output's miss (the output follows it one to one, nearly), repeat.
-    References (the track's loop length at its initial setting): settle with the switch on, set
-    the parameter to the output's value there, switch off. case.p keeps the values found."""
+    References (the track's loop length at its initial setting, bump stops placed from the
+    static position): settle with the switches on, set each parameter to its output's value
+    there (plus an offset), switch off, settle again. case.p keeps the values found."""
     names = case.model.coordinate_names
     q = np.array([case.vehicle.initial_guess.get(name, 0.0) for name in names])
     index = case.model.parameters.names.index
-    switches = [index(switch) for _, _, switch in case.vehicle.references]
+    switches = [index(switch) for _, _, switch, _ in case.vehicle.references if switch]
     case.p[switches] = 1.0
     for _ in range(max_rounds):
         q = static_equilibrium(case.model, case.p, q0=q).q
@@ -58,8 +59,8 @@ def equilibrium(case: Case, tol=1e-9, max_rounds=20):
             break
     else:
         raise SolveError(f"static set-up: {case.vehicle.targets} not met in {max_rounds} rounds")
-    for parameter, output, _switch in case.vehicle.references:
-        case.p[index(parameter)] = _output(case, q, output)
+    for parameter, output, _switch, offset in case.vehicle.references:
+        case.p[index(parameter)] = _output(case, q, output) + offset
     case.p[switches] = 0.0
     return static_equilibrium(case.model, case.p, q0=q)
 

@@ -8,7 +8,11 @@ What is fitted (and only this), with the secant stiffness of the thesis's sec 2.
     I_h unladen (OCR-damaged) to config B's MODEL I bounce and pitch (Table 3.5);
   * I_h laden (lost in the OCR) to config A's MODEL I pitch;
   * ARM_CG, the road arm + wheel c.g. distance from the torsion bar (not in Table 5.1), to the
-    mean of config B's five MODEL III arm frequencies (Table 5.3).
+    mean of config B's five MODEL III arm frequencies (Table 5.3);
+  * SHOCK_INCLINED, the level of the Fig 3.17 shock absorber curve (a figure only), by one scale
+    on the curve, to the one disclosed transient run: config B MODEL III over the 6" half-round
+    at 14.3 km/h, 2.5 s, field seat peak 0.660 g, seat rms 0.197 g, pitch rms 1.60 rad/s^2
+    (least squares on the log ratios of the three).
 Everything else in the table - the wheel modes, configs C and D, MODEL III bounce and pitch and
 the other configs' arms - is a prediction with those values, shown beside the targets and beside
 the tangent-stiffness frequencies.
@@ -106,6 +110,31 @@ def fit_arm_cg(overrides):
     return overrides
 
 
+FIELD_6IN = {"seat_peak_g": 0.660, "seat_rms_g": 0.197, "pitch_rms_rad_s2": 1.60}
+THESIS_6IN = {"seat_peak_g": 0.583, "seat_rms_g": 0.175, "pitch_rms_rad_s2": 1.45}
+
+
+def obstacle_metrics(overrides):
+    case = pipeline.prepare("m113a1-B", "half-round-6in", model="III", speed_kmh=14.3,
+                            overrides=overrides)
+    return pipeline.run(case, 2.5)[3]
+
+
+def fit_shock(overrides):
+    """One scale on both shock absorbers' curves; golden-section search on the log misfit."""
+    from scipy.optimize import minimize_scalar
+
+    def misfit(log_scale):
+        scaled = dict(overrides, shock1_damper_scale=float(np.exp(log_scale)),
+                      shock5_damper_scale=float(np.exp(log_scale)))
+        metrics = obstacle_metrics(scaled)
+        return sum(np.log(metrics[k] / v) ** 2 for k, v in FIELD_6IN.items())
+
+    best = minimize_scalar(misfit, bounds=(np.log(0.2), np.log(3.0)), method="bounded",
+                           options={"xatol": 0.01})
+    return float(np.exp(best.x))
+
+
 def main():
     parser = argparse.ArgumentParser()
     parser.add_argument("--write", default=None, help="markdown file for the result")
@@ -126,11 +155,20 @@ def main():
             tangent = frequencies(case, "tangent")
             for name, target, s, t in zip(NAMES, TARGETS[(model, config)], secant, tangent):
                 rows.append((model, config, name, target, s, t))
+    shock_scale = fit_shock({"I_h": unladen["I_h"], **arm})
+    metrics = obstacle_metrics({"I_h": unladen["I_h"], **arm, "shock1_damper_scale": shock_scale,
+                                "shock5_damper_scale": shock_scale})
+    transient = ["| quantity | field | thesis MODEL III | ours | error vs field % |",
+                 "|---|---|---|---|---|"]
+    transient += [f"| {k} | {v:.3f} | {THESIS_6IN[k]:.3f} | {metrics[k]:.3f} | "
+                  f"{100 * (metrics[k] / v - 1):+.1f} |" for k, v in FIELD_6IN.items()]
     summary = (f"Fitted: K_EQUIVALENT = {spring['susp1_k']:.0f} N/m (all MODEL I/II stations), "
                f"I_h unladen = {unladen['I_h']:.0f} kg m^2, I_h laden = {laden['I_h']:.0f} kg m^2, "
                f"ARM_CG l_c = {arm['l_c1']:.4f} m (all MODEL III stations).")
     worst = max(abs(r[4] / r[3] - 1) for r in rows) * 100
-    text = f"{summary} Largest error {worst:.1f} %.\n\n{table(rows)}\n"
+    text = (f"{summary} Largest error {worst:.1f} %. SHOCK_INCLINED scale on the file's curve: "
+            f"{shock_scale:.3f}.\n\n{table(rows)}\n\nTransient (m113a1-B MODEL III, 6\" at "
+            f"14.3 km/h, 2.5 s, 25 Hz low-pass):\n\n" + "\n".join(transient) + "\n")
     print(text)
     if args.write:
         Path(args.write).write_text(

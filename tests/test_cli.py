@@ -73,7 +73,7 @@ def test_modes_json_lists_sorted_frequencies_with_shapes(capsys):
     (["simulate", "m113a1-B", *LIGHT, "--set", "k_s9=1"], "unknown parameter"),
     (["simulate", "m113a1-B", "--set", "m_h=abc"], "NAME=VALUE"),
     (["simulate", "m113a1-B", "--set", "m_h=-3"], "outside its valid range"),
-    (["modes", "m113a1-B", "--model", "IV"], "invalid choice"),
+    (["modes", "m113a1-B", "--model", "IV"], "unknown model 'IV'"),
     (["simulate", "m113a1-B", "--track", "5"], "invalid choice"),
     (["simulate", "m113a1-B", "--wheel", "square"], "invalid choice"),
     (["frobnicate"], "invalid choice"),

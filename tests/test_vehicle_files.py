@@ -86,7 +86,8 @@ def test_bundled_vehicles_load_and_say_what_they_are():
     for name, path in bundled().items():
         spec = load(path)
         if name.startswith("m113a1"):
-            assert set(spec["models"]) == {"I", "II", "III"} and spec["default_model"] == "III"
+            assert {"I", "II", "III", "III-shocks-125", "III-shocks-all"} == set(spec["models"])
+            assert spec["default_model"] == "III"
         assert spec["estimates"] and all(e["source"] for e in spec["estimates"])
     assert load(bundled()["m113a1-C"])["track"]["pretension"] == 7500.0
 

@@ -206,15 +206,15 @@ class TrailingArmStation(_Station):
     Arm + wheel: mass m_w with its c.g. on the arm at l_c from the torsion bar (the wheel centre,
     l_c = R_a, unless given) and inertia I_w about it (eqs 5.11, 5.15-5.17).
 
-    Torsion bar (eq 5.32) on the jounce rotation d = -theta_w{i}. Bump-stop clearances (Table
-    5.2 "radial clearance", θ^U = 26°, θ^L = 0°) are read as rotations from that zero-force angle: the lower (rebound) stop engages as soon as the arm
-    droops below theta_w0 (so the zero-force configuration is still force-free), the upper
-    (jounce) stop after 26° of upward rotation. Consequences checked in the tests: travel between
-    the stops R_a (sin theta_w0 - sin(theta_w0 - 26°)) ~ 0.13 m for the M113A1 (no reading of
-    26°/0° with R_a = 0.317 m can reach the 0.216 m quoted for the MODEL I spring of Fig 3.15:
-    a 26° swing moves the wheel at most 2 R_a sin 13° = 0.143 m), and the upper stop is the
-    softer one seen at the wheel (its lever arm R_a cos is longer near the horizontal), as the
-    Fig 3.15 text says.
+    Torsion bar (eq 5.32) on the jounce rotation d = -theta_w{i}; its UnitLaw's stop limits are
+    jounce rotations from the zero-force angle. Table 5.2's "radial clearances" (θ^U = 26°,
+    θ^L = 0°) do not say where they count from. Both from the zero-force angle give 0.13 m of
+    wheel travel on the M113A1 (a 26° swing moves the wheel at most 2 R_a sin 13° = 0.143 m);
+    the bundled vehicle files read the jounce stop as 26° from the static angle (the layout
+    places it there from the static solution) and the rebound stop at the zero-force angle,
+    which gives the 0.216 m total travel the Fig 3.15 text quotes (0.141 m up from static,
+    0.079 m down to zero force). Either way the upper stop is the softer one seen at the wheel
+    (its lever R_a cos is longer near the horizontal), as the Fig 3.15 text says.
     """
 
     def __init__(self, hull, index, a_t, b_t, arm_length, arm_angle0, mass, inertia,

@@ -109,7 +109,10 @@ class RimSampler:
         A = ca.vertcat(x_in, h_in) - C
         d = ca.vertcat(x_out, h_out) - C - A
         a, b, c = ca.dot(d, d), 2 * ca.dot(d, A), ca.dot(A, A) - self.radius ** 2
-        s = (-b + ca.sqrt(ca.fmax(b * b - 4 * a * c, 0))) / (2 * ca.fmax(a, 1e-300))
+        # floor the discriminant above zero: out of contact it is exactly 0 (no chord), and the
+        # derivative of sqrt there is infinite; times the masked-out branch's 0 it made NaN
+        # Jacobians for a hull wheel in the air
+        s = (-b + ca.sqrt(ca.fmax(b * b - 4 * a * c, 1e-30))) / (2 * ca.fmax(a, 1e-300))
         point = A + s * d
         return ca.if_else(has_out, ca.atan2(point[0], -point[1]), psi_in)
 

@@ -1,4 +1,5 @@
-"""Figures from results."""
-from .figures import ride_traces
+"""Figures from results: traces, mode shapes on the vehicle outline, animation."""
+from .figures import component_traces, ride_traces
+from .vehicle import animate, mode_shapes
 
-__all__ = ["ride_traces"]
+__all__ = ["animate", "component_traces", "mode_shapes", "ride_traces"]

@@ -29,3 +29,31 @@ def ride_traces(result, path, title="", cutoff=25.0):
     fig.savefig(path, dpi=120)
     plt.close(fig)
     return path
+
+
+def component_traces(result, path, title=""):
+    """Road-arm angular accelerations (or road wheel vertical accelerations), and track tension
+    and sag when a track is fitted."""
+    arms = sorted(n for n in result.outputs if n.startswith("arm") and n.endswith("_acc"))
+    panels = [("arms", arms, "road arm (rad/s²)", 1.0)] if arms else []
+    if "track_tension" in result.outputs:
+        panels.append(("tension", ["track_tension"], "track tension (kN)", 1e3))
+        panels.append(("sag", ["track_sag"], "upper strand sag (m)", 1.0))
+    if not panels:
+        return None
+    fig, axes = plt.subplots(len(panels), 1, figsize=(8, 2.4 * len(panels)), sharex=True,
+                             squeeze=False)
+    for ax, (_, names, label, scale) in zip(axes[:, 0], panels):
+        for name in names:
+            ax.plot(result.t, result[name] / scale, lw=1.0, label=name.replace("_acc", ""))
+        ax.set_ylabel(label)
+        ax.grid(alpha=0.3)
+        if len(names) > 1:
+            ax.legend(fontsize=7, ncol=5, loc="upper right")
+    axes[-1, 0].set_xlabel("time (s)")
+    if title:
+        fig.suptitle(title)
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+    return path

@@ -30,7 +30,8 @@ LAW = {      # a suspension unit's law (components.stations.UnitLaw)
     "damper": ("curve", None, False, "damper force table over the rate"),
     "friction": (NUM, NONNEG, False, "Coulomb friction level"),
     "friction_vs": (NUM, POS, False, "friction smoothing rate"),
-    "upper_limit": (NUM, ANY, False, "jounce stop clearance"),
+    "upper_limit": (NUM, ANY, False, "jounce stop clearance (from the zero-force position)"),
+    "upper_from_static": ("bool", None, False, "count upper_limit from the static position"),
     "lower_limit": (NUM, ANY, False, "rebound stop clearance"),
     "upper_rate": (NUM, NONNEG, False, "jounce stop rate"),
     "lower_rate": (NUM, NONNEG, False, "rebound stop rate"),
@@ -186,6 +187,9 @@ class _Checker:
                 self.fail(where, f"must not be negative, got {v!r}")
             if constraint == "-" and v >= 0:
                 self.fail(where, f"must be negative (behind/below the c.g.), got {v!r}")
+        elif kind == "bool":
+            if not isinstance(v, bool):
+                self.fail(where, f"must be true or false, got {v!r}")
         elif kind == "str":
             if not isinstance(v, str):
                 self.fail(where, f"must be a string, got {v!r}")

@@ -72,7 +72,7 @@ def build_vehicle(spec: dict, course, model=None, wheel=None, track=None) -> Veh
                           stiffness=station.get("contact_stiffness") if own else None,
                           damping=station.get("contact_damping") if own else None)
             road_wheels.append((center, m.parameters[f"R_wheel{number}"].symbol))
-    references = []
+    references = list(guess.pop("_references", []))
     if track != "none":
         t = spec["track"]
         hull_wheels = []
@@ -87,22 +87,41 @@ def build_vehicle(spec: dict, course, model=None, wheel=None, track=None) -> Veh
         data = TrackData(**{k: t[k] for k in ("weight", "stiffness", "pretension") if k in t})
         fitted = Track(m, track, hull_wheels[0], hull_wheels[1], road_wheels, course, data)
         if track != "4":
-            references.append(("L0_track", "track_loop_length", "track_setup"))
+            references.append(("L0_track", "track_loop_length", "track_setup", 0.0))
     description = {k: spec[k] for k in ("name", "description", "hull", "seat", "contact",
                                         "file") if k in spec}
     description.update({"model": model_name, "wheel": wheel, "track": track,
                         "stations": stations, "track_spec": fitted.spec() if track != "none"
                         else None})
     vehicle = Vehicle(spec["name"], m, description, spec.get("estimates", []), guess, references)
+    corners = [hull.point(a, b) for a, b in ((h["front"], h["top"]), (h["front"], h["bottom"]),
+                                              (h["rear"], h["bottom"]), (h["rear"], h["top"]))]
+    wheels = road_wheels + (hull_wheels if track != "none" else [])
+    vehicle.outline = ca.Function(
+        "outline", [m.time, m.q, m.parameters.symbols],
+        [ca.horzcat(*corners), ca.horzcat(*[c for c, _ in wheels]),
+         ca.vertcat(*[r for _, r in wheels])], ["t", "q", "p"], ["hull", "centers", "radii"])
+    vehicle.tracked = track != "none"
     vehicle.targets = [("Y_cg0", "hull_cg_height", h["cg_height"])]
     return vehicle
 
 
-def unit_law(law: dict) -> UnitLaw:
+FAR = 10.0   # a stop placed beyond any travel until the static solution places it
+
+
+def unit_law(law: dict, prefix=None, guess=None) -> UnitLaw:
+    """UnitLaw from a file's law table. With upper_from_static the jounce clearance counts from
+    the static position: the stop starts out of reach and the static solution moves it to the
+    static deflection plus the clearance (a reference, see Vehicle.references)."""
     tables = {key: Table(f"{key}", law[key]["x"], law[key]["y"],
                          law[key].get("beyond", "extrapolate"), law[key].get("source", ""))
               for key in ("spring", "damper") if key in law}
-    numbers = {k: v for k, v in law.items() if k not in ("spring", "damper", "source")}
+    numbers = {k: v for k, v in law.items()
+               if k not in ("spring", "damper", "source", "upper_from_static")}
+    if law.get("upper_from_static"):
+        guess.setdefault("_references", []).append(
+            (f"{prefix}_upper_limit", f"{prefix}_deflection", None, numbers["upper_limit"]))
+        numbers["upper_limit"] = FAR
     return UnitLaw(**numbers, **tables)
 
 
@@ -127,12 +146,12 @@ def _station(hull, i, s, radius, y_cg0, guess, sprung, first_wheel):
                                 ).wheels[0].center]
     if kind == "vertical":
         station = VerticalStation(hull, i, s["a"], s["b"], radius, s["wheel_mass"],
-                                  unit_law(s["law"]), first_wheel)
+                                  unit_law(s["law"], f"susp{i}", guess), first_wheel)
         guess[f"y_w{i}"] = -contact_sink
         return [station.wheels[0].center]
     if kind == "perpendicular":
         station = PerpendicularStation(hull, i, s["a"], radius - y_cg0, s["wheel_mass"],
-                                       unit_law(s["law"]), first_wheel)
+                                       unit_law(s["law"], f"susp{i}", guess), first_wheel)
         guess[f"y_w{i}"] = -contact_sink
         return [station.wheels[0].center]
     if kind in ("walking-beam", "bogie"):
@@ -146,7 +165,8 @@ def _station(hull, i, s, radius, y_cg0, guess, sprung, first_wheel):
         unit = InclinedUnit(sh["a_s"], sh["b_s"], sh["S_a"], np.radians(sh["xi_deg"]),
                             unit_law(sh["law"]))
     station = TrailingArmStation(hull, i, s["a_t"], s["b_t"], s["arm_length"], arm_angle0,
-                                 s["wheel_mass"], s["arm_inertia"], unit_law(s["torsion"]), unit,
+                                 s["wheel_mass"], s["arm_inertia"],
+                                 unit_law(s["torsion"], f"torsion{i}", guess), unit,
                                  first_wheel, s.get("cg_distance"))
     k_T = s["torsion"].get("k", 0.0)
     if k_T > 0:

@@ -25,12 +25,17 @@ class Vehicle:
     # need the wheels already pressed in.
     initial_guess: dict = field(default_factory=dict)
     # Parameters that are the model's own state at static equilibrium (the track's initial loop
-    # length): (parameter, output, switch). The pipeline settles with switch = 1, sets the
-    # parameter to the output's value there, and settles again with switch = 0.
+    # length, a bump stop's position measured from the static one): (parameter, output, switch,
+    # offset). The pipeline settles with every switch = 1 (switch may be None), sets the
+    # parameter to the output's value there plus offset, and settles again with switches = 0.
     references: list = field(default_factory=list)
     # Parameters adjusted until an output takes a value at static equilibrium (the zero-force
     # c.g. height, until the static c.g. height is the measured one): (parameter, output, value).
     targets: list = field(default_factory=list)
+    # (t, q, p) -> hull corners (2 x 4), wheel centres (2 x n: road wheels front to rear, then
+    # sprocket and idler when tracked) and radii: what the figures and the animation draw.
+    outline: object = None
+    tracked: bool = False
 
 
 def bundled() -> dict[str, Path]:

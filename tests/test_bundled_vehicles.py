@@ -1,0 +1,71 @@
+"""Bundled vehicles and the example layouts run, settle where the data say, and draw.
+
+The default run: every bundled vehicle family with each of its MODELs (default wheel and track)
+over a short window of its course. RIDSIM_FULL_MATRIX=1 runs the whole matrix of the issue
+(every vehicle x MODEL x wheel model x track model, hundreds of compiled models: hours)."""
+import itertools
+import os
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from ridsim_sym import pipeline
+from ridsim_sym.components import WHEEL_MODELS
+from ridsim_sym.components.track import TRACK_MODELS
+from ridsim_sym.vehicles import bundled
+from ridsim_sym.vehicles.files import load
+
+EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
+COURSE = {"sfav": ("triangle-bump", 20.0), "m923": ("triangle-bump", 15.0)}
+
+
+def combos():
+    if os.environ.get("RIDSIM_FULL_MATRIX") == "1":
+        for name, path in bundled().items():
+            spec = load(path)
+            tracks = TRACK_MODELS if "track" in spec else ("none",)
+            for model, wheel, track in itertools.product(spec["models"], WHEEL_MODELS, tracks):
+                yield name, model, wheel, track
+        return
+    for name in ("m113a1-B", "sfav", "m923"):
+        for model in load(bundled()[name])["models"]:
+            yield name, model, None, None
+
+
+@pytest.mark.parametrize("name, model, wheel, track", list(combos()))
+def test_bundled_vehicle_crosses_its_course(name, model, wheel, track):
+    course, speed = COURSE.get(name, ("half-round-6in", 14.3))
+    case = pipeline.prepare(name, course, model=model, wheel=wheel, track=track, speed_kmh=speed)
+    result, settled, modes, metrics = pipeline.run(case, 0.6)
+    assert settled.residual < 1e-6 and result.status == "ok"
+    cg = pipeline._output(case, settled.q, "hull_cg_height")
+    assert cg == pytest.approx(load(bundled()[name])["hull"]["cg_height"], abs=1e-9)
+    assert np.all(np.isfinite(result.q)) and np.ptp(result["hull_acc_y"]) > 0.1   # it felt it
+    assert modes.f_hz[0] > 0.5
+
+
+@pytest.mark.parametrize("path", sorted(EXAMPLES.glob("*.toml")), ids=lambda p: p.stem)
+def test_example_layouts_assemble_settle_give_modes_and_run(path, tmp_path):
+    """Layouts that exist only as files (no Python of their own)."""
+    from ridsim_sym.plot import animate, mode_shapes
+    case = pipeline.prepare(str(path), "half-round-6in", wheel="point", speed_kmh=10.0)
+    result, settled, modes, _ = pipeline.run(case, 0.8)
+    assert result.status == "ok" and settled.residual < 1e-6
+    names = case.model.coordinate_names
+    assert len(modes.f_hz) == len(names) and modes.f_hz[0] > 0.3
+    if "y_0" in names:                                  # the suspended seat has its own mode
+        assert "y_0" in modes.dominant
+    figure = mode_shapes(case.vehicle, case.p, settled.q, modes, tmp_path / "modes.png")
+    gif = animate(case.vehicle, result, case.course, case.p, tmp_path / "run.gif", fps=5)
+    assert Path(figure).stat().st_size > 10_000 and Path(gif).stat().st_size > 10_000
+
+
+def test_outline_puts_the_wheels_on_the_ground_at_rest():
+    """The drawing's geometry is the model's: at static equilibrium each road wheel centre sits
+    one radius up, less its contact deflection (a few cm)."""
+    case = pipeline.prepare("m113a1-B", "flat", model="I", wheel="point", track="none")
+    settled = pipeline.equilibrium(case)
+    _, centers, radii = (np.array(v) for v in case.vehicle.outline(0.0, settled.q, case.p))
+    sink = radii.ravel() - centers[1]
+    assert np.all((sink > 0.005) & (sink < 0.05))
