@@ -1,7 +1,7 @@
 """Bundled vehicles and the example layouts run, settle where the data say, and draw.
 
-The default run: every bundled vehicle family with each of its MODELs (default wheel and track)
-over a short window of its course. RIDSIM_FULL_MATRIX=1 runs the whole matrix of the issue
+The default run: the M113A1 (config B) as MODEL I, II, III and III with shocks at every station,
+and the SFAV and M923, each with its MODEL's wheel and track, over a short window of its course. RIDSIM_FULL_MATRIX=1 runs the whole matrix of the issue
 (every vehicle x MODEL x wheel model x track model, hundreds of compiled models: hours)."""
 import itertools
 import os
@@ -28,9 +28,10 @@ def combos():
             for model, wheel, track in itertools.product(spec["models"], WHEEL_MODELS, tracks):
                 yield name, model, wheel, track
         return
-    for name in ("m113a1-B", "sfav", "m923"):
-        for model in load(bundled()[name])["models"]:
-            yield name, model, None, None
+    for model in ("I", "II", "III", "III-shocks-all"):   # the shock variants share III's code
+        yield "m113a1-B", model, None, None
+    for name in ("sfav", "m923"):
+        yield name, load(bundled()[name])["default_model"], None, None
 
 
 @pytest.mark.parametrize("name, model, wheel, track", list(combos()))
