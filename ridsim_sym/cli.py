@@ -45,6 +45,18 @@ def _parser():
     modes.add_argument("--stiffness", default="tangent", choices=["tangent", "secant"])
     modes.add_argument("--plot", default=None, help="PNG of the mode shapes on the outline")
 
+    validate = sub.add_parser("validate", help="calibration set side by side with the thesis, "
+                                               "then predictions for the field-test conditions")
+    validate.add_argument("--json", action="store_true", help="print one JSON object")
+    validate.add_argument("--no-predictions", action="store_true",
+                          help="the calibration set only")
+    validate.add_argument("--out", default="results/validate.h5", help="HDF5 archive")
+
+    bench = sub.add_parser("bench", help="timings, side by side with solve_ivp, the MicroVAX "
+                                         "and sympy")
+    bench.add_argument("--json", action="store_true", help="print one JSON object")
+    bench.add_argument("--quick", action="store_true", help="the 6-inch case only, one repeat")
+
     sim = sub.add_parser("simulate", help="cross a course at constant speed")
     common(sim)
     sim.add_argument("--course", default="half-round-6in")
@@ -131,6 +143,37 @@ def cmd_modes(args):
         print(f"{k:4d} {row['f_hz']:9.3f}  {row['dominant']}")
 
 
+def cmd_validate(args):
+    from . import validate
+    report = validate.run(args.out, str(Path(args.out).with_suffix(".md")),
+                          predictions=not args.no_predictions)
+    if args.json:
+        print(json.dumps(report))
+        return
+    print(validate.markdown(report["rows"], report["predictions"]))
+    print(f"archive: {report['archive']}; report: {report['report']}")
+
+
+def cmd_bench(args):
+    from . import bench
+    report = (bench.run(("obstacle-6in",), repeats=1) if args.quick else bench.run())
+    if args.json:
+        print(json.dumps(report))
+        return
+    print(f"{'case':14s}{'sim s':>7s}{'wall s':>9s}{'compile s':>11s}{'x real':>8s}"
+          f"{'x solve_ivp':>13s}{'x MicroVAX':>12s}{'steps':>7s}{'MB/run':>8s}")
+    for c in report["cases"]:
+        print(f"{c['name']:14s}{c['sim_time_s']:7.1f}{c['wall_s']:9.3f}{c['compile_s']:11.1f}"
+              f"{c['realtime_factor']:8.2f}{c['speedup_vs_solve_ivp']:13.1f}"
+              f"{c['speedup_vs_microvax']:12.0f}{c['nsteps']:7d}{c['archive_mb_per_run']:8.2f}")
+    a = report["assembly"]
+    if a.get("sympy_s"):
+        print(f"assembly of M and F (hull + 5 trailing arms): kernel {a['kernel_s'] * 1e3:.1f} ms, "
+              f"sympy LagrangesMethod {a['sympy_s']:.2f} s ({a['speedup']:.0f}x); natural "
+              f"frequencies agree to {a['max_f_difference_rel']:.1e}")
+    print(f"peak memory {report['peak_rss_mb']:.0f} MB")
+
+
 def cmd_simulate(args):
     from . import pipeline
     from .io import write_run
@@ -196,7 +239,8 @@ def cmd_simulate(args):
 
 
 def main(argv=None):
-    commands = {"vehicles": cmd_vehicles, "modes": cmd_modes, "simulate": cmd_simulate}
+    commands = {"vehicles": cmd_vehicles, "modes": cmd_modes, "simulate": cmd_simulate,
+                "bench": cmd_bench, "validate": cmd_validate}
     try:
         args = _parser().parse_args(argv)
         commands[args.command](args)

@@ -28,32 +28,11 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from ridsim_sym import pipeline  # noqa: E402
+from ridsim_sym.validate import (FIELD_6IN, FREQUENCY_TARGETS, MODE_NAMES,  # noqa: E402
+                                 THESIS_6IN, frequencies)
 
-TARGETS = {  # Table 3.5 (MODEL I) and Table 5.3 (MODEL III): bounce, pitch, wheels/arms 1-5
-    ("I", "A"): [1.654, 1.239, 11.39, 12.20, 12.26, 12.34, 11.97],
-    ("I", "B"): [1.856, 1.316, 11.32, 12.08, 12.05, 12.01, 11.41],
-    ("I", "C"): [1.866, 1.325, 11.47, 12.03, 12.00, 11.98, 11.53],
-    ("I", "D"): [1.848, 1.307, 11.17, 12.13, 12.09, 12.05, 11.29],
-    ("III", "A"): [1.539, 1.163, 9.253, 9.606, 9.522, 9.460, 9.110],
-    ("III", "B"): [1.699, 1.196, 8.971, 9.401, 9.313, 9.249, 8.834],
-    ("III", "C"): [1.702, 1.199, 9.071, 9.387, 9.303, 9.244, 8.929],
-    ("III", "D"): [1.694, 1.189, 8.778, 9.346, 9.254, 9.184, 8.648],
-}
-NAMES = ["bounce", "pitch", "wheel 1", "wheel 2", "wheel 3", "wheel 4", "wheel 5"]
-
-
-def frequencies(case, stiffness):
-    """Frequencies ordered as the targets: hull bounce, pitch, then station 1..5 by the
-    coordinate that dominates each mode."""
-    _, modes = pipeline.modes(case, stiffness=stiffness)
-    names = case.model.coordinate_names
-    by_coordinate = dict(zip(modes.dominant, modes.f_hz))
-    stations = [n for n in names if n not in ("y_h", "theta_h")]
-    if len(by_coordinate) < len(names):           # two modes share a dominant coordinate
-        wheel_modes = sorted(f for f, d in zip(modes.f_hz, modes.dominant) if d in stations)
-        return [by_coordinate.get("y_h", np.nan), by_coordinate.get("theta_h", np.nan),
-                *wheel_modes]
-    return [by_coordinate["y_h"], by_coordinate["theta_h"], *(by_coordinate[s] for s in stations)]
+TARGETS = FREQUENCY_TARGETS
+NAMES = MODE_NAMES
 
 
 def case_for(config, model, overrides):
@@ -108,10 +87,6 @@ def fit_arm_cg(overrides):
         if abs(ratio - 1) < 1e-5:
             break
     return overrides
-
-
-FIELD_6IN = {"seat_peak_g": 0.660, "seat_rms_g": 0.197, "pitch_rms_rad_s2": 1.60}
-THESIS_6IN = {"seat_peak_g": 0.583, "seat_rms_g": 0.175, "pitch_rms_rad_s2": 1.45}
 
 
 def obstacle_metrics(overrides):

@@ -58,3 +58,29 @@ def test_lowpass_keeps_a_5_hz_sine_and_removes_a_40_hz_one():
     fast = np.sin(2 * np.pi * 40.0 * t)
     filtered = lowpass(slow + fast, FS, 25.0)
     assert peak(filtered[300:-300] - slow[300:-300]) < 0.02
+
+
+def test_psd_integrates_to_the_mean_square_parseval():
+    from ridsim_sym.ride import psd
+    rng = np.random.default_rng(3)
+    fs = 150.0
+    x = rng.normal(size=int(60 * fs))
+    f, G = psd(x, fs)
+    assert np.trapezoid(G, f) == pytest.approx(np.mean(x ** 2), rel=0.02)
+
+
+def test_third_octave_band_rms_of_a_sine_is_its_rms_in_its_band():
+    """A 4 Hz sine of amplitude 1.5: rms 1.5 / sqrt 2 in the 4 Hz band (3.55-4.47 Hz), nothing
+    far away; the bands' total equals the signal's mean square."""
+    from ridsim_sym.ride import band_rms, psd, third_octave_centres
+    fs, amplitude = 150.0, 1.5
+    t = np.arange(0, 64.0, 1 / fs)
+    x = amplitude * np.sin(2 * np.pi * 4.0 * t)
+    f, G = psd(x, fs, segment_s=16.0)
+    centres = third_octave_centres(0.5, 40.0)
+    bands = band_rms(f, G, centres)
+    k = int(np.argmin(np.abs(centres - 4.0)))
+    assert centres[k] == pytest.approx(3.981, rel=1e-3)
+    assert bands[k] == pytest.approx(amplitude / np.sqrt(2), rel=0.02)
+    assert np.all(bands[np.abs(centres - 4.0) > 2.0] < 0.01 * bands[k])
+    assert np.sqrt(np.sum(bands ** 2)) == pytest.approx(amplitude / np.sqrt(2), rel=0.02)

@@ -76,6 +76,11 @@ class Equations:
                            [at_rest, ca.jacobian(at_rest, self.q)],
                            ["t", "q", "p"], ["residual", "jacobian"])
 
+    def mass_function(self) -> ca.Function:
+        """M(t, q, p) alone: with the DAE residual at qdd = 0 (= -F) it gives an explicit ODE
+        right-hand side qdd = M^-1 F for solvers that want one (the solve_ivp benchmark)."""
+        return ca.Function("mass", [self.t, self.q, self.p], [self.M], ["t", "q", "p"], ["M"])
+
     def linear_function(self) -> ca.Function:
         """M, tangent stiffness K = -dF/dq and damping C = -dF/dqd at a state (t, q, qd)."""
         return ca.Function("linear", [self.t, self.q, self.qd, self.p],

@@ -31,6 +31,12 @@ def compile_count() -> int:
     return _compile_count
 
 
+def forget_loaded():
+    """Drop this process's table of loaded libraries, so that the next build of a model looks
+    at the disk cache again (a benchmark measures a cold build into an empty cache)."""
+    _loaded.clear()
+
+
 def cache_dir() -> Path:
     return Path(os.environ.get("RIDSIM_CACHE", Path.home() / ".cache" / "ridsim_sym"))
 

@@ -11,6 +11,7 @@ from __future__ import annotations
 import json
 import os
 import shutil
+from contextlib import contextmanager
 from datetime import datetime, timezone
 from pathlib import Path
 
@@ -23,9 +24,9 @@ from ..errors import InputError
 FORMAT_VERSION = "1"
 
 
-def write_run(path, run_id: str, result, spec: dict | None = None, metrics: dict | None = None,
-              modes=None, attrs: dict | None = None) -> str:
-    """Add one run to the archive at `path` (created if missing); returns the run id used."""
+@contextmanager
+def _atomic(path):
+    """The archive at `path`, opened for appending on a copy that replaces it on success."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     scratch = path.with_name(f".{path.name}.{os.getpid()}.tmp")
@@ -34,16 +35,35 @@ def write_run(path, run_id: str, result, spec: dict | None = None, metrics: dict
             shutil.copyfile(path, scratch)
         with h5py.File(scratch, "a") as archive:
             _stamp_root(archive)
-            runs = archive.require_group("runs")
-            run_id = _unique(runs, run_id)
-            _write_run_group(runs.create_group(run_id), result, spec, metrics, modes, attrs)
+            yield archive
         with open(scratch, "rb+") as handle:
             os.fsync(handle.fileno())
         os.replace(scratch, path)
     finally:
         if scratch.exists():
             scratch.unlink()
+
+
+def write_run(path, run_id: str, result, spec: dict | None = None, metrics: dict | None = None,
+              modes=None, attrs: dict | None = None) -> str:
+    """Add one run to the archive at `path` (created if missing); returns the run id used."""
+    with _atomic(path) as archive:
+        runs = archive.require_group("runs")
+        run_id = _unique(runs, run_id)
+        _write_run_group(runs.create_group(run_id), result, spec, metrics, modes, attrs)
     return run_id
+
+
+def write_report(path, name: str, rows, markdown: str = "") -> str:
+    """Add a report (e.g. the validation table) as /reports/<name>: its rows (anything JSON-able)
+    and the Markdown text beside it."""
+    with _atomic(path) as archive:
+        reports = archive.require_group("reports")
+        name = _unique(reports, name)
+        group = reports.create_group(name)
+        group.attrs["rows"] = json.dumps(rows)
+        group.attrs["markdown"] = markdown
+    return name
 
 
 def list_runs(path) -> list[str]:

@@ -52,7 +52,7 @@ def build(model: Model) -> CompiledModel:
     start = time.perf_counter()
     equations = assemble(model)
     assembled = time.perf_counter()
-    functions = [equations.dae_function(), equations.static_function(),
+    functions = [equations.dae_function(), equations.mass_function(), equations.static_function(),
                  equations.linear_function(), equations.secant_function(),
                  equations.outputs_function(), equations.energy_function()]
     compiled, info = compile_functions(functions, differentiable=("dae",))

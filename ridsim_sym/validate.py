@@ -1,0 +1,134 @@
+"""`ridsim validate`: the calibration set of data_and_targets.md sec 4 side by side with the
+thesis, then predictions for the field-test conditions that have no disclosed target.
+
+Rows: natural frequencies (secant stiffness, the thesis's sec 2.6 method) of the M113A1 MODEL I
+and MODEL III in configurations A-D (Tables 3.5, 5.3), the measured ride resonances of the sine
+course (Table 3.6, against the thesis's MODEL I and our MODEL III), the SFAV and M923 (Tables 6.2,
+6.4), and the config B 6" run at 14.3 km/h against the field data (thesis column: its MODEL III,
+Table 5.4). Predictions (no target): the 6" runs of Table 3.3, the 8" obstacle at 7.7, 12.8 and
+18.9 km/h, the sine course at the resonance speeds of Fig 3.11 and at 6.7 km/h, LETE48 at
+13.5 km/h and the Belgian pave at 35 km/h (both synthetic profiles), all config B MODEL III
+unless the condition names another configuration.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from . import pipeline
+
+FREQUENCY_TARGETS = {  # bounce, pitch, wheel/arm 1..5 (Tables 3.5 and 5.3)
+    ("I", "A"): [1.654, 1.239, 11.39, 12.20, 12.26, 12.34, 11.97],
+    ("I", "B"): [1.856, 1.316, 11.32, 12.08, 12.05, 12.01, 11.41],
+    ("I", "C"): [1.866, 1.325, 11.47, 12.03, 12.00, 11.98, 11.53],
+    ("I", "D"): [1.848, 1.307, 11.17, 12.13, 12.09, 12.05, 11.29],
+    ("III", "A"): [1.539, 1.163, 9.253, 9.606, 9.522, 9.460, 9.110],
+    ("III", "B"): [1.699, 1.196, 8.971, 9.401, 9.313, 9.249, 8.834],
+    ("III", "C"): [1.702, 1.199, 9.071, 9.387, 9.303, 9.244, 8.929],
+    ("III", "D"): [1.694, 1.189, 8.778, 9.346, 9.254, 9.184, 8.648],
+}
+MODE_NAMES = ["bounce", "pitch", "wheel 1", "wheel 2", "wheel 3", "wheel 4", "wheel 5"]
+MEASURED_RESONANCES = {"A": (1.71, 1.41), "B": (1.97, 1.28)}     # Table 3.6: bounce, pitch
+WHEELED_TARGETS = {"sfav": [1.37, 1.71, 11.2, 12.5],
+                   "m923": [1.58, 1.82, 5.94, 6.70, 7.62, 18.0]}
+FIELD_6IN = {"seat_peak_g": 0.660, "seat_rms_g": 0.197, "pitch_rms_rad_s2": 1.60}
+THESIS_6IN = {"seat_peak_g": 0.583, "seat_rms_g": 0.175, "pitch_rms_rad_s2": 1.45}
+HULL_LENGTH = 4.9     # m, M113A1 front to rear: the time to pass an obstacle, plus a second
+
+PREDICTIONS = (
+    [("B", "half-round-6in", v, w) for v, w in ((20.1, 2.5), (29.4, 1.8))]
+    + [("C", "half-round-6in", v, w) for v, w in ((14.9, 2.5), (22.3, 2.0), (28.2, 1.6))]
+    + [("D", "half-round-6in", v, w) for v, w in ((15.4, 2.5), (22.3, 2.0), (28.5, 1.6))]
+    + [("B", "half-round-8in", v, None) for v in (7.7, 12.8, 18.9)]
+    + [("A", "sine", 4.7, 5.0), ("B", "sine", 5.4, 5.0), ("B", "sine", 6.7, 5.0)]
+    + [("B", "lete48", 13.5, 20.0), ("B", "belgian-pave", 35.0, 20.0)]
+)
+
+
+def frequencies(case, stiffness="secant"):
+    """Secant (or tangent) frequencies in the targets' order: hull bounce, pitch, then the
+    stations 1..5 by the coordinate that dominates each mode."""
+    _, modes = pipeline.modes(case, stiffness=stiffness)
+    names = case.model.coordinate_names
+    stations = [n for n in names if n not in ("y_h", "theta_h")]
+    by_coordinate = dict(zip(modes.dominant, modes.f_hz))
+    if len(by_coordinate) < len(names):             # two modes share a dominant coordinate
+        wheel_modes = sorted(f for f, d in zip(modes.f_hz, modes.dominant) if d in stations)
+        return [by_coordinate.get("y_h", np.nan), by_coordinate.get("theta_h", np.nan),
+                *wheel_modes]
+    return [by_coordinate["y_h"], by_coordinate["theta_h"], *(by_coordinate[s] for s in stations)]
+
+
+def _row(quantity, target, thesis, ours):
+    return {"quantity": quantity, "target": target, "thesis": thesis, "ours": float(ours),
+            "error_pct": 100.0 * (float(ours) / target - 1.0)}
+
+
+def calibration_rows():
+    rows = []
+    for (model, config), targets in FREQUENCY_TARGETS.items():
+        case = pipeline.prepare(f"m113a1-{config}", "flat", model=model)
+        ours = frequencies(case)
+        rows += [_row(f"m113a1-{config} MODEL {model} {name} Hz", t, t, f)
+                 for name, t, f in zip(MODE_NAMES, targets, ours)]
+        if model == "III" and config in MEASURED_RESONANCES:
+            source = "Table 3.6, sine course"
+            thesis = FREQUENCY_TARGETS[("I", config)][:2]
+            rows += [_row(f"m113a1-{config} measured {name} resonance Hz ({source})", t, th, f)
+                     for name, t, th, f in zip(("bounce", "pitch"),
+                                               MEASURED_RESONANCES[config], thesis, ours)]
+    for name, targets in WHEELED_TARGETS.items():
+        ours = np.sort(frequencies(pipeline.prepare(name, "flat")))
+        rows += [_row(f"{name} mode {k} Hz", t, t, f)
+                 for k, (t, f) in enumerate(zip(targets, ours), start=1)]
+    case = pipeline.prepare("m113a1-B", "half-round-6in", model="III", speed_kmh=14.3)
+    result, _, _, metrics = pipeline.run(case, 2.5)
+    rows += [_row(f'm113a1-B MODEL III 6" at 14.3 km/h {key}', FIELD_6IN[key], THESIS_6IN[key],
+                  metrics[key]) for key in FIELD_6IN]
+    return rows, (case, result, metrics)
+
+
+def prediction_rows(archive=None):
+    from .io import write_run
+    rows = []
+    for config, course, speed, window in PREDICTIONS:
+        window = window or HULL_LENGTH / (speed / 3.6) + 1.0
+        case = pipeline.prepare(f"m113a1-{config}", course, model="III", speed_kmh=speed)
+        result, _, modes, metrics = pipeline.run(case, window)
+        row = {"condition": f"m113a1-{config} {course} at {speed:g} km/h, {window:.1f} s",
+               "synthetic_course": case.course.synthetic, **metrics}
+        rows.append(row)
+        if archive:
+            write_run(archive, f"validate_{config}_{course}_{speed:g}kmh", result,
+                      case.vehicle.spec, metrics, modes, {"course": case.course.spec(),
+                                                          "speed_kmh": speed})
+    return rows
+
+
+def markdown(rows, predictions):
+    lines = ["# ridsim validate", "", "| quantity | target | thesis | ours | error % |",
+             "|---|---|---|---|---|"]
+    lines += [f"| {r['quantity']} | {r['target']:.4g} | {r['thesis']:.4g} | {r['ours']:.4g} | "
+              f"{r['error_pct']:+.1f} |" for r in rows]
+    if predictions:
+        lines += ["", "Predictions (no disclosed target; LETE48 and Belgian pave are synthetic):",
+                  "", "| condition | seat peak g | seat rms g | pitch rms rad/s² | absorbed power W |",
+                  "|---|---|---|---|---|"]
+        lines += [f"| {p['condition']} | {p['seat_peak_g']:.3f} | {p['seat_rms_g']:.3f} | "
+                  f"{p['pitch_rms_rad_s2']:.3f} | {p['absorbed_power_w']:.2f} |"
+                  for p in predictions]
+    return "\n".join(lines) + "\n"
+
+
+def run(archive="results/validate.h5", report="results/validate.md", predictions=True):
+    from pathlib import Path
+    from .io import write_report, write_run
+    rows, (case, result, metrics) = calibration_rows()
+    write_run(archive, "validate_B_half-round-6in_14.3kmh", result, case.vehicle.spec, metrics,
+              attrs={"course": case.course.spec(), "speed_kmh": 14.3})
+    predicted = prediction_rows(archive) if predictions else []
+    text = markdown(rows, predicted)
+    write_report(archive, "validation", {"rows": rows, "predictions": predicted}, text)
+    Path(report).parent.mkdir(parents=True, exist_ok=True)
+    Path(report).write_text(text)
+    return {"rows": rows, "predictions": predicted, "archive": str(archive),
+            "report": str(report)}
