@@ -232,7 +232,7 @@ def cmd_simulate(args):
     print(f"{args.vehicle} {_layout(case)} over {case.course.name} at {args.speed:g} km/h, "
           f"{args.t_end:g} s simulated in {result.wall_s:.3f} s ({wall:.2f} s with set-up)")
     for key, value in metrics.items():
-        print(f"  {key:18s} {value:.4g}")
+        print(f"  {key:18s} " + ("n/a (no seat)" if value is None else f"{value:.4g}"))
     print(f"  IDAS: {result.stats['nsteps']} steps, {result.stats['nfevals']} residual evaluations")
     print(f"  archive: {args.out} (run {run_id})"
           + (f"; figures: {', '.join(figures)}" if figures else ""))

@@ -27,7 +27,10 @@ def run_cli(capsys, *argv):
 
 def test_simulate_json_has_the_contract_keys_and_writes_archive_and_figure(capsys, simulated):
     out, plot = simulated
-    code, stdout, _ = run_cli(capsys, "simulate", "m113a1-B", *LIGHT, "--course", "half-round-6in",
+    # the sine course: point contact on a half-round's near-vertical flank gives the thesis's
+    # eq I.1 fore-aft force F tan(gamma) with tan(gamma) up to 57, a pitch spike of tens of g at
+    # the seat (physics of that model, tested in test_wheels), not what this contract test is for
+    code, stdout, _ = run_cli(capsys, "simulate", "m113a1-B", *LIGHT, "--course", "sine",
                               "--speed", "14.3", "--t-end", "1.2", "--out", str(out),
                               "--plot", str(plot), "--json")
     assert code == 0
@@ -36,7 +39,7 @@ def test_simulate_json_has_the_contract_keys_and_writes_archive_and_figure(capsy
         assert key in summary
     assert set(summary["metrics"]) == METRIC_KEYS
     metrics = summary["metrics"]
-    # The obstacle is felt: the seat sees several tenths of a g, the 25 Hz filter bounds the peak.
+    # The course is felt: the seat sees several tenths of a g, the 25 Hz filter bounds the peak.
     assert 0.2 < metrics["seat_peak_g"] < 5.0 and 0 < metrics["seat_rms_g"] < metrics["seat_peak_g"]
     # weighted rms below the 25 Hz rms bound by Wk (<= 1.06) and above zero; VDV of a 1.2 s
     # record is at least rms * T^(1/4); absorbed power positive

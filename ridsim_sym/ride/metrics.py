@@ -32,17 +32,20 @@ def rms(signal) -> float:
 def ride_metrics(result, cutoff=25.0) -> dict:
     """The metric set of the CLI contract: peak and rms after the 25 Hz low-pass (as the field
     data); ISO 2631 weighting and absorbed power act on the unfiltered seat acceleration (they
-    weight frequencies themselves)."""
+    weight frequencies themselves). Without a seat the seat metrics are None."""
     fs = 1.0 / (result.t[1] - result.t[0])
-    seat = lowpass(result["seat_acc_y"], fs, cutoff)
     hull = lowpass(result["hull_acc_y"], fs, cutoff)
     pitch = lowpass(result["pitch_acc"], fs, cutoff)
-    return {
-        "seat_peak_g": peak(seat) / G,
-        "seat_rms_g": rms(seat) / G,
-        "pitch_rms_rad_s2": rms(pitch),
-        "hull_peak_g": peak(hull) / G,
-        "absorbed_power_w": absorbed_power(result["seat_acc_y"], fs),
-        "seat_wk_rms_m_s2": rms(weighted(result["seat_acc_y"], fs, "Wk")),
-        "seat_vdv_m_s175": vdv(weighted(result["seat_acc_y"], fs, "Wk"), fs),
-    }
+    metrics = {"pitch_rms_rad_s2": rms(pitch), "hull_peak_g": peak(hull) / G}
+    if "seat_acc_y" not in result.outputs:        # a vehicle without a seat (the M923's data)
+        return {**dict.fromkeys(SEAT_KEYS), **metrics}
+    raw = result["seat_acc_y"]
+    seat = lowpass(raw, fs, cutoff)
+    return {"seat_peak_g": peak(seat) / G, "seat_rms_g": rms(seat) / G, **metrics,
+            "absorbed_power_w": absorbed_power(raw, fs),
+            "seat_wk_rms_m_s2": rms(weighted(raw, fs, "Wk")),
+            "seat_vdv_m_s175": vdv(weighted(raw, fs, "Wk"), fs)}
+
+
+SEAT_KEYS = ("seat_peak_g", "seat_rms_g", "absorbed_power_w", "seat_wk_rms_m_s2",
+             "seat_vdv_m_s175")
