@@ -5,7 +5,7 @@ VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
 
-.PHONY: demo test venv clean
+.PHONY: demo test validate bench venv clean
 
 $(STAMP): pyproject.toml
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
@@ -23,5 +23,11 @@ demo: $(STAMP)
 test: $(STAMP)
 	$(BIN)/python -m pytest -q
 
+validate: $(STAMP)
+	$(BIN)/ridsim validate
+
+bench: $(STAMP)
+	$(BIN)/ridsim bench
+
 clean:
-	rm -rf $(VENV) results/*.h5 results/*.png
+	rm -rf $(VENV) results/*.h5 results/*.png results/*.gif results/*.md
