@@ -22,13 +22,7 @@ def ride_traces(result, path, title="", cutoff=25.0):
         ax.set_ylabel(label)
         ax.grid(alpha=0.3)
     axes[0].legend(loc="upper right", fontsize=8)
-    axes[-1].set_xlabel("time (s)")
-    if title:
-        fig.suptitle(title)
-    fig.tight_layout()
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
-    return path
+    return _save(fig, axes[-1], path, title)
 
 
 def component_traces(result, path, title=""):
@@ -50,7 +44,12 @@ def component_traces(result, path, title=""):
         ax.grid(alpha=0.3)
         if len(names) > 1:
             ax.legend(fontsize=7, ncol=5, loc="upper right")
-    axes[-1, 0].set_xlabel("time (s)")
+    return _save(fig, axes[-1, 0], path, title)
+
+
+def _save(fig, bottom_axis, path, title):
+    """Time axis label on the bottom panel, title, layout, file; the figure is closed."""
+    bottom_axis.set_xlabel("time (s)")
     if title:
         fig.suptitle(title)
     fig.tight_layout()
