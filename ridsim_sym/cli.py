@@ -52,6 +52,19 @@ def _parser():
                           help="the calibration set only")
     validate.add_argument("--out", default="results/validate.h5", help="HDF5 archive")
 
+    limits = sub.add_parser("limits", help="ride- (6 W) or shock- (2.5 g) limiting speed")
+    limits.add_argument("vehicle")
+    limits.add_argument("--kind", default="shock", choices=["shock", "ride"])
+    limits.add_argument("--course", default=None,
+                        help="default: half-round-8in (shock), lete48 (ride)")
+    limits.add_argument("--model", default=None)
+    limits.add_argument("--bracket", type=float, nargs=2, default=(5.0, 60.0),
+                        metavar=("LOW", "HIGH"), help="km/h")
+    limits.add_argument("--t-end", type=float, default=None,
+                        help="seconds per run (default: the course at that speed + 1 s)")
+    limits.add_argument("--out", default="results/ridsim_runs.h5")
+    limits.add_argument("--json", action="store_true")
+
     bench = sub.add_parser("bench", help="timings, side by side with solve_ivp, the MicroVAX "
                                          "and sympy")
     bench.add_argument("--json", action="store_true", help="print one JSON object")
@@ -154,6 +167,26 @@ def cmd_validate(args):
     print(f"archive: {report['archive']}; report: {report['report']}")
 
 
+def cmd_limits(args):
+    from .io import write_report
+    from .speeds import limiting_speed
+    low, high = args.bracket
+    if not (0 < low < high):
+        raise InputError(f"--bracket needs 0 < LOW < HIGH km/h, got {low:g} {high:g}")
+    course = args.course or {"shock": "half-round-8in", "ride": "lete48"}[args.kind]
+    found = limiting_speed(args.vehicle, course, args.kind, (low, high), t_end=args.t_end,
+                           model=args.model)
+    report = dict(found.as_dict(), vehicle=args.vehicle, course=course)
+    write_report(args.out, f"{args.kind}_limiting_speed_{args.vehicle}_{course}", report)
+    if args.json:
+        print(json.dumps(report))
+        return
+    speed = "none in the bracket" if found.speed_kmh is None else f"{found.speed_kmh:.1f} km/h"
+    print(f"{args.vehicle} on {course}: {args.kind}-limiting speed {speed} ({found.note})")
+    for v, value in sorted(found.curve):
+        print(f"  {v:7.2f} km/h  {found.metric} = {value:.4g}")
+
+
 def cmd_bench(args):
     from . import bench
     report = (bench.run(("obstacle-6in",), repeats=1) if args.quick else bench.run())
@@ -240,7 +273,7 @@ def cmd_simulate(args):
 
 def main(argv=None):
     commands = {"vehicles": cmd_vehicles, "modes": cmd_modes, "simulate": cmd_simulate,
-                "bench": cmd_bench, "validate": cmd_validate}
+                "bench": cmd_bench, "validate": cmd_validate, "limits": cmd_limits}
     try:
         args = _parser().parse_args(argv)
         commands[args.command](args)

@@ -79,6 +79,7 @@ def test_modes_json_lists_sorted_frequencies_with_shapes(capsys):
     (["modes", "m113a1-B", "--model", "IV"], "unknown model 'IV'"),
     (["simulate", "m113a1-B", "--track", "5"], "invalid choice"),
     (["simulate", "m113a1-B", "--wheel", "square"], "invalid choice"),
+    (["limits", "m113a1-B", "--bracket", "50", "5"], "--bracket needs 0 < LOW < HIGH"),
     (["frobnicate"], "invalid choice"),
 ])
 def test_bad_input_gives_one_line_and_exit_code_2(capsys, argv, fragment):

@@ -1,0 +1,67 @@
+"""Ride- and shock-limiting speeds (thesis sec 1.2.3, 3.2; NRMM practice).
+
+Ride-limiting speed: the speed at which the driver's average absorbed power reaches 6 W on a
+rough course; shock-limiting speed: the speed at which the peak seat vertical acceleration
+(25 Hz low-pass) over a discrete obstacle reaches 2.5 g. Found by a bracketed search over speed
+(Brent's method on metric(v) - limit) with every evaluated speed kept: the curve of the metric
+against speed is part of the answer. The speed is a parameter, so every evaluation reuses one
+compiled model.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+from scipy.optimize import brentq
+
+from . import pipeline
+
+RIDE_LIMIT_W = 6.0
+SHOCK_LIMIT_G = 2.5
+KINDS = {"ride": ("absorbed_power_w", RIDE_LIMIT_W), "shock": ("seat_peak_g", SHOCK_LIMIT_G)}
+
+
+@dataclass
+class LimitingSpeed:
+    kind: str
+    metric: str
+    limit: float
+    speed_kmh: float | None        # None when the limit is not crossed inside the bracket
+    note: str
+    curve: list = field(default_factory=list)     # (speed km/h, metric value), in search order
+
+    def as_dict(self):
+        return {"kind": self.kind, "metric": self.metric, "limit": self.limit,
+                "speed_kmh": self.speed_kmh, "note": self.note,
+                "curve": [{"speed_kmh": v, self.metric: m} for v, m in self.curve]}
+
+
+def limiting_speed(vehicle, course, kind="shock", bracket=(5.0, 60.0), t_end=None,
+                   distance_m=None, tol_kmh=0.2, model=None, wheel=None, track=None):
+    """The speed in `bracket` (km/h) at which the metric of `kind` reaches its limit.
+
+    Each run lasts t_end seconds, or covers `distance_m` (default: the course's length plus
+    10 m) at the speed being tried, plus a second to settle."""
+    metric, limit = KINDS[kind]
+    case = pipeline.prepare(vehicle, course, model=model, wheel=wheel, track=track,
+                            speed_kmh=bracket[0])
+    speed_index = case.model.parameters.names.index("V")
+    distance = distance_m or case.course.length + 10.0
+    curve, seen = [], {}
+
+    def miss(v_kmh):
+        if v_kmh not in seen:                    # brentq asks for the bracket's ends again
+            case.p[speed_index] = v_kmh / 3.6
+            window = t_end or distance / (v_kmh / 3.6) + 1.0
+            seen[v_kmh] = pipeline.run(case, window)[3][metric]
+            curve.append((float(v_kmh), float(seen[v_kmh])))
+        return seen[v_kmh] - limit
+
+    low, high = miss(bracket[0]), miss(bracket[1])
+    if low > 0:
+        return LimitingSpeed(kind, metric, limit, None,
+                             f"{metric} exceeds {limit:g} already at {bracket[0]:g} km/h", curve)
+    if high < 0:
+        return LimitingSpeed(kind, metric, limit, None,
+                             f"{metric} stays below {limit:g} up to {bracket[1]:g} km/h", curve)
+    speed = brentq(miss, *bracket, xtol=tol_kmh)
+    return LimitingSpeed(kind, metric, limit, float(speed), "found", curve)

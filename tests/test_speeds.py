@@ -1,0 +1,29 @@
+"""Limiting speeds by bracketed search: the answer lies where the metric crosses its limit."""
+import numpy as np
+import pytest
+
+from ridsim_sym.speeds import SHOCK_LIMIT_G, limiting_speed
+from test_vehicle_files import SMALL
+
+
+def test_shock_limiting_speed_of_a_small_vehicle_over_the_triangular_bump(tmp_path):
+    path = tmp_path / "small.toml"
+    path.write_text(SMALL)
+    found = limiting_speed(str(path), "triangle-bump", "shock", bracket=(5.0, 150.0),
+                           tol_kmh=0.5)
+    assert found.speed_kmh is not None, found.note
+    speeds, peaks = np.array(found.curve).T
+    below, above = peaks < SHOCK_LIMIT_G, peaks > SHOCK_LIMIT_G
+    # the answer separates the evaluated speeds that stay below 2.5 g from those above it
+    assert speeds[below].max() < speeds[above].min() + 1e-9
+    assert speeds[below].max() - 0.5 <= found.speed_kmh <= speeds[above].min() + 0.5
+    nearest = int(np.argmin(np.abs(speeds - found.speed_kmh)))
+    assert peaks[nearest] == pytest.approx(SHOCK_LIMIT_G, rel=0.15)
+
+
+def test_a_limit_not_reached_in_the_bracket_says_so(tmp_path):
+    path = tmp_path / "small.toml"
+    path.write_text(SMALL)
+    found = limiting_speed(str(path), "triangle-bump", "shock", bracket=(5.0, 10.0))
+    assert found.speed_kmh is None and "stays below 2.5" in found.note
+    assert [v for v, _ in found.curve] == [5.0, 10.0]
