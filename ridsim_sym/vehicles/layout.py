@@ -49,7 +49,8 @@ def build_vehicle(spec: dict, course, model=None, wheel=None, track=None) -> Veh
                         "solution: the static c.g. height is the file's cg_height)")
     hull = Hull(m, h["mass"], h["pitch_inertia"], y_cg0=y_cg0, x_cg0=-h["front"])
     m.output("hull_cg_height", hull.frame.origin[1], "m", "hull c.g. height above the datum")
-    guess = {}
+    guess = {"y_h": -(guess_sink + contact_sink)}
+    references = []
     seat = spec["seat"]
     if seat["type"] == "rigid":
         RigidSeat(hull, seat["a"], seat["b"])
@@ -58,7 +59,6 @@ def build_vehicle(spec: dict, course, model=None, wheel=None, track=None) -> Veh
                       unit_law(seat["law"]))
         rate = seat["law"].get("k", 0.0)
         guess["y_0"] = -seat["mass"] * G / rate if rate > 0 else 0.0
-    guess = {"y_h": -(guess_sink + contact_sink), **guess}
     road_wheels = []
     number = 0
     for i, station in enumerate(stations, start=1):
@@ -66,13 +66,13 @@ def build_vehicle(spec: dict, course, model=None, wheel=None, track=None) -> Veh
         # a station's contact constants belong to the file's wheel model; another model
         # takes its Table 4.3 defaults
         own = wheel == variant.get("contact", spec["contact"]["model"])
-        for center in _station(hull, i, station, radius, y_cg0, guess, sprung, number + 1):
+        for center in _station(hull, i, station, radius, y_cg0, guess, references, sprung,
+                               number + 1):
             number += 1
             wheel_contact(m, f"wheel{number}", wheel, center, radius, course,
                           stiffness=station.get("contact_stiffness") if own else None,
                           damping=station.get("contact_damping") if own else None)
             road_wheels.append((center, m.parameters[f"R_wheel{number}"].symbol))
-    references = list(guess.pop("_references", []))
     if track != "none":
         t = spec["track"]
         hull_wheels = []
@@ -109,7 +109,7 @@ def build_vehicle(spec: dict, course, model=None, wheel=None, track=None) -> Veh
 FAR = 10.0   # a stop placed beyond any travel until the static solution places it
 
 
-def unit_law(law: dict, prefix=None, guess=None) -> UnitLaw:
+def unit_law(law: dict, prefix=None, references=None) -> UnitLaw:
     """UnitLaw from a file's law table. With upper_from_static the jounce clearance counts from
     the static position: the stop starts out of reach and the static solution moves it to the
     static deflection plus the clearance (a reference, see Vehicle.references)."""
@@ -119,7 +119,7 @@ def unit_law(law: dict, prefix=None, guess=None) -> UnitLaw:
     numbers = {k: v for k, v in law.items()
                if k not in ("spring", "damper", "source", "upper_from_static")}
     if law.get("upper_from_static"):
-        guess.setdefault("_references", []).append(
+        references.append(
             (f"{prefix}_upper_limit", f"{prefix}_deflection", None, numbers["upper_limit"]))
         numbers["upper_limit"] = FAR
     return UnitLaw(**numbers, **tables)
@@ -137,7 +137,7 @@ def _static_deflection(station, load):
     return load / rate if rate > 0 else 0.05
 
 
-def _station(hull, i, s, radius, y_cg0, guess, sprung, first_wheel):
+def _station(hull, i, s, radius, y_cg0, guess, references, sprung, first_wheel):
     """Declare station i; returns its wheel centres (numbered from first_wheel)."""
     kind = s["type"]
     contact_sink = (sprung + s["wheel_mass"] * G) / CONTACT_RATE_GUESS
@@ -146,12 +146,12 @@ def _station(hull, i, s, radius, y_cg0, guess, sprung, first_wheel):
                                 ).wheels[0].center]
     if kind == "vertical":
         station = VerticalStation(hull, i, s["a"], s["b"], radius, s["wheel_mass"],
-                                  unit_law(s["law"], f"susp{i}", guess), first_wheel)
+                                  unit_law(s["law"], f"susp{i}", references), first_wheel)
         guess[f"y_w{i}"] = -contact_sink
         return [station.wheels[0].center]
     if kind == "perpendicular":
         station = PerpendicularStation(hull, i, s["a"], radius - y_cg0, s["wheel_mass"],
-                                       unit_law(s["law"], f"susp{i}", guess), first_wheel)
+                                       unit_law(s["law"], f"susp{i}", references), first_wheel)
         guess[f"y_w{i}"] = -contact_sink
         return [station.wheels[0].center]
     if kind in ("walking-beam", "bogie"):
@@ -166,7 +166,7 @@ def _station(hull, i, s, radius, y_cg0, guess, sprung, first_wheel):
                             unit_law(sh["law"]))
     station = TrailingArmStation(hull, i, s["a_t"], s["b_t"], s["arm_length"], arm_angle0,
                                  s["wheel_mass"], s["arm_inertia"],
-                                 unit_law(s["torsion"], f"torsion{i}", guess), unit,
+                                 unit_law(s["torsion"], f"torsion{i}", references), unit,
                                  first_wheel, s.get("cg_distance"))
     k_T = s["torsion"].get("k", 0.0)
     if k_T > 0:
