@@ -94,21 +94,16 @@ def bench_case(name, repeats=3, ivp_window_s=2.5):
     compile_s = cold.model.build_info["compile_s"]
     case = pipeline.prepare("m113a1-B", course, model="III", speed_kmh=speed)   # warm cache
     settled = pipeline.equilibrium(case)
-    result = None
-
-    def integrate():
-        nonlocal result
+    walls = []
+    for _ in range(repeats + 1):          # the first builds the integrator: a warm-up
         result = pipeline.run(case, t_end)[0]
-        return result
-
-    _median_wall(integrate, 1)                          # warm-up (integrator construction)
-    walls = [integrate().wall_s for _ in range(repeats)]
+        walls.append(result.wall_s)
+    walls = walls[1:]
     wall = statistics.median(walls)
     window = min(ivp_window_s, t_end)
     rtol = pipeline.RIDE_RTOL
     atol = rtol / 100
-    speed_ms = speed / 3.6
-    max_step = case.course.feature_length / (pipeline.STEPS_PER_FEATURE * speed_ms)
+    max_step = pipeline.max_step(case)
     idas_window = pipeline.simulate(case.model, case.p, settled.q, window, max_step=max_step,
                                     rtol=rtol, atol=atol)
     ivp_wall, ivp = solve_ivp_run(case, settled.q, window, rtol, atol, max_step)

@@ -83,13 +83,18 @@ def modes(case: Case, stiffness="tangent"):
 RIDE_RTOL = 1e-3
 
 
+def max_step(case: Case):
+    """IDAS's step bound: a quarter of the shortest terrain feature at the case's speed (None at
+    rest)."""
+    speed = case.p[case.model.parameters.names.index("V")]
+    return case.course.feature_length / (STEPS_PER_FEATURE * speed) if speed > 0 else None
+
+
 def run(case: Case, t_end: float, dt_out=1 / 150, rtol=RIDE_RTOL, atol=None, progress=None):
     """Settle on flat ground, then cross the course; returns (result, equilibrium, modes, metrics).
     atol defaults to rtol / 100 (m, rad and their rates)."""
     atol = rtol / 100 if atol is None else atol
     settled, linear = modes(case)
-    speed = case.p[case.model.parameters.names.index("V")]
-    max_step = case.course.feature_length / (STEPS_PER_FEATURE * speed) if speed > 0 else None
-    result = simulate(case.model, case.p, settled.q, t_end, dt_out=dt_out, max_step=max_step,
+    result = simulate(case.model, case.p, settled.q, t_end, dt_out=dt_out, max_step=max_step(case),
                       rtol=rtol, atol=atol, progress=progress)
     return result, settled, linear, ride_metrics(result)

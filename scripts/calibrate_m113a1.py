@@ -35,15 +35,10 @@ TARGETS = FREQUENCY_TARGETS
 NAMES = MODE_NAMES
 
 
-def case_for(config, model, overrides):
-    case = pipeline.prepare(f"m113a1-{config}", "flat", model=model, overrides=overrides)
-    return case
-
-
 def fit(config, overrides, fit_spring):
     """Fixed point: bounce ~ sqrt(k), pitch ~ sqrt(k / I_h)."""
     target_bounce, target_pitch = TARGETS[("I", config)][:2]
-    case = case_for(config, "I", overrides)
+    case = pipeline.prepare(f"m113a1-{config}", "flat", model="I", overrides=overrides)
     names = case.model.parameters.names
     for _ in range(8):
         case.p = case.model.p(overrides)
@@ -73,7 +68,7 @@ def fit_arm_cg(overrides):
     """MODEL III: the arm + wheel c.g. distance l_c (not in the data: Table 5.1 gives the mass
     and the inertia about the c.g., not where the c.g. is) to config B's mean arm frequency."""
     targets = TARGETS[("III", "B")][2:]
-    case = case_for("B", "III", overrides)
+    case = pipeline.prepare("m113a1-B", "flat", model="III", overrides=overrides)
     names = case.model.parameters.names
     m_w, I_w = case.p[names.index("m_w1")], case.p[names.index("I_w1")]
     for _ in range(8):
@@ -125,7 +120,7 @@ def main():
         for config in "ABCD":
             overrides = {"I_h": fitted[config]["I_h"]}
             overrides.update(spring if model == "I" else arm)
-            case = case_for(config, model, overrides)
+            case = pipeline.prepare(f"m113a1-{config}", "flat", model=model, overrides=overrides)
             secant = frequencies(case, "secant")
             tangent = frequencies(case, "tangent")
             for name, target, s, t in zip(NAMES, TARGETS[(model, config)], secant, tangent):

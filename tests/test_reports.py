@@ -22,7 +22,7 @@ def test_solve_ivp_driven_by_the_compiled_functions_follows_idas():
     idas = simulate(model, p, q0, 1.0, rtol=1e-8, atol=1e-10)
     _, ivp = solve_ivp_run(SimpleNamespace(model=model, p=p), q0, 1.0, 1e-8, 1e-10, None)
     assert ivp.success
-    assert np.max(np.abs(ivp.y[0] - idas.q[:, 0])) < 1e-6 * 0.02 * 100
+    assert np.max(np.abs(ivp.y[0] - idas.q[:, 0])) < 2e-6        # 1e-4 of the 2 cm release
 
 
 def test_validation_report_goes_to_markdown_and_the_archive(tmp_path):
