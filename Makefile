@@ -5,7 +5,7 @@ VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
 
-.PHONY: demo test validate bench venv clean
+.PHONY: demo test matrix validate bench venv clean
 
 $(STAMP): pyproject.toml
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
@@ -22,6 +22,13 @@ demo: $(STAMP)
 
 test: $(STAMP)
 	$(BIN)/python -m pytest -q
+
+# The full acceptance matrix of the bundled vehicles: every vehicle x MODEL x wheel model x track
+# model over the 6" obstacle (972 runs). On CasADi's VM (no compile per case), one worker per core:
+# about four core-hours (two hours on two cores), so it is not part of `make test`.
+matrix: $(STAMP)
+	RIDSIM_FULL_MATRIX=1 RIDSIM_COMPILE=0 $(BIN)/python -m pytest -q -n auto \
+	    tests/test_bundled_vehicles.py -k crosses_its_course
 
 validate: $(STAMP)
 	$(BIN)/ridsim validate

@@ -3,8 +3,8 @@
 The default run: the M113A1 (config B) as MODEL I, II, III, III with shocks at every station and
 III with hydrogas units at 1, 2, 5, and the SFAV and M923, each with its MODEL's wheel and track,
 over a short window of the 6" obstacle. RIDSIM_FULL_MATRIX=1 runs the whole matrix of the issue
-(every vehicle x MODEL x wheel model x track model: about a thousand models, hours compiled;
-with RIDSIM_COMPILE=0, on CasADi's virtual machine, about two hours on two cores)."""
+(every vehicle x MODEL x wheel model x track model: 972 models, hours compiled; `make matrix`
+runs it with RIDSIM_COMPILE=0, on CasADi's virtual machine, in about two hours on two cores)."""
 import itertools
 import os
 from pathlib import Path
