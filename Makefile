@@ -20,8 +20,10 @@ demo: $(STAMP)
 	$(BIN)/ridsim simulate m113a1-B --model III --course half-round-6in --speed 14.3 --t-end 2.5 \
 	    --out results/demo.h5 --plot results/demo.png
 
+# one pytest-xdist worker per core: the tests are independent, and the compile cache's atomic
+# writes let two workers build the same model at once
 test: $(STAMP)
-	$(BIN)/python -m pytest -q
+	$(BIN)/python -m pytest -q -n auto
 
 # The full acceptance matrix of the bundled vehicles: every vehicle x MODEL x wheel model x track
 # model over the 6" obstacle (972 runs). On CasADi's VM (no compile per case), one worker per core:
