@@ -177,6 +177,14 @@ def cmd_modes(args):
     case = pipeline.prepare(args.vehicle, "flat", args.model, args.wheel, args.track, 0.0,
                             _overrides(args.set))
     settled, modes = pipeline.modes(case, args.stiffness)
+    # the thesis's secant frequencies are printed beside the exact linearisation's, mode by mode
+    tangent = []
+    if args.stiffness == "secant":
+        from .solvers import natural_modes
+        exact = natural_modes(case.model, case.p, settled.q, "tangent")
+        tangent = [{"f_hz": float(exact.f_hz[j]),
+                    "mac": float((modes.shapes[:, k] @ modes.mass @ exact.shapes[:, j]) ** 2)}
+                   for k, j in enumerate(modes.paired_with(exact))]
     if args.plot:
         from .plot import mode_shapes
         Path(args.plot).parent.mkdir(parents=True, exist_ok=True)
@@ -187,12 +195,17 @@ def cmd_modes(args):
                           "equilibrium": settled.as_dict(), "residual": settled.residual,
                           "modes": modes.as_list(),
                           "damped": [{"f_hz": float(f), "damping_ratio": float(z)} for f, z in
-                                     zip(modes.damped_f_hz, modes.damping_ratio)]}))
+                                     zip(modes.damped_f_hz, modes.damping_ratio)],
+                          **({"tangent": tangent} if tangent else {})}))
         return
     print(f"{args.vehicle} {_layout(case)}: static equilibrium residual {settled.residual:.2e}")
-    print(f"{'mode':>4} {'f (Hz)':>9}  dominant")
+    beside = f"  {'tangent f (Hz)':>14} {'MAC':>5}" if tangent else ""
+    print(f"{'mode':>4} {'f (Hz)':>9}  {'dominant':<10}{beside}".rstrip())
     for k, row in enumerate(modes.as_list(), start=1):
-        print(f"{k:4d} {row['f_hz']:9.3f}  {row['dominant']}")
+        line = f"{k:4d} {row['f_hz']:9.3f}  {row['dominant']:<10}"
+        if tangent:
+            line += f"  {tangent[k - 1]['f_hz']:14.3f} {tangent[k - 1]['mac']:5.2f}"
+        print(line.rstrip())
 
 
 def cmd_validate(args):

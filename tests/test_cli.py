@@ -2,6 +2,7 @@
 import json
 
 import h5py
+import numpy as np
 import pytest
 
 from ridsim_sym.cli import main
@@ -66,6 +67,24 @@ def test_modes_json_lists_sorted_frequencies_with_shapes(capsys):
     assert {m["dominant"] for m in modes["modes"][:2]} == {"y_h", "theta_h"}
     assert all(len(m["shape"]) == 7 for m in modes["modes"])
     assert 0.5 < f[0] < 3.0 and 8.0 < f[-1] < 20.0      # hull modes and wheel hop
+
+
+def test_secant_modes_print_the_tangent_frequency_of_the_same_shape_beside(capsys):
+    """MODEL III's torsion bars and bump stops make the secant and tangent stiffnesses differ:
+    each secant mode gets one tangent mode (a permutation of the tangent run's), the hull
+    modes with near-identical shapes (MAC > 0.95)."""
+    common = ("modes", "m113a1-B", "--model", "III", "--wheel", "point", "--track", "none")
+    code, stdout, _ = run_cli(capsys, *common, "--stiffness", "secant", "--json")
+    assert code == 0
+    secant = json.loads(stdout)
+    tangent = json.loads(run_cli(capsys, *common, "--json")[1])
+    beside = [m["f_hz"] for m in secant["tangent"]]
+    np.testing.assert_allclose(sorted(beside), [m["f_hz"] for m in tangent["modes"]], rtol=1e-12)
+    assert [m["f_hz"] for m in secant["modes"]] != pytest.approx(beside, rel=1e-3)
+    assert all(m["mac"] > 0.95 for m in secant["tangent"][:2])
+    assert all(0.0 <= m["mac"] <= 1.0 + 1e-9 for m in secant["tangent"])
+    assert "tangent" not in tangent
+    assert "tangent f (Hz)" in run_cli(capsys, *common, "--stiffness", "secant")[1]
 
 
 @pytest.mark.parametrize("argv, fragment", [

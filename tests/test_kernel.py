@@ -3,7 +3,7 @@ import numpy as np
 import pytest
 
 from ridsim_sym.core import assemble, compile_count
-from ridsim_sym.solvers import build, natural_modes, simulate, static_equilibrium
+from ridsim_sym.solvers import Modes, build, natural_modes, simulate, static_equilibrium
 from models import ARM, oscillator, quarter_car, trailing_arm
 
 G = 9.81
@@ -30,6 +30,27 @@ def test_quarter_car_frequencies_match_closed_form(quarter, stiffness):
     assert modes.dominant == ["y_s", "y_u"]
     M = np.array(quarter.functions["linear"](0, settled.q, np.zeros(2), p)[0])
     np.testing.assert_allclose(modes.shapes.T @ M @ modes.shapes, np.eye(2), atol=1e-12)
+
+
+def uncoupled_modes(mass, stiffness):
+    """Modes of uncoupled oscillators, built by hand: mass-normalised unit shapes, ascending."""
+    order = np.argsort(np.array(stiffness) / mass)
+    shapes = np.eye(len(mass))[:, order] / np.sqrt(np.array(mass)[order])
+    return Modes(["a", "b"], "tangent", np.sqrt(np.array(stiffness)[order] / mass[order]) / (2 * np.pi),
+                 shapes, [["a", "b"][i] for i in order], np.array([]), np.array([]), np.diag(mass))
+
+
+def test_modes_pair_by_shape_where_the_two_stiffnesses_order_them_differently():
+    """Coordinate a is the slower under one stiffness and the faster under the other: the
+    pairing follows the shapes (MAC 1 on the pairs), not the rank."""
+    mass = np.array([1.0, 4.0])
+    soft_a = uncoupled_modes(mass, [1.0, 16.0])        # a at 1.0 rad/s, b at 2.0
+    stiff_a = uncoupled_modes(mass, [9.0, 4.0])        # b at 1.0 rad/s, a at 3.0
+    pairs = soft_a.paired_with(stiff_a)
+    assert list(pairs) == [1, 0]
+    assert [stiff_a.dominant[j] for j in pairs] == soft_a.dominant == ["a", "b"]
+    mac = (soft_a.shapes.T @ soft_a.mass @ stiff_a.shapes[:, pairs]) ** 2
+    np.testing.assert_allclose(np.diag(mac), 1.0, rtol=1e-12)
 
 
 def test_static_equilibrium_equals_hand_computation(quarter):

@@ -10,6 +10,7 @@ from dataclasses import dataclass
 
 import numpy as np
 import scipy.linalg
+import scipy.optimize
 
 from ..errors import InputError
 
@@ -23,6 +24,7 @@ class Modes:
     dominant: list[str]            # coordinate holding the largest share of each mode's energy
     damped_f_hz: np.ndarray        # damped natural frequencies of the oscillatory modes
     damping_ratio: np.ndarray
+    mass: np.ndarray               # M at the equilibrium, the metric the shapes are normalised in
 
     def as_list(self):
         rows = []
@@ -32,6 +34,16 @@ class Modes:
                          "shape": shape.tolist(),
                          "shape_unit_max": (shape / shape[np.argmax(np.abs(shape))]).tolist()})
         return rows
+
+    def paired_with(self, other: Modes) -> np.ndarray:
+        """For each of these modes, the index of the mode of `other` (same coordinates and mass
+        matrix) with the same shape: the one-to-one assignment maximising the summed modal
+        assurance criterion, here in the mass metric, (phi^T M psi)^2 for mass-normalised shapes
+        (metres and radians do not mix in it). Pairing by rank fails where the two stiffnesses
+        order close modes differently."""
+        mac = (self.shapes.T @ self.mass @ other.shapes) ** 2
+        _, columns = scipy.optimize.linear_sum_assignment(mac, maximize=True)
+        return columns
 
 
 def natural_modes(model, p, q_eq, stiffness="tangent", t=0.0) -> Modes:
@@ -54,4 +66,4 @@ def natural_modes(model, p, q_eq, stiffness="tangent", t=0.0) -> Modes:
     lam = lam[lam.imag > 1e-9]
     lam = lam[np.argsort(np.abs(lam))]
     return Modes(list(model.coordinate_names), stiffness, f_hz, phi, dominant,
-                 lam.imag / (2 * np.pi), -lam.real / np.abs(lam))
+                 lam.imag / (2 * np.pi), -lam.real / np.abs(lam), M)
