@@ -15,6 +15,7 @@ from __future__ import annotations
 import numpy as np
 
 from . import pipeline
+from .solvers import natural_modes
 
 FREQUENCY_TARGETS = {  # bounce, pitch, wheel/arm 1..5 (Tables 3.5 and 5.3)
     ("I", "A"): [1.654, 1.239, 11.39, 12.20, 12.26, 12.34, 11.97],
@@ -44,18 +45,38 @@ PREDICTIONS = (
 )
 
 
-def frequencies(case, stiffness="secant"):
-    """Secant (or tangent) frequencies in the targets' order: hull bounce, pitch, then the
-    stations 1..5 by the coordinate that dominates each mode."""
-    _, modes = pipeline.modes(case, stiffness=stiffness)
+def _target_order(case, modes):
+    """Indices of `modes` in the targets' order: hull bounce, pitch (None where no mode is
+    dominated by it), then the stations 1..5 by the coordinate that dominates each mode, or
+    ascending where two modes share a dominant coordinate."""
     names = case.model.coordinate_names
     stations = [n for n in names if n not in ("y_h", "theta_h")]
-    by_coordinate = dict(zip(modes.dominant, modes.f_hz))
-    if len(by_coordinate) < len(names):             # two modes share a dominant coordinate
-        wheel_modes = sorted(f for f, d in zip(modes.f_hz, modes.dominant) if d in stations)
-        return [by_coordinate.get("y_h", np.nan), by_coordinate.get("theta_h", np.nan),
-                *wheel_modes]
-    return [by_coordinate["y_h"], by_coordinate["theta_h"], *(by_coordinate[s] for s in stations)]
+    index = {d: k for k, d in enumerate(modes.dominant)}
+    hull = [index.get("y_h"), index.get("theta_h")]
+    if len(index) < len(names):
+        return hull + [k for k, d in enumerate(modes.dominant) if d in stations]
+    return hull + [index[s] for s in stations]
+
+
+def _pick(f_hz, k):
+    return np.nan if k is None else float(f_hz[k])
+
+
+def frequencies(case, stiffness="secant"):
+    """Secant (or tangent) frequencies in the targets' order (_target_order)."""
+    _, modes = pipeline.modes(case, stiffness=stiffness)
+    return [_pick(modes.f_hz, k) for k in _target_order(case, modes)]
+
+
+def secant_and_tangent(case):
+    """The secant frequencies in the targets' order and, beside each, the tangent-stiffness
+    frequency of the same mode (paired by shape, Modes.paired_with)."""
+    settled, secant = pipeline.modes(case, stiffness="secant")
+    exact = natural_modes(case.model, case.p, settled.q, stiffness="tangent")
+    pairs = secant.paired_with(exact)
+    order = _target_order(case, secant)
+    return ([_pick(secant.f_hz, k) for k in order],
+            [_pick(exact.f_hz, None if k is None else pairs[k]) for k in order])
 
 
 def _row(quantity, target, thesis, ours):

@@ -15,7 +15,7 @@ What is fitted (and only this), with the secant stiffness of the thesis's sec 2.
     (least squares on the log ratios of the three).
 Everything else in the table - the wheel modes, configs C and D, MODEL III bounce and pitch and
 the other configs' arms - is a prediction with those values, shown beside the targets and beside
-the tangent-stiffness frequencies.
+the tangent-stiffness frequency of the same mode (paired by shape: the mass-metric MAC).
 """
 from __future__ import annotations
 
@@ -29,7 +29,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from ridsim_sym import pipeline  # noqa: E402
 from ridsim_sym.validate import (FIELD_6IN, FREQUENCY_TARGETS, MODE_NAMES,  # noqa: E402
-                                 THESIS_6IN, frequencies)
+                                 THESIS_6IN, frequencies, secant_and_tangent)
 
 TARGETS = FREQUENCY_TARGETS
 NAMES = MODE_NAMES
@@ -121,8 +121,7 @@ def main():
             overrides = {"I_h": fitted[config]["I_h"]}
             overrides.update(spring if model == "I" else arm)
             case = pipeline.prepare(f"m113a1-{config}", "flat", model=model, overrides=overrides)
-            secant = frequencies(case, "secant")
-            tangent = frequencies(case, "tangent")
+            secant, tangent = secant_and_tangent(case)
             for name, target, s, t in zip(NAMES, TARGETS[(model, config)], secant, tangent):
                 rows.append((model, config, name, target, s, t))
     shock_scale = fit_shock({"I_h": unladen["I_h"], **arm})

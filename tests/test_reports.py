@@ -10,7 +10,8 @@ from models import quarter_car
 from ridsim_sym.bench import solve_ivp_run
 from ridsim_sym.io import write_report
 from ridsim_sym.solvers import build, simulate, static_equilibrium
-from ridsim_sym.validate import markdown
+from ridsim_sym import pipeline
+from ridsim_sym.validate import markdown, secant_and_tangent
 
 
 def test_solve_ivp_driven_by_the_compiled_functions_follows_idas():
@@ -37,3 +38,19 @@ def test_validation_report_goes_to_markdown_and_the_archive(tmp_path):
     with h5py.File(archive) as f:
         assert json.loads(f["reports/validation"].attrs["rows"])["rows"] == rows
         assert f["reports/validation"].attrs["markdown"] == text
+
+
+def test_calibration_tangent_column_is_the_same_mode_not_the_same_rank():
+    """MODEL III's road-arm modes are ordered differently by the two stiffnesses (under the
+    tangent the track couples them, two share theta_w2 as dominant): each secant mode in the
+    targets' order gets the tangent frequency of its own mode, every tangent frequency once;
+    station 5's is the tangent mode theta_w5 dominates, not the highest (rank would give it)."""
+    case = pipeline.prepare("m113a1-B", "flat", model="III")
+    secant, tangent = secant_and_tangent(case)
+    _, exact = pipeline.modes(case, "tangent")
+    np.testing.assert_allclose(sorted(tangent), exact.f_hz, rtol=1e-9)
+    of = {c: exact.f_hz[exact.dominant.index(c)] for c in ("y_h", "theta_h", "theta_w5")}
+    np.testing.assert_allclose([tangent[0], tangent[1], tangent[6]],
+                               [of["y_h"], of["theta_h"], of["theta_w5"]], rtol=1e-9)
+    assert of["theta_w5"] < max(exact.f_hz) - 0.5
+    assert secant[0] > secant[1] and all(t > s for s, t in zip(secant, tangent))
