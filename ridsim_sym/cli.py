@@ -182,9 +182,8 @@ def cmd_modes(args):
     if args.stiffness == "secant":
         from .solvers import natural_modes
         exact = natural_modes(case.model, case.p, settled.q, "tangent")
-        tangent = [{"f_hz": float(exact.f_hz[j]),
-                    "mac": float((modes.shapes[:, k] @ modes.mass @ exact.shapes[:, j]) ** 2)}
-                   for k, j in enumerate(modes.paired_with(exact))]
+        tangent = [{"f_hz": float(exact.f_hz[j]), "mac": float(mac)}
+                   for j, mac in zip(*modes.paired_with(exact))]
     if args.plot:
         from .plot import mode_shapes
         Path(args.plot).parent.mkdir(parents=True, exist_ok=True)

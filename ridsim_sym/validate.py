@@ -73,7 +73,7 @@ def secant_and_tangent(case):
     frequency of the same mode (paired by shape, Modes.paired_with)."""
     settled, secant = pipeline.modes(case, stiffness="secant")
     exact = natural_modes(case.model, case.p, settled.q, stiffness="tangent")
-    pairs = secant.paired_with(exact)
+    pairs, _ = secant.paired_with(exact)
     order = _target_order(case, secant)
     return ([_pick(secant.f_hz, k) for k in order],
             [_pick(exact.f_hz, None if k is None else pairs[k]) for k in order])

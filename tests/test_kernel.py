@@ -46,11 +46,13 @@ def test_modes_pair_by_shape_where_the_two_stiffnesses_order_them_differently():
     mass = np.array([1.0, 4.0])
     soft_a = uncoupled_modes(mass, [1.0, 16.0])        # a at 1.0 rad/s, b at 2.0
     stiff_a = uncoupled_modes(mass, [9.0, 4.0])        # b at 1.0 rad/s, a at 3.0
-    pairs = soft_a.paired_with(stiff_a)
+    pairs, mac = soft_a.paired_with(stiff_a)
     assert list(pairs) == [1, 0]
     assert [stiff_a.dominant[j] for j in pairs] == soft_a.dominant == ["a", "b"]
-    mac = (soft_a.shapes.T @ soft_a.mass @ stiff_a.shapes[:, pairs]) ** 2
-    np.testing.assert_allclose(np.diag(mac), 1.0, rtol=1e-12)
+    np.testing.assert_allclose(mac, 1.0, rtol=1e-12)
+    # MAC by its definition, with plain dot products, on the pairs
+    a, b = soft_a.shapes, stiff_a.shapes[:, pairs]
+    np.testing.assert_allclose((a * b).sum(0) ** 2 / ((a * a).sum(0) * (b * b).sum(0)), 1.0)
 
 
 def test_static_equilibrium_equals_hand_computation(quarter):

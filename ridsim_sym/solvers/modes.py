@@ -35,15 +35,15 @@ class Modes:
                          "shape_unit_max": (shape / shape[np.argmax(np.abs(shape))]).tolist()})
         return rows
 
-    def paired_with(self, other: Modes) -> np.ndarray:
+    def paired_with(self, other: Modes) -> tuple[np.ndarray, np.ndarray]:
         """For each of these modes, the index of the mode of `other` (same coordinates and mass
-        matrix) with the same shape: the one-to-one assignment maximising the summed modal
-        assurance criterion, here in the mass metric, (phi^T M psi)^2 for mass-normalised shapes
-        (metres and radians do not mix in it). Pairing by rank fails where the two stiffnesses
-        order close modes differently."""
+        matrix) with the same shape, and the pair's modal assurance criterion: the one-to-one
+        assignment maximising the summed MAC, here in the mass metric, (phi^T M psi)^2 for
+        mass-normalised shapes (metres and radians do not mix in it). Pairing by rank fails
+        where the two stiffnesses order close modes differently."""
         mac = (self.shapes.T @ self.mass @ other.shapes) ** 2
-        _, columns = scipy.optimize.linear_sum_assignment(mac, maximize=True)
-        return columns
+        rows, columns = scipy.optimize.linear_sum_assignment(mac, maximize=True)
+        return columns, mac[rows, columns]
 
 
 def natural_modes(model, p, q_eq, stiffness="tangent", t=0.0) -> Modes:
