@@ -180,10 +180,8 @@ def cmd_modes(args):
     # the thesis's secant frequencies are printed beside the exact linearisation's, mode by mode
     tangent = []
     if args.stiffness == "secant":
-        from .solvers import natural_modes
-        exact = natural_modes(case.model, case.p, settled.q, "tangent")
-        tangent = [{"f_hz": float(exact.f_hz[j]), "mac": float(mac)}
-                   for j, mac in zip(*modes.paired_with(exact))]
+        tangent = [{"f_hz": float(f), "mac": float(mac)}
+                   for f, mac in zip(*pipeline.tangent_beside(case, settled, modes))]
     if args.plot:
         from .plot import mode_shapes
         Path(args.plot).parent.mkdir(parents=True, exist_ok=True)

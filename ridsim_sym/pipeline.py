@@ -76,6 +76,14 @@ def modes(case: Case, stiffness="tangent"):
     return settled, natural_modes(case.model, case.p, settled.q, stiffness=stiffness)
 
 
+def tangent_beside(case: Case, settled, secant):
+    """For each of the secant modes, the tangent-stiffness mode of the same shape at the same
+    equilibrium (Modes.paired_with): its frequency and the pair's MAC."""
+    exact = natural_modes(case.model, case.p, settled.q, stiffness="tangent")
+    pairs, mac = secant.paired_with(exact)
+    return exact.f_hz[pairs], mac
+
+
 # Ride runs: peak/rms of 25 Hz filtered accelerations converge fast with the tolerance. Measured on
 # m113a1-B over the 6" half-round at 14.3 km/h: point contact, rtol 1e-6 -> 1e-3 changes the seat
 # peak, seat rms and pitch rms by < 0.05 % (6383 -> 1158 IDAS steps); adaptive spring,

@@ -15,7 +15,6 @@ from __future__ import annotations
 import numpy as np
 
 from . import pipeline
-from .solvers import natural_modes
 
 FREQUENCY_TARGETS = {  # bounce, pitch, wheel/arm 1..5 (Tables 3.5 and 5.3)
     ("I", "A"): [1.654, 1.239, 11.39, 12.20, 12.26, 12.34, 11.97],
@@ -70,13 +69,11 @@ def frequencies(case, stiffness="secant"):
 
 def secant_and_tangent(case):
     """The secant frequencies in the targets' order and, beside each, the tangent-stiffness
-    frequency of the same mode (paired by shape, Modes.paired_with)."""
+    frequency of the same mode (pipeline.tangent_beside)."""
     settled, secant = pipeline.modes(case, stiffness="secant")
-    exact = natural_modes(case.model, case.p, settled.q, stiffness="tangent")
-    pairs, _ = secant.paired_with(exact)
+    tangent, _ = pipeline.tangent_beside(case, settled, secant)
     order = _target_order(case, secant)
-    return ([_pick(secant.f_hz, k) for k in order],
-            [_pick(exact.f_hz, None if k is None else pairs[k]) for k in order])
+    return [_pick(secant.f_hz, k) for k in order], [_pick(tangent, k) for k in order]
 
 
 def _row(quantity, target, thesis, ours):

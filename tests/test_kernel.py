@@ -33,11 +33,13 @@ def test_quarter_car_frequencies_match_closed_form(quarter, stiffness):
 
 
 def uncoupled_modes(mass, stiffness):
-    """Modes of uncoupled oscillators, built by hand: mass-normalised unit shapes, ascending."""
-    order = np.argsort(np.array(stiffness) / mass)
-    shapes = np.eye(len(mass))[:, order] / np.sqrt(np.array(mass)[order])
-    return Modes(["a", "b"], "tangent", np.sqrt(np.array(stiffness)[order] / mass[order]) / (2 * np.pi),
-                 shapes, [["a", "b"][i] for i in order], np.array([]), np.array([]), np.diag(mass))
+    """Modes of two uncoupled oscillators a and b, built by hand: mass-normalised unit shapes,
+    ascending."""
+    w2 = np.array(stiffness) / mass
+    order = np.argsort(w2)
+    shapes = np.eye(2)[:, order] / np.sqrt(mass[order])
+    return Modes(["a", "b"], "tangent", np.sqrt(w2[order]) / (2 * np.pi), shapes,
+                 [["a", "b"][i] for i in order], np.array([]), np.array([]), np.diag(mass))
 
 
 def test_modes_pair_by_shape_where_the_two_stiffnesses_order_them_differently():
