@@ -22,7 +22,7 @@ def wheel_on(profile, x0=0.0, speed=0.0, K=6.0e5, C=0.0, mass=100.0, radius=0.3)
 
 def generalised_force_and_fx(model, y, t=0.0, yd=0.0):
     eq = assemble(model)
-    forces = ca.Function("f", [eq.t, eq.q, eq.qd, eq.p], [eq.Q])
+    forces = ca.Function("f", [eq.t, eq.q, eq.qd, eq.p], eq.resolve(eq.Q))
     return float(forces(t, [y], [yd], model.parameters.values()))
 
 
@@ -41,7 +41,7 @@ def test_point_contact_force_is_normal_to_a_slope_and_sees_V_tan_gamma():
     center = ca.vertcat(V * m.time + x.q, 0.3 + y.q)
     PointContactWheel(m, "w", center, 0.3, 1.0e5, 1.0e3, ramp)
     eq = assemble(m)
-    Q = ca.Function("Q", [eq.t, eq.q, eq.qd, eq.p], [eq.Q])
+    Q = ca.Function("Q", [eq.t, eq.q, eq.qd, eq.p], eq.resolve(eq.Q))
     delta = 0.01
     force = np.array(Q(0.0, [0.0, -delta], [0.0, 0.0], m.parameters.values())).ravel()
     vertical = 1.0e5 * delta + 1.0e3 * (2.0 * slope)           # eqs I.1-I.3: delta' = V tan(g)
@@ -68,7 +68,14 @@ def test_bad_profiles_are_refused_with_a_reason(x, y, reason):
 def test_half_round_course_has_the_published_radius():
     six = course("half-round-6in")
     assert six.y.max() == pytest.approx(0.1524, rel=1e-12)
-    assert float(six.height(0.1524)) == pytest.approx(0.1524, rel=1e-12)
+    # the apex vertex is rounded by the fillet: h = y + turn * delta / 4 there (delta a quarter
+    # of the 2-degree facet's length in x, below FILLET)
+    apex = int(np.argmax(six.y))
+    slopes = np.diff(six.y) / np.diff(six.x)
+    turn = slopes[apex] - slopes[apex - 1]
+    delta = 0.25 * min(np.diff(six.x)[apex - 1:apex + 1])
+    assert delta < six.fillet
+    assert float(six.height(six.x[apex])) == pytest.approx(0.1524 + turn * delta / 4, rel=1e-12)
     assert float(six.height(-50.0)) == 0.0 and float(six.height(500.0)) == 0.0   # flat extension
 
 

@@ -1,8 +1,17 @@
 """Rigid terrain profiles (thesis sec 2.3.2) and the built-in courses.
 
-A profile is piecewise linear through (x, y) points, extended flat to x = -1000 m and +1000 m,
-and enters the symbolic model as a CasADi linear interpolant, so terrain heights and slopes are
-part of the compiled graph. x = 0 is the start of the rough section.
+A profile is piecewise linear through (x, y) points, extended flat to x = -1000 m and +1000 m.
+x = 0 is the start of the rough section.
+
+Every vertex is rounded by a parabolic fillet over +-delta in x (delta = `fillet`, at most a
+quarter of either adjacent segment): the surface is the polyline exactly everywhere else, and its
+slope is continuous. The thesis takes the slope gamma of the segment under each rim point (eq
+4.4), which makes the contact force jump where a rim point crosses a vertex (about 13 N on the
+half-round, 300 N on LETE48): an integrator answers a jump in the state with error-test failures.
+With the fillet the force is continuous and equal to eq 4.4 on every straight stretch.
+
+The surface enters the model as one linear look-up per point (binary search) that gives height,
+slope and curvature together (`_surface_function`).
 """
 from __future__ import annotations
 
@@ -18,6 +27,7 @@ from ..errors import InputError
 from .forces import validated_points
 
 EXTENT = 1000.0   # m: the profile is extended flat to +-EXTENT (sec 2.3.2)
+FILLET = 0.005    # m: half-width in x of the rounding at every vertex (module docstring)
 
 
 @dataclass
@@ -28,43 +38,97 @@ class Profile:
     feature_length: float      # m: shortest terrain feature the integrator must resolve
     synthetic: bool = False
     description: str = ""
+    fillet: float = FILLET
 
     def __post_init__(self):
         self.x, self.y = validated_points(f"course {self.name}", self.x, self.y)
         if self.x[0] <= -EXTENT or self.x[-1] >= EXTENT:
             raise InputError(f"course {self.name}: x must lie inside (-{EXTENT:g}, {EXTENT:g}) m")
-        self._interpolant = None
-        self._slope = None
+        if not (np.isfinite(self.fillet) and self.fillet > 0):
+            raise InputError(f"course {self.name}: fillet must be a length > 0, got {self.fillet}")
+        self._surface = None
         # A C identifier from the name and the points: equal profiles give equal names, so a
         # rebuilt model hashes to the same compiled library.
-        digest = hashlib.sha1(self.x.tobytes() + self.y.tobytes()).hexdigest()[:8]
+        digest = hashlib.sha1(self.x.tobytes() + self.y.tobytes()
+                              + np.float64(self.fillet).tobytes()).hexdigest()[:8]
         self.identifier = f"{_identifier(self.name)}_{digest}"
 
     @property
     def length(self) -> float:
         return float(self.x[-1] - self.x[0])
 
+    def surface(self, x):
+        """(elevation, slope dY/dX, curvature d slope/dX) at x, numeric or symbolic (a row of
+        points is looked up point by point)."""
+        if self._surface is None:
+            self._surface = _surface_function(self)
+        return self._surface(x)
+
     def height(self, x):
         """Terrain elevation at x (numeric or symbolic)."""
-        if self._interpolant is None:
-            xs = np.concatenate([[-EXTENT], self.x, [EXTENT]])
-            ys = np.concatenate([[self.y[0]], self.y, [self.y[-1]]])
-            self._interpolant = ca.interpolant(f"terrain_{self.identifier}", "linear",
-                                               [xs], ys)
-        return self._interpolant(x)
+        return self.surface(x)[0]
 
     def slope(self, x):
-        """Terrain slope dY/dX at x (piecewise constant: the segment's slope)."""
-        if self._slope is None:
-            xs = ca.SX.sym("x")
-            self._slope = ca.Function(f"slope_{self.identifier}", [xs],
-                                      [ca.jacobian(self.height(xs), xs)])
-        return self._slope(x)
+        """Terrain slope dY/dX at x: continuous, the segment's own away from the vertices."""
+        return self.surface(x)[1]
+
+    def pieces(self):
+        """The filleted surface as intervals: (starts, a, b, c), h = a + b u + c u^2 with u the
+        distance from the interval's start, over the extended profile (-EXTENT, EXTENT)."""
+        xs = np.concatenate([[-EXTENT], self.x, [EXTENT]])
+        ys = np.concatenate([[self.y[0]], self.y, [self.y[-1]]])
+        slopes = np.diff(ys) / np.diff(xs)
+        dx = np.diff(xs)
+        starts, a, b, c = [xs[0]], [ys[0]], [slopes[0]], [0.0]
+        for j in range(1, xs.size - 1):                         # interior vertices
+            delta = min(self.fillet, 0.25 * dx[j - 1], 0.25 * dx[j])
+            turn = slopes[j] - slopes[j - 1]
+            if turn != 0:
+                starts.append(xs[j] - delta)                    # the fillet
+                a.append(ys[j] - slopes[j - 1] * delta)
+                b.append(slopes[j - 1])
+                c.append(turn / (4 * delta))
+            else:
+                delta = 0.0
+            starts.append(xs[j] + delta)                        # the straight rest of segment j
+            a.append(ys[j] + slopes[j] * delta)
+            b.append(slopes[j])
+            c.append(0.0)
+        return tuple(np.array(v) for v in (starts, a, b, c))
 
     def spec(self) -> dict:
         return {"name": self.name, "length_m": self.length, "points": int(self.x.size),
                 "feature_length_m": self.feature_length, "synthetic": self.synthetic,
                 "description": self.description}
+
+
+CURVATURE_SLIVER = 1e-9   # m (at most 1e-6 of an interval): where the curvature channel changes
+
+
+def _surface_function(profile: Profile) -> ca.Function:
+    """x -> (h, slope, curvature) of the filleted profile by one linear look-up (binary search)
+    of three piecewise-linear channels. On an interval h = alpha + beta x + c x^2, so the slope
+    s = beta + 2 c x and G = h - x s / 2 = alpha + beta x / 2 are linear there, and continuous
+    because h and s are: h = G + x s / 2 exactly. The curvature 2 c is constant on an interval and
+    jumps between intervals; each interval's grid ends a sliver (CURVATURE_SLIVER, or a millionth
+    of the interval) before the next begins, and the curvature channel changes value across the sliver. G and s
+    are exact everywhere, the curvature everywhere but in the slivers; it serves the contact
+    Jacobians (d slope/dx), so those need no derivative of the look-up."""
+    starts, a, b, c = profile.pieces()
+    ends = np.append(starts[1:], 2 * EXTENT)
+    last = ends - np.minimum(CURVATURE_SLIVER, 1e-6 * (ends - starts))
+    x = np.column_stack([starts, last]).ravel()
+    u = np.column_stack([np.zeros_like(starts), last - starts]).ravel()
+    a, b, c = (np.repeat(v, 2) for v in (a, b, c))
+    h, slope = a + (b + c * u) * u, b + 2 * c * u
+    table = np.column_stack([h - 0.5 * x * slope, slope, 2 * c]).ravel()
+    lookup = ca.interpolant(f"terrain_{profile.identifier}_lookup", "linear", [x], table,
+                            {"lookup_mode": ["binary"]})
+    point = ca.SX.sym("x")
+    G, slope, curvature = ca.vertsplit(lookup(point))
+    return ca.Function(f"terrain_{profile.identifier}", [point],
+                       [G + 0.5 * point * slope, slope, curvature],
+                       ["x"], ["height", "slope", "curvature"])
 
 
 def flat(length=10.0) -> Profile:
