@@ -16,7 +16,7 @@ def contact_function(kind, profile):
     m = Model("wheel")
     X, Y = ca.SX.sym("X"), ca.SX.sym("Y")
     c = wheel_contact(m, "w", kind, ca.vertcat(X, Y), R, profile)
-    outs = [c.force_x, c.force_y, c.rear, c.front]
+    outs = m.resolve(c.force_x, c.force_y, c.rear, c.front)
     f = ca.Function("f", [X, Y, m.parameters.symbols], outs)
     p = m.parameters.values()
     return lambda x, y: [float(v) for v in f(x, y, p)]
@@ -192,7 +192,7 @@ def test_contact_points_for_the_track_lie_on_the_rim_and_on_flat_ground():
     m = Model("wheel")
     X, Y = ca.SX.sym("X"), ca.SX.sym("Y")
     c = wheel_contact(m, "w", "ideal-spring", ca.vertcat(X, Y), R, course("flat"))
-    points = ca.Function("p", [X, Y, m.parameters.symbols], list(c.contact_points))
+    points = ca.Function("p", [X, Y, m.parameters.symbols], m.resolve(*c.contact_points))
     rear, front = (np.array(v).ravel() for v in points(1.0, R - DELTA, m.parameters.values()))
     half_chord = np.sqrt(R ** 2 - (R - DELTA) ** 2)
     np.testing.assert_allclose(rear, [1.0 - half_chord, 0.0], atol=1e-12)

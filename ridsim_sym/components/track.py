@@ -50,6 +50,8 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
+from ..core import never_inlined
+
 
 def belt_tangent(c1, r1, c2, r2):
     """Tangency points (T1 on circle 1, T2 on circle 2) of the span leaving circle 1 for circle 2,
@@ -214,10 +216,9 @@ def loop_function(terrain, road_wheels: int, samples: int = 16, bridging=False) 
             outputs += list(feelers[side])
         names = ["L", "d", "pull"] + [f"{side}_{item}" for side in ("front", "rear")
                                       for item in ("deflection", "P", "Q", "peak")]
-        _LOOPS[key] = ca.Function(f"track_loop_{terrain.identifier}_{road_wheels}_{samples}"
-                                  f"{'_bridged' if bridging else ''}",
-                                  [C, R], outputs, ["centers", "radii"], names,
-                                  {"never_inline": True})
+        _LOOPS[key] = never_inlined(f"track_loop_{terrain.identifier}_{road_wheels}_{samples}"
+                                    f"{'_bridged' if bridging else ''}",
+                                    [C, R], outputs, ["centers", "radii"], names)
     return _LOOPS[key]
 
 
@@ -438,8 +439,8 @@ class Track:
         order = [n - 1, *range(n - 2, 0, -1), 0]                   # idler, wheels N..1, sprocket
         function = loop_function(self.terrain, n - 2, self.data.samples,
                                  bridging=self.kind in ("2", "3"))
-        values = function(ca.horzcat(*[self.centers[i] for i in order]),
-                          ca.vertcat(*[self.radii[i] for i in order]))
+        values = self.model.call(function, ca.horzcat(*[self.centers[i] for i in order]),
+                                 ca.vertcat(*[self.radii[i] for i in order]))
         pulls = [None] * n
         for column, wheel in enumerate(order):
             pulls[wheel] = values[2][:, column]

@@ -34,7 +34,7 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
-from ..core import Model
+from ..core import Model, never_inlined
 from ..errors import InputError
 from .terrain import Profile
 
@@ -60,40 +60,50 @@ UNITS = {"point": "N/m", "tread-band": "N/m", "fixed-footprint": "N/m per segmen
          "adaptive-spring": "N/m/rad"}
 
 
+HALF_RANGE_DEG = {"fixed-footprint": float(np.degrees(np.arcsin(0.5)))}   # eq I.7, L = R
+
+
 class RimSampler:
     """Rays over the lower rim of one wheel; see the module docstring.
 
-    The per-ray work is one CasADi Function mapped over the rays (a loop in the generated C;
-    unrolled, 91 rays made each wheel model thousands of expression nodes and minutes of C
-    compilation); the searches along the rim are masked reductions over the ray rows.
-    Per ray k: rim abscissa x_k, terrain height h_k and slope s_k, vertical penetration y_k and
-    its rate (from the centre's velocity; the terrain is fixed in time).
+    Per ray k: rim abscissa x_k, terrain height h_k, slope s_k and curvature (one look-up),
+    vertical penetration y_k and its rate s_k Xdot - Ydot (the terrain is fixed in time; the ray
+    angles are constants, so their sines and cosines are too). `rows` are those per-ray values
+    (x, h, s, y, y rate) as 1 x n rows: the contact models are formulas over them, written on
+    symbols so that their Jacobian chains through the rays' own derivatives (contact_function);
+    `ray_values` gives the rows themselves, one Function mapped over the rays (a loop in the
+    generated C). The searches along the rim are masked reductions over the rows.
     """
 
-    def __init__(self, center, velocity, radius, terrain: Profile, segment_deg=2.0,
-                 half_range_deg=90.0):
-        steps = int(round(half_range_deg / segment_deg))
-        self.psi = np.radians(segment_deg) * np.arange(-steps, steps + 1)
+    def __init__(self, center, velocity, radius, rows, segment_deg=2.0, half_range_deg=90.0):
+        self.psi = ray_angles(segment_deg, half_range_deg)
+        self.sin, self.cos = np.sin(self.psi)[None, :], np.cos(self.psi)[None, :]
         self.step = np.radians(segment_deg)
-        self.center, self.radius = center, radius
+        self.center, self.velocity, self.radius = center, velocity, radius
         n = self.psi.size
-        rays = _ray_function(terrain).map(n)
-        self.x, self.height, self.slope, self.y, self.y_rate = (
-            rays(self.psi[None, :], center, velocity, radius))
+        self.x, self.height, self.slope, self.y, self.y_rate = rows
         self.in_contact = ca.mmax(self.y) >= 0
-        self.front = self._crossing(list(range(n)))
-        self.rear = self._crossing(list(reversed(range(n))))
+        self.front, self.front_rate = self._crossing(list(range(n)))
+        self.rear, self.rear_rate = self._crossing(list(reversed(range(n))))
         self.half_angle = 0.5 * (self.front - self.rear)          # alpha: half the patch angle
+        self.half_angle_rate = 0.5 * (self.front_rate - self.rear_rate)
         self.mid = 0.5 * (self.front + self.rear)                 # ray normal to the chord P1P2
 
+    @classmethod
+    def on_terrain(cls, center, velocity, radius, terrain: Profile, segment_deg=2.0,
+                   half_range_deg=90.0):
+        """A sampler whose rows are the rays' values on `terrain` (no symbols in between)."""
+        rows = ray_values(terrain, center, velocity, radius, segment_deg, half_range_deg)[:5]
+        return cls(center, velocity, radius, rows, segment_deg, half_range_deg)
+
     def _crossing(self, order):
-        """Scanning in `order`, the last ray inside the terrain and the ray after it: where the
-        rim leaves the terrain between them is the circle-line intersection (eqs 2.37-2.38)
-        with the terrain chord through their terrain points (exact on a straight stretch). The
-        inside terrain point lies within the circle, so exactly one root lies on the chord. If
-        the patch reaches the end of the range, the inside ray's angle stands. The last inside
-        ray is found by a max over masked ray positions and its values picked by one-hot sums:
-        elementwise operations on the ray rows, no sequential scan."""
+        """(angle, its rate) where the rim leaves the terrain, scanning in `order`: between the
+        last ray inside the terrain and the ray after it, the circle-line intersection (eqs
+        2.37-2.38) with the terrain chord through their terrain points (exact on a straight
+        stretch). The inside terrain point lies within the circle, so exactly one root lies on
+        the chord. If the patch reaches the end of the range, the inside ray's angle stands
+        (rate 0). The last inside ray is found by a max over masked ray positions and its values
+        picked by one-hot sums: elementwise operations on the ray rows, no sequential scan."""
         n = len(order)
         position = ca.DM(np.arange(n)[None, :])
         y = self.y[order]
@@ -101,36 +111,66 @@ class RimSampler:
         here = ca.if_else(position == last, 1, 0)
         nxt = ca.if_else(position == last + 1, 1, 0)
         pick = lambda row, mask: ca.sum2(mask * row)
-        x_in, h_in = pick(self.x[order], here), pick(self.height[order], here)
+        inside = ca.vertcat(pick(self.x[order], here), pick(self.height[order], here))
+        outside = ca.vertcat(pick(self.x[order], nxt), pick(self.height[order], nxt))
+        # the terrain points move with the centre's Xdot along the terrain (slope s)
+        inside_rate = self.velocity[0] * ca.vertcat(1, pick(self.slope[order], here))
+        outside_rate = self.velocity[0] * ca.vertcat(1, pick(self.slope[order], nxt))
         psi_in = pick(ca.DM(self.psi[order][None, :]), here)
-        x_out, h_out = pick(self.x[order], nxt), pick(self.height[order], nxt)
         has_out = ca.logic_and(last < n - 1, pick(y, nxt) < 0)
-        C = self.center
-        A = ca.vertcat(x_in, h_in) - C
-        d = ca.vertcat(x_out, h_out) - C - A
-        a, b, c = ca.dot(d, d), 2 * ca.dot(d, A), ca.dot(A, A) - self.radius ** 2
-        # floor the discriminant above zero: out of contact it is exactly 0 (no chord), and the
-        # derivative of sqrt there is infinite; times the masked-out branch's 0 it made NaN
-        # Jacobians for a hull wheel in the air
-        s = (-b + ca.sqrt(ca.fmax(b * b - 4 * a * c, 1e-30))) / (2 * ca.fmax(a, 1e-300))
-        point = A + s * d
-        return ca.if_else(has_out, ca.atan2(point[0], -point[1]), psi_in)
+        angle, rate = _CHORD_CROSSING(self.center, inside, outside, self.radius, self.velocity,
+                                      inside_rate, outside_rate)
+        return ca.if_else(has_out, angle, psi_in), ca.if_else(has_out, rate, 0)
 
 
+def _chord_crossing() -> ca.Function:
+    """(C, P_in, P_out, R, and the rates of C, P_in, P_out) -> (psi, psi rate) of the point where
+    the chord P_in P_out leaves the circle of radius R about C; the rate in closed form (one
+    forward derivative of these few operations)."""
+    C, P_in, P_out = ca.SX.sym("C", 2), ca.SX.sym("P_in", 2), ca.SX.sym("P_out", 2)
+    R = ca.SX.sym("R")
+    rates = [ca.SX.sym(f"{name}_rate", 2) for name in ("C", "P_in", "P_out")]
+    A = P_in - C
+    d = P_out - P_in
+    a, b, c = ca.dot(d, d), 2 * ca.dot(d, A), ca.dot(A, A) - R ** 2
+    # floor the discriminant above zero: out of contact it is exactly 0 (no chord), and the
+    # derivative of sqrt there is infinite; times the masked-out branch's 0 it made NaN
+    # Jacobians for a hull wheel in the air
+    s = (-b + ca.sqrt(ca.fmax(b * b - 4 * a * c, 1e-30))) / (2 * ca.fmax(a, 1e-300))
+    point = A + s * d
+    psi = ca.atan2(point[0], -point[1])
+    rate = ca.jtimes(psi, ca.vertcat(C, P_in, P_out), ca.vertcat(*rates))
+    return ca.Function("rim_chord_crossing", [C, P_in, P_out, R, *rates], [psi, rate])
+
+
+_CHORD_CROSSING = _chord_crossing()
 _RAYS: dict = {}
+
+
+def ray_angles(segment_deg=2.0, half_range_deg=90.0) -> np.ndarray:
+    """Ray angles psi every `segment_deg` over +-half_range_deg from the downward vertical."""
+    steps = int(round(half_range_deg / segment_deg))
+    return np.radians(segment_deg) * np.arange(-steps, steps + 1)
+
+
+def ray_values(terrain: Profile, center, velocity, radius, segment_deg=2.0, half_range_deg=90.0):
+    """Rows (x, h, s, y, y rate, curvature) of the rays over the lower rim (RimSampler)."""
+    psi = ray_angles(segment_deg, half_range_deg)
+    rays = _ray_function(terrain).map(psi.size)
+    return rays(np.sin(psi)[None, :], np.cos(psi)[None, :], center, velocity, radius)
 
 
 def _ray_function(terrain: Profile) -> ca.Function:
     key = terrain.identifier
     if key not in _RAYS:
-        psi, R = ca.SX.sym("psi"), ca.SX.sym("R")
+        sin, cos, R = ca.SX.sym("sin_psi"), ca.SX.sym("cos_psi"), ca.SX.sym("R")
         center, velocity = ca.SX.sym("center", 2), ca.SX.sym("velocity", 2)
-        x = center[0] + R * ca.sin(psi)
-        height = terrain.height(x)
-        y = height - (center[1] - R * ca.cos(psi))
-        _RAYS[key] = ca.Function(f"rays_{key}", [psi, center, velocity, R],
-                                 [x, height, terrain.slope(x), y, ca.jtimes(y, center, velocity)],
-                                 {"never_inline": True})
+        x = center[0] + R * sin
+        height, slope, curvature = terrain.surface(x)
+        y = height - (center[1] - R * cos)
+        _RAYS[key] = ca.Function(f"rays_{key}", [sin, cos, center, velocity, R],
+                                 [x, height, slope, y, slope * velocity[0] - velocity[1],
+                                  curvature], {"never_inline": True})
     return _RAYS[key]
 
 
@@ -174,8 +214,8 @@ def wheel_contact(model: Model, name: str, kind: str, center, radius: float, ter
                         1e8, f"{name}: {kind} contact damping (Table 4.3)")
     R = model.parameter(f"R_{name}", radius, "m", 0.01, 5.0, f"{name}: wheel radius")
     function = contact_function(kind, terrain, segment_deg)
-    force_x, force_y, elastic, rear, front, in_contact = function(center, model.velocity(center),
-                                                                  K, C, R)
+    force_x, force_y, elastic, rear, front, in_contact = model.call(
+        function, center, model.velocity(center), K, C, R)
     model.point_force(f"contact_{name}", center, ca.vertcat(force_x, force_y))
     vertical_gap = terrain.height(center[0]) + R - center[1]        # Delta_w on flat ground
     model.element(f"{name}_secant", vertical_gap, elastic, applies_force=False)
@@ -193,30 +233,53 @@ _FUNCTIONS: dict = {}
 
 def contact_function(kind, terrain: Profile, segment_deg=2.0) -> ca.Function:
     """(center, center velocity, K, C, R) -> (F_x, F_y, elastic F_y, psi_rear, psi_front, in
-    contact) for one wheel model on one terrain."""
+    contact) for one wheel model on one terrain.
+
+    The ray-based models give the kernel their Jacobian d(F_x, F_y)/d(center, velocity)
+    themselves: the model's formulas are differentiated with respect to the ray rows (two
+    reverse sweeps over arithmetic), and chained with each ray's derivatives, which follow from
+    its slope and curvature (x_k' = X', h_k' = s_k X', s_k' = kappa_k X', y_k' = s_k X' - Y',
+    y rate_k' = kappa_k Xdot X' + s_k Xdot' - Ydot'). The rays are looked up once; CasADi's own
+    differentiation of the mapped rays would repeat every look-up in every sweep (5 per ray)."""
     key = (kind, terrain.identifier, segment_deg)
     if key not in _FUNCTIONS:
         center, velocity = ca.SX.sym("center", 2), ca.SX.sym("velocity", 2)
         K, C, R = ca.SX.sym("K"), ca.SX.sym("C"), ca.SX.sym("R")
-        rate = _Rate(center, velocity)
-        build = {"point": _point, "tread-band": _tread_band, "fixed-footprint": _fixed_footprint,
+        name = f"contact_{kind}_{terrain.identifier}_{int(segment_deg * 100)}".replace("-", "_")
+        names = (["center", "velocity", "K", "C", "R"],
+                 ["F_x", "F_y", "elastic", "psi_rear", "psi_front", "in_contact"])
+        inputs = [center, velocity, K, C, R]
+        if kind == "point":
+            _FUNCTIONS[key] = never_inlined(name, inputs,
+                                            list(_point(center, velocity, R, K, C, terrain)),
+                                            *names)
+            return _FUNCTIONS[key]
+        half_range = HALF_RANGE_DEG.get(kind, 90.0 - segment_deg if kind == "adaptive-footprint"
+                                        else 90.0)
+        n = ray_angles(segment_deg, half_range).size
+        rows = [ca.SX.sym(label, 1, n) for label in ("x", "h", "s", "y", "y_rate")]
+        sampler = RimSampler(center, velocity, R, rows, segment_deg, half_range)
+        build = {"tread-band": _tread_band, "fixed-footprint": _fixed_footprint,
                  "adaptive-footprint": _adaptive_footprint, "ideal-spring": _radial_spring,
                  "adaptive-spring": _radial_spring}[kind]
-        outputs = build(kind, center, R, K, C, terrain, segment_deg, rate)
-        name = f"contact_{kind}_{terrain.identifier}_{int(segment_deg * 100)}".replace("-", "_")
-        _FUNCTIONS[key] = ca.Function(name, [center, velocity, K, C, R], list(outputs),
-                                      {"never_inline": True})
+        outputs = list(build(kind, sampler, K, C, R))
+        forces = ca.vertcat(outputs[0], outputs[1])
+        state = ca.vertcat(center, velocity)
+        by_row = ca.jacobian(forces, ca.vertcat(*[r.T for r in rows]), {"allow_forward": False})
+        J_x, J_h, J_s, J_y, J_rate = (by_row[:, k * n:(k + 1) * n] for k in range(5))
+        *values, curvature = ray_values(terrain, center, velocity, R, segment_deg, half_range)
+        slope = values[2]
+        along = lambda J, weights: ca.mtimes(J, weights.T)          # sum over the rays
+        D = ca.jacobian(forces, state) + ca.horzcat(
+            along(J_x, ca.DM.ones(1, n)) + along(J_h + J_y, slope)
+            + along(J_s + velocity[0] * J_rate, curvature),
+            -along(J_y, ca.DM.ones(1, n)), along(J_rate, slope), -along(J_rate, ca.DM.ones(1, n)))
+        symbols = ca.vertcat(*[r.T for r in rows])
+        resolved = ca.substitute([*outputs, D], [symbols],
+                                 [ca.vertcat(*[v.T for v in values])])
+        _FUNCTIONS[key] = never_inlined(name, inputs, resolved[:-1], *names,
+                                        jacobian=((0, 1), (0, 1), resolved[-1]))
     return _FUNCTIONS[key]
-
-
-class _Rate:
-    """d/dt of an expression of the wheel centre (the terrain is fixed in time)."""
-
-    def __init__(self, center, velocity):
-        self.center, self.velocity = center, velocity
-
-    def __call__(self, expr):
-        return ca.jtimes(expr, self.center, self.velocity)
 
 
 def _clip(in_contact, total):
@@ -224,21 +287,20 @@ def _clip(in_contact, total):
     return ca.if_else(in_contact, ca.fmax(total, 0), 0)
 
 
-def _point(kind, center, R, K, C, terrain, segment_deg, rate):
+def _point(center, velocity, R, K, C, terrain):
     """Vertical spring/dashpot on the penetration under the centre (eqs I.1-I.3); the force is
     normal to the terrain, its fore-aft part F tan(gamma) — the virtual work of a spring along
     delta. At delta = 0 the contact is engaged with zero force."""
-    delta = terrain.height(center[0]) - (center[1] - R)                           # eq I.2
+    height, slope, _ = terrain.surface(center[0])
+    delta = height - (center[1] - R)                                              # eq I.2
     in_contact = delta >= 0
-    force = _clip(in_contact, K * delta + C * rate(delta))
+    force = _clip(in_contact, K * delta + C * (slope * velocity[0] - velocity[1]))
     zero = ca.SX(0)
-    return (-force * terrain.slope(center[0]), force, ca.if_else(in_contact, K * delta, 0), zero,
-            zero, in_contact)
+    return (-force * slope, force, ca.if_else(in_contact, K * delta, 0), zero, zero, in_contact)
 
 
-def _tread_band(kind, center, R, K, C, terrain, segment_deg, rate):
+def _tread_band(kind, sampler, K, C, R):
     """The roller of radius R touches where its penetration is largest (eqs I.4-I.5)."""
-    sampler = RimSampler(center, rate.velocity, R, terrain, segment_deg)
     delta = ca.mmax(sampler.y)
     deepest = ca.if_else(sampler.y >= delta, 1, 0)
     count = ca.sum2(deepest)
@@ -250,10 +312,8 @@ def _tread_band(kind, center, R, K, C, terrain, segment_deg, rate):
             sampler.front, in_contact)
 
 
-def _fixed_footprint(kind, center, R, K, C, terrain, segment_deg, rate):
+def _fixed_footprint(kind, sampler, K, C, R):
     """Vertical springs K and dashpots C per segment over |psi| <= asin(L / 2R), L = R (I.7)."""
-    sampler = RimSampler(center, rate.velocity, R, terrain, segment_deg,
-                         half_range_deg=np.degrees(np.arcsin(0.5)))
     engaged = sampler.y >= 0
     force = _clip(engaged, K * sampler.y + C * sampler.y_rate)                   # eq I.9
     return (-ca.sum2(force * sampler.slope), ca.sum2(force),
@@ -261,51 +321,49 @@ def _fixed_footprint(kind, center, R, K, C, terrain, segment_deg, rate):
             sampler.in_contact)
 
 
-def _adaptive_footprint(kind, center, R, K, C, terrain, segment_deg, rate):
+def _adaptive_footprint(kind, sampler, K, C, R):
     """Radial springs along every ray of the lower rim: radial deflection y_k / cos psi_k (I.16),
     force along the ray onto the centre, components F sin psi, F cos psi (I.14)."""
-    sampler = RimSampler(center, rate.velocity, R, terrain, segment_deg,
-                         half_range_deg=90.0 - segment_deg)
-    cos, sin = np.cos(sampler.psi)[None, :], np.sin(sampler.psi)[None, :]
     engaged = sampler.y >= 0
-    force = _clip(engaged, (K * sampler.y + C * sampler.y_rate) / cos)          # eq I.15
-    return (-ca.sum2(force * sin), ca.sum2(force * cos),
+    force = _clip(engaged, (K * sampler.y + C * sampler.y_rate) / sampler.cos)  # eq I.15
+    return (-ca.sum2(force * sampler.sin), ca.sum2(force * sampler.cos),
             ca.sum2(ca.if_else(engaged, K * sampler.y, 0)), sampler.rear, sampler.front,
             sampler.in_contact)
 
 
-def _radial_spring(kind, center, R, K, C, terrain, segment_deg, rate):
+def _radial_spring(kind, sampler, K, C, R):
     """Continuous radial spring: F = 2 K R (sin a - a cos a) normal to the chord P1P2 (eq 2.24),
     plus damping C on the rate of the centre's normal deflection R (1 - cos a) (eqs 2.28-2.30,
-    here the exact rate of that deflection). The adaptive variant (eq 4.2) adds
-    K psi_step sum_k (dA_k - dI_k) cos(psi_k - mid) over the rays inside the patch, dA the
-    radial distance from rim to terrain along the ray (terrain locally straight at slope gamma:
-    max(y, 0) cos(gamma) / cos(psi - gamma), eq 4.4) and dI that to the chord (R - R cos a /
-    cos(psi - mid), eq 4.5); on a straight patch dA = dI and the two models agree. The idealised
-    model's chord runs from the first to the last contact point, so when a second patch appears
-    (the wheel on flat ground touching an obstacle) its force jumps; in the adaptive model the
-    rays over the gap have no actual deflection, the correction removes their idealised share,
-    and the force stays continuous."""
-    sampler = RimSampler(center, rate.velocity, R, terrain, segment_deg)
+    here the exact rate of that deflection, R sin a times the patch's half-angle rate). The
+    adaptive variant (eq 4.2) adds K psi_step sum_k (dA_k - dI_k) cos(psi_k - mid) over the rays
+    inside the patch, dA the radial distance from rim to terrain along the ray (terrain locally
+    straight at slope s = tan gamma: max(y, 0) cos(gamma) / cos(psi - gamma) = max(y, 0) /
+    (cos psi + s sin psi), eq 4.4) and dI that to the chord (R - R cos a / cos(psi - mid), eq
+    4.5); on a straight patch dA = dI and the two models agree. The idealised model's chord runs
+    from the first to the last contact point, so when a second patch appears (the wheel on flat
+    ground touching an obstacle) its force jumps; in the adaptive model the rays over the gap
+    have no actual deflection, the correction removes their idealised share, and the force stays
+    continuous."""
     a, mid = sampler.half_angle, sampler.mid
-    elastic = 2 * K * R * (ca.sin(a) - a * ca.cos(a))                            # eq 2.24
+    cos_a, sin_a, cos_mid, sin_mid = ca.cos(a), ca.sin(a), ca.cos(mid), ca.sin(mid)
+    elastic = 2 * K * R * (sin_a - a * cos_a)                                     # eq 2.24
     if kind == "adaptive-spring":
-        psi = ca.DM(sampler.psi[None, :])
-        gamma = ca.atan(sampler.slope)
+        psi, sin, cos, s = ca.DM(sampler.psi[None, :]), sampler.sin, sampler.cos, sampler.slope
         inside = ca.logic_and(psi >= sampler.rear, psi <= sampler.front)
         # eq 4.4: a ray that does not touch has no actual deflection (so over a gap between two
         # patches the correction removes the chord's over-estimate, as sec 4.2.1 says); it is
         # singular where a ray runs parallel to a steep facet (a half-round's flank): keep the
-        # ray within 84° of the facet normal and the deflection within the radius.
-        actual = ca.fmin(ca.fmax(sampler.y, 0) * ca.cos(gamma)
-                         / ca.fmax(ca.cos(psi - gamma), 0.1), R)
-        ideal = R - R * ca.cos(a) / ca.cos(psi - mid)
+        # ray within 84° of the facet normal (cos(psi - gamma) >= 0.1) and the deflection within
+        # the radius.
+        actual = ca.fmin(ca.fmax(sampler.y, 0)
+                         / ca.fmax(cos + s * sin, 0.1 * ca.sqrt(1 + s ** 2)), R)
+        cos_to_mid = cos * cos_mid + sin * sin_mid                                # cos(psi - mid)
+        ideal = R - R * cos_a / cos_to_mid                                        # eq 4.5
         elastic = elastic + K * sampler.step * ca.sum2(
-            ca.if_else(inside, (actual - ideal) * ca.cos(psi - mid), 0))
-    force = _clip(sampler.in_contact, elastic + C * rate(R * (1 - ca.cos(a))))
-    direction = ca.vertcat(-ca.sin(mid), ca.cos(mid))          # from the patch onto the centre
-    return (force * direction[0], force * direction[1],
-            ca.if_else(sampler.in_contact, ca.fmax(elastic, 0), 0) * ca.cos(mid),
+            ca.if_else(inside, (actual - ideal) * cos_to_mid, 0))
+    force = _clip(sampler.in_contact, elastic + C * R * sin_a * sampler.half_angle_rate)
+    return (-force * sin_mid, force * cos_mid,
+            ca.if_else(sampler.in_contact, ca.fmax(elastic, 0), 0) * cos_mid,
             sampler.rear, sampler.front, sampler.in_contact)
 
 

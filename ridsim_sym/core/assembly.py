@@ -5,6 +5,17 @@
 The last term is non-zero for rheonomic coordinates (the hull moves forward at constant speed, so
 body positions depend on t explicitly). The equations are exported as CasADi Functions with a
 fixed signature; `compile` turns them into C.
+
+Calls (`Model.call`: contact models, the track loop) stay lifted while the equations are formed:
+their results are placeholder symbols Y. A function's output is the expression with Y replaced by
+the calls; its Jacobian is formed by the chain rule,
+
+    d e/d w = de/dw|_Y + sum_calls de/dY_c . D_c . dU_c/dw,
+
+with D_c the call's own Jacobian (outputs by inputs: a contact has 2 force outputs and 7 inputs,
+so D_c is two reverse sweeps of one contact) evaluated together with its values. CasADi's own
+Jacobian of the inlined graph would sweep every contact once per state instead (27 sweeps on the
+M113A1) and cost about 25 residuals; this one costs a few.
 """
 from __future__ import annotations
 
@@ -12,7 +23,7 @@ from dataclasses import dataclass
 
 import casadi as ca
 
-from .model import Model
+from .model import Model, _stacked, given_jacobian, inlinable
 
 
 @dataclass
@@ -21,7 +32,7 @@ class Equations:
 
     model: Model
     M: ca.SX
-    F: ca.SX
+    F: ca.SX           # lifted: calls appear as their placeholder symbols
     Q: ca.SX
     energy: ca.SX
 
@@ -53,6 +64,43 @@ class Equations:
     def output_names(self) -> list[str]:
         return list(self.model.outputs)
 
+    # -- calls: resolution and the chain-rule Jacobian ----------------------------------------
+    def resolve(self, *exprs) -> list[ca.SX]:
+        return self.model.resolve(*exprs)
+
+    def jacobian(self, expr, wrt, *others) -> list[ca.SX]:
+        """[d expr/d wrt, *others], all resolved, the Jacobian by the chain rule through every
+        call's own Jacobian (module docstring). `wrt` is a vector of the model's symbols."""
+        J = ca.jacobian(expr, wrt)
+        placeholders, values = [], []
+        for call in self.model.calls:
+            Y = _stacked(call.results)
+            dY = ca.jacobian(expr, Y)
+            if dY.nnz() == 0:
+                continue
+            rows = [k for k, r in enumerate(call.results) if ca.depends_on(expr, ca.vec(r))]
+            cols = [k for k, a in enumerate(call.args) if ca.depends_on(a, wrt)]
+            if not cols:
+                continue
+            given = given_jacobian(call.function)
+            if given is not None and set(rows) <= set(given[0]) and set(cols) <= set(given[1]):
+                rows, cols, value_and_jacobian = given
+            else:
+                value_and_jacobian = call_jacobian(call.function, tuple(rows), tuple(cols))
+            U = ca.vertcat(*[ca.vec(call.args[k]) for k in cols])
+            result = value_and_jacobian.call(list(call.args))
+            D_symbol = ca.SX.sym("D", result[-1].sparsity())
+            # dY restricted to the rows whose Jacobian D holds (the others have dY = 0)
+            selected = ca.vertcat(*[ca.vec(call.results[k]) for k in rows])
+            J = J + ca.mtimes([ca.jacobian(expr, selected), D_symbol, ca.jacobian(U, wrt)])
+            placeholders += [Y, D_symbol]
+            values += [_stacked(result[:-1]), result[-1]]
+        exprs = [J, *others]
+        if placeholders:
+            exprs = ca.substitute(exprs, [ca.vec(p) for p in placeholders],
+                                  [ca.vec(v) for v in values])
+        return self.resolve(*exprs)
+
     # -- the functions the solvers use (all share the inputs t, q, qd, qdd, p) ---------------
     def dae_function(self) -> ca.Function:
         """Semi-explicit index-1 DAE for IDAS: x = [q; qd], z = qdd, p_dae = [p; t_offset].
@@ -60,20 +108,81 @@ class Equations:
         The integrator runs on a local clock; t_offset shifts it so one integrator object serves
         every segment of a run (segments keep what was computed when a later one fails).
         """
+        residual, = self.resolve(ca.mtimes(self.M, self.qdd) - self.F)
+        return self._local_clock("dae", residual, self.qdd)
+
+    def dae_jacobian(self) -> ca.Function:
+        """The Jacobian of `dae_function` in the signature CasADi looks for ("jac_dae"); IDAS
+        takes it from the compiled library (jac_penalty 0). See `_local_clock_jacobian`."""
+        return self._local_clock_jacobian(self.dae_function(), algebraic=True)
+
+    def ode_function(self) -> ca.Function:
+        """The same equations as an explicit ODE, x' = [qd; M^-1 F], in the DAE signature with no
+        algebraic states (for CVODES and other ODE solvers)."""
+        rhs, = self.resolve(ca.solve(self.M, self.F))
+        return self._local_clock("ode", None, rhs)
+
+    def ode_jacobian(self) -> ca.Function:
+        return self._local_clock_jacobian(self.ode_function(), algebraic=False)
+
+    def _local_clock(self, name, residual, qdd):
+        """A Function in CasADi's DAE signature (t_local, x, z, p_dae, u) -> (ode, alg, quad,
+        zero): x = [q; qd]; with `residual`, z = qdd is algebraic, else qdd is the expression."""
         t_local, t_offset = ca.SX.sym("t_local"), ca.SX.sym("t_offset")
         x = ca.vertcat(self.q, self.qd)
-        residual = ca.mtimes(self.M, self.qdd) - self.F
-        residual = ca.substitute(residual, self.t, t_local + t_offset)
         empty = ca.SX(0, 1)
-        return ca.Function("dae", [t_local, x, self.qdd, ca.vertcat(self.p, t_offset), empty],
-                           [ca.vertcat(self.qd, self.qdd), residual, empty, empty], ca.dyn_in(),
-                           ca.dyn_out())
+        z, alg = (self.qdd, residual) if residual is not None else (empty, empty)
+        ode, alg = ca.substitute([ca.vertcat(self.qd, qdd), alg], [self.t],
+                                 [t_local + t_offset])
+        return ca.Function(name, [t_local, x, z, ca.vertcat(self.p, t_offset), empty],
+                           [ode, alg, empty, empty], ca.dyn_in(), ca.dyn_out())
+
+    def _local_clock_jacobian(self, function, algebraic):
+        """`jac_<name>` of a `_local_clock` Function: the blocks by state (x, z) by the chain
+        rule, from r = M qdd - F: for the DAE dr/dx and dr/dz; for the ODE the acceleration's
+        -M^-1 dr/dx at qdd = M^-1 F (implicit differentiation of M qdd = F). The time and
+        parameter blocks are NaN: the integrators use only the state blocks (a Newton matrix),
+        and NaN makes any other use fail loudly rather than take a wrong derivative (parameter
+        sensitivities differentiate the symbolic equations: solvers/sensitivity.py)."""
+        template = function.jacobian()
+        ins = [ca.SX.sym(template.name_in(i), template.sparsity_in(i))
+               for i in range(template.n_in())]
+        t_local, x, z, p_dae = ins[:4]
+        n = self.q.numel()
+        residual = ca.mtimes(self.M, self.qdd) - self.F
+        # the ODE's acceleration M^-1 F shares the calls' values with the Jacobian
+        J, *acceleration = self.jacobian(residual, ca.vertcat(self.q, self.qd, self.qdd),
+                                         *([] if algebraic else [ca.solve(self.M, self.F)]))
+        acceleration = self.qdd if algebraic else acceleration[0]
+        d_x, d_z = J[:, :2 * n], J[:, 2 * n:]
+        O, I = ca.SX, ca.SX.eye(n)
+        kinematic = ca.horzcat(O(n, n), I)                    # d qd / dx
+        if algebraic:           # ode = [qd; z], alg = residual(x, z)
+            blocks = {"ode": {"x": ca.vertcat(kinematic, O(n, 2 * n)),
+                              "z": ca.vertcat(O(n, n), I)},
+                      "alg": {"x": d_x, "z": d_z}}
+        else:                   # ode = [qd; qdd(x)]
+            blocks = {"ode": {"x": ca.vertcat(kinematic, -ca.solve(self.M, d_x)),
+                              "z": O(2 * n, 0)}}
+        outputs = []
+        for name in template.name_out():                      # jac_<output>_<input>
+            _, out, wrt = name.split("_")
+            sparsity = template.sparsity_out(name)
+            block = blocks.get(out, {}).get(wrt)
+            if block is None:
+                block = ca.SX.nan(*sparsity.shape) if wrt in ("t", "p") else O(sparsity)
+            outputs.append(block)
+        outputs = ca.substitute(outputs, [self.qdd], [acceleration])
+        symbols = ca.vertcat(self.t, self.q, self.qd, self.qdd if algebraic else ca.SX(0, 1),
+                             self.p)
+        values = ca.vertcat(t_local + p_dae[-1], x, z, p_dae[:-1])
+        outputs = ca.substitute(outputs, [symbols], [values])
+        return ca.Function(template.name(), ins, outputs, template.name_in(), template.name_out())
 
     def static_function(self) -> ca.Function:
         """Residual F(t, q, 0, p) of static equilibrium and its exact Jacobian dF/dq."""
-        at_rest = self._at_rest(self.F)
-        return ca.Function("static_residual", [self.t, self.q, self.p],
-                           [at_rest, ca.jacobian(at_rest, self.q)],
+        jacobian, residual = (self._at_rest(e) for e in self.jacobian(self.F, self.q, self.F))
+        return ca.Function("static_residual", [self.t, self.q, self.p], [residual, jacobian],
                            ["t", "q", "p"], ["residual", "jacobian"])
 
     def mass_function(self) -> ca.Function:
@@ -83,8 +192,10 @@ class Equations:
 
     def linear_function(self) -> ca.Function:
         """M, tangent stiffness K = -dF/dq and damping C = -dF/dqd at a state (t, q, qd)."""
+        J, = self.jacobian(self.F, ca.vertcat(self.q, self.qd))
+        n = self.q.numel()
         return ca.Function("linear", [self.t, self.q, self.qd, self.p],
-                           [self.M, -ca.jacobian(self.F, self.q), -ca.jacobian(self.F, self.qd)],
+                           [self.M, -J[:, :n], -J[:, n:]],
                            ["t", "q", "qd", "p"], ["M", "K", "C"])
 
     def secant_function(self) -> ca.Function:
@@ -100,26 +211,52 @@ class Equations:
             delta, force = element.deflection, element.elastic_force
             jac = ca.jacobian(delta, self.q)
             # f = f(delta(q)) so df/dq = f'(delta) J: project to get the tangent rate f'.
-            tangent = ca.mtimes(ca.jacobian(force, self.q), jac.T) / (ca.sumsqr(jac) + 1e-300)
+            dforce, = self.jacobian(force, self.q)
+            tangent = ca.mtimes(dforce, jac.T) / (ca.sumsqr(jac) + 1e-300)
             rate = ca.if_else(ca.fabs(delta) > 1e-12, force / delta, tangent)
             terms += rate * ca.mtimes(jac.T, jac)
-        return ca.Function("secant", [self.t, self.q, self.p], [self._at_rest(terms)],
-                           ["t", "q", "p"], ["K"])
+        terms = self._at_rest(self.resolve(terms)[0])
+        return ca.Function("secant", [self.t, self.q, self.p], [terms], ["t", "q", "p"], ["K"])
 
     def outputs_function(self) -> ca.Function:
         exprs = [o.expr for o in self.model.outputs.values()]
-        stacked = ca.vertcat(*exprs) if exprs else ca.SX(0, 1)
+        stacked, = self.resolve(ca.vertcat(*exprs) if exprs else ca.SX(0, 1))
         return ca.Function("outputs", [self.t, self.q, self.qd, self.qdd, self.p], [stacked],
                            ["t", "q", "qd", "qdd", "p"], ["y"])
 
     def energy_function(self) -> ca.Function:
         """T + U + stored elastic energy of elements that declare it (conservation checks)."""
-        return ca.Function("energy", [self.t, self.q, self.qd, self.p], [self.energy],
+        energy, = self.resolve(self.energy)
+        return ca.Function("energy", [self.t, self.q, self.qd, self.p], [energy],
                            ["t", "q", "qd", "p"], ["E"])
 
     def _at_rest(self, expr):
+        """expr at qd = qdd = 0 (resolved first: the calls' arguments hold velocities)."""
         return ca.substitute(ca.substitute(expr, self.qd, ca.DM.zeros(self.qd.shape)),
                              self.qdd, ca.DM.zeros(self.qdd.shape))
+
+
+_CALL_JACOBIANS: dict = {}
+
+
+def call_jacobian(function: ca.Function, rows: tuple, cols: tuple) -> ca.Function:
+    """args -> (every output of `function`, d(outputs `rows`)/d(inputs `cols`)): values and
+    Jacobian of one call in one never-inlined Function (generated once, shared by every call
+    site)."""
+    key = (function.name(), rows, cols)
+    if key not in _CALL_JACOBIANS:
+        args = function.sx_in()
+        outputs = inlinable(function)(*args)               # inlined: differentiate the graph
+        outputs = outputs if isinstance(outputs, (list, tuple)) else [outputs]
+        selected = ca.vertcat(*[ca.vec(outputs[k]) for k in rows])
+        inputs = ca.vertcat(*[ca.vec(args[k]) for k in cols])
+        name = f"{function.name()}_jac_{'_'.join(map(str, rows))}_by_{'_'.join(map(str, cols))}"
+        # reverse sweeps, one per selected output: measured on the M113A1's contacts (2
+        # outputs by 4 inputs) and track loop (15 by 14), 10 and 40 % cheaper than forward
+        jacobian = ca.jacobian(selected, inputs, {"allow_forward": False})
+        _CALL_JACOBIANS[key] = ca.Function(name, args, [*outputs, jacobian],
+                                           {"never_inline": True})
+    return _CALL_JACOBIANS[key]
 
 
 def assemble(model: Model) -> Equations:

@@ -3,10 +3,12 @@
 All functions of one model go into one shared library. Its name is the SHA-256 of the
 functions' serialized graphs (plus CasADi version and compiler flags), so a parameter change,
 which only changes the numeric input p, never recompiles, and a second process finds the library
-already built. Functions that a solver differentiates (the DAE for IDAS) are generated together
-with their Jacobian, forward and reverse derivatives, which `casadi.external` picks up by name.
+already built. A function's Jacobian, formed by the kernel (`jac_<name>`, the chain rule through
+the calls), is generated beside it; `casadi.external` picks it up by name, and with jac_penalty 0
+the integrators use it rather than sweeping the function once per state.
 
-Without a C compiler, or with RIDSIM_COMPILE=0, the functions run on CasADi's virtual machine.
+Without a C compiler, or with RIDSIM_COMPILE=0, the functions run on CasADi's virtual machine,
+each with its Jacobian attached as a custom Jacobian.
 Cache location: $RIDSIM_CACHE, else ~/.cache/ridsim_sym.
 """
 from __future__ import annotations
@@ -37,6 +39,16 @@ def forget_loaded():
     _loaded.clear()
 
 
+def _with_jacobian(function: ca.Function, jacobian: ca.Function | None) -> ca.Function:
+    """On the VM: `function` wrapped so that its Jacobian is `jacobian` (an SX Function's own
+    Jacobian would be CasADi's AD of the inlined graph)."""
+    if jacobian is None:
+        return function
+    args = function.mx_in()
+    return ca.Function(function.name(), args, function.call(args), function.name_in(),
+                       function.name_out(), {"custom_jacobian": jacobian, "jac_penalty": 0})
+
+
 def cache_dir() -> Path:
     return Path(os.environ.get("RIDSIM_CACHE", Path.home() / ".cache" / "ridsim_sym"))
 
@@ -47,25 +59,26 @@ def compiler() -> str | None:
     return shutil.which(os.environ.get("CC", "gcc")) or shutil.which("cc")
 
 
-def compile_functions(functions: list[ca.Function], differentiable: tuple[str, ...] = ()
+def compile_functions(functions: list[ca.Function], jacobians: list[ca.Function] = ()
                       ) -> tuple[dict[str, ca.Function], dict]:
     """Compile `functions` into one cached library; return them by name, and build info.
 
-    `differentiable` names the functions generated with their derivative functions.
+    `jacobians` are Jacobians `jac_<name>` of some of the functions, in CasADi's Jacobian
+    signature: they go into the library (or, on the VM, are attached) and the function uses them.
     Info: {"backend": "c" | "vm", "compile_s": seconds spent compiling (0 on a cache hit),
     "cached": bool, "library": path or None}.
     """
     global _compile_count
     cc = compiler()
+    with_jacobian = {j.name()[len("jac_"):]: j for j in jacobians}
     if cc is None:
-        return {f.name(): f for f in functions}, {"backend": "vm", "compile_s": 0.0,
-                                                   "cached": False, "library": None}
+        return ({f.name(): _with_jacobian(f, with_jacobian.get(f.name())) for f in functions},
+                {"backend": "vm", "compile_s": 0.0, "cached": False, "library": None})
     digest = hashlib.sha256()
     digest.update(ca.__version__.encode())
     digest.update(" ".join(CFLAGS).encode())
-    for f in functions:
+    for f in [*functions, *jacobians]:
         digest.update(f.serialize().encode())
-        digest.update(b"d" if f.name() in differentiable else b"-")
     key = "ridsim_" + digest.hexdigest()[:24]  # a C identifier: the generator names symbols after it
     if key in _loaded:
         return _loaded[key], {"backend": "c", "compile_s": 0.0, "cached": True,
@@ -78,12 +91,8 @@ def compile_functions(functions: list[ca.Function], differentiable: tuple[str, .
         with tempfile.TemporaryDirectory(dir=library.parent) as work:
             source = Path(work) / f"{key}.c"
             generator = ca.CodeGenerator(source.name, {"with_header": False})
-            for f in functions:
+            for f in [*functions, *jacobians]:
                 generator.add(f)
-                if f.name() in differentiable:
-                    generator.add(f.jacobian())
-                    generator.add(f.forward(1))
-                    generator.add(f.reverse(1))
             generator.generate(work + os.sep)
             built = Path(work) / f"{key}.so"
             run = subprocess.run([cc, *CFLAGS, str(source), "-o", str(built), "-lm"],
@@ -93,6 +102,8 @@ def compile_functions(functions: list[ca.Function], differentiable: tuple[str, .
             os.replace(built, library)  # atomic: a concurrent process sees all or nothing
         _compile_count += 1
         info["compile_s"] = time.perf_counter() - start
-    loaded = {f.name(): ca.external(f.name(), str(library)) for f in functions}
+    loaded = {f.name(): ca.external(f.name(), str(library),
+                                    {"jac_penalty": 0} if f.name() in with_jacobian else {})
+              for f in functions}
     _loaded[key] = loaded
     return loaded, info

@@ -4,7 +4,10 @@ A component never writes an equation of motion. It declares
   * generalised coordinates (each with a velocity and an acceleration symbol),
   * bodies (mass and pitch inertia attached to a frame) -> kinetic energy and gravity,
   * force elements -> generalised forces by virtual work, Q = (dr/dq)^T f,
-  * named outputs (any expression of t, q, qd, qdd, p).
+  * named outputs (any expression of t, q, qd, qdd, p),
+  * calls of never-inlined CasADi Functions (contact models, the track loop): their results are
+    placeholder symbols, so that the kernel differentiates each call by its own small Jacobian
+    (chain rule) instead of sweeping the whole model through it once per coordinate.
 The kernel (`assembly`) turns the whole declaration into M(q) qdd = F(t, q, qd).
 
 Everything is planar: X forward, Y up, angles positive counter-clockwise (nose-up pitch).
@@ -73,6 +76,47 @@ class ForceElement:
     in_secant: bool = True
 
 
+_INLINABLE: dict[str, ca.Function] = {}
+_JACOBIANS: dict[str, tuple] = {}
+
+
+def never_inlined(name, inputs, outputs, names_in=None, names_out=None, jacobian=None
+                  ) -> ca.Function:
+    """A Function that stays one call node wherever it is called (its code and derivatives are
+    generated once and shared by every caller), for use with `Model.call`. Its inlinable twin is
+    kept, so that the kernel can differentiate its graph into a per-call Jacobian; or the
+    component gives that Jacobian itself: `jacobian` = (rows, cols, D), D the expression (in
+    `inputs`) of d(outputs[rows]) / d(inputs[cols]), both stacked column-wise."""
+    names = [] if names_in is None else [names_in, names_out]
+    function = ca.Function(name, inputs, outputs, *names, {"never_inline": True})
+    _INLINABLE[name] = ca.Function(name, inputs, outputs, *names)
+    if jacobian is not None:
+        rows, cols, D = jacobian
+        _JACOBIANS[name] = (tuple(rows), tuple(cols), ca.Function(
+            f"{name}_value_and_jacobian", inputs, [*outputs, D], {"never_inline": True}))
+    return function
+
+
+def inlinable(function: ca.Function) -> ca.Function:
+    """The twin of a `never_inlined` Function whose calls inline its graph."""
+    return _INLINABLE[function.name()]
+
+
+def given_jacobian(function: ca.Function):
+    """(rows, cols, args -> (outputs..., D)) when the component gave the Jacobian, else None."""
+    return _JACOBIANS.get(function.name())
+
+
+@dataclass(frozen=True)
+class Call:
+    """One call of a never-inlined Function: `results` are the placeholder symbols that stand for
+    its outputs in every expression of the model; `args` are expressions of (t, q, qd, p)."""
+
+    function: ca.Function
+    args: tuple
+    results: tuple
+
+
 @dataclass
 class Output:
     name: str
@@ -95,6 +139,7 @@ class Model:
     # that coordinates declared later by other components are included.
     virtual_work: list[tuple[str, ca.SX, ca.SX]] = field(default_factory=list)
     outputs: dict[str, Output] = field(default_factory=dict)
+    calls: list[Call] = field(default_factory=list)
     time: ca.SX = field(default_factory=lambda: ca.SX.sym("t"))
 
     def __post_init__(self):
@@ -156,6 +201,35 @@ class Model:
             raise ValueError(f"output {name!r} declared twice")
         self.outputs[name] = Output(name, ca.SX(expr), unit, doc)
 
+    def call(self, function: ca.Function, *args) -> list[ca.SX]:
+        """Call `function` on `args` (expressions of t, q, qd, p, not of another call's results);
+        returns one placeholder symbol per output, to be used like the output itself."""
+        if function.name() not in _INLINABLE:
+            raise ValueError(f"{function.name()}: Model.call takes a Function made by "
+                             f"never_inlined")
+        args = tuple(ca.SX(a) for a in args)
+        for earlier in self.calls:
+            if any(ca.depends_on(a, ca.vertcat(*[ca.vec(r) for r in earlier.results]))
+                   for a in args):
+                raise ValueError(f"{function.name()}: a call's arguments may not use another "
+                                 f"call's results")
+        number = len(self.calls)
+        results = tuple(ca.SX.sym(f"{function.name()}#{number}.{function.name_out(i)}",
+                                  function.sparsity_out(i)) for i in range(function.n_out()))
+        self.calls.append(Call(function, args, results))
+        return list(results)
+
+    def resolve(self, *exprs) -> list[ca.SX]:
+        """The expressions with every call's placeholders replaced by the call itself (one call
+        node per call, shared by all the expressions)."""
+        calls = [c for c in self.calls
+                 if any(ca.depends_on(e, _stacked(c.results)) for e in exprs)]
+        if not calls:
+            return list(exprs)
+        placeholders = ca.vertcat(*[_stacked(c.results) for c in calls])
+        values = ca.vertcat(*[_stacked(c.function.call(list(c.args))) for c in calls])
+        return ca.substitute([ca.SX(e) for e in exprs], [placeholders], [values])
+
     # -- symbolic helpers --------------------------------------------------------------------
     @property
     def q(self) -> ca.SX:
@@ -181,3 +255,7 @@ class Model:
 
     def acceleration(self, expr) -> ca.SX:
         return self.velocity(self.velocity(expr))
+
+
+def _stacked(matrices) -> ca.SX:
+    return ca.vertcat(*[ca.vec(m) for m in matrices])

@@ -1,4 +1,11 @@
-"""A model compiled once and evaluated for any parameter vector."""
+"""A model compiled once and evaluated for any parameter vector.
+
+What runs many times is compiled to C: the integrator's system and its Jacobian (the explicit ODE
+for CVODES, built with the model; the DAE for IDAS, in a second library on first use) and the
+named outputs, evaluated at every output point. What runs a few times per case (the static
+residual and its Jacobian, the linearisation, the secant matrix, the mass matrix, the energy)
+runs on CasADi's virtual machine, which keeps the compile to what pays for itself.
+"""
 from __future__ import annotations
 
 import time
@@ -9,6 +16,8 @@ import numpy as np
 
 from ..core import Equations, assemble, compile_functions
 from ..core.model import Model
+
+SYSTEMS = {"cvodes": "ode", "idas": "dae"}
 
 
 @dataclass
@@ -37,25 +46,43 @@ class CompiledModel:
     def p(self, overrides=None) -> np.ndarray:
         return self.parameters.values(overrides)
 
-    def integrator(self, n_points: int, dt: float, options: dict) -> ca.Function:
-        """An IDAS integrator over the local grid dt, 2 dt, ..., n_points dt (reused by segments)."""
-        key = (n_points, round(dt, 12), tuple(sorted(options.items())))
+    def system(self, kind: str) -> ca.Function:
+        """The compiled system integrator `kind` solves ("ode" or "dae" Function), compiling the
+        DAE's library when it is first asked for."""
+        name = SYSTEMS[kind]
+        if name not in self.functions:
+            jacobian = (self.equations.dae_jacobian() if name == "dae"
+                        else self.equations.ode_jacobian())
+            compiled, info = compile_functions([getattr(self.equations, f"{name}_function")()],
+                                               jacobians=[jacobian])
+            self.functions.update(compiled)
+            self.build_info.setdefault("libraries", []).append(info)
+        return self.functions[name]
+
+    def integrator(self, kind: str, n_points: int, dt: float, options: dict) -> ca.Function:
+        """A SUNDIALS integrator over the local grid dt, 2 dt, ..., n_points dt (reused by
+        segments): "idas" on the DAE, "cvodes" on the explicit ODE, each with the kernel's
+        Jacobian."""
+        key = (kind, n_points, round(dt, 12), tuple(sorted(options.items())))
         if key not in self._integrators:
             grid = dt * np.arange(1, n_points + 1)
-            self._integrators[key] = ca.integrator("ride", "idas", self.functions["dae"], 0.0,
-                                                   grid, dict(options))
+            self._integrators[key] = ca.integrator("ride", kind, self.system(kind), 0.0, grid,
+                                                   dict(options))
         return self._integrators[key]
 
 
 def build(model: Model) -> CompiledModel:
-    """Assemble the Lagrangian equations of `model` and compile every function the solvers need."""
+    """Assemble the Lagrangian equations of `model`; compile the explicit ODE, its Jacobian and the
+    outputs (one cached library), and keep the rest on the VM."""
     start = time.perf_counter()
     equations = assemble(model)
     assembled = time.perf_counter()
-    functions = [equations.dae_function(), equations.mass_function(), equations.static_function(),
-                 equations.linear_function(), equations.secant_function(),
-                 equations.outputs_function(), equations.energy_function()]
-    compiled, info = compile_functions(functions, differentiable=("dae",))
+    compiled, info = compile_functions([equations.ode_function(), equations.outputs_function()],
+                                       jacobians=[equations.ode_jacobian()])
+    functions = {f.name(): f for f in (equations.mass_function(), equations.static_function(),
+                                       equations.linear_function(), equations.secant_function(),
+                                       equations.energy_function())}
+    functions.update(compiled)
     info["assemble_s"] = assembled - start
     info["build_s"] = time.perf_counter() - start
-    return CompiledModel(equations, compiled, info)
+    return CompiledModel(equations, functions, info)
