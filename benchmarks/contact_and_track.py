@@ -1,9 +1,10 @@
 """Microbenchmark of the contact and track components on the M113A1 (not a test: figures only).
 
 For each wheel model and track model: compile time (cold, into a fresh cache), size of the
-compiled library, cost of one DAE residual and of one residual Jacobian (what IDAS evaluates),
-and the 6" obstacle run (14.3 km/h, 2.5 s), side by side with the thesis's MicroVAX run times
-(data_and_targets.md sec 6: 224-541 s; MODEL II, adaptive spring + track model 2: 293 s).
+compiled library, cost of one right-hand side and of one Jacobian of the explicit ODE (what the
+default integrator evaluates), and the 6" obstacle run (14.3 km/h, 2.5 s, default integrator),
+side by side with the thesis's MicroVAX run times (data_and_targets.md sec 6: 224-541 s;
+MODEL II, adaptive spring + track model 2: 293 s).
 All in one process, so the ratios compare like with like.
 
     .venv/bin/python benchmarks/contact_and_track.py [--json] [--quick]
@@ -22,33 +23,15 @@ import numpy as np
 MICROVAX_OBSTACLE_S = {"range": (224.0, 541.0), "adaptive-spring+2": 293.0}
 
 
-def per_call(function, args, copies=2000, repeats=5):
-    """Wall time of one evaluation in compiled code: `copies` evaluations in one mapped call (a C
-    loop, no Python in between), best of `repeats`."""
-    mapped = function.map(copies, "serial")
-    stacked = [np.tile(np.reshape(a, (-1, 1)), (1, copies)) if np.size(a) else a for a in args]
-    best = np.inf
-    for _ in range(repeats):
-        start = time.perf_counter()
-        mapped(*stacked)
-        best = min(best, time.perf_counter() - start)
-    return best / copies
-
-
 def measure(wheel, track, t_end=2.5):
     from ridsim_sym import pipeline
     case = pipeline.prepare("m113a1-B", "half-round-6in", wheel=wheel, track=track,
                             speed_kmh=14.3)
     info = case.model.build_info
     settled = pipeline.equilibrium(case)
-    dae = case.model.functions["dae"]
-    n = case.model.n
-    x, z = np.concatenate([settled.q, np.zeros(n)]), np.zeros(n)
-    p_dae = np.concatenate([case.p, [0.0]])
-    jacobian = dae.jacobian()
-    residual_s = per_call(dae, (0.0, x, z, p_dae, []))
-    outs = [np.array(o) for o in dae(0.0, x, z, p_dae, [])]
-    jacobian_s = per_call(jacobian, (0.0, x, z, p_dae, [], *outs))
+    from ridsim_sym.bench import evaluation_costs
+    residual_s, jacobian_s = evaluation_costs(case, np.concatenate([settled.q,
+                                                                    np.zeros(case.model.n)]))
     start = time.perf_counter()
     result, *_ = pipeline.run(case, t_end)
     wall = time.perf_counter() - start
@@ -57,7 +40,7 @@ def measure(wheel, track, t_end=2.5):
     # never-inlined contact and track Functions it calls (each generated once)
     from ridsim_sym.components.track import loop_function
     from ridsim_sym.components.wheels import contact_function
-    nodes = {"dae": case.model.equations.dae_function().n_instructions(),
+    nodes = {"ode": case.model.equations.ode_function().n_instructions(),
              "contact": contact_function(wheel, case.course).n_instructions()}
     if track not in ("none",):
         nodes["track_loop"] = loop_function(case.course, 5, bridging=track in ("2", "3")
@@ -65,7 +48,7 @@ def measure(wheel, track, t_end=2.5):
     return {"wheel": wheel, "track": track, "compile_s": info.get("compile_s", 0.0),
             "library_kB": library.stat().st_size / 1e3 if library.is_file() else None,
             "residual_us": residual_s * 1e6, "jacobian_us": jacobian_s * 1e6,
-            "graph_nodes": nodes, "obstacle_wall_s": wall, "nsteps": result.stats.get("nsteps"),
+            "graph_nodes": nodes, "obstacle_wall_s": wall, "nfevals": result.stats["nfevals"],
             "status": result.status}
 
 
@@ -83,15 +66,15 @@ def main():
     if args.json:
         print(json.dumps({"cases": rows, "microvax_obstacle_s": MICROVAX_OBSTACLE_S}, indent=1))
         return
-    print(f"{'wheel':<20}{'track':>6}{'compile s':>11}{'lib kB':>9}{'nodes dae/contact/track':>25}"
-          f"{'residual us':>13}{'jacobian us':>13}{'6in run s':>11}{'steps':>7}{'vs 293 s':>10}")
+    print(f"{'wheel':<20}{'track':>6}{'compile s':>11}{'lib kB':>9}{'nodes ode/contact/track':>25}"
+          f"{'rhs us':>13}{'jacobian us':>13}{'6in run s':>11}{'rhs':>7}{'vs 293 s':>10}")
     for r in rows:
         g = r["graph_nodes"]
-        sizes = f"{g['dae']}/{g['contact']}/{g.get('track_loop', 0)}"
+        sizes = f"{g['ode']}/{g['contact']}/{g.get('track_loop', 0)}"
         print(f"{r['wheel']:<20}{r['track']:>6}{r['compile_s']:>11.1f}{r['library_kB'] or 0:>9.0f}"
               f"{sizes:>25}"
               f"{r['residual_us']:>13.1f}{r['jacobian_us']:>13.1f}{r['obstacle_wall_s']:>11.2f}"
-              f"{r['nsteps']:>7}{293.0 / r['obstacle_wall_s']:>9.0f}x")
+              f"{r['nfevals']:>7}{293.0 / r['obstacle_wall_s']:>9.0f}x")
 
 
 if __name__ == "__main__":

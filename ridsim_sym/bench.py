@@ -2,13 +2,19 @@
 
 Cases (DESIGN.md contract names): `obstacle-6in` (m113a1-B MODEL III, adaptive continuous spring,
 track 2, 6" half-round at 14.3 km/h, 2.5 s) and `lete48` (the same vehicle on the synthetic
-LETE48 course at 13.5 km/h, 20 s). For each: cold compile into an empty cache, warm wall time of
-the IDAS integration (median of repeats), IDAS statistics, real-time factor, and two ratios:
-against scipy.integrate.solve_ivp (BDF, same tolerances, step bound and output grid, driven by
-the same compiled residual, mass matrix and Jacobian) and against the thesis's MicroVAX run
-times (data_and_targets.md sec 6; the thesis's MODEL II adaptive spring + track 2 runs, the
-closest it reports). solve_ivp runs the first `ivp_window_s` of each case only (the ratio is
-of equal windows: on LETE48 it would take many minutes).
+LETE48 course at 13.5 km/h, 20 s). For each: cold compile into an empty cache, then every
+integrator on the same compiled model (warm, median of repeats): wall time, steps, right-hand
+side or residual evaluations, Jacobians, error-test failures, the cost of one evaluation and of
+one Jacobian (in compiled code, mapped: no Python between evaluations) and their ratio, and three
+ratios: against scipy.integrate.solve_ivp (BDF, same tolerances, step bound and output grid,
+driven by the same compiled right-hand side and Jacobian through CasADi function buffers),
+against the default integrator, and against the thesis's MicroVAX run times
+(data_and_targets.md sec 6; the thesis's MODEL II adaptive spring + track 2 runs, the closest
+it reports). solve_ivp runs the first `ivp_window_s` of each case (equal windows are compared:
+on LETE48 it would take many minutes).
+
+Scaling: wall time of the default integrator against simulated time (2.5, 5, 20 s over LETE48)
+and against the number of road-wheel stations (the M113A1's 5, examples/tracked-6.toml's 6).
 
 Assembly: time to derive M and F of the M113A1 MODEL III layout (hull, five trailing arms on
 torsion bars, a linear ground spring under each wheel so that it has an equilibrium) with the
@@ -27,9 +33,11 @@ from pathlib import Path
 import numpy as np
 
 from . import pipeline
+from .solvers.integrators import DEFAULT, INTEGRATORS, integrator as make_integrator
 
 MICROVAX_S = {"obstacle-6in": 293.0, "lete48": 6188.0}
 CASES = {"obstacle-6in": ("half-round-6in", 14.3, 2.5), "lete48": ("lete48", 13.5, 20.0)}
+HEADLINE = ("m113a1-B", "III")
 
 
 def _median_wall(function, repeats):
@@ -41,96 +49,160 @@ def _median_wall(function, repeats):
     return statistics.median(walls), value
 
 
+def per_call(function, args, copies=500, repeats=7):
+    """Wall time of one evaluation in compiled code: `copies` evaluations in one mapped call (a C
+    loop, no Python in between), best of `repeats`."""
+    mapped = function.map(copies, "serial")
+    stacked = [np.tile(np.reshape(a, (-1, 1)), (1, copies)) for a in args]
+    best = np.inf
+    for _ in range(repeats):
+        start = time.perf_counter()
+        mapped(*stacked)
+        best = min(best, time.perf_counter() - start)
+    return best / copies
+
+
+def evaluation_costs(case, x):
+    """(s per right-hand side, s per Jacobian) of the compiled ODE at state x, t = 0."""
+    ode = case.model.system("cvodes")
+    p_ode = np.append(case.p, 0.0)
+    empty = np.zeros(0)
+    rhs = per_call(ode, (0.0, x, empty, p_ode, empty))
+    jacobian = ode.jacobian()
+    outs = [np.array(o) for o in ode(0.0, x, empty, p_ode, empty)]
+    jac = per_call(jacobian, (0.0, x, empty, p_ode, empty, *outs), copies=100)
+    return rhs, jac
+
+
 def solve_ivp_run(case, q0, t_end, rtol, atol, max_step, dt_out=1 / 150):
-    """The same problem as an explicit ODE for solve_ivp: qdd = M(q)^-1 F, F = -(DAE residual at
-    qdd = 0); Jacobian M^-1 dF/dx from the compiled DAE Jacobian (dM/dq qdd left out, as an
-    approximate Newton matrix may)."""
+    """The same ODE for solve_ivp (BDF): right-hand side and Jacobian from the compiled functions
+    the CVODE integrator calls (its buffers), so only the integrator differs."""
     from scipy.integrate import solve_ivp
-    functions = case.model.functions
-    dae, mass = functions["dae"], functions["mass"]
-    jacobian = dae.jacobian()
-    ALG_X = jacobian.name_out().index("jac_alg_x")
-    n = case.model.n
-    p_dae = np.concatenate([case.p, [0.0]])
-    zero = np.zeros(n)
+    driver = make_integrator("cvode", case.model, case.p, {"rtol": rtol, "atol": atol,
+                                                          "max_step": max_step})
+    n2 = 2 * case.model.n
+    rhs_out, jac_out = np.zeros(n2), np.zeros((n2, n2))
 
     def rhs(t, x):
-        out = dae(t, x, zero, p_dae, [])
-        F = -np.array(out[1]).ravel()
-        return np.concatenate([x[n:], np.linalg.solve(np.array(mass(t, x[:n], case.p)), F)])
+        driver._rhs_function(t, x, rhs_out)
+        return rhs_out.copy()
 
     def jac(t, x):
-        out = dae(t, x, zero, p_dae, [])
-        d_alg_dx = np.array(jacobian(t, x, zero, p_dae, [], *out)[ALG_X])    # -dF/dx
-        M = np.array(mass(t, x[:n], case.p))
-        J = np.zeros((2 * n, 2 * n))
-        J[:n, n:] = np.eye(n)
-        J[n:, :] = np.linalg.solve(M, -d_alg_dx)
-        return J
+        driver._jac_function(t, x, None, jac_out)
+        return jac_out.copy()
 
     t_eval = dt_out * np.arange(int(round(t_end / dt_out)) + 1)
     start = time.perf_counter()
-    solution = solve_ivp(rhs, (0.0, t_eval[-1]), np.concatenate([q0, zero]), method="BDF",
-                         t_eval=t_eval, rtol=rtol, atol=atol, jac=jac,
+    solution = solve_ivp(rhs, (0.0, t_eval[-1]), np.concatenate([q0, np.zeros(n2 // 2)]),
+                         method="BDF", t_eval=t_eval, rtol=rtol, atol=atol, jac=jac,
                          max_step=max_step or np.inf)
     return time.perf_counter() - start, solution
 
 
-def bench_case(name, repeats=3, ivp_window_s=2.5):
-    course, speed, t_end = CASES[name]
+def _cold_compile_s(course, speed):
     from .core import compile as compile_module
     with tempfile.TemporaryDirectory() as empty:
         previous = os.environ.get("RIDSIM_CACHE")
         os.environ["RIDSIM_CACHE"] = empty
         compile_module.forget_loaded()
         try:
-            cold = pipeline.prepare("m113a1-B", course, model="III", speed_kmh=speed)
+            cold = pipeline.prepare(HEADLINE[0], course, model=HEADLINE[1], speed_kmh=speed)
         finally:
             if previous is None:
                 os.environ.pop("RIDSIM_CACHE")
             else:
                 os.environ["RIDSIM_CACHE"] = previous
             compile_module.forget_loaded()
-    compile_s = cold.model.build_info["compile_s"]
-    case = pipeline.prepare("m113a1-B", course, model="III", speed_kmh=speed)   # warm cache
-    settled = pipeline.equilibrium(case)
+    return cold.model.build_info["compile_s"]
+
+
+def _integrator_row(case, t_end, name, repeats):
+    """(row, last result) of one integrator on the case: median wall of `repeats` warm runs."""
     walls = []
-    for _ in range(repeats + 1):          # the first builds the integrator: a warm-up
-        result = pipeline.run(case, t_end)[0]
+    for _ in range(repeats + 1):          # the first builds the integrator (and IDAS's library)
+        result, _, _, metrics = pipeline.run(case, t_end, integrator=name)
         walls.append(result.wall_s)
-    walls = walls[1:]
-    wall = statistics.median(walls)
+    stats = {key: result.stats[key] for key in ("nsteps", "nfevals", "njevals", "netfails")}
+    return {"integrator": name, "wall_s": statistics.median(walls[1:]), "walls_s": walls[1:],
+            **stats, "metrics": {key: metrics[key] for key in
+                                 ("seat_peak_g", "seat_rms_g", "pitch_rms_rad_s2")}}, result
+
+
+def bench_case(name, repeats=3, ivp_window_s=2.5, integrators=INTEGRATORS):
+    course, speed, t_end = CASES[name]
+    compile_s = _cold_compile_s(course, speed)
+    case = pipeline.prepare(HEADLINE[0], course, model=HEADLINE[1], speed_kmh=speed)
+    settled = pipeline.equilibrium(case)
+    runs = {integrator: _integrator_row(case, t_end, integrator, repeats)
+            for integrator in integrators}
+    rows = [row for row, _ in runs.values()]
+    default, default_result = runs[DEFAULT]
+    rhs_s, jac_s = evaluation_costs(case, np.concatenate([settled.q, np.zeros(case.model.n)]))
     window = min(ivp_window_s, t_end)
     rtol = pipeline.RIDE_RTOL
     atol = rtol / 100
     max_step = pipeline.max_step(case)
-    idas_window = pipeline.simulate(case.model, case.p, settled.q, window, max_step=max_step,
-                                    rtol=rtol, atol=atol)
+    default_window = pipeline.simulate(case.model, case.p, settled.q, window, max_step=max_step,
+                                       rtol=rtol, atol=atol)
     ivp_wall, ivp = solve_ivp_run(case, settled.q, window, rtol, atol, max_step)
+    for row in rows:
+        row["speedup_vs_default"] = row["wall_s"] / default["wall_s"]
     with tempfile.TemporaryDirectory() as folder:
         from .io import write_run
         archive = Path(folder) / "one_run.h5"
-        write_run(archive, "bench", result, case.vehicle.spec)
+        write_run(archive, "bench", default_result, case.vehicle.spec)
         archive_mb = archive.stat().st_size / 1e6
+    wall = default["wall_s"]
     return {"name": name, "sim_time_s": t_end, "wall_s": wall, "compile_s": compile_s,
-            "realtime_factor": t_end / wall,
-            "speedup_vs_solve_ivp": ivp_wall / idas_window.wall_s,
-            "speedup_vs_microvax": MICROVAX_S[name] / wall, "nsteps": result.stats["nsteps"],
-            "solver": result.stats, "walls_s": walls,
-            "solve_ivp": {"window_s": window, "wall_s": ivp_wall, "idas_wall_s":
-                          idas_window.wall_s, "nfev": int(ivp.nfev), "njev": int(ivp.njev),
-                          "status": int(ivp.status),
-                          "max_seat_difference_g": float(np.max(np.abs(
-                              ivp.y[0] - idas_window.q[:len(ivp.t), 0]))) if ivp.success
-                          else None},
+            "realtime_factor": t_end / wall, "integrator": DEFAULT,
+            "speedup_vs_solve_ivp": ivp_wall / default_window.wall_s,
+            "speedup_vs_microvax": MICROVAX_S[name] / wall, "nsteps": default["nsteps"],
+            "nfevals": default["nfevals"], "njevals": default["njevals"],
+            "rhs_us": rhs_s * 1e6, "jacobian_us": jac_s * 1e6,
+            "jacobian_in_rhs": jac_s / rhs_s, "integrators": rows,
+            "solve_ivp": {"window_s": window, "wall_s": ivp_wall,
+                          "default_wall_s": default_window.wall_s, "nfev": int(ivp.nfev),
+                          "njev": int(ivp.njev), "status": int(ivp.status)},
             "archive_mb_per_run": archive_mb, "microvax_s": MICROVAX_S[name]}
 
 
-def run(names=("obstacle-6in", "lete48"), repeats=3):
-    cases = [bench_case(name, repeats) for name in names]
+def scaling(times=(2.5, 5.0, 20.0)):
+    """Wall time of the default integrator against simulated time (LETE48, m113a1-B) and against
+    the number of stations (the 6" run of the M113A1 and of examples/tracked-6.toml)."""
+    rows = []
+    case = pipeline.prepare(HEADLINE[0], "lete48", model=HEADLINE[1], speed_kmh=13.5)
+    pipeline.run(case, 0.5)
+    for t_end in times:
+        result = pipeline.run(case, t_end)[0]
+        rows.append({"vehicle": HEADLINE[0], "stations": 5, "course": "lete48",
+                     "sim_time_s": t_end, "wall_s": result.wall_s,
+                     "nfevals": result.stats["nfevals"]})
+    example = Path(__file__).resolve().parent.parent / "examples" / "tracked-6.toml"
+    for vehicle, stations in ((HEADLINE[0], 5), (str(example), 6)):
+        if not Path(vehicle).exists() and vehicle != HEADLINE[0]:
+            continue
+        case = pipeline.prepare(vehicle, "half-round-6in", wheel="adaptive-spring",
+                                speed_kmh=14.3)
+        pipeline.run(case, 0.5)
+        result = pipeline.run(case, 2.5)[0]
+        settled = pipeline.equilibrium(case)
+        rhs_s, jac_s = evaluation_costs(case, np.concatenate([settled.q,
+                                                              np.zeros(case.model.n)]))
+        rows.append({"vehicle": Path(vehicle).stem, "stations": stations,
+                     "course": "half-round-6in", "sim_time_s": 2.5, "wall_s": result.wall_s,
+                     "nfevals": result.stats["nfevals"], "rhs_us": rhs_s * 1e6,
+                     "jacobian_us": jac_s * 1e6, "coordinates": case.model.n})
+    return rows
+
+
+def run(names=("obstacle-6in", "lete48"), repeats=3, with_scaling=True):
+    cases = [bench_case(name, repeats if name == "obstacle-6in" else 1) for name in names]
     assembly = bench_assembly()
-    peak_mb = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
-    return {"cases": cases, "assembly": assembly, "peak_rss_mb": peak_mb}
+    report = {"cases": cases, "assembly": assembly}
+    if with_scaling:
+        report["scaling"] = scaling()
+    report["peak_rss_mb"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+    return report
 
 
 # -- symbolic assembly against sympy -------------------------------------------------------------

@@ -15,6 +15,7 @@ from pathlib import Path
 from .components.track import TRACK_MODELS
 from .components.wheels import MODELS as WHEEL_MODELS
 from .errors import InputError, RidsimError, SolveError
+from .solvers.integrators import DEFAULT as INTEGRATOR, INTEGRATORS
 
 
 class _Parser(argparse.ArgumentParser):
@@ -106,7 +107,10 @@ def _parser():
     sim.add_argument("--speed", type=float, default=14.3, help="km/h")
     sim.add_argument("--t-end", type=float, default=2.5, help="seconds simulated")
     sim.add_argument("--rtol", type=float, default=None,
-                     help="IDAS relative tolerance (default 1e-3; absolute = rtol / 100)")
+                     help="integrator relative tolerance (default 1e-3; absolute = rtol / 100)")
+    sim.add_argument("--integrator", default=INTEGRATOR, choices=INTEGRATORS,
+                     help=f"SUNDIALS integrator (default {INTEGRATOR}: CVODE reusing its "
+                          f"Jacobian; cvodes and idas are CasADi's)")
     sim.add_argument("--out", default="results/ridsim_runs.h5", help="HDF5 archive to add the run to")
     sim.add_argument("--plot", default=None, help="PNG figure of the acceleration traces "
                      "(and FILE_components.png: road arms, track tension and sag; "
@@ -242,16 +246,37 @@ def cmd_limits(args):
 
 def cmd_bench(args):
     from . import bench
-    report = (bench.run(("obstacle-6in",), repeats=1) if args.quick else bench.run())
+    report = (bench.run(("obstacle-6in",), repeats=1, with_scaling=False) if args.quick
+              else bench.run())
     if args.json:
         print(json.dumps(report))
         return
-    print(f"{'case':14s}{'sim s':>7s}{'wall s':>9s}{'compile s':>11s}{'x real':>8s}"
-          f"{'x solve_ivp':>13s}{'x MicroVAX':>12s}{'steps':>7s}{'MB/run':>8s}")
+    count = lambda value: "-" if value is None else str(value)
     for c in report["cases"]:
-        print(f"{c['name']:14s}{c['sim_time_s']:7.1f}{c['wall_s']:9.3f}{c['compile_s']:11.1f}"
-              f"{c['realtime_factor']:8.2f}{c['speedup_vs_solve_ivp']:13.1f}"
-              f"{c['speedup_vs_microvax']:12.0f}{c['nsteps']:7d}{c['archive_mb_per_run']:8.2f}")
+        print(f"{c['name']}: {c['sim_time_s']:g} s simulated; cold compile {c['compile_s']:.1f} s; "
+              f"one right-hand side {c['rhs_us']:.0f} us, one Jacobian {c['jacobian_us']:.0f} us "
+              f"({c['jacobian_in_rhs']:.1f} right-hand sides)")
+        print(f"  {'integrator':11s}{'wall s':>9s}{'x real':>8s}{'steps':>7s}{'rhs':>7s}"
+              f"{'Jac':>6s}{'etf':>6s}{'/ default':>11s}{'seat g':>8s}{'rms g':>7s}"
+              f"{'pitch':>7s}")
+        for row in c["integrators"]:
+            m = row["metrics"]
+            print(f"  {row['integrator']:11s}{row['wall_s']:9.3f}"
+                  f"{c['sim_time_s'] / row['wall_s']:8.2f}{count(row['nsteps']):>7s}"
+                  f"{row['nfevals']:7d}{row['njevals']:6d}{count(row['netfails']):>6s}"
+                  f"{row['speedup_vs_default']:11.2f}{m['seat_peak_g']:8.3f}"
+                  f"{m['seat_rms_g']:7.3f}{m['pitch_rms_rad_s2']:7.3f}")
+        ivp = c["solve_ivp"]
+        print(f"  {c['integrator']} is {c['speedup_vs_solve_ivp']:.1f}x solve_ivp BDF on the same "
+              f"compiled functions (first {ivp['window_s']:g} s: {ivp['wall_s']:.2f} s, "
+              f"{ivp['nfev']} rhs, {ivp['njev']} Jacobians) and "
+              f"{c['speedup_vs_microvax']:.0f}x the MicroVAX ({c['microvax_s']:g} s); "
+              f"{c['archive_mb_per_run']:.2f} MB archived per run")
+    for row in report.get("scaling", []):
+        extra = (f", rhs {row['rhs_us']:.0f} us, Jacobian {row['jacobian_us']:.0f} us, "
+                 f"{row['coordinates']} coordinates" if "rhs_us" in row else "")
+        print(f"scaling: {row['vehicle']} ({row['stations']} stations) {row['course']} "
+              f"{row['sim_time_s']:g} s in {row['wall_s']:.3f} s, {row['nfevals']} rhs{extra}")
     a = report["assembly"]
     if a.get("sympy_s"):
         print(f"assembly of M and F (hull + 5 trailing arms): kernel {a['kernel_s'] * 1e3:.1f} ms, "
@@ -353,7 +378,8 @@ def cmd_simulate(args):
         try:
             result, settled, modes, metrics = pipeline.run(case, args.t_end,
                                                            rtol=args.rtol or pipeline.RIDE_RTOL,
-                                                           progress=bar)
+                                                           progress=bar,
+                                                           integrator=args.integrator)
         finally:
             if bar is not None:
                 bar.close()
@@ -394,7 +420,10 @@ def cmd_simulate(args):
           f"{args.t_end:g} s simulated in {result.wall_s:.3f} s ({wall:.2f} s with set-up)")
     for key, value in metrics.items():
         print(f"  {key:18s} " + ("n/a (no seat)" if value is None else f"{value:.4g}"))
-    print(f"  IDAS: {result.stats['nsteps']} steps, {result.stats['nfevals']} residual evaluations")
+    stats = result.stats
+    steps = "" if stats["nsteps"] is None else f"{stats['nsteps']} steps, "
+    print(f"  {args.integrator}: {steps}{stats['nfevals']} right-hand sides, "
+          f"{stats['njevals']} Jacobians")
     print(f"  archive: {args.out} (run {run_id})"
           + (f"; figures: {', '.join(figures)}" if figures else ""))
 

@@ -10,6 +10,7 @@ from .components import Profile, course
 from .errors import InputError, SolveError
 from .ride import ride_metrics
 from .solvers import CompiledModel, build, natural_modes, simulate, static_equilibrium
+from .solvers.integrators import DEFAULT as INTEGRATOR
 from .vehicles import Vehicle, vehicle
 
 KMH = 1 / 3.6
@@ -85,9 +86,9 @@ def tangent_beside(case: Case, settled, secant):
 
 
 # Ride runs: peak/rms of 25 Hz filtered accelerations converge fast with the tolerance. Measured on
-# m113a1-B over the 6" half-round at 14.3 km/h: point contact, rtol 1e-6 -> 1e-3 changes the seat
-# peak, seat rms and pitch rms by < 0.05 % (6383 -> 1158 IDAS steps); adaptive spring,
-# 1e-4 -> 1e-3 by < 0.15 % (33 s -> 7 s). Tighten with --rtol.
+# m113a1-B MODEL III (adaptive spring, track 2) over the 6" half-round at 14.3 km/h with CVODE:
+# rtol 1e-5 -> 1e-3 changes the seat peak, seat rms and pitch rms by < 0.2 % (13 234 -> 2 166
+# right-hand sides). Tighten with --rtol.
 RIDE_RTOL = 1e-3
 
 
@@ -98,11 +99,12 @@ def max_step(case: Case):
     return case.course.feature_length / (STEPS_PER_FEATURE * speed) if speed > 0 else None
 
 
-def run(case: Case, t_end: float, dt_out=1 / 150, rtol=RIDE_RTOL, atol=None, progress=None):
+def run(case: Case, t_end: float, dt_out=1 / 150, rtol=RIDE_RTOL, atol=None, progress=None,
+        integrator=INTEGRATOR):
     """Settle on flat ground, then cross the course; returns (result, equilibrium, modes, metrics).
     atol defaults to rtol / 100 (m, rad and their rates)."""
     atol = rtol / 100 if atol is None else atol
     settled, linear = modes(case)
     result = simulate(case.model, case.p, settled.q, t_end, dt_out=dt_out, max_step=max_step(case),
-                      rtol=rtol, atol=atol, progress=progress)
+                      rtol=rtol, atol=atol, progress=progress, integrator=integrator)
     return result, settled, linear, ride_metrics(result)

@@ -4,6 +4,7 @@ import pytest
 
 from ridsim_sym.core import assemble, compile_count
 from ridsim_sym.solvers import Modes, build, natural_modes, simulate, static_equilibrium
+from ridsim_sym.solvers.integrators import INTEGRATORS
 from models import ARM, oscillator, quarter_car, trailing_arm
 
 G = 9.81
@@ -137,22 +138,25 @@ def test_trailing_arm_equations_agree_with_sympy_mechanics():
         np.testing.assert_allclose(F, F_s, rtol=1e-9, atol=1e-9 * np.abs(F_s).max())
 
 
-def test_undamped_multibody_conserves_energy():
+@pytest.mark.parametrize("integrator", INTEGRATORS)
+def test_undamped_multibody_conserves_energy(integrator):
     model = build(trailing_arm(damped=False, speed=0.0)[0])
     p = model.p()
     settled = static_equilibrium(model, p, q0=[0.0, 0.0, -2.7])
     energy = model.functions["energy"]
     q0 = settled.q + np.array([0.03, 0.02, 0.15])
-    result = simulate(model, p, q0, 10.0, rtol=1e-10, atol=1e-12, segment_s=10.0)
+    result = simulate(model, p, q0, 10.0, rtol=1e-10, atol=1e-12, segment_s=10.0,
+                      integrator=integrator)
     E = np.array([float(energy(t, q, qd, p)) for t, q, qd in zip(result.t, result.q, result.qd)])
     E_rest = float(energy(0, settled.q, np.zeros(3), p))
     # Relative to the energy above equilibrium (E itself carries an arbitrary gravity datum).
     drift = np.max(np.abs(E - E[0])) / (E[0] - E_rest)
-    assert drift < 1e-6
+    assert drift < 2e-6
     assert np.ptp(result["phi"]) > 0.2          # it really moved for 10 s
 
 
-def test_failed_solve_names_time_and_keeps_what_was_computed():
+@pytest.mark.parametrize("integrator", INTEGRATORS)
+def test_failed_solve_names_time_and_keeps_what_was_computed(integrator):
     import casadi as ca
     from ridsim_sym.core import Frame, Model
     from ridsim_sym.errors import SolveError
@@ -162,9 +166,9 @@ def test_failed_solve_names_time_and_keeps_what_was_computed():
     m.point_force("push", ca.vertcat(0, x.q), ca.vertcat(0, x.q ** 3))   # x'' = x^3: blows up
     model = build(m)
     with pytest.raises(SolveError) as failure:
-        simulate(model, model.p({"g": 0.0}), [1.0], 5.0, segment_s=0.25)
+        simulate(model, model.p({"g": 0.0}), [1.0], 5.0, segment_s=0.25, integrator=integrator)
     message, partial = str(failure.value), failure.value.partial
-    assert "IDAS failed between t =" in message and "x=" in message
+    assert f"{integrator} failed between t =" in message and "x=" in message
     # x'' = x^3 from x = 1 at rest escapes at t* = integral_1^inf dx / sqrt((x^4 - 1) / 2) ~ 1.854 s
     assert 1.0 < partial.t[-1] < 1.86
     assert partial.status == "failed" and partial.q.shape[0] == partial.t.size

@@ -1,0 +1,152 @@
+"""The integrators a run can use. Each advances x = [q; qd] over one segment of output points and
+counts its work in the same statistics.
+
+  cvode   SUNDIALS CVODE (BDF, dense direct solver) from scikit-sundae on the compiled explicit
+          ODE qdd = M^-1 F and its compiled Jacobian, called through CasADi FunctionBuffers (about
+          1 us a call; an ordinary CasADi call from Python converts its arguments for 200 us).
+          CVODE's own linear-solver interface keeps a Jacobian until the Newton iteration
+          stalls or 50 steps have passed, which the CasADi integrators below do not: they
+          evaluate the Jacobian at every linear setup, about one step in four.
+  cvodes  CasADi's CVODES on the same ODE and Jacobian (no Python in the loop).
+  idas    CasADi's IDAS on the DAE M qdd = F, qdd algebraic, with the kernel's Jacobian.
+
+Statistics: nsteps, netfails (None where the wrapper does not report them), nfevals (residual or
+right-hand-side evaluations), njevals (Jacobians), and the wall time spent in each.
+"""
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from ..errors import InputError, SolveError
+
+INTEGRATORS = ("cvode", "cvodes", "idas")
+DEFAULT = "cvode"
+STAT_KEYS = ("nsteps", "netfails", "nfevals", "njevals", "residual_wall_s", "jacobian_wall_s")
+
+
+def integrator(name, model, p, options) -> "CasadiIntegrator | CVODE":
+    if name not in INTEGRATORS:
+        raise InputError(f"unknown integrator {name!r}: use one of {', '.join(INTEGRATORS)}")
+    return CVODE(model, p, options) if name == "cvode" else CasadiIntegrator(name, model, p,
+                                                                              options)
+
+
+class CasadiIntegrator:
+    """CasADi's CVODES or IDAS on the compiled system; options: rtol, atol, max_step."""
+
+    def __init__(self, kind, model, p, options):
+        self.kind, self.model, self.p = kind, model, np.asarray(p, dtype=float)
+        self.options = {"abstol": options["atol"], "reltol": options["rtol"],
+                        "max_num_steps": 100000}
+        if kind == "idas":
+            # The algebraic states are the accelerations qdd: they jump wherever a contact
+            # force changes fast, so they are kept out of IDAS's error test; with them in it
+            # IDAS stalls at the first facet of a half-round obstacle (IDA_TOO_MUCH_WORK).
+            self.options["suppress_algebraic"] = True
+        if options.get("max_step") is not None:
+            self.options["max_step_size"] = float(options["max_step"])
+
+    def advance(self, x, t_offset, k, dt):
+        """States at t_offset + dt, ..., t_offset + k dt (columns) and this segment's stats."""
+        solver = self.model.integrator(self.kind, k, dt, self.options)
+        p_dae = np.append(self.p, t_offset)
+        try:
+            if self.kind == "idas":
+                z = accelerations(self.model, np.array([t_offset]), x[:, None], self.p)[:, 0]
+                out = solver(x0=x, z0=z, p=p_dae)
+            else:
+                out = solver(x0=x, p=p_dae)
+        except RuntimeError as error:
+            raise SolveError(_last_line(error)) from None
+        s = solver.stats()
+        stats = {"nsteps": s["nsteps"], "netfails": s["netfails"], "nfevals": s["nfevals"],
+                 "njevals": s["n_call_jacF"], "residual_wall_s": s["t_wall_daeF"],
+                 "jacobian_wall_s": s["t_wall_jacF"]}
+        return np.array(out["xf"]), stats
+
+
+class CVODE:
+    """scikit-sundae's CVODE on the compiled ODE; see the module docstring."""
+
+    def __init__(self, model, p, options):
+        try:
+            from sksundae.cvode import CVODE as Solver
+        except ImportError:
+            raise InputError("integrator cvode needs scikit-sundae: pip install scikit-sundae, "
+                             "or choose --integrator cvodes") from None
+        n2 = 2 * model.n
+        ode = model.system("cvodes")
+        self._p_dae = np.append(np.asarray(p, dtype=float), 0.0)
+        self._t, self._x = np.zeros(1), np.zeros(n2)
+        self._rhs_out = np.zeros(n2)
+        # one buffer per function: inputs bound once, outputs written in place
+        self._rhs_buffer, self._rhs = ode.buffer()
+        empty = np.zeros(0)
+        self._keep = [empty]                     # a buffer's arrays must stay referenced
+        for i, array in enumerate((self._t, self._x, empty, self._p_dae, empty)):
+            self._rhs_buffer.set_arg(i, memoryview(array))
+        self._rhs_buffer.set_res(0, memoryview(self._rhs_out))
+        jacobian = ode.jacobian()
+        self._jac_buffer, self._jac = jacobian.buffer()
+        for i in range(jacobian.n_in()):
+            array = {0: self._t, 1: self._x, 3: self._p_dae}.get(i)
+            if array is None:
+                array = np.zeros(jacobian.nnz_in(i))
+                self._keep.append(array)
+            self._jac_buffer.set_arg(i, memoryview(array))
+        block = jacobian.name_out().index("jac_ode_x")
+        sparsity = jacobian.sparsity_out(block)
+        self._jac_out = np.zeros(sparsity.nnz())
+        self._jac_buffer.set_res(block, memoryview(self._jac_out))
+        rows, cols = sparsity.get_triplet()
+        self._jac_rows, self._jac_cols = np.array(rows), np.array(cols)
+        self.stats = dict.fromkeys(STAT_KEYS, 0.0)
+        self.stats.update(nsteps=None, netfails=None)
+        self._solver = Solver(self._rhs_function, jacfn=self._jac_function, linsolver="dense",
+                              rtol=options["rtol"], atol=options["atol"],
+                              max_step=options.get("max_step") or 0.0, max_num_steps=100000)
+
+    def _rhs_function(self, t, y, yp):
+        start = time.perf_counter()
+        self._t[0] = t
+        self._x[:] = y
+        self._rhs()
+        yp[:] = self._rhs_out
+        self.stats["residual_wall_s"] += time.perf_counter() - start
+
+    def _jac_function(self, t, y, yp, JJ):
+        start = time.perf_counter()
+        self._t[0] = t
+        self._x[:] = y
+        self._jac()
+        JJ[:, :] = 0.0
+        JJ[self._jac_rows, self._jac_cols] = self._jac_out
+        self.stats["jacobian_wall_s"] += time.perf_counter() - start
+
+    def advance(self, x, t_offset, k, dt):
+        self._p_dae[-1] = 0.0          # CVODE runs on the global clock
+        before = dict(self.stats)
+        times = t_offset + dt * np.arange(k + 1)
+        solution = self._solver.solve(times, np.asarray(x, dtype=float))
+        if not solution.success:
+            raise SolveError(f"CVODE: {solution.message}")
+        stats = {key: (self.stats[key] - before[key]) if before[key] is not None else None
+                 for key in STAT_KEYS}
+        stats.update(nfevals=int(solution.nfev), njevals=int(solution.njev))
+        return np.asarray(solution.y)[1:].T, stats
+
+
+def accelerations(model, t, x, p) -> np.ndarray:
+    """qdd = M^-1 F at the states x (columns) and times t, in one vectorised call."""
+    n = model.n
+    ode = model.system("cvodes").map(len(t))
+    rhs = ode(t[None, :], x, np.zeros((0, len(t))),
+              np.repeat(np.append(p, 0.0)[:, None], len(t), axis=1), [])[0]
+    return np.array(rhs)[n:]
+
+
+def _last_line(error) -> str:
+    lines = [line for line in str(error).splitlines() if line.strip()]
+    return lines[-1].strip()[:300] if lines else type(error).__name__
