@@ -9,7 +9,7 @@ compiled model.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 from scipy.optimize import brentq
 
@@ -42,16 +42,19 @@ def limiting_speed(vehicle, course, kind="shock", bracket=(5.0, 60.0), t_end=Non
     Each run lasts t_end seconds, or covers `distance_m` (default: the course's length plus
     10 m) at the speed being tried, plus a second to settle."""
     metric, limit = KINDS[kind]
-    case = pipeline.prepare(vehicle, course, model=model, wheel=wheel, track=track,
-                            speed_kmh=bracket[0])
-    speed_index = case.model.parameters.names.index("V")
-    distance = distance_m or case.course.length + 10.0
+    prepared = pipeline.prepare(vehicle, course, model=model, wheel=wheel, track=track,
+                                speed_kmh=bracket[0])
+    speed_index = prepared.model.parameters.names.index("V")
+    distance = distance_m or prepared.course.length + 10.0
     curve, seen = [], {}
 
     def miss(v_kmh):
         if v_kmh not in seen:                    # brentq asks for the bracket's ends again
-            case.p[speed_index] = v_kmh / 3.6
-            window = t_end or distance / (v_kmh / 3.6) + 1.0
+            # every speed starts from the set-up `simulate` starts from: the equilibrium
+            # writes the parameters it finds (targets, references, switches) into case.p
+            case = replace(prepared, p=prepared.p.copy())
+            case.p[speed_index] = v_kmh * pipeline.KMH
+            window = t_end or distance / (v_kmh * pipeline.KMH) + 1.0
             seen[v_kmh] = pipeline.run(case, window)[3][metric]
             curve.append((float(v_kmh), float(seen[v_kmh])))
         return seen[v_kmh] - limit

@@ -41,3 +41,35 @@ def test_a_limit_not_reached_in_the_bracket_says_so(tmp_path):
     found = limiting_speed(str(path), "triangle-bump", "shock", bracket=(5.0, 10.0))
     assert found.speed_kmh is None and "stays below 2.5" in found.note
     assert [v for v, _ in found.curve] == [5.0, 10.0]
+
+
+EXAMPLES = __import__("pathlib").Path(__file__).resolve().parents[1] / "examples"
+
+
+def test_each_speed_of_a_search_is_the_run_simulate_makes_at_that_speed():
+    """limiting_speed evaluates every speed from the set-up a fresh `simulate` starts from
+    (pipeline.equilibrium writes what it finds into the case's parameters)."""
+    from ridsim_sym import pipeline
+    vehicle = str(EXAMPLES / "two-axle.toml")
+    found = limiting_speed(vehicle, "triangle-bump", "shock", bracket=(8.0, 30.0),
+                           t_end=2.0, tol_kmh=2.0)
+    assert len(found.curve) >= 3
+    for speed, value in found.curve:
+        case = pipeline.prepare(vehicle, "triangle-bump", speed_kmh=speed)
+        assert pipeline.run(case, 2.0)[3]["seat_peak_g"] == pytest.approx(value, rel=1e-9)
+
+
+@pytest.mark.parametrize("course, bracket", [("belgian-pave", (30.0, 60.0)),
+                                             ("lete48", (8.0, 30.0))])
+def test_ride_limits_of_the_two_axle_example_on_the_random_courses(course, bracket):
+    """The issue's failure: `limits examples/two-axle.toml --kind ride --course belgian-pave`
+    stopped with an IDAS restart error where `simulate` succeeded. Every evaluated speed now
+    completes, and the answer (or its absence) is consistent with the curve."""
+    found = limiting_speed(str(EXAMPLES / "two-axle.toml"), course, "ride", bracket=bracket,
+                           tol_kmh=2.0)
+    speeds, powers = np.array(found.curve).T
+    assert np.all(np.isfinite(powers)) and np.all(powers > 0)
+    if found.speed_kmh is None:
+        assert ("exceeds" in found.note) == (powers[0] > 6.0)
+    else:
+        assert speeds[powers < 6.0].max() - 2.0 <= found.speed_kmh <= speeds[powers > 6.0].min() + 2.0

@@ -277,8 +277,21 @@ def contact_function(kind, terrain: Profile, segment_deg=2.0) -> ca.Function:
         symbols = ca.vertcat(*[r.T for r in rows])
         resolved = ca.substitute([*outputs, D], [symbols],
                                  [ca.vertcat(*[v.T for v in values])])
-        _FUNCTIONS[key] = never_inlined(name, inputs, resolved[:-1], *names,
-                                        jacobian=((0, 1), (0, 1), resolved[-1]))
+        # A rim wholly above the course's highest point touches nothing: every output and the
+        # Jacobian are zero, and the rays are not evaluated (a Switch skips the branch). On the
+        # M113A1 that is the sprocket and the idler nearly always: two of seven contacts.
+        # (An MX graph: only there is a conditional a branch that is skipped, a Switch.)
+        args = [ca.MX.sym(label, a.sparsity()) for label, a in zip(names[0], inputs)]
+        may_touch = args[0][1] - args[4] <= float(np.max(terrain.y))
+
+        def gated(label, outputs):
+            engaged = ca.Function.conditional(f"{name}_{label}_if_touching",
+                                              ca.Function(f"{name}_{label}", inputs, outputs))
+            return engaged(may_touch, *args)
+
+        values = gated("values", resolved[:-1])
+        _FUNCTIONS[key] = never_inlined(name, args, values, *names, jacobian=(
+            (0, 1), (0, 1), gated("jacobian", resolved)))
     return _FUNCTIONS[key]
 
 

@@ -85,15 +85,16 @@ def never_inlined(name, inputs, outputs, names_in=None, names_out=None, jacobian
     """A Function that stays one call node wherever it is called (its code and derivatives are
     generated once and shared by every caller), for use with `Model.call`. Its inlinable twin is
     kept, so that the kernel can differentiate its graph into a per-call Jacobian; or the
-    component gives that Jacobian itself: `jacobian` = (rows, cols, D), D the expression (in
-    `inputs`) of d(outputs[rows]) / d(inputs[cols]), both stacked column-wise."""
+    component gives that Jacobian itself: `jacobian` = (rows, cols, [*outputs, D]), expressions
+    in `inputs` of the outputs again (computed with D: they may share its work) and of D =
+    d(outputs[rows]) / d(inputs[cols]), both stacked column-wise."""
     names = [] if names_in is None else [names_in, names_out]
     function = ca.Function(name, inputs, outputs, *names, {"never_inline": True})
     _INLINABLE[name] = ca.Function(name, inputs, outputs, *names)
     if jacobian is not None:
-        rows, cols, D = jacobian
+        rows, cols, values_and_D = jacobian
         _JACOBIANS[name] = (tuple(rows), tuple(cols), ca.Function(
-            f"{name}_value_and_jacobian", inputs, [*outputs, D], {"never_inline": True}))
+            f"{name}_value_and_jacobian", inputs, list(values_and_D), {"never_inline": True}))
     return function
 
 
