@@ -27,7 +27,7 @@ test: $(STAMP)
 
 # The full acceptance matrix of the bundled vehicles: every vehicle x MODEL x wheel model x track
 # model over the 6" obstacle (972 runs). On CasADi's VM (no compile per case), one worker per core:
-# about four core-hours (two hours on two cores), so it is not part of `make test`.
+# about half a core-hour (16 minutes on two cores), so it is not part of `make test`.
 matrix: $(STAMP)
 	RIDSIM_FULL_MATRIX=1 RIDSIM_COMPILE=0 $(BIN)/python -m pytest -q -n auto \
 	    tests/test_bundled_vehicles.py -k crosses_its_course

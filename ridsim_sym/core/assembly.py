@@ -12,10 +12,12 @@ the calls; its Jacobian is formed by the chain rule,
 
     d e/d w = de/dw|_Y + sum_calls de/dY_c . D_c . dU_c/dw,
 
-with D_c the call's own Jacobian (outputs by inputs: a contact has 2 force outputs and 7 inputs,
-so D_c is two reverse sweeps of one contact) evaluated together with its values. CasADi's own
-Jacobian of the inlined graph would sweep every contact once per state instead (27 sweeps on the
-M113A1) and cost about 25 residuals; this one costs a few.
+with D_c the call's own Jacobian (the outputs the expression uses by the inputs that depend on w),
+evaluated together with its values: the one the component gives (the ray-based contacts chain
+their formulas with each ray's analytic derivatives, components/wheels.py), else reverse sweeps
+of the call's graph (the track loop). CasADi's own Jacobian of the inlined graph swept every
+contact once per state instead (27 sweeps on the M113A1, about 25 residuals' cost); this one
+costs about three.
 """
 from __future__ import annotations
 
@@ -23,7 +25,7 @@ from dataclasses import dataclass
 
 import casadi as ca
 
-from .model import Model, _stacked, given_jacobian, inlinable
+from .model import Model, given_jacobian, inlinable, stacked
 
 
 @dataclass
@@ -74,7 +76,7 @@ class Equations:
         J = ca.jacobian(expr, wrt)
         placeholders, values = [], []
         for call in self.model.calls:
-            Y = _stacked(call.results)
+            Y = stacked(call.results)
             dY = ca.jacobian(expr, Y)
             if dY.nnz() == 0:
                 continue
@@ -94,7 +96,7 @@ class Equations:
             selected = ca.vertcat(*[ca.vec(call.results[k]) for k in rows])
             J = J + ca.mtimes([ca.jacobian(expr, selected), D_symbol, ca.jacobian(U, wrt)])
             placeholders += [Y, D_symbol]
-            values += [_stacked(result[:-1]), result[-1]]
+            values += [stacked(result[:-1]), result[-1]]
         exprs = [J, *others]
         if placeholders:
             exprs = ca.substitute(exprs, [ca.vec(p) for p in placeholders],
@@ -220,8 +222,8 @@ class Equations:
 
     def outputs_function(self) -> ca.Function:
         exprs = [o.expr for o in self.model.outputs.values()]
-        stacked, = self.resolve(ca.vertcat(*exprs) if exprs else ca.SX(0, 1))
-        return ca.Function("outputs", [self.t, self.q, self.qd, self.qdd, self.p], [stacked],
+        values, = self.resolve(ca.vertcat(*exprs) if exprs else ca.SX(0, 1))
+        return ca.Function("outputs", [self.t, self.q, self.qd, self.qdd, self.p], [values],
                            ["t", "q", "qd", "qdd", "p"], ["y"])
 
     def energy_function(self) -> ca.Function:

@@ -224,11 +224,11 @@ class Model:
         """The expressions with every call's placeholders replaced by the call itself (one call
         node per call, shared by all the expressions)."""
         calls = [c for c in self.calls
-                 if any(ca.depends_on(e, _stacked(c.results)) for e in exprs)]
+                 if any(ca.depends_on(e, stacked(c.results)) for e in exprs)]
         if not calls:
             return list(exprs)
-        placeholders = ca.vertcat(*[_stacked(c.results) for c in calls])
-        values = ca.vertcat(*[_stacked(c.function.call(list(c.args))) for c in calls])
+        placeholders = ca.vertcat(*[stacked(c.results) for c in calls])
+        values = ca.vertcat(*[stacked(c.function.call(list(c.args))) for c in calls])
         return ca.substitute([ca.SX(e) for e in exprs], [placeholders], [values])
 
     # -- symbolic helpers --------------------------------------------------------------------
@@ -258,5 +258,6 @@ class Model:
         return self.velocity(self.velocity(expr))
 
 
-def _stacked(matrices) -> ca.SX:
+def stacked(matrices) -> ca.SX:
+    """The matrices' entries as one column (each matrix column by column)."""
     return ca.vertcat(*[ca.vec(m) for m in matrices])
