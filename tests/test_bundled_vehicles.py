@@ -4,7 +4,7 @@ The default run: the M113A1 (config B) as MODEL I, II, III, III with shocks at e
 III with hydrogas units at 1, 2, 5, and the SFAV and M923, each with its MODEL's wheel and track,
 over a short window of the 6" obstacle. RIDSIM_FULL_MATRIX=1 runs the whole matrix of the issue
 (every vehicle x MODEL x wheel model x track model: 972 models, hours compiled; `make matrix`
-runs it with RIDSIM_COMPILE=0, on CasADi's virtual machine, in about two hours on two cores)."""
+runs it with RIDSIM_COMPILE=0, on CasADi's virtual machine, in about 16 minutes on two cores)."""
 import itertools
 import os
 from pathlib import Path
@@ -19,6 +19,13 @@ from ridsim_sym.vehicles import bundled
 from ridsim_sym.vehicles.files import load
 
 EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
+
+
+@pytest.fixture(autouse=True)
+def on_casadis_vm(monkeypatch):
+    """Each layout here is a model of its own: on the VM a case costs about 2 s, compiled about a
+    minute of gcc (the compiled path is exercised by the CLI tests and `make demo`)."""
+    monkeypatch.setenv("RIDSIM_COMPILE", "0")
 SPEED = {"sfav": 20.0, "m923": 15.0}
 
 

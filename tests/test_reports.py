@@ -40,11 +40,12 @@ def test_validation_report_goes_to_markdown_and_the_archive(tmp_path):
         assert f["reports/validation"].attrs["markdown"] == text
 
 
-def test_calibration_tangent_column_is_the_same_mode_not_the_same_rank():
+def test_calibration_tangent_column_is_the_same_mode_not_the_same_rank(monkeypatch):
     """MODEL III's road-arm modes are ordered differently by the two stiffnesses (under the
     tangent the track couples them, two share theta_w2 as dominant): each secant mode in the
     targets' order gets the tangent frequency of its own mode, every tangent frequency once;
     station 5's is the tangent mode theta_w5 dominates, not the highest (rank would give it)."""
+    monkeypatch.setenv("RIDSIM_COMPILE", "0")          # modes only: nothing worth compiling
     case = pipeline.prepare("m113a1-B", "flat", model="III")
     secant, tangent = secant_and_tangent(case)
     _, exact = pipeline.modes(case, "tangent")

@@ -73,3 +73,16 @@ def test_ride_limits_of_the_two_axle_example_on_the_random_courses(course, brack
         assert ("exceeds" in found.note) == (powers[0] > 6.0)
     else:
         assert speeds[powers < 6.0].max() - 2.0 <= found.speed_kmh <= speeds[powers > 6.0].min() + 2.0
+
+
+@pytest.mark.parametrize("course", ["belgian-pave", "lete48"])
+def test_ride_limit_search_runs_on_the_tracked_example(course, monkeypatch):
+    """examples/tracked-6.toml (six stations, track 2, suspended seat) on CasADi's VM, over 4 s
+    windows of each random course: every speed of the search completes with a positive
+    absorbed power, and the answer is consistent with the curve."""
+    monkeypatch.setenv("RIDSIM_COMPILE", "0")
+    found = limiting_speed(str(EXAMPLES / "tracked-6.toml"), course, "ride", bracket=(10.0, 40.0),
+                           t_end=4.0, tol_kmh=5.0)
+    speeds, powers = np.array(found.curve).T
+    assert np.all(np.isfinite(powers)) and np.all(powers > 0)
+    assert (found.speed_kmh is None) == (np.all(powers < 6.0) or np.all(powers > 6.0))

@@ -248,12 +248,13 @@ def test_vehicle_track_model_4_springs_are_linear_between_wheels():
 
 
 @pytest.mark.parametrize("track", ["1", "2", "3", "4"])
-def test_every_track_model_carries_the_m113_over_the_obstacle(track):
+def test_every_track_model_carries_the_m113_over_the_obstacle(track, monkeypatch):
     """1 s of the 6" run at 14.3 km/h with the track fitted: the static state holds the initial
     setting (T0 = 10 kN), the obstacle under the front feeler and wheel 1 stretches the belt
     (models 1-3) or loads the front feeler spring (model 4). At rest the track loads on the seven
     wheels cancel (models 1, 4); with the improved bridging (2, 3) a middle wheel is held up."""
     from ridsim_sym import pipeline
+    monkeypatch.setenv("RIDSIM_COMPILE", "0")       # a model per track model: the VM, no gcc
     case = pipeline.prepare("m113a1-B", "half-round-6in", model="I", wheel="point", track=track,
                             speed_kmh=14.3)
     result, settled, _, metrics = pipeline.run(case, 1.0)

@@ -169,13 +169,14 @@ def test_iso_8608_profile_has_the_class_psd():
 
 
 @pytest.mark.parametrize("kind", WHEEL_MODELS)
-def test_every_wheel_model_crosses_the_obstacle_on_the_m113(kind):
+def test_every_wheel_model_crosses_the_obstacle_on_the_m113(kind, monkeypatch):
     """0.5 s of the 6" run at 14.3 km/h: the front road wheel meets the obstacle at ~0.25 s.
     Point contact follows the profile under the centre and adds the fore-aft force F tan(gamma)
     of eq I.1: on the half-round's near-vertical flank (tan gamma up to 57) the wheel is thrown
     into its jounce stop and the hull pitches violently. The thesis reports point contact's
     obstacle response "significantly high"; here it is several times that of the other models."""
     from ridsim_sym import pipeline
+    monkeypatch.setenv("RIDSIM_COMPILE", "0")       # a model per wheel model: the VM, no gcc
     case = pipeline.prepare("m113a1-B", "half-round-6in", model="I", wheel=kind, track="none",
                             speed_kmh=14.3)
     result, settled, _, metrics = pipeline.run(case, 0.5)
