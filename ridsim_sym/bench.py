@@ -128,7 +128,7 @@ def _integrator_row(case, t_end, name, repeats):
                                  ("seat_peak_g", "seat_rms_g", "pitch_rms_rad_s2")}}, result
 
 
-def bench_case(name, repeats=3, ivp_window_s=2.5, integrators=INTEGRATORS):
+def bench_case(name, repeats=3, ivp_window_s=2.5, integrators=INTEGRATORS, ivp_repeats=3):
     course, speed, t_end = CASES[name]
     compile_s = _cold_compile_s(course, speed)
     case = pipeline.prepare(HEADLINE[0], course, model=HEADLINE[1], speed_kmh=speed)
@@ -142,9 +142,14 @@ def bench_case(name, repeats=3, ivp_window_s=2.5, integrators=INTEGRATORS):
     rtol = pipeline.RIDE_RTOL
     atol = rtol / 100
     max_step = pipeline.max_step(case)
-    default_window = pipeline.simulate(case.model, case.p, settled.q, window, max_step=max_step,
-                                       rtol=rtol, atol=atol)
-    ivp_wall, ivp = solve_ivp_run(case, settled.q, window, rtol, atol, max_step)
+    # medians of `ivp_repeats` runs each, alternating: one run of either varies by +-30 % here
+    default_walls, ivp_walls = [], []
+    for _ in range(ivp_repeats):
+        default_walls.append(pipeline.simulate(case.model, case.p, settled.q, window,
+                                               max_step=max_step, rtol=rtol, atol=atol).wall_s)
+        wall, ivp = solve_ivp_run(case, settled.q, window, rtol, atol, max_step)
+        ivp_walls.append(wall)
+    default_window_s, ivp_wall = statistics.median(default_walls), statistics.median(ivp_walls)
     for row in rows:
         row["speedup_vs_default"] = row["wall_s"] / default["wall_s"]
     with tempfile.TemporaryDirectory() as folder:
@@ -155,13 +160,13 @@ def bench_case(name, repeats=3, ivp_window_s=2.5, integrators=INTEGRATORS):
     wall = default["wall_s"]
     return {"name": name, "sim_time_s": t_end, "wall_s": wall, "compile_s": compile_s,
             "realtime_factor": t_end / wall, "integrator": DEFAULT,
-            "speedup_vs_solve_ivp": ivp_wall / default_window.wall_s,
+            "speedup_vs_solve_ivp": ivp_wall / default_window_s,
             "speedup_vs_microvax": MICROVAX_S[name] / wall, "nsteps": default["nsteps"],
             "nfevals": default["nfevals"], "njevals": default["njevals"],
             "rhs_us": rhs_s * 1e6, "jacobian_us": jac_s * 1e6,
             "jacobian_in_rhs": jac_s / rhs_s, "integrators": rows,
             "solve_ivp": {"window_s": window, "wall_s": ivp_wall,
-                          "default_wall_s": default_window.wall_s, "nfev": int(ivp.nfev),
+                          "default_wall_s": default_window_s, "nfev": int(ivp.nfev),
                           "njev": int(ivp.njev), "status": int(ivp.status)},
             "archive_mb_per_run": archive_mb, "microvax_s": MICROVAX_S[name]}
 
