@@ -14,16 +14,16 @@ from ridsim_sym import pipeline
 from ridsim_sym.validate import markdown, secant_and_tangent
 
 
-def test_solve_ivp_driven_by_the_compiled_functions_follows_idas():
+def test_solve_ivp_driven_by_the_compiled_functions_follows_the_default_integrator():
     """The explicit-ODE form the benchmark hands to solve_ivp is the same problem: released from
     a displaced state, both integrators give the same trajectory."""
     model = build(quarter_car())
     p = model.p()
     q0 = static_equilibrium(model, p).q + np.array([0.02, 0.0])
-    idas = simulate(model, p, q0, 1.0, rtol=1e-8, atol=1e-10)
+    ours = simulate(model, p, q0, 1.0, rtol=1e-8, atol=1e-10)
     _, ivp = solve_ivp_run(SimpleNamespace(model=model, p=p), q0, 1.0, 1e-8, 1e-10, None)
     assert ivp.success
-    assert np.max(np.abs(ivp.y[0] - idas.q[:, 0])) < 2e-6        # 1e-4 of the 2 cm release
+    assert np.max(np.abs(ivp.y[0] - ours.q[:, 0])) < 2e-6        # 1e-4 of the 2 cm release
 
 
 def test_validation_report_goes_to_markdown_and_the_archive(tmp_path):
