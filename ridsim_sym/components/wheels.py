@@ -60,7 +60,13 @@ UNITS = {"point": "N/m", "tread-band": "N/m", "fixed-footprint": "N/m per segmen
          "adaptive-spring": "N/m/rad"}
 
 
-HALF_RANGE_DEG = {"fixed-footprint": float(np.degrees(np.arcsin(0.5)))}   # eq I.7, L = R
+def ray_reach_deg(kind, segment_deg=2.0) -> float:
+    """How far the rays reach from the downward vertical: +-30 degrees for the fixed footprint
+    (eq I.7, L = R), one segment short of +-90 for the adaptive footprint (its ray springs divide
+    by cos psi, eq I.15), +-90 for the others."""
+    if kind == "fixed-footprint":
+        return float(np.degrees(np.arcsin(0.5)))
+    return 90.0 - segment_deg if kind == "adaptive-footprint" else 90.0
 
 
 class RimSampler:
@@ -71,8 +77,8 @@ class RimSampler:
     angles are constants, so their sines and cosines are too). `rows` are those per-ray values
     (x, h, s, y, y rate) as 1 x n rows: the contact models are formulas over them, written on
     symbols so that their Jacobian chains through the rays' own derivatives (contact_function);
-    `ray_values` gives the rows themselves, one Function mapped over the rays (a loop in the
-    generated C). The searches along the rim are masked reductions over the rows.
+    `ray_values` gives the rows themselves (one Function mapped over the rays). The searches
+    along the rim are masked reductions over the rows.
     """
 
     def __init__(self, center, velocity, radius, rows, segment_deg=2.0, half_range_deg=90.0):
@@ -88,13 +94,6 @@ class RimSampler:
         self.half_angle = 0.5 * (self.front - self.rear)          # alpha: half the patch angle
         self.half_angle_rate = 0.5 * (self.front_rate - self.rear_rate)
         self.mid = 0.5 * (self.front + self.rear)                 # ray normal to the chord P1P2
-
-    @classmethod
-    def on_terrain(cls, center, velocity, radius, terrain: Profile, segment_deg=2.0,
-                   half_range_deg=90.0):
-        """A sampler whose rows are the rays' values on `terrain` (no symbols in between)."""
-        rows = ray_values(terrain, center, velocity, radius, segment_deg, half_range_deg)[:5]
-        return cls(center, velocity, radius, rows, segment_deg, half_range_deg)
 
     def _crossing(self, order):
         """(angle, its rate) where the rim leaves the terrain, scanning in `order`: between the
@@ -254,8 +253,7 @@ def contact_function(kind, terrain: Profile, segment_deg=2.0) -> ca.Function:
                                             list(_point(center, velocity, R, K, C, terrain)),
                                             *names)
             return _FUNCTIONS[key]
-        half_range = HALF_RANGE_DEG.get(kind, 90.0 - segment_deg if kind == "adaptive-footprint"
-                                        else 90.0)
+        half_range = ray_reach_deg(kind, segment_deg)
         n = ray_angles(segment_deg, half_range).size
         rows = [ca.SX.sym(label, 1, n) for label in ("x", "h", "s", "y", "y_rate")]
         sampler = RimSampler(center, velocity, R, rows, segment_deg, half_range)

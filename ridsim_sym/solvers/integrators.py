@@ -84,7 +84,7 @@ class CVODE:
         # one buffer per function: inputs bound once, outputs written in place
         self._rhs_buffer, self._rhs = ode.buffer()
         empty = np.zeros(0)
-        self._keep = [empty]                     # a buffer's arrays must stay referenced
+        self._buffer_arrays = [empty]                     # a buffer's arrays must stay referenced
         for i, array in enumerate((self._t, self._x, empty, self._p_dae, empty)):
             self._rhs_buffer.set_arg(i, memoryview(array))
         self._rhs_buffer.set_res(0, memoryview(self._rhs_out))
@@ -94,7 +94,7 @@ class CVODE:
             array = {0: self._t, 1: self._x, 3: self._p_dae}.get(i)
             if array is None:
                 array = np.zeros(jacobian.nnz_in(i))
-                self._keep.append(array)
+                self._buffer_arrays.append(array)
             self._jac_buffer.set_arg(i, memoryview(array))
         block = jacobian.name_out().index("jac_ode_x")
         sparsity = jacobian.sparsity_out(block)
