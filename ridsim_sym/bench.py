@@ -84,11 +84,11 @@ def solve_ivp_run(case, q0, t_end, rtol, atol, max_step, dt_out=1 / 150):
     rhs_out, jac_out = np.zeros(n2), np.zeros((n2, n2))
 
     def rhs(t, x):
-        driver._rhs_function(t, x, rhs_out)
+        driver.rhs(t, x, rhs_out)
         return rhs_out.copy()
 
     def jac(t, x):
-        driver._jac_function(t, x, None, jac_out)
+        driver.jacobian(t, x, None, jac_out)
         return jac_out.copy()
 
     t_eval = dt_out * np.arange(int(round(t_end / dt_out)) + 1)

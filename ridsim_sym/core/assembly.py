@@ -77,8 +77,7 @@ class Equations:
         placeholders, values = [], []
         for call in self.model.calls:
             Y = stacked(call.results)
-            dY = ca.jacobian(expr, Y)
-            if dY.nnz() == 0:
+            if not ca.depends_on(expr, Y):
                 continue
             rows = [k for k, r in enumerate(call.results) if ca.depends_on(expr, ca.vec(r))]
             cols = [k for k, a in enumerate(call.args) if ca.depends_on(a, wrt)]

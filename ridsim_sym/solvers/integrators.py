@@ -104,11 +104,12 @@ class CVODE:
         self._jac_rows, self._jac_cols = np.array(rows), np.array(cols)
         self.stats = dict.fromkeys(STAT_KEYS, 0.0)
         self.stats.update(nsteps=None, netfails=None)
-        self._solver = Solver(self._rhs_function, jacfn=self._jac_function, linsolver="dense",
+        self._solver = Solver(self.rhs, jacfn=self.jacobian, linsolver="dense",
                               rtol=options["rtol"], atol=options["atol"],
                               max_step=options.get("max_step") or 0.0, max_num_steps=100000)
 
-    def _rhs_function(self, t, y, yp):
+    def rhs(self, t, y, yp):
+        """yp = the compiled ODE at (t, y), written in place (CVODE's callback signature)."""
         start = time.perf_counter()
         self._t[0] = t
         self._x[:] = y
@@ -116,7 +117,8 @@ class CVODE:
         yp[:] = self._rhs_out
         self.stats["residual_wall_s"] += time.perf_counter() - start
 
-    def _jac_function(self, t, y, yp, JJ):
+    def jacobian(self, t, y, yp, JJ):
+        """JJ = d yp / d y at (t, y), dense, written in place."""
         start = time.perf_counter()
         self._t[0] = t
         self._x[:] = y
