@@ -8,7 +8,8 @@ import pytest
 
 from ridsim_sym.components import WHEEL_MODELS, course
 from ridsim_sym.components.terrain import FILLET, Profile
-from ridsim_sym.components.wheels import ROAD_WHEEL, contact_function
+from ridsim_sym.components.wheels import (ROAD_WHEEL, _ray_kernel, contact_function, ray_angles,
+                                          ray_kernel_available, ray_values)
 from ridsim_sym.core.model import given_jacobian, inlinable
 
 R = 0.3048
@@ -38,6 +39,36 @@ def test_filleted_terrain_is_the_polyline_away_from_its_vertices_and_c1_at_them(
     _, s_fine, k_fine = surface(profile, fine)
     bound = np.maximum(np.abs(k_fine[1:]), np.abs(k_fine[:-1])) * np.diff(fine)
     assert np.all(np.abs(np.diff(s_fine)) <= bound * (1 + 1e-6) + 1e-12)
+
+
+needs_compiler = pytest.mark.skipif(not ray_kernel_available(), reason="no C compiler")
+
+
+@needs_compiler
+@pytest.mark.parametrize("name", ["half-round-6in", "lete48", "sine", "dense"])
+def test_c_ray_kernel_gives_casadis_rays(name):
+    """The C kernel (one search, then a walk along the sorted rays) against CasADi's look-up
+    ray by ray: centres before, on and after the course, on a profile denser than the rays
+    (the walk crosses many pieces between two rays), a negative radius (rays unsorted) and NaN."""
+    if name == "dense":
+        x = np.linspace(0, 3, 20001)
+        profile = Profile("dense", x, 0.05 * np.sin(40 * x) * np.sin(3 * x), 1e-3)
+    else:
+        profile = course(name)
+    psi = ray_angles(2.0, 88.0)
+    kernel = _ray_kernel(profile, psi)
+    rng = np.random.default_rng(3)
+    cases = [([rng.uniform(profile.x[0] - 1.5, profile.x[-1] + 1.5), rng.uniform(0, 0.5)],
+              rng.normal(size=2), rng.uniform(0.1, 0.6)) for _ in range(200)]
+    cases += [([profile.x[0], 0.2], [3.0, 0.1], -0.3), ([float(profile.x[-1]), 0.2], [1, 0], 0.3)]
+    for center, velocity, radius in cases:
+        ours = [np.array(v) for v in kernel(center, velocity, radius)]
+        theirs = [np.array(v) for v in ray_values(profile, ca.DM(center), ca.DM(velocity),
+                                                  radius, 2.0, 88.0, kernel=False)]
+        for a, b in zip(ours, theirs):     # the reference's G + x s / 2 form rounds a little
+            np.testing.assert_allclose(a, b, rtol=1e-12, atol=1e-12 * (1 + np.abs(b).max()))
+    nan = [np.array(v) for v in kernel([np.nan, 0.2], [1, 0], 0.3)]
+    assert all(np.isnan(v).all() for v in nan[:4])
 
 
 def reference_adaptive_spring(profile, X, Y, Vx, Vy, kind="adaptive-spring", step_deg=2.0):

@@ -45,3 +45,14 @@ def test_sensitivities_cli_prints_the_gradient_table(released, capsys):
     assert set(report["gradients"]["seat_rms_g"]) == {"susp1_k"}
     assert main(["sensitivities", str(path), "--param", "susp_k"]) == 2
     assert "unknown parameter 'susp_k'" in capsys.readouterr().err
+
+
+def test_ad_sensitivities_run_through_a_ray_contact_compiled_to_c(released):
+    """With a C compiler the ray contacts run a C kernel CasADi cannot differentiate; AD uses
+    their differentiable twins (CasADi's rays) and agrees with central differences."""
+    _, qd0, path = released
+    case = pipeline.prepare(str(path), "flat", wheel="adaptive-spring")
+    names = ["susp1_k", "K_wheel1"]
+    ad, _ = metric_sensitivities(case, names, 0.3, "ad", qd0=qd0, rtol=1e-10)
+    fd, _ = metric_sensitivities(case, names, 0.3, "fd", qd0=qd0, rtol=1e-10)
+    assert gradient_check(ad, fd) < 1e-3

@@ -11,7 +11,8 @@ half-round, 300 N on LETE48): an integrator answers a jump in the state with err
 With the fillet the force is continuous and equal to eq 4.4 on every straight stretch.
 
 The surface enters the model as one linear look-up per point (binary search) that gives height,
-slope and curvature together (`_surface_function`).
+slope and curvature together (`_surface_function`); the wheels' rays read the same pieces
+(`Profile.pieces`) in a C kernel (components/wheels.py).
 """
 from __future__ import annotations
 

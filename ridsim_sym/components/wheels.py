@@ -3,8 +3,9 @@
 RimSampler (shared by every model and by the track): rays from the wheel centre every
 `segment_deg` (2° by default, the thesis's segmentation angle) over the lower rim, psi from -90°
 (rear) to +90° (front), measured from the downward vertical, counter-clockwise positive. For each
-ray: the rim point (X + R sin psi, Y - R cos psi), the terrain height under it (the profile's
-interpolant), and the vertical penetration y_k = Y_p - (Y - R cos psi) (> 0 inside the terrain).
+ray: the rim point (X + R sin psi, Y - R cos psi), the terrain height under it (all rays of a
+wheel in one call of a C kernel, rim_rays.c; CasADi's look-up without a compiler), and the
+vertical penetration y_k = Y_p - (Y - R cos psi) (> 0 inside the terrain).
 The rear and front contact points P1, P2 are found at ray resolution and refined by the exact
 circle-line intersection (eqs 2.37-2.38) with the terrain chord between the two rays that
 bracket each crossing, so the patch is exact on straight terrain and moves continuously with the
@@ -29,12 +30,15 @@ formulas at the wheel centre. Every model declares one stiffness entry for the s
 """
 from __future__ import annotations
 
+import hashlib
 from dataclasses import dataclass
+from pathlib import Path
 
 import casadi as ca
 import numpy as np
 
 from ..core import Model, never_inlined
+from ..core.compile import c_external, compiler
 from ..errors import InputError
 from .terrain import Profile
 
@@ -77,7 +81,8 @@ class RimSampler:
     angles are constants, so their sines and cosines are too). `rows` are those per-ray values
     (x, h, s, y, y rate) as 1 x n rows: the contact models are formulas over them, written on
     symbols so that their Jacobian chains through the rays' own derivatives (contact_function);
-    `ray_values` gives the rows themselves (one Function mapped over the rays). The searches
+    `ray_values` gives the rows themselves (the C kernel, or a Function mapped over the rays).
+    The searches
     along the rim are masked reductions over the rows.
     """
 
@@ -152,11 +157,48 @@ def ray_angles(segment_deg=2.0, half_range_deg=90.0) -> np.ndarray:
     return np.radians(segment_deg) * np.arange(-steps, steps + 1)
 
 
-def ray_values(terrain: Profile, center, velocity, radius, segment_deg=2.0, half_range_deg=90.0):
-    """Rows (x, h, s, y, y rate, curvature) of the rays over the lower rim (RimSampler)."""
+def ray_values(terrain: Profile, center, velocity, radius, segment_deg=2.0, half_range_deg=90.0,
+               kernel=True):
+    """Rows (x, h, s, y, y rate, curvature) of the rays over the lower rim (RimSampler): with
+    `kernel` and a C compiler one call of the C ray kernel (rim_rays.c), else one CasADi
+    Function mapped over the rays (the same numbers to rounding; a test compares them). CasADi
+    can differentiate only the second."""
     psi = ray_angles(segment_deg, half_range_deg)
+    if kernel and ray_kernel_available():
+        return _ray_kernel(terrain, psi)(center, velocity, radius)
     rays = _ray_function(terrain).map(psi.size)
     return rays(np.sin(psi)[None, :], np.cos(psi)[None, :], center, velocity, radius)
+
+
+_KERNEL_TEMPLATE = Path(__file__).with_name("rim_rays.c")
+
+
+def ray_kernel_available() -> bool:
+    return compiler() is not None
+
+
+def _ray_kernel(terrain: Profile, psi: np.ndarray) -> ca.Function:
+    """The C ray kernel for this terrain and these ray angles (needs a C compiler)."""
+    starts, a, b, c = terrain.pieces()
+    array = lambda label, values: (f"static const casadi_real {label}[{len(values)}] = {{"
+                                   + ", ".join(f"{v!r}" for v in map(float, values)) + "};")
+    n = psi.size
+    row = [1, n, *range(n + 1), *([0] * n)]
+    body = "\n".join([
+        "#define casadi_real double", "#define casadi_int long long int",
+        f"#define N_RAYS {n}", f"#define N_PIECES {starts.size}",
+        array("RAY_SIN", np.sin(psi)), array("RAY_COS", np.cos(psi)),
+        array("PIECE_START", starts), array("PIECE_A", a), array("PIECE_B", b),
+        array("PIECE_C", c),
+        f"static const casadi_int SPARSITY_ROW[{len(row)}] = {{{', '.join(map(str, row))}}};",
+        _KERNEL_TEMPLATE.read_text()])
+    digest = hashlib.sha1(body.encode()).hexdigest()[:10]
+    name = f"rays_{terrain.identifier}_{n}_{digest}"
+    exported = {"RAYS": "", "RAYS_N_IN": "_n_in", "RAYS_N_OUT": "_n_out",
+                "RAYS_SPARSITY_IN": "_sparsity_in", "RAYS_SPARSITY_OUT": "_sparsity_out",
+                "RAYS_WORK": "_work"}
+    header = "\n".join(f"#define {macro} {name}{suffix}" for macro, suffix in exported.items())
+    return c_external(name, header + "\n" + body + "\n")
 
 
 def _ray_function(terrain: Profile) -> ca.Function:
@@ -239,8 +281,10 @@ def contact_function(kind, terrain: Profile, segment_deg=2.0) -> ca.Function:
     reverse sweeps over arithmetic), and chained with each ray's derivatives, which follow from
     its slope and curvature (x_k' = X', h_k' = s_k X', s_k' = kappa_k X', y_k' = s_k X' - Y',
     y rate_k' = kappa_k Xdot X' + s_k Xdot' - Ydot'). The rays are looked up once; CasADi's own
-    differentiation of the mapped rays would repeat every look-up in every sweep (5 per ray)."""
-    key = (kind, terrain.identifier, segment_deg)
+    differentiation of the mapped rays would repeat every look-up in every sweep (5 per ray).
+    With a C compiler the rays come from the C kernel, which CasADi cannot differentiate; the
+    same function on CasADi's rays is its differentiable twin (never_inlined)."""
+    key = (kind, terrain.identifier, segment_deg, ray_kernel_available())
     if key not in _FUNCTIONS:
         center, velocity = ca.SX.sym("center", 2), ca.SX.sym("velocity", 2)
         K, C, R = ca.SX.sym("K"), ca.SX.sym("C"), ca.SX.sym("R")
@@ -265,16 +309,21 @@ def contact_function(kind, terrain: Profile, segment_deg=2.0) -> ca.Function:
         state = ca.vertcat(center, velocity)
         by_row = ca.jacobian(forces, ca.vertcat(*[r.T for r in rows]), {"allow_forward": False})
         J_x, J_h, J_s, J_y, J_rate = (by_row[:, k * n:(k + 1) * n] for k in range(5))
-        *values, curvature = ray_values(terrain, center, velocity, R, segment_deg, half_range)
-        slope = values[2]
-        along = lambda J, weights: ca.mtimes(J, weights.T)          # sum over the rays
-        D = ca.jacobian(forces, state) + ca.horzcat(
-            along(J_x, ca.DM.ones(1, n)) + along(J_h + J_y, slope)
-            + along(J_s + velocity[0] * J_rate, curvature),
-            -along(J_y, ca.DM.ones(1, n)), along(J_rate, slope), -along(J_rate, ca.DM.ones(1, n)))
         symbols = ca.vertcat(*[r.T for r in rows])
-        resolved = ca.substitute([*outputs, D], [symbols],
-                                 [ca.vertcat(*[v.T for v in values])])
+        along = lambda J, weights: ca.mtimes(J, weights.T)          # sum over the rays
+
+        def with_rays(kernel):
+            """The outputs and D on rays looked up by the C kernel or by CasADi."""
+            *values, curvature = ray_values(terrain, center, velocity, R, segment_deg,
+                                            half_range, kernel)
+            slope = values[2]
+            D = ca.jacobian(forces, state) + ca.horzcat(
+                along(J_x, ca.DM.ones(1, n)) + along(J_h + J_y, slope)
+                + along(J_s + velocity[0] * J_rate, curvature),
+                -along(J_y, ca.DM.ones(1, n)), along(J_rate, slope),
+                -along(J_rate, ca.DM.ones(1, n)))
+            return ca.substitute([*outputs, D], [symbols], [ca.vertcat(*[v.T for v in values])])
+
         # A rim wholly above the course's highest point touches nothing: every output and the
         # Jacobian are zero, and the rays are not evaluated (a Switch skips the branch). On the
         # M113A1 that is the sprocket and the idler nearly always: two of seven contacts.
@@ -287,9 +336,12 @@ def contact_function(kind, terrain: Profile, segment_deg=2.0) -> ca.Function:
                                               ca.Function(f"{name}_{label}", inputs, outputs))
             return engaged(may_touch, *args)
 
-        values = gated("values", resolved[:-1])
-        _FUNCTIONS[key] = never_inlined(name, args, values, *names, jacobian=(
-            (0, 1), (0, 1), gated("jacobian", resolved)))
+        fast = with_rays(kernel=True)
+        differentiable = (gated("values_differentiable", with_rays(kernel=False)[:-1])
+                          if ray_kernel_available() else None)
+        _FUNCTIONS[key] = never_inlined(name, args, gated("values", fast[:-1]), *names,
+                                        jacobian=((0, 1), (0, 1), gated("jacobian", fast)),
+                                        differentiable=differentiable)
     return _FUNCTIONS[key]
 
 

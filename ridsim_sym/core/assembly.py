@@ -37,6 +37,9 @@ class Equations:
     F: ca.SX           # lifted: calls appear as their placeholder symbols
     Q: ca.SX
     energy: ca.SX
+    # calls resolved by their differentiable twins (Model.resolve): for functions that CasADi
+    # differentiates itself (solvers/sensitivity.py), not those the integrators run
+    differentiable: bool = False
 
     @property
     def q(self):
@@ -68,7 +71,7 @@ class Equations:
 
     # -- calls: resolution and the chain-rule Jacobian ----------------------------------------
     def resolve(self, *exprs) -> list[ca.SX]:
-        return self.model.resolve(*exprs)
+        return self.model.resolve(*exprs, differentiable=self.differentiable)
 
     def jacobian(self, expr, wrt, *others) -> list[ca.SX]:
         """[d expr/d wrt, *others], all resolved, the Jacobian by the chain rule through every
@@ -83,7 +86,8 @@ class Equations:
             cols = [k for k, a in enumerate(call.args) if ca.depends_on(a, wrt)]
             if not cols:
                 continue
-            given = given_jacobian(call.function)
+            # a given Jacobian may run code CasADi cannot differentiate (a C kernel)
+            given = None if self.differentiable else given_jacobian(call.function)
             if given is not None and set(rows) <= set(given[0]) and set(cols) <= set(given[1]):
                 rows, cols, value_and_jacobian = given
             else:
@@ -145,9 +149,12 @@ class Equations:
         parameter blocks are NaN: the integrators use only the state blocks (a Newton matrix),
         and NaN makes any other use fail loudly rather than take a wrong derivative (parameter
         sensitivities differentiate the symbolic equations: solvers/sensitivity.py)."""
-        template = function.jacobian()
-        ins = [ca.SX.sym(template.name_in(i), template.sparsity_in(i))
-               for i in range(template.n_in())]
+        # CasADi's Jacobian signature: the inputs, then the outputs ("out_<name>"); one block
+        # jac_<output>_<input> per pair, dense
+        names_in = function.name_in() + [f"out_{name}" for name in function.name_out()]
+        ins = [ca.SX.sym(name, function.sparsity_in(name)) for name in function.name_in()]
+        ins += [ca.SX.sym(f"out_{name}", function.sparsity_out(name))
+                for name in function.name_out()]
         t_local, x, z, p_dae = ins[:4]
         n = self.q.numel()
         residual = ca.mtimes(self.M, self.qdd) - self.F
@@ -165,20 +172,21 @@ class Equations:
         else:                   # ode = [qd; qdd(x)]
             blocks = {"ode": {"x": ca.vertcat(kinematic, -ca.solve(self.M, d_x)),
                               "z": O(2 * n, 0)}}
-        outputs = []
-        for name in template.name_out():                      # jac_<output>_<input>
-            _, out, wrt = name.split("_")
-            sparsity = template.sparsity_out(name)
-            block = blocks.get(out, {}).get(wrt)
-            if block is None:
-                block = ca.SX.nan(*sparsity.shape) if wrt in ("t", "p") else O(sparsity)
-            outputs.append(block)
+        outputs, names_out = [], []
+        for out in function.name_out():
+            for wrt in function.name_in():
+                shape = (function.numel_out(out), function.numel_in(wrt))
+                block = blocks.get(out, {}).get(wrt)
+                if block is None:
+                    block = ca.SX.nan(*shape) if wrt in ("t", "p") else O(*shape)
+                outputs.append(block)
+                names_out.append(f"jac_{out}_{wrt}")
         outputs = ca.substitute(outputs, [self.qdd], [acceleration])
         symbols = ca.vertcat(self.t, self.q, self.qd, self.qdd if algebraic else ca.SX(0, 1),
                              self.p)
         values = ca.vertcat(t_local + p_dae[-1], x, z, p_dae[:-1])
         outputs = ca.substitute(outputs, [symbols], [values])
-        return ca.Function(template.name(), ins, outputs, template.name_in(), template.name_out())
+        return ca.Function(f"jac_{function.name()}", ins, outputs, names_in, names_out)
 
     def static_function(self) -> ca.Function:
         """Residual F(t, q, 0, p) of static equilibrium and its exact Jacobian dF/dq."""

@@ -7,8 +7,13 @@ already built. A function's Jacobian, formed by the kernel (`jac_<name>`, the ch
 the calls), is generated beside it; `casadi.external` picks it up by name, and with jac_penalty 0
 the integrators use it rather than sweeping the function once per state.
 
+A component may also give a Function as C source (`c_external`): it is built into its own small
+library so that graphs can call it, and its source is compiled into every model library whose
+code calls it.
+
 Without a C compiler, or with RIDSIM_COMPILE=0, the functions run on CasADi's virtual machine,
-each with its Jacobian attached as a custom Jacobian.
+each with its Jacobian attached as a custom Jacobian, and `c_external` gives None (the component
+then declares the same function in CasADi).
 Cache location: $RIDSIM_CACHE, else ~/.cache/ridsim_sym.
 """
 from __future__ import annotations
@@ -26,6 +31,7 @@ import casadi as ca
 CFLAGS = ["-O1", "-fPIC", "-shared"]
 _compile_count = 0
 _loaded: dict[str, dict[str, ca.Function]] = {}
+_c_sources: dict[str, str] = {}       # c_external's functions by name: their C source
 
 
 def compile_count() -> int:
@@ -87,19 +93,14 @@ def compile_functions(functions: list[ca.Function], jacobians: list[ca.Function]
     info = {"backend": "c", "compile_s": 0.0, "cached": library.exists(), "library": str(library)}
     if not library.exists():
         start = time.perf_counter()
-        library.parent.mkdir(parents=True, exist_ok=True)
-        with tempfile.TemporaryDirectory(dir=library.parent) as work:
-            source = Path(work) / f"{key}.c"
-            generator = ca.CodeGenerator(source.name, {"with_header": False})
-            for f in [*functions, *jacobians]:
-                generator.add(f)
-            generator.generate(work + os.sep)
-            built = Path(work) / f"{key}.so"
-            run = subprocess.run([cc, *CFLAGS, str(source), "-o", str(built), "-lm"],
-                                 capture_output=True, text=True)
-            if run.returncode != 0:
-                raise RuntimeError(f"C compilation failed: {run.stderr.strip()[:500]}")
-            os.replace(built, library)  # atomic: a concurrent process sees all or nothing
+        generator = ca.CodeGenerator(f"{key}.c", {"with_header": False})
+        for f in [*functions, *jacobians]:
+            generator.add(f)
+        code = generator.dump()
+        # the C externals the code calls (CasADi declares each one it calls by name)
+        called = {name: source for name, source in _c_sources.items()
+                  if f"int {name}(const casadi_real** arg" in code}
+        _build(library, {f"{key}.c": code, **{f"{name}.c": src for name, src in called.items()}})
         _compile_count += 1
         info["compile_s"] = time.perf_counter() - start
     loaded = {f.name(): ca.external(f.name(), str(library),
@@ -107,3 +108,31 @@ def compile_functions(functions: list[ca.Function], jacobians: list[ca.Function]
               for f in functions}
     _loaded[key] = loaded
     return loaded, info
+
+
+def _build(library: Path, sources: dict[str, str]):
+    """Compile C `sources` (file name -> text) into the shared library `library`."""
+    library.parent.mkdir(parents=True, exist_ok=True)
+    with tempfile.TemporaryDirectory(dir=library.parent) as work:
+        for name, text in sources.items():
+            Path(work, name).write_text(text)
+        built = Path(work) / library.name
+        run = subprocess.run([compiler(), *CFLAGS, *sources, "-o", str(built), "-lm"], cwd=work,
+                             capture_output=True, text=True)
+        if run.returncode != 0:
+            raise RuntimeError(f"C compilation failed: {run.stderr.strip()[:500]}")
+        os.replace(built, library)  # atomic: a concurrent process sees all or nothing
+
+
+def c_external(name: str, source: str) -> ca.Function | None:
+    """The CasADi external function `name` defined by the C `source` (CasADi's calling
+    convention: name, name_n_in, name_n_out, name_sparsity_in/out, name_work), built once into
+    its own cached library; None without a C compiler. `name` must change with `source`: the
+    model libraries that call it are cached by their graphs, which hold only the name."""
+    if compiler() is None:
+        return None
+    library = cache_dir() / f"{name}.so"
+    if not library.exists():
+        _build(library, {f"{name}.c": source})
+    _c_sources[name] = source
+    return ca.external(name, str(library))

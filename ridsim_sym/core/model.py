@@ -78,19 +78,27 @@ class ForceElement:
 
 _INLINABLE: dict[str, ca.Function] = {}
 _JACOBIANS: dict[str, tuple] = {}
+_DIFFERENTIABLE: dict[str, ca.Function] = {}
 
 
-def never_inlined(name, inputs, outputs, names_in=None, names_out=None, jacobian=None
-                  ) -> ca.Function:
+def never_inlined(name, inputs, outputs, names_in=None, names_out=None, jacobian=None,
+                  differentiable=None) -> ca.Function:
     """A Function that stays one call node wherever it is called (its code and derivatives are
     generated once and shared by every caller), for use with `Model.call`. Its inlinable twin is
     kept, so that the kernel can differentiate its graph into a per-call Jacobian; or the
     component gives that Jacobian itself: `jacobian` = (rows, cols, [*outputs, D]), expressions
     in `inputs` of the outputs again (computed with D: they may share its work) and of D =
-    d(outputs[rows]) / d(inputs[cols]), both stacked column-wise."""
+    d(outputs[rows]) / d(inputs[cols]), both stacked column-wise.
+
+    `differentiable`: the same outputs as expressions CasADi can differentiate, for a function
+    whose `outputs` call code it cannot (a C kernel); the twin and `differentiable_twin` use it."""
     names = [] if names_in is None else [names_in, names_out]
     function = ca.Function(name, inputs, outputs, *names, {"never_inline": True})
-    _INLINABLE[name] = ca.Function(name, inputs, outputs, *names)
+    reference = outputs if differentiable is None else differentiable
+    _INLINABLE[name] = ca.Function(name, inputs, reference, *names)
+    _DIFFERENTIABLE[name] = (function if differentiable is None else
+                             ca.Function(f"{name}_differentiable", inputs, reference, *names,
+                                         {"never_inline": True}))
     if jacobian is not None:
         rows, cols, values_and_D = jacobian
         _JACOBIANS[name] = (tuple(rows), tuple(cols), ca.Function(
@@ -99,8 +107,13 @@ def never_inlined(name, inputs, outputs, names_in=None, names_out=None, jacobian
 
 
 def inlinable(function: ca.Function) -> ca.Function:
-    """The twin of a `never_inlined` Function whose calls inline its graph."""
+    """The twin of a `never_inlined` Function whose calls inline its (differentiable) graph."""
     return _INLINABLE[function.name()]
+
+
+def differentiable_twin(function: ca.Function) -> ca.Function:
+    """The never-inlined Function itself, or its differentiable version where it has one."""
+    return _DIFFERENTIABLE[function.name()]
 
 
 def given_jacobian(function: ca.Function):
@@ -220,15 +233,17 @@ class Model:
         self.calls.append(Call(function, args, results))
         return list(results)
 
-    def resolve(self, *exprs) -> list[ca.SX]:
+    def resolve(self, *exprs, differentiable=False) -> list[ca.SX]:
         """The expressions with every call's placeholders replaced by the call itself (one call
-        node per call, shared by all the expressions)."""
+        node per call, shared by all the expressions); `differentiable`: by the calls'
+        differentiable twins (for CasADi's own derivatives of the result)."""
         calls = [c for c in self.calls
                  if any(ca.depends_on(e, stacked(c.results)) for e in exprs)]
         if not calls:
             return list(exprs)
         placeholders = ca.vertcat(*[stacked(c.results) for c in calls])
-        values = ca.vertcat(*[stacked(c.function.call(list(c.args))) for c in calls])
+        pick = differentiable_twin if differentiable else (lambda function: function)
+        values = ca.vertcat(*[stacked(pick(c.function).call(list(c.args))) for c in calls])
         return ca.substitute([ca.SX(e) for e in exprs], [placeholders], [values])
 
     # -- symbolic helpers --------------------------------------------------------------------

@@ -16,6 +16,8 @@ case's: the derivative is that of a change of the part alone, on the same hull a
 """
 from __future__ import annotations
 
+import dataclasses
+
 import casadi as ca
 import numpy as np
 
@@ -29,7 +31,7 @@ def output_sensitivities(model, p, names, outputs, t_end, q_guess, qd0=None, dt_
     `model` a CompiledModel, `p` the full parameter vector (set-up included), `names` the
     parameters to differentiate by, `outputs` the output names, `q_guess` the static Newton's
     start (the nominal equilibrium); `qd0` initial velocities (default: at rest)."""
-    equations = model.equations
+    equations = dataclasses.replace(model.equations, differentiable=True)
     all_names = list(model.parameters.names)
     for name in list(names) + list(outputs):
         pool = all_names if name in names else model.output_names
