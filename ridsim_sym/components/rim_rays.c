@@ -1,7 +1,9 @@
 /* The rays of one wheel over a filleted terrain profile, in one call (components/wheels.py).
 
    Included after the per-terrain definitions that components/wheels.py writes in front of it:
-     RAYS              the function's name (a C identifier)
+     casadi_real, casadi_int   CasADi's number types (double, long long int by default)
+     RAYS              the function's name (a C identifier; RAYS_N_IN ... RAYS_WORK: the
+                       names of CasADi's external-function interface beside it)
      N_RAYS            number of rays; RAY_SIN, RAY_COS: sin and cos of the ray angles, which
                        increase, so the rim abscissae increase along the rays for R > 0
      N_PIECES          number of profile pieces; PIECE_START (increasing), PIECE_A, PIECE_B,
@@ -15,15 +17,6 @@
    Why C: looking the rays up one by one through CasADi's interpolant is a binary search and a
    generic N-d interpolation per ray (about 200 ns); the rays are sorted along x, so after one
    binary search each ray walks forward from the last one's piece (a few ns). */
-
-#include <math.h>
-
-#ifndef casadi_real
-#define casadi_real double
-#endif
-#ifndef casadi_int
-#define casadi_int long long int
-#endif
 
 static const casadi_int RAYS_SPARSITY_SCALAR[5] = {1, 1, 0, 1, 0};
 static const casadi_int RAYS_SPARSITY_PAIR[6] = {2, 1, 0, 2, 0, 1};
