@@ -12,6 +12,8 @@ import time
 from datetime import datetime
 from pathlib import Path
 
+import numpy as np
+
 from .components.track import TRACK_MODELS
 from .components.wheels import MODELS as WHEEL_MODELS
 from .errors import InputError, RidsimError, SolveError
@@ -27,6 +29,11 @@ def _parser():
     parser = _Parser(prog="ridsim", description="Ride dynamics of off-road vehicles (RIDSIM).")
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
     sub.add_parser("vehicles", help="list bundled vehicles")
+    courses = sub.add_parser("courses", help="list the built-in courses: length, spacing, rms "
+                                             "roughness, synthetic or measured")
+    courses.add_argument("--plot", default=None, help="PNG of the synthetic courses' "
+                                                      "displacement PSD against ISO 8608")
+    courses.add_argument("--json", action="store_true", help="print one JSON object")
 
     def common(p):
         p.add_argument("vehicle", help="bundled vehicle name (see `ridsim vehicles`)")
@@ -60,6 +67,9 @@ def _parser():
     limits.add_argument("--course", default=None,
                         help="default: half-round-8in (shock), lete48 (ride)")
     limits.add_argument("--model", default=None)
+    limits.add_argument("--seeds", type=int, default=None,
+                        help="on a synthetic random course, the number of samples (seeds 0..N-1) "
+                             "whose limits give the mean and spread (default 3)")
     limits.add_argument("--bracket", type=float, nargs=2, default=(5.0, 60.0),
                         metavar=("LOW", "HIGH"), help="km/h")
     limits.add_argument("--t-end", type=float, default=None,
@@ -104,6 +114,8 @@ def _parser():
     sim = sub.add_parser("simulate", help="cross a course at constant speed")
     common(sim)
     sim.add_argument("--course", default="half-round-6in")
+    sim.add_argument("--seed", type=int, default=None,
+                     help="sample of a synthetic random course (lete48, belgian-pave; default 0)")
     sim.add_argument("--speed", type=float, default=14.3, help="km/h")
     sim.add_argument("--t-end", type=float, default=2.5, help="seconds simulated")
     sim.add_argument("--rtol", type=float, default=None,
@@ -221,27 +233,81 @@ def cmd_validate(args):
 
 
 def cmd_limits(args):
+    from .components.terrain import RANDOM_COURSES
     from .io import write_report
-    from .speeds import limiting_speed
+    from .speeds import limiting_speed, limiting_speeds
     low, high = args.bracket
     if not (0 < low < high):
         raise InputError(f"--bracket needs 0 < LOW < HIGH km/h, got {low:g} {high:g}")
     course = args.course or {"shock": "half-round-8in", "ride": "lete48"}[args.kind]
-    found = limiting_speed(args.vehicle, course, args.kind, (low, high), t_end=args.t_end,
-                           model=args.model)
-    report = dict(found.as_dict(), vehicle=args.vehicle, course=course)
+    random = course in RANDOM_COURSES
+    if args.seeds is not None and not (random and args.seeds >= 1):
+        raise InputError("--seeds needs a synthetic random course "
+                         f"({', '.join(RANDOM_COURSES)}) and a count >= 1")
+    options = {"kind": args.kind, "bracket": (low, high), "t_end": args.t_end,
+               "model": args.model}
+    if random:
+        over_seeds = limiting_speeds(args.vehicle, course, range(args.seeds or 3), **options)
+        report = dict(over_seeds.as_dict(), vehicle=args.vehicle, course=course)
+        results = list(over_seeds.by_seed.items())
+    else:
+        found = limiting_speed(args.vehicle, course, **options)
+        report = dict(found.as_dict(), vehicle=args.vehicle, course=course)
+        results = [(None, found)]
     if args.plot:
         from .plot import speed_sweep
         Path(args.plot).parent.mkdir(parents=True, exist_ok=True)
-        report["figure"] = str(speed_sweep(found, args.plot, f"{args.vehicle} on {course}"))
+        report["figure"] = str(speed_sweep([r for _, r in results], args.plot,
+                                           f"{args.vehicle} on {course}"))
     write_report(args.out, f"{args.kind}_limiting_speed_{args.vehicle}_{course}", report)
     if args.json:
         print(json.dumps(report))
         return
-    speed = "none in the bracket" if found.speed_kmh is None else f"{found.speed_kmh:.1f} km/h"
-    print(f"{args.vehicle} on {course}: {args.kind}-limiting speed {speed} ({found.note})")
-    for v, value in sorted(found.curve):
-        print(f"  {v:7.2f} km/h  {found.metric} = {value:.4g}")
+    if random:
+        spread = (f"mean {report['mean_kmh']:.1f} km/h, spread {report['min_kmh']:.1f}-"
+                  f"{report['max_kmh']:.1f} (sd {report['std_kmh']:.1f})" if report["found"]
+                  else "none in the bracket")
+        print(f"{args.vehicle} on {course} (synthetic, {len(results)} seeds): {args.kind}-"
+              f"limiting speed {spread}")
+    for seed, found in results:
+        speed = ("none in the bracket" if found.speed_kmh is None
+                 else f"{found.speed_kmh:.1f} km/h")
+        label = f"{args.vehicle} on {course}" + ("" if seed is None else f", seed {seed}")
+        print(f"{label}: {args.kind}-limiting speed {speed} ({found.note})")
+        for v, value in sorted(found.curve):
+            print(f"  {v:7.2f} km/h  {found.metric} = {value:.4g}")
+
+
+def cmd_courses(args):
+    from .components.terrain import COURSES, course, rms_roughness
+    rows = []
+    for name in COURSES:
+        profile = course(name)
+        steps = np.diff(profile.x)
+        spacing = float(np.median(steps))
+        # Table 3.1's rms roughness is that of a random or periodic course (evenly spaced
+        # points); an obstacle's (the half-rounds': R sqrt(2/3) over the base) is not listed
+        even = bool(np.allclose(steps, spacing))
+        rows.append({"name": name, "length_m": profile.length, "points": int(profile.x.size),
+                     "spacing_m": spacing if even else None,
+                     "rms_roughness_m": rms_roughness(profile.y) if even else None,
+                     "synthetic": profile.synthetic, "description": profile.description})
+    report = {"courses": rows}
+    if args.plot:
+        from .plot import course_spectra
+        Path(args.plot).parent.mkdir(parents=True, exist_ok=True)
+        report["figure"] = str(course_spectra(args.plot))
+    if args.json:
+        print(json.dumps(report))
+        return
+    print(f"{'course':16s} {'length m':>9s} {'spacing m':>10s} {'rms m':>7s}  origin")
+    number = lambda value, form: "-" if value is None else format(value, form)
+    for r in rows:
+        origin = "SYNTHETIC" if r["synthetic"] else "as published"
+        print(f"{r['name']:16s} {r['length_m']:9.2f} {number(r['spacing_m'], '10.4f'):>10s} "
+              f"{number(r['rms_roughness_m'], '7.4f'):>7s}  {origin}: {r['description']}")
+    if args.plot:
+        print(f"figure: {report['figure']}")
 
 
 def cmd_bench(args):
@@ -369,7 +435,7 @@ def cmd_simulate(args):
         raise InputError(f"--rtol must lie between 1e-12 and 0.1, got {args.rtol}")
     start = time.perf_counter()
     case = pipeline.prepare(args.vehicle, args.course, args.model, args.wheel, args.track,
-                            args.speed, _overrides(args.set))
+                            args.speed, _overrides(args.set), seed=args.seed)
     run_id = f"{args.vehicle}_{case.course.name}_{args.speed:g}kmh_{datetime.now():%Y%m%dT%H%M%S}"
     attrs = {"course": case.course.spec(), "speed_kmh": args.speed,
              "build": case.model.build_info}
@@ -429,7 +495,7 @@ def cmd_simulate(args):
 
 
 def main(argv=None):
-    commands = {"vehicles": cmd_vehicles, "modes": cmd_modes, "simulate": cmd_simulate,
+    commands = {"vehicles": cmd_vehicles, "courses": cmd_courses, "modes": cmd_modes, "simulate": cmd_simulate,
                 "bench": cmd_bench, "validate": cmd_validate, "limits": cmd_limits,
                 "sweep": cmd_sweep, "report": cmd_report, "sensitivities": cmd_sensitivities}
     try:

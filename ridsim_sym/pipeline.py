@@ -26,10 +26,13 @@ class Case:
 
 
 def prepare(vehicle_name="m113a1-B", course_name="flat", model=None, wheel=None, track=None,
-            speed_kmh=0.0, overrides: dict | None = None) -> Case:
+            speed_kmh=0.0, overrides: dict | None = None, seed: int | None = None) -> Case:
+    """The vehicle on the course, compiled, with its parameters; `seed` picks the sample of a
+    synthetic random course (default 0)."""
     if not (np.isfinite(speed_kmh) and speed_kmh >= 0):
         raise InputError(f"speed must be a non-negative number of km/h, got {speed_kmh}")
-    profile = course_name if isinstance(course_name, Profile) else course(course_name)
+    profile = (course_name if isinstance(course_name, Profile)
+               else course(course_name, seed))
     chosen = vehicle(vehicle_name, profile, model=model, wheel=wheel, track=track)
     compiled = build(chosen.model)
     values = dict(overrides or {})

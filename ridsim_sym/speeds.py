@@ -11,6 +11,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field, replace
 
+import numpy as np
 from scipy.optimize import brentq
 
 from . import pipeline
@@ -36,14 +37,15 @@ class LimitingSpeed:
 
 
 def limiting_speed(vehicle, course, kind="shock", bracket=(5.0, 60.0), t_end=None,
-                   distance_m=None, tol_kmh=0.2, model=None, wheel=None, track=None):
+                   distance_m=None, tol_kmh=0.2, model=None, wheel=None, track=None, seed=None):
     """The speed in `bracket` (km/h) at which the metric of `kind` reaches its limit.
 
     Each run lasts t_end seconds, or covers `distance_m` (default: the course's length plus
-    10 m) at the speed being tried, plus a second to settle."""
+    10 m) at the speed being tried, plus a second to settle. `seed`: the sample of a synthetic
+    random course."""
     metric, limit = KINDS[kind]
     prepared = pipeline.prepare(vehicle, course, model=model, wheel=wheel, track=track,
-                                speed_kmh=bracket[0])
+                                speed_kmh=bracket[0], seed=seed)
     speed_index = prepared.model.parameters.names.index("V")
     distance = distance_m or prepared.course.length + 10.0
     curve, seen = [], {}
@@ -68,3 +70,32 @@ def limiting_speed(vehicle, course, kind="shock", bracket=(5.0, 60.0), t_end=Non
                              f"{metric} stays below {limit:g} up to {bracket[1]:g} km/h", curve)
     speed = brentq(miss, *bracket, xtol=tol_kmh)
     return LimitingSpeed(kind, metric, limit, float(speed), "found", curve)
+
+
+@dataclass
+class LimitingSpeeds:
+    """The limiting speed on several samples (seeds) of a synthetic random course."""
+
+    by_seed: dict                  # seed -> LimitingSpeed
+
+    @property
+    def found(self) -> list[float]:
+        return [r.speed_kmh for r in self.by_seed.values() if r.speed_kmh is not None]
+
+    def as_dict(self):
+        found = self.found
+        summary = ({"mean_kmh": float(np.mean(found)), "std_kmh": float(np.std(found, ddof=1))
+                    if len(found) > 1 else 0.0, "min_kmh": min(found), "max_kmh": max(found)}
+                   if found else {})
+        first = next(iter(self.by_seed.values()))
+        return {"kind": first.kind, "metric": first.metric, "limit": first.limit,
+                "speed_kmh": summary.get("mean_kmh"),          # the mean over the samples
+                "seeds": list(self.by_seed), "found": len(found), **summary,
+                "by_seed": {str(seed): r.as_dict() for seed, r in self.by_seed.items()}}
+
+
+def limiting_speeds(vehicle, course, seeds, **options) -> LimitingSpeeds:
+    """`limiting_speed` on each seed of a synthetic random course (one compile per seed: the
+    profile is compiled into the model)."""
+    return LimitingSpeeds({int(seed): limiting_speed(vehicle, course, seed=int(seed), **options)
+                           for seed in seeds})

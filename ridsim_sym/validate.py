@@ -105,20 +105,37 @@ def calibration_rows():
     return rows, (case, result, metrics)
 
 
+RANDOM_COURSE_SEEDS = 3      # samples of a synthetic random course per prediction
+
+
 def prediction_rows(archive=None):
+    """One row per field-test condition; on a synthetic random course the metrics are the mean
+    over RANDOM_COURSE_SEEDS samples, with their range ("spread": metric -> [min, max])."""
+    from .components.terrain import RANDOM_COURSES
     from .io import write_run
     rows = []
     for config, course, speed, window in PREDICTIONS:
         window = window or HULL_LENGTH / (speed / 3.6) + 1.0
-        case = pipeline.prepare(f"m113a1-{config}", course, model="III", speed_kmh=speed)
-        result, _, modes, metrics = pipeline.run(case, window)
+        seeds = range(RANDOM_COURSE_SEEDS) if course in RANDOM_COURSES else [None]
+        samples = []
+        for seed in seeds:
+            case = pipeline.prepare(f"m113a1-{config}", course, model="III", speed_kmh=speed,
+                                    seed=seed)
+            result, _, modes, metrics = pipeline.run(case, window)
+            samples.append(metrics)
+            if archive:
+                suffix = "" if seed is None else f"_seed{seed}"
+                write_run(archive, f"validate_{config}_{course}_{speed:g}kmh{suffix}", result,
+                          case.vehicle.spec, metrics, modes,
+                          {"course": case.course.spec(), "speed_kmh": speed})
         row = {"condition": f"m113a1-{config} {course} at {speed:g} km/h, {window:.1f} s",
-               "synthetic_course": case.course.synthetic, **metrics}
+               "synthetic_course": case.course.synthetic,
+               **{k: float(np.mean([m[k] for m in samples])) for k in samples[0]}}
+        if seeds != [None]:
+            row["condition"] += f", mean of seeds 0-{len(seeds) - 1}"
+            row["spread"] = {k: [float(min(m[k] for m in samples)),
+                                 float(max(m[k] for m in samples))] for k in samples[0]}
         rows.append(row)
-        if archive:
-            write_run(archive, f"validate_{config}_{course}_{speed:g}kmh", result,
-                      case.vehicle.spec, metrics, modes, {"course": case.course.spec(),
-                                                          "speed_kmh": speed})
     return rows
 
 
@@ -131,9 +148,15 @@ def markdown(rows, predictions):
         lines += ["", "Predictions (no disclosed target; LETE48 and Belgian pave are synthetic):",
                   "", "| condition | seat peak g | seat rms g | pitch rms rad/s² | absorbed power W |",
                   "|---|---|---|---|---|"]
-        lines += [f"| {p['condition']} | {p['seat_peak_g']:.3f} | {p['seat_rms_g']:.3f} | "
-                  f"{p['pitch_rms_rad_s2']:.3f} | {p['absorbed_power_w']:.2f} |"
-                  for p in predictions]
+        def cell(p, key, form):
+            text = format(p[key], form)
+            if "spread" in p:                        # the range over the course's samples
+                low, high = p["spread"][key]
+                text += f" ({format(low, form)}-{format(high, form)})"
+            return text
+        lines += [f"| {p['condition']} | {cell(p, 'seat_peak_g', '.3f')} | "
+                  f"{cell(p, 'seat_rms_g', '.3f')} | {cell(p, 'pitch_rms_rad_s2', '.3f')} | "
+                  f"{cell(p, 'absorbed_power_w', '.2f')} |" for p in predictions]
     return "\n".join(lines) + "\n"
 
 

@@ -101,6 +101,9 @@ def test_secant_modes_print_the_tangent_frequency_of_the_same_shape_beside(capsy
     (["simulate", "m113a1-B", "--track", "5"], "invalid choice"),
     (["simulate", "m113a1-B", "--wheel", "square"], "invalid choice"),
     (["limits", "m113a1-B", "--bracket", "50", "5"], "--bracket needs 0 < LOW < HIGH"),
+    (["limits", "m113a1-B", "--seeds", "3"], "--seeds needs a synthetic random course"),
+    (["limits", "m113a1-B", "--kind", "ride", "--seeds", "0"], "a count >= 1"),
+    (["simulate", "m113a1-B", "--seed", "2"], "only the synthetic random courses"),
     (["frobnicate"], "invalid choice"),
 ])
 def test_bad_input_gives_one_line_and_exit_code_2(capsys, argv, fragment):
@@ -114,3 +117,16 @@ def test_bad_csv_profile_is_refused(capsys, tmp_path):
     profile.write_text("x,y\n0,0\n1,0.1\n0.5,0\n")
     code, _, stderr = run_cli(capsys, "simulate", "m113a1-B", *LIGHT, "--course", str(profile))
     assert code == 2 and "increase strictly" in stderr
+
+
+def test_courses_lists_every_course_and_plots_the_synthetic_spectra(capsys, tmp_path):
+    figure = tmp_path / "courses.png"
+    code, stdout, _ = run_cli(capsys, "courses", "--json", "--plot", str(figure))
+    assert code == 0
+    report = json.loads(stdout)
+    rows = {r["name"]: r for r in report["courses"]}
+    assert {"half-round-6in", "sine", "lete48", "belgian-pave"} <= set(rows)
+    assert rows["lete48"]["synthetic"] and not rows["sine"]["synthetic"]
+    assert rows["lete48"]["rms_roughness_m"] == pytest.approx(0.059)
+    assert rows["half-round-6in"]["rms_roughness_m"] is None       # an obstacle, not a course
+    assert figure.stat().st_size > 10_000

@@ -30,9 +30,14 @@ def test_validation_report_goes_to_markdown_and_the_archive(tmp_path):
     rows = [{"quantity": "bounce Hz", "target": 1.856, "thesis": 1.856, "ours": 1.85,
              "error_pct": -0.32}]
     predictions = [{"condition": "x", "seat_peak_g": 1.0, "seat_rms_g": 0.2,
-                    "pitch_rms_rad_s2": 1.5, "absorbed_power_w": 3.0}]
+                    "pitch_rms_rad_s2": 1.5, "absorbed_power_w": 3.0},
+                   {"condition": "y", "seat_peak_g": 1.0, "seat_rms_g": 0.2,
+                    "pitch_rms_rad_s2": 1.5, "absorbed_power_w": 3.0,
+                    "spread": {"seat_peak_g": [0.9, 1.1], "seat_rms_g": [0.1, 0.3],
+                               "pitch_rms_rad_s2": [1.4, 1.6], "absorbed_power_w": [2.5, 3.5]}}]
     text = markdown(rows, predictions)
     assert "| bounce Hz | 1.856 | 1.856 | 1.85 | -0.3 |" in text and "| x | 1.000 |" in text
+    assert "| y | 1.000 (0.900-1.100) |" in text and "3.00 (2.50-3.50) |" in text
     archive = tmp_path / "v.h5"
     write_report(archive, "validation", {"rows": rows}, text)
     with h5py.File(archive) as f:

@@ -2,7 +2,7 @@
 import numpy as np
 import pytest
 
-from ridsim_sym.speeds import SHOCK_LIMIT_G, limiting_speed
+from ridsim_sym.speeds import SHOCK_LIMIT_G, limiting_speed, limiting_speeds
 from test_vehicle_files import SMALL
 
 
@@ -86,3 +86,20 @@ def test_ride_limit_search_runs_on_the_tracked_example(course, monkeypatch):
     speeds, powers = np.array(found.curve).T
     assert np.all(np.isfinite(powers)) and np.all(powers > 0)
     assert (found.speed_kmh is None) == (np.all(powers < 6.0) or np.all(powers > 6.0))
+
+
+def test_ride_limits_over_seeds_give_the_mean_and_spread_of_the_samples(monkeypatch):
+    """On a synthetic random course the limit is searched on each sample (seed); the report
+    is their mean and range, and the samples are different courses."""
+    monkeypatch.setenv("RIDSIM_COMPILE", "0")
+    found = limiting_speeds(str(EXAMPLES / "two-axle.toml"), "lete48", [0, 1], kind="ride",
+                            bracket=(8.0, 30.0), t_end=3.0, tol_kmh=2.0)
+    report = found.as_dict()
+    assert report["seeds"] == [0, 1] and set(report["by_seed"]) == {"0", "1"}
+    assert found.by_seed[0].curve[0][1] != found.by_seed[1].curve[0][1]
+    speeds = found.found
+    if speeds:
+        assert report["speed_kmh"] == pytest.approx(np.mean(speeds))
+        assert report["min_kmh"] <= report["speed_kmh"] <= report["max_kmh"]
+    else:
+        assert report["speed_kmh"] is None

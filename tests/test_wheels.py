@@ -4,8 +4,9 @@ import numpy as np
 import pytest
 
 from ridsim_sym.components import WHEEL_MODELS, course, wheel_contact
-from ridsim_sym.components.terrain import Profile, detrended_rms, random_profile
+from ridsim_sym.components.terrain import Profile, random_profile, rms_roughness
 from ridsim_sym.core import Model
+from ridsim_sym.errors import InputError
 
 R = 0.3048
 P, DELTA = 15_568.0, 0.0254           # Table 4.3 static load and deflection
@@ -151,11 +152,44 @@ def test_synthetic_random_courses_match_their_published_roughness():
     for name, rms, length in (("lete48", 0.059, 70.0), ("belgian-pave", 0.012, 243.0)):
         profile = course(name)
         assert profile.synthetic and "SYNTHETIC" in profile.description
-        assert detrended_rms(profile.x, profile.y) == pytest.approx(rms, rel=1e-9)
+        assert rms_roughness(profile.y) == pytest.approx(rms, rel=1e-9)
         assert profile.length == pytest.approx(length, abs=0.31)
         assert np.allclose(np.diff(profile.x), 0.3048)
-    a, b = random_profile("a", 50, 0.1, rms=0.02, seed=1), random_profile("a", 50, 0.1, rms=0.02, seed=1)
-    assert np.array_equal(a.y, b.y)                      # seeded: reproducible
+
+
+def test_rms_roughness_is_table_3_1s():
+    """Table 3.1 lists 0.048 m for the sine course of about 0.14 m peak to peak: the rms about
+    the mean (0.0495 m), not about the troughs (0.086 m); its half-rounds' 0.124 and 0.166 m
+    are the rms height over the base, R sqrt(2/3)."""
+    assert rms_roughness(course("sine").y) == pytest.approx(0.048, rel=0.04)
+    for name, listed in (("half-round-6in", 0.124), ("half-round-8in", 0.166)):
+        profile = course(name)
+        radius = profile.y.max()
+        x = np.linspace(0, 2 * radius, 200001)
+        base = np.interp(x, profile.x, profile.y)
+        assert np.sqrt(np.mean(base ** 2)) == pytest.approx(listed, rel=0.01)
+
+
+@pytest.mark.parametrize("waviness", [1.5, 2.0, 3.0])
+def test_random_profile_has_the_stated_spectrum_and_rms(waviness):
+    import scipy.signal
+    profile = random_profile("w", 400.0, 0.1, rms=0.03, waviness=waviness, seed=5)
+    assert rms_roughness(profile.y) == pytest.approx(0.03, rel=1e-12)
+    n, G = scipy.signal.welch(profile.y, fs=1 / 0.1, nperseg=1024)
+    band = (n > 0.05) & (n < 3.0)
+    slope = np.polyfit(np.log(n[band]), np.log(G[band]), 1)[0]
+    assert slope == pytest.approx(-waviness, abs=0.15)
+
+
+def test_random_courses_are_seeded_samples():
+    a, b = course("lete48", seed=1), course("lete48", seed=1)
+    assert np.array_equal(a.y, b.y) and "seed 1" in a.description
+    other = course("lete48", seed=2)
+    assert not np.allclose(a.y, other.y)
+    assert rms_roughness(other.y) == pytest.approx(rms_roughness(a.y), rel=1e-12)
+    assert np.array_equal(course("lete48").y, course("lete48", seed=0).y)
+    with pytest.raises(InputError, match="only the synthetic random courses"):
+        course("half-round-6in", seed=1)
 
 
 def test_iso_8608_profile_has_the_class_psd():
@@ -198,3 +232,25 @@ def test_contact_points_for_the_track_lie_on_the_rim_and_on_flat_ground():
     half_chord = np.sqrt(R ** 2 - (R - DELTA) ** 2)
     np.testing.assert_allclose(rear, [1.0 - half_chord, 0.0], atol=1e-12)
     np.testing.assert_allclose(front, [1.0 + half_chord, 0.0], atol=1e-12)
+
+
+CALIBRATED_CORNER_WAVELENGTH = 7.03       # m: docs/calibration_courses.md
+
+
+def test_random_course_spectra_are_the_calibrated_ones():
+    """Pinned: ISO 8608's waviness and the corner wavelength that scripts/calibrate_courses.py
+    fitted (docs/calibration_courses.md); a change that moves them must recalibrate."""
+    from ridsim_sym.components.terrain import CORNER_WAVELENGTH, RANDOM_COURSES
+    assert CORNER_WAVELENGTH == CALIBRATED_CORNER_WAVELENGTH
+    for spec in RANDOM_COURSES.values():
+        assert spec["waviness"] == 2.0 and spec["corner_wavelength"] == CORNER_WAVELENGTH
+
+
+def test_the_corner_rolls_the_spectrum_off_below_it():
+    import scipy.signal
+    long_waves = random_profile("c", 600.0, 0.1, rms=0.03, corner_wavelength=10.0, seed=2)
+    n, G = scipy.signal.welch(long_waves.y, fs=10.0, nperseg=4096)
+    below, above = (n > 0.01) & (n < 0.03), (n > 0.3) & (n < 3.0)
+    # Gd = C / (n^2 + n_c^2): flat well below n_c = 0.1, n^-2 well above
+    assert np.polyfit(np.log(n[below]), np.log(G[below]), 1)[0] == pytest.approx(0.0, abs=0.5)
+    assert np.polyfit(np.log(n[above]), np.log(G[above]), 1)[0] == pytest.approx(-2.0, abs=0.3)

@@ -40,6 +40,7 @@ class Profile:
     synthetic: bool = False
     description: str = ""
     fillet: float = FILLET
+    seed: int | None = None        # the sample, for a synthetic random profile
 
     def __post_init__(self):
         self.x, self.y = validated_points(f"course {self.name}", self.x, self.y)
@@ -100,7 +101,7 @@ class Profile:
     def spec(self) -> dict:
         return {"name": self.name, "length_m": self.length, "points": int(self.x.size),
                 "feature_length_m": self.feature_length, "synthetic": self.synthetic,
-                "description": self.description}
+                "seed": self.seed, "description": self.description}
 
 
 CURVATURE_SLIVER = 1e-9   # m (at most 1e-6 of an interval): where the curvature channel changes
@@ -165,47 +166,77 @@ def triangle_bump(height=0.25, base=2.0) -> Profile:
                    description=f"triangular bump, height {height:g} m, base {base:g} m")
 
 
-# ISO 8608: Gd(n) = Gd(n0) (n / n0)^-2 with n0 = 0.1 cycle/m; class geometric means (m^3).
+# ISO 8608: Gd(n) = Gd(n0) (n / n0)^-w with n0 = 0.1 cycle/m, waviness w = 2 for the classes;
+# class geometric means Gd(n0) in m^3.
 ISO_8608_CLASSES = {c: 16e-6 * 4 ** k for k, c in enumerate("ABCDEFGH")}
-DETREND_WAVELENGTH = 3.0   # m: NRMM "rms roughness" removes wavelengths longer than about this
+ISO_8608_N0 = 0.1          # cycle/m
 
 
-def random_profile(name, length, spacing, rms=None, iso_class=None, seed=0,
-                   description="") -> Profile:
-    """Seeded synthetic random profile: a sum of cosines with amplitudes sqrt(2 Gd(n_i) dn) and
-    uniform random phases (ISO 8608 shape, Gd ∝ n^-2, wavelengths 10 m and shorter), on the grid
-    of `spacing`. With `rms`, the
-    amplitudes are scaled so that the rms elevation after removing wavelengths longer than
-    DETREND_WAVELENGTH (a zero-phase high-pass, as "rms roughness" is understood in US Army/NRMM
-    practice — the exact filter is not confirmed) equals `rms`. Labelled synthetic everywhere."""
+def random_profile(name, length, spacing, rms=None, iso_class=None, waviness=2.0,
+                   corner_wavelength=None, seed=0, description="") -> Profile:
+    """Seeded synthetic random profile: a sum of cosines at n_i = i / length (the course's
+    length down to the grid's Nyquist wavelength, 2 spacing) with amplitudes sqrt(2 Gd(n_i) dn)
+    and uniform random phases,
+
+        Gd(n) = Gd(n0) (n / n0)^-w  n^2 / (n^2 + n_c^2),      n_c = 1 / corner_wavelength,
+
+    ISO 8608's shape (waviness w = 2 for its classes, 1.5-3.5 usual for natural surfaces)
+    rolled off below n_c by a first-order high-pass: for w = 2, Gd = C / (n^2 + n_c^2), the
+    spectrum of white noise through a first-order filter, the usual time-domain road generator
+    (the corner makes the rms finite over long courses; without it, n^-2 puts the rms in the
+    longest waves). With `rms` the amplitudes are scaled so that the profile's rms elevation
+    about its mean (`rms_roughness`, Table 3.1's definition) equals `rms`; with `iso_class`
+    Gd(n0) is the class's mean. Starts level with the flat run-in. Labelled synthetic."""
     if (rms is None) == (iso_class is None):
         raise InputError("random profile: give exactly one of rms or iso_class")
+    for label, value in (("length", length), ("spacing", spacing), ("waviness", waviness),
+                         ("corner wavelength", 1.0 if corner_wavelength is None
+                          else corner_wavelength)):
+        if not (np.isfinite(value) and value > 0):
+            raise InputError(f"random profile {name}: {label} must be > 0, got {value}")
     rng = np.random.default_rng(seed)
     x = np.arange(0.0, length + 1e-9, spacing)
     dn = 1.0 / length
-    # From n0 = 0.1 cycle/m (10 m wavelength: longer waves are grade, not roughness, and would
-    # dominate an n^-2 spectrum over 70 m) up to the grid's Nyquist frequency.
-    n = np.arange(int(np.ceil(0.1 / dn)), int(0.5 / spacing / dn) + 1) * dn
+    n = np.arange(1, int(0.5 / spacing / dn) + 1) * dn
+    corner = 0.0 if corner_wavelength is None else 1.0 / corner_wavelength
     gd0 = ISO_8608_CLASSES[iso_class] if iso_class else ISO_8608_CLASSES["D"]
-    amplitude = np.sqrt(2 * gd0 * (n / 0.1) ** -2 * dn)
+    gd = gd0 * (n / ISO_8608_N0) ** -waviness * n ** 2 / (n ** 2 + corner ** 2)
+    amplitude = np.sqrt(2 * gd * dn)
     phase = rng.uniform(0, 2 * np.pi, n.size)
     y = (amplitude[:, None] * np.cos(2 * np.pi * n[:, None] * x[None, :] + phase[:, None])).sum(0)
     if rms is not None:
-        y *= rms / detrended_rms(x, y)
+        y *= rms / rms_roughness(y)
     y -= y[0]                                         # start level with the flat run-in
-    label = f"SYNTHETIC ({'rms ' + format(rms, 'g') + ' m' if rms else 'ISO 8608 class ' + iso_class}" \
-            f", seed {seed})"
+    corner_text = "" if corner_wavelength is None else f", roll-off below {corner_wavelength:g} m"
+    label = (f"SYNTHETIC ({'rms ' + format(rms, 'g') + ' m' if rms else 'ISO 8608 class ' + iso_class}"
+             f", waviness {waviness:g}{corner_text}, seed {seed})")
     return Profile(name, x, y, feature_length=spacing, synthetic=True,
-                   description=f"{description} {label}".strip())
+                   description=f"{description} {label}".strip(), seed=int(seed))
 
 
-def detrended_rms(x, y, wavelength=DETREND_WAVELENGTH) -> float:
-    """Rms of the elevation after a zero-phase high-pass removing wavelengths > `wavelength`."""
-    import scipy.signal
-    fs = 1.0 / (x[1] - x[0])
-    sos = scipy.signal.butter(2, 1.0 / wavelength, btype="highpass", fs=fs, output="sos")
-    return float(np.sqrt(np.mean(scipy.signal.sosfiltfilt(sos, y) ** 2)))
+def rms_roughness(y) -> float:
+    """Table 3.1's "rms roughness" of a random or periodic course: the rms elevation about the
+    mean. Its sine course row shows it: 0.048 m listed for a sine of about 0.14 m peak to peak
+    (rms 0.0495 m about its mean; 0.086 m about its troughs). (The half-rounds' rows, 0.124 and
+    0.166 m, are R sqrt(2/3): the rms height over the base length, about the base.)"""
+    y = np.asarray(y, dtype=float)
+    return float(np.sqrt(np.mean((y - y.mean()) ** 2)))
 
+
+# The synthetic random courses: Table 3.1's length, spacing and rms roughness, ISO 8608's
+# waviness 2, and the corner wavelength of the long-wave roll-off (CORNER_WAVELENGTH): the one
+# value calibrated, on the thesis's statement about the unladen M113A1 on LETE48
+# (scripts/calibrate_courses.py, docs/calibration_courses.md), and taken for the pave too (LETE
+# reported both courses' roughness the same way). Seed 0 of each is the default.
+CORNER_WAVELENGTH = 7.03    # m (the fit: 7.027 m)
+RANDOM_COURSES = {
+    "lete48": {"length": 70.0, "spacing": 0.3048, "rms": 0.059, "waviness": 2.0,
+               "corner_wavelength": CORNER_WAVELENGTH,
+               "description": "LETE48 random course, 70 m, points every 12 in:"},
+    "belgian-pave": {"length": 243.0, "spacing": 0.3048, "rms": 0.012, "waviness": 2.0,
+                     "corner_wavelength": CORNER_WAVELENGTH,
+                     "description": "Belgian pave, 243 m, points every 12 in:"},
+}
 
 COURSES = {
     "flat": flat,
@@ -213,15 +244,26 @@ COURSES = {
     "half-round-8in": lambda: half_round(0.2032, "half-round-8in"),
     "sine": sine,
     "triangle-bump": triangle_bump,
-    "lete48": lambda: random_profile("lete48", 70.0, 0.3048, rms=0.059, seed=48,
-                                     description="LETE48 random course, 70 m, points every 12 in:"),
-    "belgian-pave": lambda: random_profile("belgian-pave", 243.0, 0.3048, rms=0.012, seed=243,
-                                           description="Belgian pave, 243 m, points every 12 in:"),
+    **{name: (lambda name=name: random_course(name)) for name in RANDOM_COURSES},
 }
 
 
-def course(name_or_path: str) -> Profile:
-    """A built-in course by name, or a CSV profile file (columns x, y in metres)."""
+def random_course(name: str, seed: int = 0) -> Profile:
+    """Sample `seed` of the synthetic random course `name` (RANDOM_COURSES)."""
+    spec = RANDOM_COURSES[name]
+    return random_profile(name, spec["length"], spec["spacing"], rms=spec["rms"],
+                          waviness=spec["waviness"], corner_wavelength=spec["corner_wavelength"],
+                          seed=int(seed), description=spec["description"])
+
+
+def course(name_or_path: str, seed: int | None = None) -> Profile:
+    """A built-in course by name, or a CSV profile file (columns x, y in metres). `seed` picks
+    one sample of a synthetic random course (default 0); other courses take no seed."""
+    if name_or_path in RANDOM_COURSES:
+        return random_course(name_or_path, 0 if seed is None else seed)
+    if seed is not None:
+        raise InputError(f"course {name_or_path}: only the synthetic random courses "
+                         f"({', '.join(RANDOM_COURSES)}) take a seed")
     if name_or_path in COURSES:
         return COURSES[name_or_path]()
     path = Path(name_or_path)

@@ -76,22 +76,56 @@ def spectra(result, path, title="", exposure_h=1.0, cutoff=25.0):
     return _save(fig, axes[-1], path, title, "frequency (Hz)")
 
 
-def speed_sweep(found, path, title=""):
-    """A limiting-speed search (speeds.LimitingSpeed): the metric at every speed tried, the limit
-    (6 W or 2.5 g) and the speed where the curve crosses it."""
-    speeds, values = (np.array(v) for v in zip(*sorted(found.curve)))
+def speed_sweep(searches, path, title=""):
+    """Limiting-speed searches (speeds.LimitingSpeed, one per sample of a random course): the
+    metric at every speed tried, the limit (6 W or 2.5 g) and the speed where each curve
+    crosses it."""
     fig, ax = plt.subplots(figsize=(7, 4))
-    ax.plot(speeds, values, "o-", color="C0", label=found.metric)
-    ax.axhline(found.limit, color="C3", ls="--", label=f"limit {found.limit:g}")
-    if found.speed_kmh is not None:
-        ax.axvline(found.speed_kmh, color="0.4", ls=":",
-                   label=f"{found.kind}-limiting speed {found.speed_kmh:.1f} km/h")
+    first = searches[0]
+    for k, found in enumerate(searches):
+        speeds, values = (np.array(v) for v in zip(*sorted(found.curve)))
+        label = first.metric if len(searches) == 1 else f"{first.metric}, sample {k}"
+        ax.plot(speeds, values, "o-", color=f"C{k % 10}", label=label)
+        if found.speed_kmh is not None:
+            ax.axvline(found.speed_kmh, color=f"C{k % 10}", ls=":",
+                       label=f"{found.kind}-limiting speed {found.speed_kmh:.1f} km/h")
+    ax.axhline(first.limit, color="C3", ls="--", label=f"limit {first.limit:g}")
     ax.set_ylabel({"absorbed_power_w": "average absorbed power (W)",
-                   "seat_peak_g": "peak seat vertical acceleration (g)"}.get(found.metric,
-                                                                             found.metric))
+                   "seat_peak_g": "peak seat vertical acceleration (g)"}.get(first.metric,
+                                                                             first.metric))
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8)
     return _save(fig, ax, path, title, "speed (km/h)")
+
+
+def course_spectra(path):
+    """Displacement PSD of each synthetic random course (Welch, one-sided, against the spatial
+    frequency) over the ISO 8608 classes A-H (class means, waviness 2), with each course's rms
+    roughness and spectral parameters."""
+    import scipy.signal
+
+    from ..components.terrain import (ISO_8608_CLASSES, ISO_8608_N0, RANDOM_COURSES,
+                                      random_course, rms_roughness)
+    fig, ax = plt.subplots(figsize=(7, 5))
+    n = np.logspace(-2, 1, 100)
+    for label, gd0 in ISO_8608_CLASSES.items():
+        ax.loglog(n, gd0 * (n / ISO_8608_N0) ** -2, color="0.8", lw=0.8)
+        ax.text(n[-1], gd0 * (n[-1] / ISO_8608_N0) ** -2, f" {label}", color="0.5", fontsize=7,
+                va="center")
+    for k, (name, spec) in enumerate(RANDOM_COURSES.items()):
+        profile = random_course(name)
+        spacing = float(profile.x[1] - profile.x[0])
+        # segments of a quarter of the course: seven averaged, Hann-windowed, half overlapping
+        frequency, G = scipy.signal.welch(profile.y, fs=1 / spacing,
+                                          nperseg=max(32, profile.y.size // 4))
+        ax.loglog(frequency[1:], G[1:], color=f"C{k}", lw=1.4,
+                  label=f"{name}: rms {rms_roughness(profile.y):.3f} m, waviness "
+                        f"{spec['waviness']:g}, {spec['length']:g} m every {spacing:g} m")
+    ax.set_ylabel("displacement PSD Gd (m³)")
+    ax.grid(alpha=0.3, which="both")
+    ax.legend(fontsize=8, loc="lower left")
+    return _save(fig, ax, path, "Synthetic courses against the ISO 8608 classes (grey)",
+                 "spatial frequency n (cycle/m)")
 
 
 def _save(fig, bottom_axis, path, title, xlabel="time (s)"):

@@ -1,0 +1,145 @@
+"""Calibrate the synthetic random courses against the thesis's statements about the M113A1 on
+them, and print the table that docs/calibration_courses.md holds. Anyone can rerun it:
+
+    .venv/bin/python scripts/calibrate_courses.py [--seeds 3] [--write docs/calibration_courses.md]
+
+The courses (components/terrain.py, RANDOM_COURSES) are ISO 8608-shaped random profiles
+(Gd ∝ n^-w, waviness w = 2 as for ISO 8608's classes) with Table 3.1's length, spacing and rms
+roughness (the rms elevation about the mean: the definition Table 3.1's sine and half-round rows
+show). What Table 3.1 does not say is how the rms splits between long and short waves: an n^-2
+spectrum puts nearly all of it in the longest waves. The spectrum rolls off below a corner
+wavelength (first-order high-pass: Gd = C / (n^2 + n_c^2) for w = 2), and that corner,
+CORNER_WAVELENGTH, is the one value fitted: for a given rms the short waves a tracked vehicle
+feels scale with 1 / CORNER_WAVELENGTH (a discrete cut of the spectrum would move only in steps
+of length / i).
+
+Target (thesis sec 3.5, the text of Fig 3.12): on LETE48 the ride-limiting speed (6 W absorbed
+power at the driver's seat) is about 17.5 km/h unladen (config B) and 14 km/h laden (config A).
+Fit: config B's absorbed power at 17.5 km/h, the mean over the seeds, to 6 W, by secant steps on
+log CORNER_WAVELENGTH; MODEL III, default wheel and track. Config B only: it is the
+configuration the vehicle model is calibrated on (the disclosed transient run, Tables 3.5 and
+5.3). Fitting A as well was tried: at any wavelength our laden vehicle absorbs less power at
+14 km/h than the unladen one at 17.5 km/h (1.3 against 3.1 W at 20 m, 4.4 against 14.4 W at
+11.5 m, seeds 0-2), the reverse of the thesis's ordering, so one course parameter cannot meet
+both; the compromise missed both speeds by 30-50 %. That is the vehicle model's, not the
+course's (docs/calibration_courses.md).
+
+Checks with the fitted value (predictions, not fitted):
+  * the ride-limiting speeds of A and B themselves (`speeds.limiting_speeds`, per seed, mean
+    and spread);
+  * absorbed power at 13.5 km/h on LETE48 below 6 W for configs A-D (the text of Table 3.7);
+  * the Belgian pave, same CORNER_WAVELENGTH (LETE reported both courses' roughness the same
+    way): absorbed power below 6 W for A and B up to 35 km/h, and falling with speed (the text
+    of Fig 3.14).
+"""
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+from ridsim_sym import pipeline  # noqa: E402
+from ridsim_sym.components import terrain  # noqa: E402
+from ridsim_sym.speeds import RIDE_LIMIT_W, limiting_speeds  # noqa: E402
+
+TARGETS = {"A": 14.0, "B": 17.5}          # km/h: ride-limiting speeds on LETE48 (sec 3.5)
+FITTED = "B"
+RUN_DISTANCE_M = 80.0                     # the course and 10 m, as `limits` runs it
+
+
+def set_wavelength(value):
+    terrain.CORNER_WAVELENGTH = value
+    for spec in terrain.RANDOM_COURSES.values():
+        spec["corner_wavelength"] = value
+
+
+def absorbed_power(config, course, speed_kmh, seed):
+    case = pipeline.prepare(f"m113a1-{config}", course, model="III", speed_kmh=speed_kmh,
+                            seed=seed)
+    distance = min(RUN_DISTANCE_M, case.course.length + 10.0)
+    return pipeline.run(case, distance / (speed_kmh * pipeline.KMH) + 1.0)[3]["absorbed_power_w"]
+
+
+def misfit(seeds):
+    """log(mean AP / 6 W) of the fitted config at its stated ride-limiting speed."""
+    speed = TARGETS[FITTED]
+    return float(np.log(np.mean([absorbed_power(FITTED, "lete48", speed, seed)
+                                 for seed in seeds]) / RIDE_LIMIT_W))
+
+
+def fit(seeds, start, log):
+    """Secant steps on log(wavelength) for the log misfit; the first step takes AP ~
+    wavelength^-2.8 (config B at 17.5 km/h, seeds 0-2: 3.1 W at 20 m, 14.4 W at 11.5 m; steeper
+    than a linear vehicle's 1 / wavelength: the wheels lose contact and meet their stops)."""
+    x, history = np.log(start), []
+    for _ in range(6):
+        set_wavelength(float(np.exp(x)))
+        mean = misfit(seeds)
+        history.append((float(np.exp(x)), mean))
+        log(f"wavelength {np.exp(x):.3f} m: log(AP/6 W) of config {FITTED} {mean:+.4f}")
+        if abs(mean) < 0.02:
+            break
+        if len(history) == 1:
+            x = x + mean / 2.8                           # AP ~ wavelength^-2.8
+        else:
+            (x0, m0), (x1, m1) = [(np.log(w), m) for w, m in history[-2:]]
+            x = x1 - m1 * (x1 - x0) / (m1 - m0) if m1 != m0 else x1 + m1
+    return history
+
+
+def main():
+    parser = argparse.ArgumentParser()
+    parser.add_argument("--seeds", type=int, default=3)
+    parser.add_argument("--start", type=float, default=terrain.CORNER_WAVELENGTH,
+                        help="first CORNER_WAVELENGTH tried, m")
+    parser.add_argument("--write", default=None, help="markdown file for the result")
+    args = parser.parse_args()
+    seeds = range(args.seeds)
+    log = lambda text: print(text, file=sys.stderr, flush=True)
+    history = fit(seeds, args.start, log)
+    wavelength = history[-1][0]
+    set_wavelength(wavelength)
+
+    lines = [f"Fitted CORNER_WAVELENGTH = {wavelength:.2f} m (seeds 0-{args.seeds - 1}; "
+             f"iterations, log(AP / 6 W) of config {FITTED} at {TARGETS[FITTED]:g} km/h: "
+             + ", ".join(f"{w:.2f} m -> {m:+.3f}" for w, m in history) + ")",
+             "", "Ride-limiting speed on LETE48 (6 W), MODEL III:", "",
+             "| config | thesis km/h | mean km/h | per seed km/h | error of the mean % |",
+             "|---|---|---|---|---|"]
+    for config, target in TARGETS.items():
+        found = limiting_speeds(f"m113a1-{config}", "lete48", seeds, kind="ride",
+                                bracket=(6.0, 40.0), model="III")
+        speeds = [found.by_seed[s].speed_kmh for s in seeds]
+        shown = ", ".join("none" if v is None else f"{v:.1f}" for v in speeds)
+        summary = found.as_dict()
+        mean = summary.get("mean_kmh")
+        lines.append(f"| {config} | {target:g} | "
+                     f"{'-' if mean is None else format(mean, '.1f')} | {shown} | "
+                     f"{'-' if mean is None else format(100 * (mean / target - 1), '+.1f')} |")
+    lines += ["", "Absorbed power at 13.5 km/h on LETE48 (thesis: below 6 W for A-D):", "",
+              "| config | mean W | per seed W |", "|---|---|---|"]
+    for config in "ABCD":
+        values = [absorbed_power(config, "lete48", 13.5, seed) for seed in seeds]
+        lines.append(f"| {config} | {np.mean(values):.2f} | "
+                     + ", ".join(f"{v:.2f}" for v in values) + " |")
+    lines += ["", "Belgian pave, absorbed power (thesis: below 6 W for A and B up to 35 km/h, "
+              "the ride improving with speed):", "",
+              "| config | speed km/h | mean W | per seed W |", "|---|---|---|---|"]
+    for config in "AB":
+        for speed in (15.0, 25.0, 35.0):
+            values = [absorbed_power(config, "belgian-pave", speed, seed) for seed in seeds]
+            lines.append(f"| {config} | {speed:g} | {np.mean(values):.2f} | "
+                         + ", ".join(f"{v:.2f}" for v in values) + " |")
+    text = "\n".join(lines) + "\n"
+    print(text)
+    if args.write:
+        Path(args.write).write_text("# Synthetic course calibration (scripts/calibrate_courses.py)"
+                                    "\n\n" + (__doc__ or "") + "\n" + text)
+
+
+if __name__ == "__main__":
+    main()
