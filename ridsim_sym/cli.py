@@ -474,7 +474,8 @@ def cmd_simulate(args):
     spec = case.vehicle.spec
     summary = {"vehicle": args.vehicle, "model": spec["model"], "wheel": spec["wheel"],
                "track": spec["track"], "course": case.course.name,
-               "course_synthetic": case.course.synthetic, "speed_kmh": args.speed,
+               "course_synthetic": case.course.synthetic, "course_seed": case.course.seed,
+               "speed_kmh": args.speed,
                "t_end_s": args.t_end, "wall_s": wall, "simulate_wall_s": result.wall_s,
                "metrics": metrics, "solver": result.stats, "build": case.model.build_info,
                "equilibrium_residual": settled.residual, "archive": str(args.out),
@@ -495,7 +496,8 @@ def cmd_simulate(args):
 
 
 def main(argv=None):
-    commands = {"vehicles": cmd_vehicles, "courses": cmd_courses, "modes": cmd_modes, "simulate": cmd_simulate,
+    commands = {"vehicles": cmd_vehicles, "courses": cmd_courses, "modes": cmd_modes,
+                "simulate": cmd_simulate,
                 "bench": cmd_bench, "validate": cmd_validate, "limits": cmd_limits,
                 "sweep": cmd_sweep, "report": cmd_report, "sensitivities": cmd_sensitivities}
     try:

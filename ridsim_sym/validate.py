@@ -128,13 +128,14 @@ def prediction_rows(archive=None):
                 write_run(archive, f"validate_{config}_{course}_{speed:g}kmh{suffix}", result,
                           case.vehicle.spec, metrics, modes,
                           {"course": case.course.spec(), "speed_kmh": speed})
+        numbers = [k for k, v in samples[0].items() if isinstance(v, (int, float))]
         row = {"condition": f"m113a1-{config} {course} at {speed:g} km/h, {window:.1f} s",
-               "synthetic_course": case.course.synthetic,
-               **{k: float(np.mean([m[k] for m in samples])) for k in samples[0]}}
-        if seeds != [None]:
-            row["condition"] += f", mean of seeds 0-{len(seeds) - 1}"
+               "synthetic_course": case.course.synthetic, **samples[0],
+               **{k: float(np.mean([m[k] for m in samples])) for k in numbers}}
+        if len(samples) > 1:
+            row["condition"] += f", mean of seeds 0-{len(samples) - 1}"
             row["spread"] = {k: [float(min(m[k] for m in samples)),
-                                 float(max(m[k] for m in samples))] for k in samples[0]}
+                                 float(max(m[k] for m in samples))] for k in numbers}
         rows.append(row)
     return rows
 

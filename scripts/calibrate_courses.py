@@ -46,6 +46,27 @@ from ridsim_sym import pipeline  # noqa: E402
 from ridsim_sym.components import terrain  # noqa: E402
 from ridsim_sym.speeds import RIDE_LIMIT_W, limiting_speeds  # noqa: E402
 
+READING = """What the tables show (as measured at the fit, 7.03 m, seeds 0-2):
+
+- Config B's ride-limiting speed, the fitted statement, is met: 17.2 km/h against 17.5. Before
+  this model (an n^-2 spectrum cut at 10 m, its rms scaled after a 3 m high-pass) the same
+  vehicle absorbed 143 W at 12.9 km/h and was ride-limited below 6 km/h.
+- Config A's is not: 18.5 km/h against 14 (+32 %). Our laden vehicle absorbs less power than
+  the unladen one at 13.5 km/h and reaches 6 W later; the thesis's rides better only below
+  8 km/h (Fig 3.12 text).
+  No course parameter can change that ordering: it is the vehicle model's. A likely cause: the
+  bump stops are placed from the static arm angle (estimate STOP_READING), so the laden vehicle
+  keeps the unladen one's jounce travel; with stops fixed in the hull it would have less, and
+  meet them sooner on a rough course.
+- Below 6 W at 13.5 km/h for A-D: met (2.0-2.8 W).
+- The pave below 6 W up to 35 km/h: met (at most 0.9 W). Falling with speed: not met, it rises
+  (0.2, 0.5, 0.9 W for B at 15, 25, 35 km/h). A profile given every 0.3048 m cannot carry the
+  brick-scale texture (bricks of ~0.1-0.2 m) whose excitation passes above the seat's band as
+  speed grows; that term is not modelled.
+- Seeds: one sample against another moves a ride-limiting speed by up to +-12 % (B: 15.2 to
+  19.0 km/h), absorbed power at a fixed speed by up to +-17 % on LETE48 and +-7 % on the 243 m pave;
+  a single sample of LETE48 is not a measurement of the course.
+"""
 TARGETS = {"A": 14.0, "B": 17.5}          # km/h: ride-limiting speeds on LETE48 (sec 3.5)
 FITTED = "B"
 RUN_DISTANCE_M = 80.0                     # the course and 10 m, as `limits` runs it
@@ -134,7 +155,7 @@ def main():
             values = [absorbed_power(config, "belgian-pave", speed, seed) for seed in seeds]
             lines.append(f"| {config} | {speed:g} | {np.mean(values):.2f} | "
                          + ", ".join(f"{v:.2f}" for v in values) + " |")
-    text = "\n".join(lines) + "\n"
+    text = "\n".join(lines) + "\n\n" + READING
     print(text)
     if args.write:
         Path(args.write).write_text("# Synthetic course calibration (scripts/calibrate_courses.py)"

@@ -120,7 +120,8 @@ def course_spectra(path):
                                           nperseg=max(32, profile.y.size // 4))
         ax.loglog(frequency[1:], G[1:], color=f"C{k}", lw=1.4,
                   label=f"{name}: rms {rms_roughness(profile.y):.3f} m, waviness "
-                        f"{spec['waviness']:g}, {spec['length']:g} m every {spacing:g} m")
+                        f"{spec['waviness']:g}, corner {spec['corner_wavelength']:g} m, "
+                        f"{spec['length']:g} m every {spacing:g} m, seed 0")
     ax.set_ylabel("displacement PSD Gd (m³)")
     ax.grid(alpha=0.3, which="both")
     ax.legend(fontsize=8, loc="lower left")
