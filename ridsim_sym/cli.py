@@ -500,12 +500,18 @@ def main(argv=None):
                 "simulate": cmd_simulate,
                 "bench": cmd_bench, "validate": cmd_validate, "limits": cmd_limits,
                 "sweep": cmd_sweep, "report": cmd_report, "sensitivities": cmd_sensitivities}
+    from .core.compile import announce_to
     try:
         args = _parser().parse_args(argv)
+        # a cold build takes about a minute: say so on stderr, except for --json
+        announce_to(None if getattr(args, "json", False)
+                    else lambda text: print(text, file=sys.stderr, flush=True))
         commands[args.command](args)
     except RidsimError as error:
         print(f"ridsim: error: {error}", file=sys.stderr)
         return error.exit_code
+    finally:
+        announce_to(None)
     return 0
 
 

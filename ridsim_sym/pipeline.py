@@ -34,7 +34,9 @@ def prepare(vehicle_name="m113a1-B", course_name="flat", model=None, wheel=None,
     profile = (course_name if isinstance(course_name, Profile)
                else course(course_name, seed))
     chosen = vehicle(vehicle_name, profile, model=model, wheel=wheel, track=track)
-    compiled = build(chosen.model)
+    spec = chosen.spec
+    compiled = build(chosen.model, f"{spec['name']} MODEL {spec['model']} ({spec['wheel']}, "
+                                   f"track {spec['track']}) on {profile.name}")
     values = dict(overrides or {})
     values.setdefault("V", speed_kmh * KMH)
     return Case(chosen, profile, compiled, compiled.p(values))

@@ -109,7 +109,10 @@ def test_secant_modes_print_the_tangent_frequency_of_the_same_shape_beside(capsy
 def test_bad_input_gives_one_line_and_exit_code_2(capsys, argv, fragment):
     code, stdout, stderr = run_cli(capsys, *argv)
     assert code == 2
-    assert stderr.count("\n") == 1 and fragment in stderr and stderr.startswith("ridsim: error:")
+    # a model built on the way announces its compile (cold cache only) before the error
+    lines = [line for line in stderr.splitlines() if not line.startswith(("compiling ",
+                                                                          "compiled in "))]
+    assert len(lines) == 1 and fragment in lines[0] and lines[0].startswith("ridsim: error:")
 
 
 def test_bad_csv_profile_is_refused(capsys, tmp_path):
@@ -130,3 +133,24 @@ def test_courses_lists_every_course_and_plots_the_synthetic_spectra(capsys, tmp_
     assert rows["lete48"]["rms_roughness_m"] == pytest.approx(0.059)
     assert rows["half-round-6in"]["rms_roughness_m"] is None       # an obstacle, not a course
     assert figure.stat().st_size > 10_000
+
+
+def test_a_cold_build_says_so_on_stderr_once_and_not_with_json(capsys, monkeypatch, tmp_path):
+    from test_vehicle_files import SMALL
+    path = tmp_path / "small.toml"
+    path.write_text(SMALL)
+    monkeypatch.setenv("RIDSIM_CACHE", str(tmp_path / "cold"))
+    argv = ["modes", str(path)]
+    code, _, stderr = run_cli(capsys, *argv)
+    assert code == 0
+    lines = stderr.splitlines()
+    assert lines[0].startswith("compiling two-axle MODEL I (point, track none) on flat — first "
+                               "time only, cached in ") and str(tmp_path / "cold") in lines[0]
+    assert lines[1].startswith("compiled in ")
+    assert run_cli(capsys, *argv)[2] == ""                         # warm: nothing
+    from ridsim_sym.core.compile import compile_count, forget_loaded
+    monkeypatch.setenv("RIDSIM_CACHE", str(tmp_path / "cold-json"))
+    forget_loaded()                                   # cold again, on disk and in this process
+    built = compile_count()
+    assert run_cli(capsys, *argv, "--json")[2] == ""
+    assert compile_count() == built + 1                              # it did compile, silently

@@ -32,6 +32,14 @@ CFLAGS = ["-O1", "-fPIC", "-shared"]
 _compile_count = 0
 _loaded: dict[str, dict[str, ca.Function]] = {}
 _c_sources: dict[str, str] = {}       # c_external's functions by name: their C source
+_announce = None                      # callable(text) told of every library built (announce_to)
+
+
+def announce_to(callback):
+    """Have `callback(text)` told, in one line before and one after, of every library that is
+    built (not of cache hits); None: silence (the default)."""
+    global _announce
+    _announce = callback
 
 
 def compile_count() -> int:
@@ -65,9 +73,10 @@ def compiler() -> str | None:
     return shutil.which(os.environ.get("CC", "gcc")) or shutil.which("cc")
 
 
-def compile_functions(functions: list[ca.Function], jacobians: list[ca.Function] = ()
-                      ) -> tuple[dict[str, ca.Function], dict]:
+def compile_functions(functions: list[ca.Function], jacobians: list[ca.Function] = (),
+                      label: str | None = None) -> tuple[dict[str, ca.Function], dict]:
     """Compile `functions` into one cached library; return them by name, and build info.
+    `label` names what is compiled in the announcement (announce_to).
 
     `jacobians` are Jacobians `jac_<name>` of some of the functions, in CasADi's Jacobian
     signature: they go into the library (or, on the VM, are attached) and the function uses them.
@@ -93,6 +102,8 @@ def compile_functions(functions: list[ca.Function], jacobians: list[ca.Function]
     info = {"backend": "c", "compile_s": 0.0, "cached": library.exists(), "library": str(library)}
     if not library.exists():
         start = time.perf_counter()
+        if _announce is not None:
+            _announce(f"compiling {label or key} — first time only, cached in {cache_dir()}")
         generator = ca.CodeGenerator(f"{key}.c", {"with_header": False})
         for f in [*functions, *jacobians]:
             generator.add(f)
@@ -103,6 +114,8 @@ def compile_functions(functions: list[ca.Function], jacobians: list[ca.Function]
         _build(library, {f"{key}.c": code, **{f"{name}.c": src for name, src in called.items()}})
         _compile_count += 1
         info["compile_s"] = time.perf_counter() - start
+        if _announce is not None:
+            _announce(f"compiled in {info['compile_s']:.0f} s")
     loaded = {f.name(): ca.external(f.name(), str(library),
                                     {"jac_penalty": 0} if f.name() in with_jacobian else {})
               for f in functions}

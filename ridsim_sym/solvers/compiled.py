@@ -71,14 +71,16 @@ class CompiledModel:
         return self._integrators[key]
 
 
-def build(model: Model) -> CompiledModel:
+def build(model: Model, label: str | None = None) -> CompiledModel:
     """Assemble the Lagrangian equations of `model`; compile the explicit ODE, its Jacobian and the
-    outputs (one cached library), and keep the rest on the VM."""
+    outputs (one cached library), and keep the rest on the VM. `label`: what the compile
+    announcement calls the model (default its name)."""
     start = time.perf_counter()
     equations = assemble(model)
     assembled = time.perf_counter()
     compiled, info = compile_functions([equations.ode_function(), equations.outputs_function()],
-                                       jacobians=[equations.ode_jacobian()])
+                                       jacobians=[equations.ode_jacobian()],
+                                       label=label or model.name)
     functions = {f.name(): f for f in (equations.mass_function(), equations.static_function(),
                                        equations.linear_function(), equations.secant_function(),
                                        equations.energy_function())}
