@@ -54,7 +54,9 @@ class CompiledModel:
             jacobian = (self.equations.dae_jacobian() if name == "dae"
                         else self.equations.ode_jacobian())
             compiled, info = compile_functions([getattr(self.equations, f"{name}_function")()],
-                                               jacobians=[jacobian])
+                                               jacobians=[jacobian],
+                                               label=f"{self.equations.model.name}: the {name} "
+                                                     f"for {kind}")
             self.functions.update(compiled)
             self.build_info.setdefault("libraries", []).append(info)
         return self.functions[name]
