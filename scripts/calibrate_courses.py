@@ -54,10 +54,11 @@ READING = """What the tables show (as measured at the fit, 7.03 m, seeds 0-2):
 - Config A's is not: 18.5 km/h against 14 (+32 %). Our laden vehicle absorbs less power than
   the unladen one at 13.5 km/h and reaches 6 W later; the thesis's rides better only below
   8 km/h (Fig 3.12 text).
-  No course parameter can change that ordering: it is the vehicle model's. A likely cause: the
-  bump stops are placed from the static arm angle (estimate STOP_READING), so the laden vehicle
-  keeps the unladen one's jounce travel; with stops fixed in the hull it would have less, and
-  meet them sooner on a rough course.
+  No course parameter can change that ordering: it is the vehicle model's. Not the bump stops
+  as placed (estimate STOP_READING, from the static arm angle, so both keep 0.454 rad of jounce
+  travel): on seed 0 at 17.5 km/h the laden vehicle is on a jounce stop 1.5 % of the time (front
+  arm only), the unladen 0.3 %, and still absorbs less (5.0 against 6.8 W). The cause is open;
+  candidates are the laden estimates (I_h laden, fitted to MODEL I's pitch) and the seat.
 - Below 6 W at 13.5 km/h for A-D: met (2.0-2.8 W).
 - The pave below 6 W up to 35 km/h: met (at most 0.9 W). Falling with speed: not met, it rises
   (0.2, 0.5, 0.9 W for B at 15, 25, 35 km/h). A profile given every 0.3048 m cannot carry the
