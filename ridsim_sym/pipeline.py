@@ -26,9 +26,11 @@ class Case:
 
 
 def prepare(vehicle_name="m113a1-B", course_name="flat", model=None, wheel=None, track=None,
-            speed_kmh=0.0, overrides: dict | None = None, seed: int | None = None) -> Case:
+            speed_kmh=0.0, overrides: dict | None = None, seed: int | None = None,
+            compile_c: bool = True) -> Case:
     """The vehicle on the course, compiled, with its parameters; `seed` picks the sample of a
-    synthetic random course (default 0)."""
+    synthetic random course (default 0); compile_c=False keeps it on CasADi's VM (enough for
+    statics and modes)."""
     if not (np.isfinite(speed_kmh) and speed_kmh >= 0):
         raise InputError(f"speed must be a non-negative number of km/h, got {speed_kmh}")
     profile = (course_name if isinstance(course_name, Profile)
@@ -36,7 +38,7 @@ def prepare(vehicle_name="m113a1-B", course_name="flat", model=None, wheel=None,
     chosen = vehicle(vehicle_name, profile, model=model, wheel=wheel, track=track)
     spec = chosen.spec
     compiled = build(chosen.model, f"{spec['name']} MODEL {spec['model']} ({spec['wheel']}, "
-                                   f"track {spec['track']}) on {profile.name}")
+                                   f"track {spec['track']}) on {profile.name}", compile_c)
     values = dict(overrides or {})
     values.setdefault("V", speed_kmh * KMH)
     return Case(chosen, profile, compiled, compiled.p(values))

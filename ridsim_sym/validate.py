@@ -57,6 +57,38 @@ def _target_order(case, modes):
     return hull + [index[s] for s in stations]
 
 
+# Config B, MODEL II (secant stiffness), by wheel model (Table 4.4: point contact and rigid tread
+# band share a column) and by track model (Table 4.9), in MODE_NAMES' order.
+TABLE_4_4 = {
+    "point": (1.885, 1.343, 12.82, 12.87, 12.85, 12.84, 12.83),
+    "tread-band": (1.885, 1.343, 12.82, 12.87, 12.85, 12.84, 12.83),
+    "fixed-footprint": (1.866, 1.324, 11.89, 12.59, 12.54, 12.50, 11.94),
+    "adaptive-footprint": (1.842, 1.307, 11.32, 11.95, 11.91, 11.88, 11.37),
+    "adaptive-spring": (1.843, 1.307, 11.34, 11.97, 11.93, 11.89, 11.39),
+}
+TABLE_4_9 = {
+    "1": (1.856, 1.316, 11.34, 12.08, 12.05, 12.01, 11.40),
+    "2": (1.843, 1.307, 11.34, 11.97, 11.93, 11.89, 11.39),
+    "3": (1.841, 1.306, 11.37, 11.99, 11.95, 11.92, 11.43),
+    "4": (1.820, 1.345, 11.97, 11.94, 11.93, 11.95, 11.92),
+}
+
+
+def model_ii_rows():
+    """Tables 4.4 and 4.9: config B's MODEL II frequencies by wheel and by track model (modes
+    only: the models stay on CasADi's VM, nothing is compiled)."""
+    rows = []
+    for table, column, targets in ([("Table 4.4", {"wheel": k}, v) for k, v in TABLE_4_4.items()]
+                                   + [("Table 4.9", {"track": k}, v)
+                                      for k, v in TABLE_4_9.items()]):
+        case = pipeline.prepare("m113a1-B", "flat", model="II", compile_c=False, **column)
+        label = (f"{column['wheel']} wheels" if "wheel" in column
+                 else f"track {column['track']}")
+        rows += [_row(f"m113a1-B MODEL II, {label}, {name} Hz ({table})", t, t, f)
+                 for name, t, f in zip(MODE_NAMES, targets, frequencies(case))]
+    return rows
+
+
 def _pick(f_hz, k):
     return np.nan if k is None else float(f_hz[k])
 
@@ -94,6 +126,7 @@ def calibration_rows():
             rows += [_row(f"m113a1-{config} measured {name} resonance Hz ({source})", t, th, f)
                      for name, t, th, f in zip(("bounce", "pitch"),
                                                MEASURED_RESONANCES[config], thesis, ours)]
+    rows += model_ii_rows()
     for name, targets in WHEELED_TARGETS.items():
         ours = np.sort(frequencies(pipeline.prepare(name, "flat")))
         rows += [_row(f"{name} mode {k} Hz", t, t, f)

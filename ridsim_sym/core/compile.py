@@ -74,9 +74,11 @@ def compiler() -> str | None:
 
 
 def compile_functions(functions: list[ca.Function], jacobians: list[ca.Function] = (),
-                      label: str | None = None) -> tuple[dict[str, ca.Function], dict]:
+                      label: str | None = None, vm: bool = False
+                      ) -> tuple[dict[str, ca.Function], dict]:
     """Compile `functions` into one cached library; return them by name, and build info.
-    `label` names what is compiled in the announcement (announce_to).
+    `label` names what is compiled in the announcement (announce_to); `vm`: keep them on the VM
+    (for a model whose equations are only linearised, as on a machine without a compiler).
 
     `jacobians` are Jacobians `jac_<name>` of some of the functions, in CasADi's Jacobian
     signature: they go into the library (or, on the VM, are attached) and the function uses them.
@@ -84,7 +86,7 @@ def compile_functions(functions: list[ca.Function], jacobians: list[ca.Function]
     "cached": bool, "library": path or None}.
     """
     global _compile_count
-    cc = compiler()
+    cc = None if vm else compiler()
     with_jacobian = {j.name()[len("jac_"):]: j for j in jacobians}
     if cc is None:
         return ({f.name(): _with_jacobian(f, with_jacobian.get(f.name())) for f in functions},

@@ -73,16 +73,17 @@ class CompiledModel:
         return self._integrators[key]
 
 
-def build(model: Model, label: str | None = None) -> CompiledModel:
+def build(model: Model, label: str | None = None, compile_c: bool = True) -> CompiledModel:
     """Assemble the Lagrangian equations of `model`; compile the explicit ODE, its Jacobian and the
     outputs (one cached library), and keep the rest on the VM. `label`: what the compile
-    announcement calls the model (default its name)."""
+    announcement calls the model (default its name); compile_c=False: all on the VM (statics and
+    modes need nothing compiled)."""
     start = time.perf_counter()
     equations = assemble(model)
     assembled = time.perf_counter()
     compiled, info = compile_functions([equations.ode_function(), equations.outputs_function()],
                                        jacobians=[equations.ode_jacobian()],
-                                       label=label or model.name)
+                                       label=label or model.name, vm=not compile_c)
     functions = {f.name(): f for f in (equations.mass_function(), equations.static_function(),
                                        equations.linear_function(), equations.secant_function(),
                                        equations.energy_function())}
