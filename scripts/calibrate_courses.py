@@ -18,11 +18,11 @@ power at the driver's seat) is about 17.5 km/h unladen (config B) and 14 km/h la
 Fit: config B's absorbed power at 17.5 km/h, the mean over the seeds, to 6 W, by secant steps on
 log CORNER_WAVELENGTH; MODEL III, default wheel and track. Config B only: it is the
 configuration the vehicle model is calibrated on (the disclosed transient run, Tables 3.5 and
-5.3). Fitting A as well was tried: at any wavelength our laden vehicle absorbs less power at
-14 km/h than the unladen one at 17.5 km/h (1.3 against 3.1 W at 20 m, 4.4 against 14.4 W at
-11.5 m, seeds 0-2), the reverse of the thesis's ordering, so one course parameter cannot meet
-both; the compromise missed both speeds by 30-50 %. That is the vehicle model's, not the
-course's (docs/calibration_courses.md).
+5.3). Fitting A as well was tried, on an earlier form of the spectrum (cut off hard at its
+longest wavelength, 17.5 m and 10 m): our laden vehicle absorbed less power at 14 km/h than the
+unladen one at 17.5 km/h (1.3 against 3.1 W, 4.4 against 14.4 W, seeds 0-2), the reverse of the
+thesis's ordering, which one course parameter cannot turn; with the fitted corner it is the same
+(below). That is the vehicle model's, not the course's.
 
 Checks with the fitted value (predictions, not fitted):
   * the ride-limiting speeds of A and B themselves (`speeds.limiting_speeds`, per seed, mean

@@ -82,8 +82,7 @@ class RimSampler:
     (x, h, s, y, y rate) as 1 x n rows: the contact models are formulas over them, written on
     symbols so that their Jacobian chains through the rays' own derivatives (contact_function);
     `ray_values` gives the rows themselves (the C kernel, or a Function mapped over the rays).
-    The searches
-    along the rim are masked reductions over the rows.
+    The searches along the rim are masked reductions over the rows.
     """
 
     def __init__(self, center, velocity, radius, rows, segment_deg=2.0, half_range_deg=90.0):
@@ -312,17 +311,17 @@ def contact_function(kind, terrain: Profile, segment_deg=2.0) -> ca.Function:
         symbols = ca.vertcat(*[r.T for r in rows])
         along = lambda J, weights: ca.mtimes(J, weights.T)          # sum over the rays
 
-        def with_rays(kernel):
-            """The outputs and D on rays looked up by the C kernel or by CasADi."""
+        def with_rays(kernel, jacobian=True):
+            """The outputs (and D) on rays looked up by the C kernel or by CasADi."""
             *values, curvature = ray_values(terrain, center, velocity, R, segment_deg,
                                             half_range, kernel)
             slope = values[2]
-            D = ca.jacobian(forces, state) + ca.horzcat(
+            D = [ca.jacobian(forces, state) + ca.horzcat(
                 along(J_x, ca.DM.ones(1, n)) + along(J_h + J_y, slope)
                 + along(J_s + velocity[0] * J_rate, curvature),
                 -along(J_y, ca.DM.ones(1, n)), along(J_rate, slope),
-                -along(J_rate, ca.DM.ones(1, n)))
-            return ca.substitute([*outputs, D], [symbols], [ca.vertcat(*[v.T for v in values])])
+                -along(J_rate, ca.DM.ones(1, n)))] if jacobian else []
+            return ca.substitute([*outputs, *D], [symbols], [ca.vertcat(*[v.T for v in values])])
 
         # A rim wholly above the course's highest point touches nothing: every output and the
         # Jacobian are zero, and the rays are not evaluated (a Switch skips the branch). On the
@@ -337,7 +336,8 @@ def contact_function(kind, terrain: Profile, segment_deg=2.0) -> ca.Function:
             return engaged(may_touch, *args)
 
         fast = with_rays(kernel=True)
-        differentiable = (gated("values_differentiable", with_rays(kernel=False)[:-1])
+        differentiable = (gated("values_differentiable",
+                                with_rays(kernel=False, jacobian=False))
                           if ray_kernel_available() else None)
         _FUNCTIONS[key] = never_inlined(name, args, gated("values", fast[:-1]), *names,
                                         jacobian=((0, 1), (0, 1), gated("jacobian", fast)),

@@ -152,9 +152,9 @@ class Equations:
         # CasADi's Jacobian signature: the inputs, then the outputs ("out_<name>"); one block
         # jac_<output>_<input> per pair, dense
         names_in = function.name_in() + [f"out_{name}" for name in function.name_out()]
-        ins = [ca.SX.sym(name, function.sparsity_in(name)) for name in function.name_in()]
-        ins += [ca.SX.sym(f"out_{name}", function.sparsity_out(name))
-                for name in function.name_out()]
+        sparsities = ([function.sparsity_in(i) for i in range(function.n_in())]
+                      + [function.sparsity_out(i) for i in range(function.n_out())])
+        ins = [ca.SX.sym(name, sparsity) for name, sparsity in zip(names_in, sparsities)]
         t_local, x, z, p_dae = ins[:4]
         n = self.q.numel()
         residual = ca.mtimes(self.M, self.qdd) - self.F

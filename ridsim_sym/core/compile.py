@@ -86,9 +86,8 @@ def compile_functions(functions: list[ca.Function], jacobians: list[ca.Function]
     "cached": bool, "library": path or None}.
     """
     global _compile_count
-    cc = None if vm else compiler()
     with_jacobian = {j.name()[len("jac_"):]: j for j in jacobians}
-    if cc is None:
+    if vm or compiler() is None:
         return ({f.name(): _with_jacobian(f, with_jacobian.get(f.name())) for f in functions},
                 {"backend": "vm", "compile_s": 0.0, "cached": False, "library": None})
     digest = hashlib.sha256()
