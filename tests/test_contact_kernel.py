@@ -10,7 +10,7 @@ from ridsim_sym.components import WHEEL_MODELS, course
 from ridsim_sym.components.terrain import FILLET, Profile
 from ridsim_sym.components.wheels import (ROAD_WHEEL, _ray_kernel, contact_function, ray_angles,
                                           ray_kernel_available, ray_values)
-from ridsim_sym.core.model import given_jacobian, inlinable
+from ridsim_sym.core.model import differentiable_twin, given_jacobian, inlinable
 
 R = 0.3048
 K, C = ROAD_WHEEL["adaptive-spring"]
@@ -69,6 +69,30 @@ def test_c_ray_kernel_gives_casadis_rays(name):
             np.testing.assert_allclose(a, b, rtol=1e-12, atol=1e-12 * (1 + np.abs(b).max()))
     nan = [np.array(v) for v in kernel([np.nan, 0.2], [1, 0], 0.3)]
     assert all(np.isnan(v).all() for v in nan[:4])
+
+
+@needs_compiler
+@pytest.mark.parametrize("kind", ["ideal-spring", "adaptive-spring"])
+@pytest.mark.parametrize("name", ["half-round-6in", "lete48"])
+def test_c_radial_kernel_gives_the_casadi_formulas(kind, name):
+    """rim_radial.c, what the right-hand side calls, against the CasADi formulas on CasADi's
+    rays (the differentiable twin) at random centres: pressed in, touching at one ray, lifted
+    clear (no ray inside: the patch-end formulas' degenerate branch) and off the course's ends.
+    All six outputs, the patch angles included."""
+    profile = course(name)
+    f = contact_function(kind, profile)
+    twin = differentiable_twin(f)
+    rng = np.random.default_rng(5)
+    pressed = 0
+    for _ in range(300):
+        X = rng.uniform(profile.x[0] - 1.0, profile.x[-1] + 1.0)
+        Y = float(surface(profile, X)[0][0]) + R - rng.uniform(-0.05, 0.08)
+        V = rng.normal(size=2) * [4, 0.4]
+        ours = np.array([float(v) for v in f([X, Y], V, K, C, R)])
+        theirs = np.array([float(v) for v in twin([X, Y], V, K, C, R)])
+        np.testing.assert_allclose(ours, theirs, rtol=1e-11, atol=1e-9)
+        pressed += ours[5] == 1
+    assert 100 < pressed < 300
 
 
 def reference_adaptive_spring(profile, X, Y, Vx, Vy, kind="adaptive-spring", step_deg=2.0):

@@ -9,6 +9,8 @@ from ridsim_sym.components.track import (CATENARY_TABLE, SAG_STEP, StrandLaw, Tr
                                          belt_tangent, deflected_span, loop_function,
                                          quadratic_strand)
 from ridsim_sym.core import Model
+from ridsim_sym.core.compile import compiler
+from ridsim_sym.core.model import differentiable_twin, given_jacobian
 from ridsim_sym.solvers import build, simulate
 
 R6 = 0.1524
@@ -36,7 +38,7 @@ def test_span_over_a_half_round_is_within_one_percent_of_the_taut_string(half_sp
     terrain = course("half-round-6in")
     P, Q = ca.DM([R6 - half_span, 0.0]), ca.DM([R6 + half_span, 0.0])
     samples = 16
-    span = deflected_span(P, Q, terrain, samples)
+    span = deflected_span(P, Q, terrain.height, samples)
     length, deflection, peak = num(span.length), num(span.deflection), num(span.peak)
     taut = 2 * np.sqrt(half_span ** 2 - R6 ** 2) + R6 * (np.pi - 2 * np.arccos(R6 / half_span))
     assert taut * (1 - 1e-9) <= length[0] <= taut * 1.01
@@ -49,7 +51,7 @@ def test_span_over_a_half_round_is_within_one_percent_of_the_taut_string(half_sp
 def test_span_above_the_terrain_is_the_chord():
     terrain = course("half-round-6in")
     P, Q = ca.DM([-1.0, 0.5]), ca.DM([1.5, 0.3])
-    span = deflected_span(P, Q, terrain)
+    span = deflected_span(P, Q, terrain.height)
     length, deflection = num(span.length), num(span.deflection)
     leaving_P, leaving_Q, middle = num(span.leaving_P), num(span.leaving_Q), num(span.middle)
     chord = num(Q) - num(P)
@@ -132,7 +134,7 @@ def test_strand_law_starts_at_the_pretension_and_stretches_at_K_tr(law_of, prete
 
 # -- the loop on the M113A1 -----------------------------------------------------------------------
 
-def m113a1_loop(terrain, wheel_y=0.3048 - 0.02, wheel1=None, shift=0.0):
+def m113a1_loop_centers(wheel_y=0.3048 - 0.02, wheel1=None, shift=0.0):
     """Centres in loop order (idler, road wheels 5..1, sprocket), c.g. 0.928 m up, level,
     everything moved forward by `shift`."""
     a = [1.327, 0.654, 0.004, -0.679, -1.347]
@@ -141,6 +143,11 @@ def m113a1_loop(terrain, wheel_y=0.3048 - 0.02, wheel1=None, shift=0.0):
         wheels[0] = list(wheel1)
     centers = np.array([[-2.005, 0.928 - 0.531], *reversed(wheels), [1.981, 0.928 - 0.406]])
     centers[:, 0] += shift
+    return centers
+
+
+def m113a1_loop(terrain, wheel_y=0.3048 - 0.02, wheel1=None, shift=0.0):
+    centers = m113a1_loop_centers(wheel_y, wheel1, shift)
     radii = [0.2222] + [0.3048] * 5 + [0.2438]
     values = loop_function(terrain, 5)(ca.DM(centers).T, ca.DM(radii))
     return float(values[0]), np.array(values[2])
@@ -182,6 +189,36 @@ def test_loop_length_and_loads_are_continuous_as_the_vehicle_meets_the_obstacle(
         fine = largest_changes(np.arange(worst - 0.002, worst + 0.004, 0.0002))
         refined = fine[0] if changes is dL else fine[1]
         assert refined.max() < changes.max() / 3
+
+
+@pytest.mark.skipif(compiler() is None, reason="no C compiler")
+@pytest.mark.parametrize("bridging", [False, True])
+def test_loop_on_the_c_surface_equals_the_look_up_and_so_does_its_jacobian(bridging):
+    """The loop the integrators run (terrain from the C surface, its Jacobian by the chain
+    rule through placeholder heights) against the look-up version and CasADi's AD of it, with
+    wheels on, in and above the 6" half-round."""
+    terrain = course("half-round-6in")
+    f = loop_function(terrain, 5, bridging=bridging)
+    twin = differentiable_twin(f)
+    rows, cols, value_and_jacobian = given_jacobian(f)
+    C, R = ca.SX.sym("C", 2, 7), ca.SX.sym("R", 7)
+    out = twin(C, R)
+    ad = ca.Function("ad", [C, R], [ca.jacobian(ca.vertcat(*[ca.vec(o) for o in out]),
+                                                ca.vec(C))])
+    radii = [0.2222] + [0.3048] * 5 + [0.2438]
+    rng = np.random.default_rng(2)
+    for shift in np.linspace(-1.6, 1.6, 12):
+        loop = m113a1_loop_centers(wheel1=[1.327, 0.3048 + rng.uniform(-0.03, 0.18)],
+                                   shift=shift)
+        loop[1:6, 1] += rng.uniform(-0.02, 0.02, 5)
+        centers = ca.DM(loop).T
+        ours, theirs = f(centers, radii), twin(centers, radii)
+        for a, b in zip(ours, theirs):
+            np.testing.assert_allclose(np.array(a), np.array(b), rtol=1e-12, atol=1e-12)
+        D = np.array(value_and_jacobian(centers, radii)[-1])
+        reference = np.array(ad(centers, radii))
+        assert np.isfinite(reference).all()
+        np.testing.assert_allclose(D, reference, rtol=1e-9, atol=1e-9 * np.abs(reference).max())
 
 
 @pytest.mark.parametrize("height", [-1.0, 10.0])

@@ -24,6 +24,7 @@ from pathlib import Path
 import casadi as ca
 import numpy as np
 
+from ..core.compile import c_external, compiler
 from ..errors import InputError
 from .forces import validated_points
 
@@ -102,6 +103,40 @@ class Profile:
         return {"name": self.name, "length_m": self.length, "points": int(self.x.size),
                 "feature_length_m": self.feature_length, "synthetic": self.synthetic,
                 "seed": self.seed, "description": self.description}
+
+
+PIECES_C = Path(__file__).with_name("terrain_pieces.c")
+_INTERFACE = ("", "_n_in", "_n_out", "_sparsity_in", "_sparsity_out", "_work")
+
+
+def c_array(label, values) -> str:
+    return (f"static const casadi_real {label}[{len(values)}] = {{"
+            + ", ".join(f"{v!r}" for v in map(float, values)) + "};")
+
+
+def terrain_kernel(prefix, macro, terrain: Profile, defines, templates) -> ca.Function:
+    """A C kernel over `terrain`'s pieces (terrain_pieces.c): the `templates` (paths) after the
+    pieces and `defines`, exporting CasADi's external-function interface under `macro`'s names
+    (needs a C compiler)."""
+    starts, a, b, c = terrain.pieces()
+    body = "\n".join([
+        "#include <math.h>", "#define casadi_real double", "#define casadi_int long long int",
+        f"#define N_PIECES {starts.size}", c_array("PIECE_START", starts),
+        c_array("PIECE_A", a), c_array("PIECE_B", b), c_array("PIECE_C", c), *defines,
+        PIECES_C.read_text(), *(Path(t).read_text() for t in templates)])
+    digest = hashlib.sha1(body.encode()).hexdigest()[:10]
+    name = f"{prefix}_{terrain.identifier}_{digest}"
+    header = "\n".join(f"#define {macro}{suffix.upper()} {name}{suffix}" for suffix in _INTERFACE)
+    return c_external(name, header + "\n" + body + "\n")
+
+
+def surface_kernel(terrain: Profile) -> ca.Function | None:
+    """x -> (height, slope, curvature) in C (terrain_pieces.c): Profile.surface's numbers but
+    for the curvature in its slivers; CasADi cannot differentiate it. None without a C
+    compiler."""
+    if compiler() is None:
+        return None
+    return terrain_kernel("surface", "SURFACE", terrain, [], [])
 
 
 CURVATURE_SLIVER = 1e-9   # m (at most 1e-6 of an interval): where the curvature channel changes

@@ -51,6 +51,7 @@ import casadi as ca
 import numpy as np
 
 from ..core import never_inlined
+from .terrain import surface_kernel
 
 
 def belt_tangent(c1, r1, c2, r2):
@@ -93,8 +94,9 @@ def _turn(arriving, leaving, signed):
     return turn if signed else ca.if_else(turn < 0, turn + 2 * np.pi, turn)
 
 
-def deflected_span(P, Q, terrain, samples=16):
-    """A straight span from P to Q pushed up by the terrain (eqs 2.50-2.56).
+def deflected_span(P, Q, height, samples=16):
+    """A straight span from P to Q pushed up by the terrain whose elevation is `height(x)`
+    (eqs 2.50-2.56).
 
     Returns a DeflectedSpan: the length of the deflected polyline, the largest perpendicular
     deflection h (eq 2.53, 0 when the terrain stays below the chord), the point of largest
@@ -104,7 +106,7 @@ def deflected_span(P, Q, terrain, samples=16):
     u = ca.DM(np.arange(1, samples + 1)[None, :] / (samples + 1))
     x = P[0] + u * (Q[0] - P[0])
     chord = P[1] + u * (Q[1] - P[1])
-    ground = terrain.height(x)
+    ground = height(x)
     cos_phi = ca.fabs(Q[0] - P[0]) / ca.fmax(ca.norm_2(Q - P), 1e-12)
     normal = (ground - chord) * cos_phi                                             # eq 2.53
     deflection = ca.fmax(ca.mmax(normal), 0)
@@ -128,7 +130,7 @@ def deflected_span(P, Q, terrain, samples=16):
     x_mid = 0.5 * (P[0] + Q[0])
     line_mid = ca.if_else(u_peak >= 0.5, P[1] + (y_peak - P[1]) * 0.5 / u_peak,
                           y_peak + (Q[1] - y_peak) * (0.5 - u_peak) / (1 - u_peak))
-    middle = ca.vertcat(x_mid, ca.fmax(terrain.height(x_mid), line_mid))
+    middle = ca.vertcat(x_mid, ca.fmax(height(x_mid), line_mid))
     return DeflectedSpan(length, deflection, ca.vertcat(P[0] + u_peak * (Q[0] - P[0]), y_peak),
                          leaving_P, leaving_Q, middle)
 
@@ -162,9 +164,9 @@ def _bridged(center, radius, middle, end_piece, deflection, middle_is_ahead):
     return blend / ca.norm_2(blend)
 
 
-def _lifted(point, terrain):
+def _lifted(point, height):
     """A span end under the terrain surface, raised vertically onto it."""
-    return ca.vertcat(point[0], ca.fmax(point[1], terrain.height(point[0])))
+    return ca.vertcat(point[0], ca.fmax(point[1], height(point[0])))
 
 
 _LOOPS: dict = {}
@@ -182,44 +184,86 @@ def loop_function(terrain, road_wheels: int, samples: int = 16, bridging=False) 
     ground. With `bridging` the pulls of the spans below follow sec 4.2.2.3 (see _bridged). One
     never-inlined Function per (terrain, N, samples, bridging): its derivatives are generated once
     (as for the wheel contacts)."""
-    key = (terrain.identifier, road_wheels, samples, bridging)
+    surface = surface_kernel(terrain)
+    key = (terrain.identifier, road_wheels, samples, bridging, surface is not None)
     if key not in _LOOPS:
         n = road_wheels + 2
         C, R = ca.SX.sym("centers", 2, n), ca.SX.sym("radii", n)
-        centers = [C[:, i] for i in range(n)]
-        radii = [R[i] for i in range(n)]
-        signed = [False] + [True] * road_wheels + [False]
-        spans, wraps, _ = belt_path(centers, radii, signed)
-        length = sum(r * w for r, w in zip(radii, wraps))
-        pulls = [ca.SX.zeros(2) for _ in range(n)]
-        feelers = {}
-        for i, (T1, T2, _n) in enumerate(spans[:-1]):                  # the spans below
-            P, Q = _lifted(T1, terrain), _lifted(T2, terrain)
-            span = deflected_span(P, Q, terrain, samples)
-            length += span.length
-            if bridging:
-                pulls[i] += _bridged(centers[i], radii[i], span.middle, span.leaving_P,
-                                     span.deflection, True)
-                pulls[i + 1] += _bridged(centers[i + 1], radii[i + 1], span.middle,
-                                         span.leaving_Q, span.deflection, False)
-            else:
-                pulls[i] += span.leaving_P
-                pulls[i + 1] += span.leaving_Q
-            if i in (0, n - 2):
-                feelers["rear" if i == 0 else "front"] = (span.deflection, P, Q, span.peak)
-        T1, T2, _n = spans[-1]
-        top = ca.norm_2(T2 - T1)
-        pulls[n - 1] += (T2 - T1) / top
-        pulls[0] += (T1 - T2) / top
-        outputs = [length + top, top, ca.horzcat(*pulls)]
-        for side in ("front", "rear"):
-            outputs += list(feelers[side])
         names = ["L", "d", "pull"] + [f"{side}_{item}" for side in ("front", "rear")
                                       for item in ("deflection", "P", "Q", "peak")]
-        _LOOPS[key] = never_inlined(f"track_loop_{terrain.identifier}_{road_wheels}_{samples}"
-                                    f"{'_bridged' if bridging else ''}",
-                                    [C, R], outputs, ["centers", "radii"], names)
+        name = (f"track_loop_{terrain.identifier}_{road_wheels}_{samples}"
+                f"{'_bridged' if bridging else ''}")
+        outputs = _loop(C, R, terrain.height, samples, bridging)
+        if surface is None:
+            _LOOPS[key] = never_inlined(name, [C, R], outputs, ["centers", "radii"], names)
+        else:
+            fast, D = _loop_on_kernel(C, R, surface, samples, bridging)
+            _LOOPS[key] = never_inlined(name, [C, R], fast, ["centers", "radii"], names,
+                                        jacobian=(range(len(fast)), (0,), [*fast, D]),
+                                        differentiable=outputs)
     return _LOOPS[key]
+
+
+def _loop_on_kernel(C, R, surface, samples, bridging):
+    """loop_function's outputs with the terrain from the C surface, and their Jacobian D by
+    the centres C. The loop is written on placeholder heights h_i at its look-up points x_i(C)
+    (no look-up point depends on a height), so D = d out/dC + d out/dh diag(slope) dx/dC, and
+    each point is looked up once, for its height and slope together (CasADi cannot
+    differentiate the C surface; the look-up version is the twin it differentiates:
+    sensitivities)."""
+    points, heights = [], []
+
+    def placeholder(x):
+        h = ca.SX.sym(f"h{len(heights)}", x.shape)
+        points.append(ca.vec(x))
+        heights.append(ca.vec(h))
+        return h
+
+    outputs = _loop(C, R, placeholder, samples, bridging)
+    x, h = ca.vertcat(*points), ca.vertcat(*heights)
+    assert not ca.depends_on(x, h), "a look-up point of the loop depends on a height"
+    slope = ca.SX.sym("slope", h.shape)
+    stacked = ca.vertcat(*[ca.vec(o) for o in outputs])
+    D = (ca.jacobian(stacked, ca.vec(C))
+         + ca.mtimes([ca.jacobian(stacked, h), ca.diag(slope), ca.jacobian(x, ca.vec(C))]))
+    looked_up = [surface(x[i]) for i in range(x.numel())]
+    values = [ca.vertcat(*[v[k] for v in looked_up]) for k in (0, 1)]
+    *fast, D = ca.substitute([*outputs, D], [h, slope], values)
+    return fast, D
+
+
+def _loop(C, R, height, samples, bridging) -> list:
+    """loop_function's outputs for centres C and radii R over the terrain `height(x)`."""
+    n = C.shape[1]
+    centers = [C[:, i] for i in range(n)]
+    radii = [R[i] for i in range(n)]
+    signed = [False] + [True] * (n - 2) + [False]
+    spans, wraps, _ = belt_path(centers, radii, signed)
+    length = sum(r * w for r, w in zip(radii, wraps))
+    pulls = [ca.SX.zeros(2) for _ in range(n)]
+    feelers = {}
+    for i, (T1, T2, _n) in enumerate(spans[:-1]):                  # the spans below
+        P, Q = _lifted(T1, height), _lifted(T2, height)
+        span = deflected_span(P, Q, height, samples)
+        length += span.length
+        if bridging:
+            pulls[i] += _bridged(centers[i], radii[i], span.middle, span.leaving_P,
+                                 span.deflection, True)
+            pulls[i + 1] += _bridged(centers[i + 1], radii[i + 1], span.middle,
+                                     span.leaving_Q, span.deflection, False)
+        else:
+            pulls[i] += span.leaving_P
+            pulls[i + 1] += span.leaving_Q
+        if i in (0, n - 2):
+            feelers["rear" if i == 0 else "front"] = (span.deflection, P, Q, span.peak)
+    T1, T2, _n = spans[-1]
+    top = ca.norm_2(T2 - T1)
+    pulls[n - 1] += (T2 - T1) / top
+    pulls[0] += (T1 - T2) / top
+    outputs = [length + top, top, ca.horzcat(*pulls)]
+    for side in ("front", "rear"):
+        outputs += list(feelers[side])
+    return outputs
 
 
 # -- tension laws of the upper strand (models 2 and 3) ------------------------------------------

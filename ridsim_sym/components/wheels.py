@@ -30,7 +30,6 @@ formulas at the wheel centre. Every model declares one stiffness entry for the s
 """
 from __future__ import annotations
 
-import hashlib
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -38,9 +37,9 @@ import casadi as ca
 import numpy as np
 
 from ..core import Model, never_inlined
-from ..core.compile import c_external, compiler
+from ..core.compile import compiler
 from ..errors import InputError
-from .terrain import Profile
+from .terrain import Profile, c_array, terrain_kernel
 
 # Table 4.3: (stiffness, damping) for road wheel/track; hull wheels per model below.
 ROAD_WHEEL = {
@@ -59,6 +58,8 @@ IDLER = {
     "ideal-spring": (1_559_657.0, 5_000.0), "adaptive-spring": (1_559_657.0, 5_000.0),
 }
 MODELS = tuple(ROAD_WHEEL)
+# the models whose values the right-hand side takes from a C kernel of their own (rim_radial.c)
+RADIAL_KERNEL = ("ideal-spring", "adaptive-spring")
 UNITS = {"point": "N/m", "tread-band": "N/m", "fixed-footprint": "N/m per segment",
          "adaptive-footprint": "N/m per segment", "ideal-spring": "N/m/rad",
          "adaptive-spring": "N/m/rad"}
@@ -169,7 +170,8 @@ def ray_values(terrain: Profile, center, velocity, radius, segment_deg=2.0, half
     return rays(np.sin(psi)[None, :], np.cos(psi)[None, :], center, velocity, radius)
 
 
-_KERNEL_TEMPLATE = Path(__file__).with_name("rim_rays.c")
+_RAYS_C = Path(__file__).with_name("rim_rays.c")
+_RADIAL_C = Path(__file__).with_name("rim_radial.c")
 
 
 def ray_kernel_available() -> bool:
@@ -178,26 +180,28 @@ def ray_kernel_available() -> bool:
 
 def _ray_kernel(terrain: Profile, psi: np.ndarray) -> ca.Function:
     """The C ray kernel for this terrain and these ray angles (needs a C compiler)."""
-    starts, a, b, c = terrain.pieces()
-    array = lambda label, values: (f"static const casadi_real {label}[{len(values)}] = {{"
-                                   + ", ".join(f"{v!r}" for v in map(float, values)) + "};")
+    return terrain_kernel("rays", "RAYS", terrain, _ray_defines(psi), [_RAYS_C])
+
+
+def _radial_kernel(kind: str, terrain: Profile, psi: np.ndarray, jacobian: bool = False
+                   ) -> ca.Function:
+    """The C radial-spring contact (rim_radial.c) for this terrain and these ray angles:
+    (center, velocity, K, C, R) -> the values of contact_function, and with `jacobian` also
+    D = d(F_x, F_y) / d(center, velocity) (needs a C compiler)."""
+    defines = [*_ray_defines(psi), f"#define ADAPTIVE {int(kind == 'adaptive-spring')}",
+               f"#define WITH_JACOBIAN {int(jacobian)}",
+               c_array("RAY_PSI", psi), f"#define RAY_STEP {float(psi[1] - psi[0])!r}"]
+    prefix = kind.replace("-", "_") + ("_jacobian" if jacobian else "")
+    return terrain_kernel(prefix, "RADIAL", terrain, defines, [_RAYS_C, _RADIAL_C])
+
+
+def _ray_defines(psi) -> list[str]:
+    """What rim_rays.c needs of the rays (their angles increase)."""
     n = psi.size
-    row = [1, n, *range(n + 1), *([0] * n)]
-    body = "\n".join([
-        "#define casadi_real double", "#define casadi_int long long int",
-        f"#define N_RAYS {n}", f"#define N_PIECES {starts.size}",
-        array("RAY_SIN", np.sin(psi)), array("RAY_COS", np.cos(psi)),
-        array("PIECE_START", starts), array("PIECE_A", a), array("PIECE_B", b),
-        array("PIECE_C", c),
-        f"static const casadi_int SPARSITY_ROW[{len(row)}] = {{{', '.join(map(str, row))}}};",
-        _KERNEL_TEMPLATE.read_text()])
-    digest = hashlib.sha1(body.encode()).hexdigest()[:10]
-    name = f"rays_{terrain.identifier}_{n}_{digest}"
-    exported = {"RAYS": "", "RAYS_N_IN": "_n_in", "RAYS_N_OUT": "_n_out",
-                "RAYS_SPARSITY_IN": "_sparsity_in", "RAYS_SPARSITY_OUT": "_sparsity_out",
-                "RAYS_WORK": "_work"}
-    header = "\n".join(f"#define {macro} {name}{suffix}" for macro, suffix in exported.items())
-    return c_external(name, header + "\n" + body + "\n")
+    row = [1, n, *range(n + 1), *([0] * n)]          # a dense 1 x n row
+    return [f"#define N_RAYS {n}", c_array("RAY_SIN", np.sin(psi)),
+            c_array("RAY_COS", np.cos(psi)),
+            f"static const casadi_int SPARSITY_ROW[{len(row)}] = {{{', '.join(map(str, row))}}};"]
 
 
 def _ray_function(terrain: Profile) -> ca.Function:
@@ -281,8 +285,10 @@ def contact_function(kind, terrain: Profile, segment_deg=2.0) -> ca.Function:
     its slope and curvature (x_k' = X', h_k' = s_k X', s_k' = kappa_k X', y_k' = s_k X' - Y',
     y rate_k' = kappa_k Xdot X' + s_k Xdot' - Ydot'). The rays are looked up once; CasADi's own
     differentiation of the mapped rays would repeat every look-up in every sweep (5 per ray).
-    With a C compiler the rays come from the C kernel, which CasADi cannot differentiate; the
-    same function on CasADi's rays is its differentiable twin (never_inlined)."""
+    With a C compiler the rays come from the C kernel, and the radial springs (RADIAL_KERNEL)
+    are a C kernel of their own, values and Jacobian (rim_radial.c); CasADi cannot
+    differentiate either, so the same formulas on CasADi's rays are the differentiable twin
+    (never_inlined)."""
     key = (kind, terrain.identifier, segment_deg, ray_kernel_available())
     if key not in _FUNCTIONS:
         center, velocity = ca.SX.sym("center", 2), ca.SX.sym("velocity", 2)
@@ -335,11 +341,16 @@ def contact_function(kind, terrain: Profile, segment_deg=2.0) -> ca.Function:
                                               ca.Function(f"{name}_{label}", inputs, outputs))
             return engaged(may_touch, *args)
 
-        fast = with_rays(kernel=True)
+        if kind in RADIAL_KERNEL and ray_kernel_available():
+            values = _radial_kernel(kind, terrain, sampler.psi)(*inputs)
+            fast = _radial_kernel(kind, terrain, sampler.psi, jacobian=True)(*inputs)
+        else:
+            fast = with_rays(kernel=True)
+            values = fast[:-1]
         differentiable = (gated("values_differentiable",
                                 with_rays(kernel=False, jacobian=False))
                           if ray_kernel_available() else None)
-        _FUNCTIONS[key] = never_inlined(name, args, gated("values", fast[:-1]), *names,
+        _FUNCTIONS[key] = never_inlined(name, args, gated("values", values), *names,
                                         jacobian=((0, 1), (0, 1), gated("jacobian", fast)),
                                         differentiable=differentiable)
     return _FUNCTIONS[key]
