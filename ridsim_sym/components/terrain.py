@@ -114,10 +114,10 @@ def c_array(label, values) -> str:
             + ", ".join(f"{v!r}" for v in map(float, values)) + "};")
 
 
-def terrain_kernel(prefix, macro, terrain: Profile, defines, templates) -> ca.Function:
+def terrain_kernel(prefix, macro, terrain: Profile, defines, templates) -> ca.Function | None:
     """A C kernel over `terrain`'s pieces (terrain_pieces.c): the `templates` (paths) after the
     pieces and `defines`, exporting CasADi's external-function interface under `macro`'s names
-    (needs a C compiler)."""
+    (None without a working C compiler: core.compile.c_external)."""
     starts, a, b, c = terrain.pieces()
     body = "\n".join([
         "#include <math.h>", "#define casadi_real double", "#define casadi_int long long int",

@@ -164,8 +164,9 @@ def ray_values(terrain: Profile, center, velocity, radius, segment_deg=2.0, half
     Function mapped over the rays (the same numbers to rounding; a test compares them). CasADi
     can differentiate only the second."""
     psi = ray_angles(segment_deg, half_range_deg)
-    if kernel and ray_kernel_available():
-        return _ray_kernel(terrain, psi)(center, velocity, radius)
+    c_kernel = _ray_kernel(terrain, psi) if kernel and ray_kernel_available() else None
+    if c_kernel is not None:                  # None also when its build failed (a warning)
+        return c_kernel(center, velocity, radius)
     rays = _ray_function(terrain).map(psi.size)
     return rays(np.sin(psi)[None, :], np.cos(psi)[None, :], center, velocity, radius)
 
@@ -178,16 +179,17 @@ def ray_kernel_available() -> bool:
     return compiler() is not None
 
 
-def _ray_kernel(terrain: Profile, psi: np.ndarray) -> ca.Function:
-    """The C ray kernel for this terrain and these ray angles (needs a C compiler)."""
+def _ray_kernel(terrain: Profile, psi: np.ndarray) -> ca.Function | None:
+    """The C ray kernel for this terrain and these ray angles (None without a working C
+    compiler)."""
     return terrain_kernel("rays", "RAYS", terrain, _ray_defines(psi), [_RAYS_C])
 
 
 def _radial_kernel(kind: str, terrain: Profile, psi: np.ndarray, jacobian: bool = False
-                   ) -> ca.Function:
+                   ) -> ca.Function | None:
     """The C radial-spring contact (rim_radial.c) for this terrain and these ray angles:
     (center, velocity, K, C, R) -> the values of contact_function, and with `jacobian` also
-    D = d(F_x, F_y) / d(center, velocity) (needs a C compiler)."""
+    D = d(F_x, F_y) / d(center, velocity) (None without a working C compiler)."""
     defines = [*_ray_defines(psi), f"#define ADAPTIVE {int(kind == 'adaptive-spring')}",
                f"#define WITH_JACOBIAN {int(jacobian)}",
                c_array("RAY_PSI", psi), f"#define RAY_STEP {float(psi[1] - psi[0])!r}"]
@@ -341,9 +343,11 @@ def contact_function(kind, terrain: Profile, segment_deg=2.0) -> ca.Function:
                                               ca.Function(f"{name}_{label}", inputs, outputs))
             return engaged(may_touch, *args)
 
-        if kind in RADIAL_KERNEL and ray_kernel_available():
-            values = _radial_kernel(kind, terrain, sampler.psi)(*inputs)
-            fast = _radial_kernel(kind, terrain, sampler.psi, jacobian=True)(*inputs)
+        radial = ([_radial_kernel(kind, terrain, sampler.psi, jacobian)
+                   for jacobian in (False, True)]
+                  if kind in RADIAL_KERNEL and ray_kernel_available() else [None])
+        if None not in radial:
+            values, fast = radial[0](*inputs), radial[1](*inputs)
         else:
             fast = with_rays(kernel=True)
             values = fast[:-1]

@@ -13,12 +13,19 @@ code calls it.
 
 Without a C compiler, or with RIDSIM_COMPILE=0, the functions run on CasADi's virtual machine,
 each with its Jacobian attached as a custom Jacobian, and `c_external` gives None (the component
-then declares the same function in CasADi).
-Cache location: $RIDSIM_CACHE, else ~/.cache/ridsim_sym.
+then declares the same function in CasADi). A compiler that is found but does not work (a probe
+build fails once per compiler and flags), or a build that fails, gives the same VM fallback and
+one warning (logger "ridsim_sym").
+Cache location: $RIDSIM_CACHE, else ~/.cache/ridsim_sym. Every library is stored with its
+SHA-256 (`<name>.so.sha256`, written before the library appears) and checked before it is
+loaded: a truncated or overwritten library (which would crash the process when loaded) is moved
+aside (`.corrupt`) and rebuilt. Build folders left by an interrupted build are removed after an
+hour.
 """
 from __future__ import annotations
 
 import hashlib
+import logging
 import os
 import shutil
 import subprocess
@@ -28,11 +35,16 @@ from pathlib import Path
 
 import casadi as ca
 
+from ..errors import InputError
+
 CFLAGS = ["-O1", "-fPIC", "-shared"]
 _compile_count = 0
 _loaded: dict[str, dict[str, ca.Function]] = {}
 _c_sources: dict[str, str] = {}       # c_external's functions by name: their C source
 _announce = None                      # callable(text) told of every library built (announce_to)
+_working: dict[tuple, bool] = {}      # (compiler, flags) -> whether its probe build succeeded
+STALE_BUILD_S = 3600.0                # a build folder this old belongs to an interrupted build
+log = logging.getLogger("ridsim_sym")
 
 
 def announce_to(callback):
@@ -67,10 +79,70 @@ def cache_dir() -> Path:
     return Path(os.environ.get("RIDSIM_CACHE", Path.home() / ".cache" / "ridsim_sym"))
 
 
+def _writable_cache() -> Path:
+    """The cache folder, created if missing; a folder that cannot be used is bad input."""
+    folder = cache_dir()
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+        if not os.access(folder, os.W_OK | os.X_OK):
+            raise PermissionError("not writable")
+    except OSError as error:
+        reason = error.strerror or str(error)
+        raise InputError(f"compile cache {folder} (RIDSIM_CACHE) cannot be used: {reason}; "
+                         "point RIDSIM_CACHE at a writable folder, or set RIDSIM_COMPILE=0"
+                         ) from None
+    return folder
+
+
 def compiler() -> str | None:
+    """The C compiler to build with, or None: RIDSIM_COMPILE=0, none found, or one that fails
+    a probe build (checked once per compiler and flags; a success is remembered in the cache)."""
     if os.environ.get("RIDSIM_COMPILE", "1") == "0":
         return None
-    return shutil.which(os.environ.get("CC", "gcc")) or shutil.which("cc")
+    found = shutil.which(os.environ.get("CC", "gcc")) or shutil.which("cc")
+    if found is None:
+        return None
+    key = (found, tuple(CFLAGS))
+    if key not in _working:
+        _working[key] = _probe(found)
+    return found if _working[key] else None
+
+
+def _probe(found: str) -> bool:
+    marker = cache_dir() / ("compiler-" + hashlib.sha256(
+        repr((found, CFLAGS, os.stat(found).st_mtime)).encode()).hexdigest()[:16] + ".ok")
+    if marker.exists():
+        return True
+    folder = _writable_cache()
+    with tempfile.TemporaryDirectory(dir=folder) as work:
+        Path(work, "probe.c").write_text("int ridsim_probe(void) { return 0; }\n")
+        try:
+            run = subprocess.run([found, *CFLAGS, "probe.c", "-o", "probe.so"], cwd=work,
+                                 capture_output=True, text=True, timeout=120)
+            works = run.returncode == 0 and Path(work, "probe.so").is_file()
+            reason = (run.stderr.strip().splitlines() or [f"exit code {run.returncode}"])[-1]
+        except (OSError, subprocess.TimeoutExpired) as error:
+            works, reason = False, str(error)
+    if not works:
+        log.warning("the C compiler %s does not work (%s): running on CasADi's virtual machine "
+                    "(slower; set CC to a working compiler)", found, reason[:200])
+        return False
+    marker.touch()
+    return True
+
+
+def _verified(library: Path) -> bool:
+    """Whether `library` exists and matches its recorded SHA-256; a library that does not is
+    moved aside (loading it could crash the process: SIGBUS, SIGSEGV)."""
+    if not library.exists():
+        return False
+    record = library.with_name(library.name + ".sha256")
+    expected = record.read_text().strip() if record.exists() else None
+    if expected == hashlib.sha256(library.read_bytes()).hexdigest():
+        return True
+    log.warning("cached library %s does not match its checksum: rebuilding it", library.name)
+    os.replace(library, library.with_name(library.name + ".corrupt"))
+    return False
 
 
 def compile_functions(functions: list[ca.Function], jacobians: list[ca.Function] = (),
@@ -100,8 +172,9 @@ def compile_functions(functions: list[ca.Function], jacobians: list[ca.Function]
         return _loaded[key], {"backend": "c", "compile_s": 0.0, "cached": True,
                               "library": str(cache_dir() / f"{key}.so")}
     library = cache_dir() / f"{key}.so"
-    info = {"backend": "c", "compile_s": 0.0, "cached": library.exists(), "library": str(library)}
-    if not library.exists():
+    cached = _verified(library)
+    info = {"backend": "c", "compile_s": 0.0, "cached": cached, "library": str(library)}
+    if not cached:
         start = time.perf_counter()
         if _announce is not None:
             _announce(f"compiling {label or key} — first time only, cached in {cache_dir()}")
@@ -112,7 +185,12 @@ def compile_functions(functions: list[ca.Function], jacobians: list[ca.Function]
         # the C externals the code calls (CasADi declares each one it calls by name)
         called = {name: source for name, source in _c_sources.items()
                   if f"int {name}(const casadi_real** arg" in code}
-        _build(library, {f"{key}.c": code, **{f"{name}.c": src for name, src in called.items()}})
+        try:
+            _build(library, {f"{key}.c": code,
+                             **{f"{name}.c": src for name, src in called.items()}})
+        except RuntimeError as error:
+            log.warning("%s; running %s on CasADi's virtual machine", error, label or key)
+            return compile_functions(functions, jacobians, label, vm=True)
         _compile_count += 1
         info["compile_s"] = time.perf_counter() - start
         if _announce is not None:
@@ -125,17 +203,36 @@ def compile_functions(functions: list[ca.Function], jacobians: list[ca.Function]
 
 
 def _build(library: Path, sources: dict[str, str]):
-    """Compile C `sources` (file name -> text) into the shared library `library`."""
-    library.parent.mkdir(parents=True, exist_ok=True)
-    with tempfile.TemporaryDirectory(dir=library.parent) as work:
+    """Compile C `sources` (file name -> text) into the shared library `library`, its SHA-256
+    recorded beside it first (a reader that sees the library finds its record)."""
+    folder = _writable_cache()
+    _remove_stale_builds(folder)
+    with tempfile.TemporaryDirectory(dir=folder) as work:
         for name, text in sources.items():
             Path(work, name).write_text(text)
         built = Path(work) / library.name
-        run = subprocess.run([compiler(), *CFLAGS, *sources, "-o", str(built), "-lm"], cwd=work,
-                             capture_output=True, text=True)
-        if run.returncode != 0:
+        try:
+            run = subprocess.run([compiler(), *CFLAGS, *sources, "-o", str(built), "-lm"],
+                                 cwd=work, capture_output=True, text=True)
+        except OSError as error:
+            raise RuntimeError(f"C compilation failed: {error}") from None
+        if run.returncode != 0 or not built.is_file():
             raise RuntimeError(f"C compilation failed: {run.stderr.strip()[:500]}")
+        record = Path(work) / (library.name + ".sha256")
+        record.write_text(hashlib.sha256(built.read_bytes()).hexdigest() + "\n")
+        os.replace(record, library.with_name(record.name))
         os.replace(built, library)  # atomic: a concurrent process sees all or nothing
+
+
+def _remove_stale_builds(folder: Path):
+    """Build folders (tmp*) older than STALE_BUILD_S: left by a build that was interrupted."""
+    now = time.time()
+    for stale in folder.glob("tmp*"):
+        try:
+            if stale.is_dir() and now - stale.stat().st_mtime > STALE_BUILD_S:
+                shutil.rmtree(stale, ignore_errors=True)
+        except OSError:
+            pass
 
 
 def c_external(name: str, source: str) -> ca.Function | None:
@@ -146,7 +243,11 @@ def c_external(name: str, source: str) -> ca.Function | None:
     if compiler() is None:
         return None
     library = cache_dir() / f"{name}.so"
-    if not library.exists():
-        _build(library, {f"{name}.c": source})
+    if not _verified(library):
+        try:
+            _build(library, {f"{name}.c": source})
+        except RuntimeError as error:
+            log.warning("%s; %s runs on CasADi's virtual machine", error, name)
+            return None
     _c_sources[name] = source
     return ca.external(name, str(library))
