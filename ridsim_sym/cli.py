@@ -1,12 +1,15 @@
 """Command line: ridsim vehicles | modes | simulate (DESIGN.md "CLI contract").
 
-Errors print one line on stderr: exit code 2 for bad input, 1 for a failed solve.
+Errors print one line on stderr: exit code 2 for bad input, 1 for a failed solve, an output
+that had to be kept elsewhere, or a bug (`--debug`, anywhere on the line, or RIDSIM_DEBUG=1
+shows its traceback). Every output path is checked before any work starts.
 """
 from __future__ import annotations
 
 import argparse
 import json
 import math
+import os
 import sys
 import time
 from datetime import datetime
@@ -368,6 +371,9 @@ def cmd_sweep(args):
     else:
         executor = LocalPool(args.workers)
     out = args.out or f"results/{study.name}.h5"
+    if args.out is None:
+        from .io.archive import check_target
+        check_target(out)
     bar = None if args.json else StudyProgress(sys.stderr)
     try:
         summary = run_study(study, out, executor, args.workers, bar)
@@ -495,21 +501,74 @@ def cmd_simulate(args):
           + (f"; figures: {', '.join(figures)}" if figures else ""))
 
 
+FIGURE_SUFFIXES = (".png", ".pdf", ".svg", ".jpg", ".jpeg", ".tif", ".tiff", ".webp", ".eps",
+                   ".ps")
+
+
+def _check_targets(args):
+    """Every output the command was given is checked before any work starts (one line and exit
+    2, not a traceback after minutes of computing)."""
+    from .io.archive import check_target, check_writable
+    if getattr(args, "out", None) is not None:
+        check_target(args.out)
+    for option, suffixes in (("plot", FIGURE_SUFFIXES), ("animate", (".gif",))):
+        path = getattr(args, option, None)
+        if path is None:
+            continue
+        if Path(path).suffix.lower() not in suffixes:
+            raise InputError(f"--{option} {path}: the file name must end in "
+                             f"{', '.join(suffixes)}")
+        check_writable(path, f"--{option}")
+    figures = getattr(args, "figures", None)
+    if figures is not None and Path(figures).exists() and not Path(figures).is_dir():
+        raise InputError(f"--figures {figures}: is a file, not a folder")
+
+
+def _warnings_to_stderr():
+    """The library's warnings (logger ridsim_sym) as `ridsim: warning: ...` lines."""
+    import logging
+    log = logging.getLogger("ridsim_sym")
+    if not log.handlers:
+        handler = logging.StreamHandler(sys.stderr)
+        handler.setFormatter(logging.Formatter("ridsim: warning: %(message)s"))
+        log.addHandler(handler)
+        log.propagate = False
+
+
 def main(argv=None):
     commands = {"vehicles": cmd_vehicles, "courses": cmd_courses, "modes": cmd_modes,
                 "simulate": cmd_simulate,
                 "bench": cmd_bench, "validate": cmd_validate, "limits": cmd_limits,
                 "sweep": cmd_sweep, "report": cmd_report, "sensitivities": cmd_sensitivities}
     from .core.compile import announce_to
+    argv = sys.argv[1:] if argv is None else list(argv)
+    debug = "--debug" in argv or os.environ.get("RIDSIM_DEBUG") == "1"
+    argv = [a for a in argv if a != "--debug"]
+    _warnings_to_stderr()
     try:
         args = _parser().parse_args(argv)
-        # a cold build takes about a minute: say so on stderr, except for --json
+        _check_targets(args)
+        # a cold build takes a while: say so on stderr, except for --json
         announce_to(None if getattr(args, "json", False)
                     else lambda text: print(text, file=sys.stderr, flush=True))
         commands[args.command](args)
     except RidsimError as error:
         print(f"ridsim: error: {error}", file=sys.stderr)
         return error.exit_code
+    except BrokenPipeError:
+        # the reader went away (`| head`): end quietly, and keep Python's own flush at exit
+        # from failing on the closed pipe
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 0
+    except KeyboardInterrupt:
+        print("ridsim: interrupted", file=sys.stderr)
+        return 130
+    except Exception as error:                     # a bug: one line, the traceback on request
+        if debug:
+            raise
+        print(f"ridsim: internal error: {type(error).__name__}: {error} — a bug in ridsim_sym; "
+              "run with --debug for the traceback", file=sys.stderr)
+        return 1
     finally:
         announce_to(None)
     return 0

@@ -21,3 +21,10 @@ class SolveError(RidsimError):
     def __init__(self, message, partial=None):
         super().__init__(message)
         self.partial = partial
+
+
+class OutputError(RidsimError):
+    """An output could not be written where asked; the message says where what was computed
+    was kept instead (exit code 1)."""
+
+    exit_code = 1

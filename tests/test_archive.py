@@ -86,3 +86,57 @@ def test_archive_reads_after_a_process_is_killed_mid_write(tmp_path, run):
     assert child.returncode == -signal.SIGKILL
     assert list_runs(path) == ["kept"]
     np.testing.assert_array_equal(read_run(path, "kept")["q"], result.q)
+
+
+def _write_one(path, run_id):
+    import numpy as np
+    from ridsim_sym.io import write_run
+    from ridsim_sym.solvers import Result
+    r = Result(np.arange(200.0), np.ones((200, 3)), np.zeros((200, 3)), np.zeros((200, 3)),
+               ["a", "b", "c"], {}, {})
+    write_run(path, run_id, r)
+
+
+def test_concurrent_writers_keep_every_run(tmp_path):
+    """Six processes add a run to one archive at once: each takes its turn at the copy-modify-
+    rename, so none is dropped (without the lock the last rename won)."""
+    import multiprocessing
+    path = tmp_path / "shared.h5"
+    context = multiprocessing.get_context("spawn")
+    writers = [context.Process(target=_write_one, args=(str(path), f"run{k}")) for k in range(6)]
+    for w in writers:
+        w.start()
+    for w in writers:
+        w.join(120)
+    assert [w.exitcode for w in writers] == [0] * 6
+    assert list_runs(path) == [f"run{k}" for k in range(6)]
+
+
+def test_a_run_that_cannot_be_written_is_kept_beside_the_target(tmp_path, run):
+    from ridsim_sym.errors import OutputError
+    result, _ = run
+    target = tmp_path / "notes.h5"
+    target.write_text("not an archive")
+    with pytest.raises(OutputError, match="what was computed is in") as raised:
+        write_run(target, "precious", result)
+    kept = str(raised.value).rsplit(" ", 1)[-1]
+    assert os.path.dirname(kept) == str(tmp_path) and kept.endswith(".h5")
+    np.testing.assert_array_equal(read_run(kept, "precious")["q"], result.q)
+    assert target.read_text() == "not an archive"
+
+
+def test_a_garbled_archive_is_named_as_damaged(tmp_path, run):
+    from ridsim_sym.errors import InputError
+    result, _ = run
+    path = tmp_path / "d.h5"
+    write_run(path, "r", result)
+    with h5py.File(path, "r") as archive:
+        dataset = archive["runs/r/q"]
+        assert dataset.fletcher32
+        chunk = dataset.id.get_chunk_info(0)
+    data = bytearray(path.read_bytes())
+    middle = chunk.byte_offset + chunk.size // 2
+    data[middle:middle + 8] = bytes(255 - b for b in data[middle:middle + 8])
+    path.write_bytes(bytes(data))
+    with pytest.raises(InputError, match="is damaged"):
+        read_run(path, "r")

@@ -154,3 +154,45 @@ def test_a_cold_build_says_so_on_stderr_once_and_not_with_json(capsys, monkeypat
     built = compile_count()
     assert run_cli(capsys, *argv, "--json")[2] == ""
     assert compile_count() == built + 1                              # it did compile, silently
+
+
+@pytest.mark.parametrize("option, value, fragment", [
+    ("--out", "{folder}", "is a folder"),
+    ("--out", "{folder}/notes.txt", "not an HDF5 archive"),
+    ("--out", "", "the path is empty"),
+    ("--plot", "{folder}/x.xyz", "must end in .png"),
+    ("--animate", "{folder}/x.mp4", "must end in .gif"),
+    ("--out", "{folder}/notes.txt/run.h5", "is not a folder"),
+])
+def test_outputs_are_checked_before_any_work(capsys, tmp_path, monkeypatch, option, value,
+                                             fragment):
+    (tmp_path / "notes.txt").write_text("notes")
+    started = []
+    from ridsim_sym import pipeline
+    monkeypatch.setattr(pipeline, "prepare", lambda *a, **k: started.append(1))
+    code, _, stderr = run_cli(capsys, "simulate", "m113a1-B", option,
+                              value.format(folder=tmp_path))
+    assert code == 2 and fragment in stderr and len(stderr.splitlines()) == 1
+    assert not started
+
+
+def test_a_bug_is_one_line_and_exit_1_and_debug_shows_it(capsys, monkeypatch):
+    from ridsim_sym import cli
+    monkeypatch.setattr(cli, "cmd_vehicles", lambda args: 1 / 0)
+    code, _, stderr = run_cli(capsys, "vehicles")
+    assert code == 1 and len(stderr.splitlines()) == 1
+    assert stderr.startswith("ridsim: internal error: ZeroDivisionError") and "--debug" in stderr
+    with pytest.raises(ZeroDivisionError):
+        cli.main(["--debug", "vehicles"])
+
+
+def test_a_closed_pipe_ends_quietly():
+    """`ridsim ... | head`: 10 MB of output into a reader that leaves after 10 bytes."""
+    import subprocess
+    import sys
+    script = ("import sys; from ridsim_sym import cli; "
+              "cli.cmd_vehicles = lambda args: [print('x' * 1000) for _ in range(10000)]; "
+              "sys.exit(cli.main(['vehicles']))")
+    child = subprocess.run(f"{sys.executable} -c \"{script}\" | head -c 10", shell=True,
+                           capture_output=True, text=True)
+    assert child.stderr == "" and child.stdout == "x" * 10

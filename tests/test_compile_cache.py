@@ -54,8 +54,9 @@ def test_a_damaged_library_is_moved_aside_and_rebuilt(empty_cache, damage, caplo
         functions, info = cache.compile_functions([cubic(1.0)])
     assert cache.compile_count() == builds + 1 and not info["cached"]
     assert float(functions["cubic"](3.0)) == 28.0
-    assert "does not match its checksum" in caplog.text
-    assert library.with_name(library.name + ".corrupt").exists()
+    damaged = damage != "record missing"        # else a library of an earlier version
+    assert ("does not match its checksum" in caplog.text) == damaged
+    assert library.with_name(library.name + ".corrupt").exists() == damaged
     cache.forget_loaded()
     assert cache.compile_functions([cubic(1.0)])[1]["cached"]        # and now it is whole
 

@@ -19,7 +19,7 @@ one warning (logger "ridsim_sym").
 Cache location: $RIDSIM_CACHE, else ~/.cache/ridsim_sym. Every library is stored with its
 SHA-256 (`<name>.so.sha256`, written before the library appears) and checked before it is
 loaded: a truncated or overwritten library (which would crash the process when loaded) is moved
-aside (`.corrupt`) and rebuilt. Build folders left by an interrupted build are removed after an
+aside (`.corrupt`) and rebuilt; one without a record (built by an earlier version) is rebuilt. Build folders left by an interrupted build are removed after an
 hour.
 """
 from __future__ import annotations
@@ -137,8 +137,10 @@ def _verified(library: Path) -> bool:
     if not library.exists():
         return False
     record = library.with_name(library.name + ".sha256")
-    expected = record.read_text().strip() if record.exists() else None
-    if expected == hashlib.sha256(library.read_bytes()).hexdigest():
+    if not record.exists():              # built before checksums were recorded: build again
+        library.unlink(missing_ok=True)
+        return False
+    if record.read_text().strip() == hashlib.sha256(library.read_bytes()).hexdigest():
         return True
     log.warning("cached library %s does not match its checksum: rebuilding it", library.name)
     os.replace(library, library.with_name(library.name + ".corrupt"))

@@ -4,13 +4,18 @@ Every write is atomic for the whole file: the archive is copied, the run is adde
 the copy is flushed to disk and renamed over the original (os.replace). A process killed at any
 moment leaves either the old archive or the new one, never a damaged file. The price is one
 file copy per write, which is small for run archives (well under 2 MB per run); sweeps batch
-their cases into fewer writes.
+their cases into fewer writes. Writers of one archive take turns (an exclusive lock on a
+sidecar `.<name>.lock` around the copy-modify-rename), so concurrent runs into one archive are
+all kept. Data sets carry Fletcher-32 checksums: a garbled archive is named as damaged on read.
+A run that cannot be written where asked is written beside it (OutputError names the file).
 """
 from __future__ import annotations
 
 import json
 import os
 import shutil
+import tempfile
+import time
 from contextlib import contextmanager
 from datetime import datetime, timezone
 from pathlib import Path
@@ -19,7 +24,12 @@ import h5py
 import numpy as np
 
 from .. import __version__
-from ..errors import InputError
+from ..errors import InputError, OutputError
+
+try:
+    import fcntl
+except ImportError:                   # not POSIX: writers are not serialised
+    fcntl = None
 
 FORMAT_VERSION = "1"
 
@@ -29,51 +39,118 @@ def _atomic(path):
     """The archive at `path`, opened for appending on a copy that replaces it on success."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    scratch = path.with_name(f".{path.name}.{os.getpid()}.tmp")
+    with _turn(path):
+        scratch = path.with_name(f".{path.name}.{os.getpid()}.tmp")
+        try:
+            if path.exists():
+                shutil.copyfile(path, scratch)
+            with h5py.File(scratch, "a") as archive:
+                _stamp_root(archive)
+                yield archive
+            with open(scratch, "rb+") as handle:
+                os.fsync(handle.fileno())
+            os.replace(scratch, path)
+        finally:
+            if scratch.exists():
+                scratch.unlink()
+
+
+@contextmanager
+def _turn(path: Path):
+    """This process's turn at the read-modify-write of `path`: without it two writers copy the
+    same archive and the last rename drops the other's run."""
+    if fcntl is None:
+        yield
+        return
+    with open(path.with_name(f".{path.name}.lock"), "a") as lock:
+        fcntl.flock(lock.fileno(), fcntl.LOCK_EX)
+        try:
+            yield
+        finally:
+            fcntl.flock(lock.fileno(), fcntl.LOCK_UN)
+
+
+def _kept(path, fill):
+    """fill(archive) on the archive at `path`; if that archive cannot take it (a folder, a file
+    that is not HDF5, a read-only place), on a new archive beside it (else in the temporary
+    folder), and then OutputError naming that file: what was computed is never dropped."""
     try:
-        if path.exists():
-            shutil.copyfile(path, scratch)
-        with h5py.File(scratch, "a") as archive:
-            _stamp_root(archive)
-            yield archive
-        with open(scratch, "rb+") as handle:
-            os.fsync(handle.fileno())
-        os.replace(scratch, path)
-    finally:
-        if scratch.exists():
-            scratch.unlink()
+        with _atomic(path) as archive:
+            return fill(archive)
+    except OSError as error:
+        reason = error.strerror or str(error)
+    path = Path(path)
+    name = f"{path.stem or 'ridsim'}.kept-{time.strftime('%Y%m%dT%H%M%S')}-{os.getpid()}.h5"
+    for folder in (path.parent, Path(tempfile.gettempdir())):
+        try:
+            with _atomic(folder / name) as archive:
+                fill(archive)
+        except OSError:
+            continue
+        raise OutputError(f"could not write {path} ({reason}); what was computed is in "
+                          f"{folder / name}")
+    raise OutputError(f"could not write {path} ({reason}), nor a copy beside it or in "
+                      f"{tempfile.gettempdir()}")
 
 
 def write_run(path, run_id: str, result, spec: dict | None = None, metrics: dict | None = None,
               modes=None, attrs: dict | None = None) -> str:
     """Add one run to the archive at `path` (created if missing); returns the run id used."""
-    with _atomic(path) as archive:
+    def fill(archive):
         runs = archive.require_group("runs")
-        run_id = _unique(runs, run_id)
-        _write_run_group(runs.create_group(run_id), result, spec, metrics, modes, attrs)
-    return run_id
+        unique = _unique(runs, run_id)
+        _write_run_group(runs.create_group(unique), result, spec, metrics, modes, attrs)
+        return unique
+    return _kept(path, fill)
 
 
 def write_report(path, name: str, rows, markdown: str = "") -> str:
     """Add a report (e.g. the validation table) as /reports/<name>: its rows (anything JSON-able)
     and the Markdown text beside it."""
-    with _atomic(path) as archive:
+    def fill(archive):
         reports = archive.require_group("reports")
-        name = _unique(reports, name)
-        group = reports.create_group(name)
+        unique = _unique(reports, name)
+        group = reports.create_group(unique)
         group.attrs["rows"] = json.dumps(rows)
         group.attrs["markdown"] = markdown
-    return name
+        return unique
+    return _kept(path, fill)
+
+
+def check_target(path, option="--out"):
+    """Fail before any work (InputError) if `path` cannot take an archive: empty, a folder, a
+    file that is not HDF5, or a place that cannot be written."""
+    check_writable(path, option)
+    path = Path(path)
+    if path.exists() and not h5py.is_hdf5(path):
+        raise InputError(f"{option} {path}: the file exists and is not an HDF5 archive")
+
+
+def check_writable(path, option):
+    """InputError unless a file can be written at `path` (its folder may not exist yet)."""
+    if not str(path).strip():
+        raise InputError(f"{option}: the path is empty")
+    path = Path(path)
+    if path.is_dir():
+        raise InputError(f"{option} {path}: is a folder, not a file")
+    folder = path.parent
+    while not folder.exists() and folder != folder.parent:
+        folder = folder.parent
+    if not folder.is_dir():
+        raise InputError(f"{option} {path}: {folder} is not a folder")
+    if not os.access(folder, os.W_OK | os.X_OK) or (path.exists()
+                                                     and not os.access(path, os.W_OK)):
+        raise InputError(f"{option} {path}: cannot write there (permission denied)")
 
 
 def list_runs(path) -> list[str]:
-    with _open(path) as archive:
+    with _reading(path) as archive:
         return sorted(archive["runs"].keys()) if "runs" in archive else []
 
 
 def read_run(path, run_id: str) -> dict:
     """A run as plain Python/numpy: t, q, qd, qdd, coordinate names, outputs, metrics, modes, attrs."""
-    with _open(path) as archive:
+    with _reading(path) as archive:
         if "runs" not in archive or run_id not in archive["runs"]:
             raise InputError(f"archive {path} has no run {run_id!r}")
         group = archive["runs"][run_id]
@@ -92,15 +169,23 @@ def read_run(path, run_id: str) -> dict:
     return run
 
 
+def _dataset(group, name, data, compress=False):
+    """A data set with a Fletcher-32 checksum (and gzip for the large ones); HDF5 keeps
+    checksums on chunked data sets only, which an empty one cannot be."""
+    data = np.asarray(data)
+    if data.size == 0:
+        return group.create_dataset(name, data=data)
+    options = {"compression": "gzip", "compression_opts": 4, "shuffle": True} if compress else {}
+    return group.create_dataset(name, data=data, fletcher32=True, **options)
+
+
 def _write_run_group(group, result, spec, metrics, modes, attrs):
     for name in ("t", "q", "qd", "qdd"):
-        group.create_dataset(name, data=getattr(result, name), compression="gzip",
-                             compression_opts=4, shuffle=True)
-    group.create_dataset("coordinate_names", data=np.array(result.coordinate_names, dtype="S"))
+        _dataset(group, name, getattr(result, name), compress=True)
+    _dataset(group, "coordinate_names", np.array(result.coordinate_names, dtype="S"))
     outputs = group.create_group("outputs")
     for name, values in result.outputs.items():
-        outputs.create_dataset(name, data=values, compression="gzip", compression_opts=4,
-                               shuffle=True)
+        _dataset(outputs, name, values, compress=True)
     group.attrs["status"] = result.status
     group.attrs["message"] = result.message
     group.attrs["wall_s"] = result.wall_s
@@ -114,12 +199,10 @@ def _write_run_group(group, result, spec, metrics, modes, attrs):
         table.attrs[key] = np.nan if value is None else value   # NaN marks "not computed"
     if modes is not None:
         m = group.create_group("modes")
-        m.create_dataset("f_hz", data=modes.f_hz)
-        m.create_dataset("shapes", data=modes.shapes)
-        m.create_dataset("damped_f_hz", data=modes.damped_f_hz)
-        m.create_dataset("damping_ratio", data=modes.damping_ratio)
-        m.create_dataset("dominant", data=np.array(modes.dominant, dtype="S"))
-        m.create_dataset("coordinate_names", data=np.array(modes.coordinate_names, dtype="S"))
+        for name in ("f_hz", "shapes", "damped_f_hz", "damping_ratio"):
+            _dataset(m, name, getattr(modes, name))
+        _dataset(m, "dominant", np.array(modes.dominant, dtype="S"))
+        _dataset(m, "coordinate_names", np.array(modes.coordinate_names, dtype="S"))
         m.attrs["stiffness"] = modes.stiffness
 
 
@@ -137,11 +220,19 @@ def _unique(runs, run_id):
     return candidate
 
 
-def _open(path):
+@contextmanager
+def _reading(path):
+    """The archive at `path` for reading; a file that is not one, or whose checksums fail (a
+    garbled archive), is an InputError naming it."""
     try:
-        return h5py.File(path, "r")
-    except (OSError, FileNotFoundError) as error:
+        archive = h5py.File(path, "r")
+    except OSError as error:
         raise InputError(f"cannot read archive {path}: {error}") from None
+    try:
+        with archive:
+            yield archive
+    except (OSError, KeyError) as error:
+        raise InputError(f"archive {path} is damaged: {error}") from None
 
 
 def _decode(value):
@@ -162,7 +253,11 @@ def write_study_rows(path, study, cases, rows):
     case table under /study is rewritten with them merged in, their runs go under /runs."""
     by_case = {case["case"]: case for case in cases}
     with _atomic(path) as archive:
-        table = _read_table(archive["study"]) if "study" in archive else []
+        try:
+            table = _read_table(archive["study"]) if "study" in archive else []
+        except (OSError, KeyError) as error:
+            raise InputError(f"study archive {path} is damaged ({error}): move it aside to "
+                             "start the study afresh") from None
         if "study" in archive:
             del archive["study"]
         group = archive.create_group("study")
@@ -194,7 +289,7 @@ def read_study(path) -> dict:
     """The study archive's case table: {name, description, digest, parameters, metrics,
     cases_total, rows: [{case, model, course, speed_kmh, t_end, status, error, wall_s, point,
     applied, metrics}]}."""
-    with _open(path) as archive:
+    with _reading(path) as archive:
         if "study" not in archive:
             raise InputError(f"{path} is not a study archive (no /study group)")
         group = archive["study"]
@@ -214,20 +309,20 @@ def remove_stale_scratch(path):
 
 def _write_table(group, table, study):
     text = lambda values: np.array([(v or "").encode() for v in values], dtype=h5py.string_dtype())
-    group.create_dataset("case", data=np.array([r["case"] for r in table], dtype=np.int64))
+    _dataset(group, "case", np.array([r["case"] for r in table], dtype=np.int64))
     for key in ("model", "course", "status", "error"):
-        group.create_dataset(key, data=text([r[key] for r in table]))
+        _dataset(group, key, text([r[key] for r in table]))
     for key in ("speed_kmh", "t_end", "wall_s"):
-        group.create_dataset(key, data=np.array([r[key] for r in table], dtype=float))
-    group.create_dataset("applied", data=text([json.dumps(r["applied"]) for r in table]))
+        _dataset(group, key, np.array([r[key] for r in table], dtype=float))
+    _dataset(group, "applied", text([json.dumps(r["applied"]) for r in table]))
     parameters = group.create_group("parameters")
     for pattern in study.parameters:
-        parameters.create_dataset(pattern, data=np.array([r["point"][pattern] for r in table]))
+        _dataset(parameters, pattern, np.array([r["point"][pattern] for r in table]))
     metrics = group.create_group("metrics")
     for name in study.metrics:
         values = [r["metrics"].get(name) for r in table]
-        metrics.create_dataset(name, data=np.array([np.nan if v is None else v for v in values],
-                                                   dtype=float))
+        _dataset(metrics, name, np.array([np.nan if v is None else v for v in values],
+                                         dtype=float))
 
 
 def _read_table(group) -> list[dict]:
