@@ -171,9 +171,10 @@ def read_run(path, run_id: str) -> dict:
 
 def _dataset(group, name, data, compress=False):
     """A data set with a Fletcher-32 checksum (and gzip for the large ones); HDF5 keeps
-    checksums on chunked data sets only, which an empty one cannot be."""
+    checksums on chunked data sets of fixed-size elements only (not empty ones, not
+    variable-length strings)."""
     data = np.asarray(data)
-    if data.size == 0:
+    if data.size == 0 or data.dtype.kind == "O":
         return group.create_dataset(name, data=data)
     options = {"compression": "gzip", "compression_opts": 4, "shuffle": True} if compress else {}
     return group.create_dataset(name, data=data, fletcher32=True, **options)
