@@ -95,6 +95,10 @@ def _parser():
     sweep.add_argument("--scheduler", default=None, help="address of a Dask scheduler")
     sweep.add_argument("--out", default=None, help="study archive (default results/STUDY.h5)")
     sweep.add_argument("--json", action="store_true", help="print one JSON object")
+    sweep.add_argument("--max-cases", type=int, default=None,
+                       help="run a study of more cases than the default cap (10 000)")
+    sweep.add_argument("--retry-failed", action="store_true",
+                       help="run again the cases an earlier sweep recorded as failed")
 
     report = sub.add_parser("report", help="a study archive's case table and figures")
     report.add_argument("archive")
@@ -364,8 +368,12 @@ class StudyProgress(_StderrLine):
 
 def cmd_sweep(args):
     from .solvers.executors import DaskCluster, LocalPool
-    from .study import load_study, run_study
-    study = load_study(args.study)
+    from .study import MAX_CASES, load_study, run_study
+    if args.max_cases is not None and args.max_cases < 1:
+        raise InputError(f"--max-cases must be a positive count, got {args.max_cases}")
+    if args.workers < 1:
+        raise InputError(f"--workers must be at least 1, got {args.workers}")
+    study = load_study(args.study, args.max_cases or MAX_CASES)
     if args.scheduler or args.dask:
         executor = DaskCluster(args.scheduler, args.workers)
     else:
@@ -376,7 +384,7 @@ def cmd_sweep(args):
         check_target(out)
     bar = None if args.json else StudyProgress(sys.stderr)
     try:
-        summary = run_study(study, out, executor, args.workers, bar)
+        summary = run_study(study, out, executor, args.workers, bar, args.retry_failed)
     finally:
         if bar is not None:
             bar.close()

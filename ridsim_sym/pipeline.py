@@ -70,7 +70,40 @@ def equilibrium(case: Case, tol=1e-9, max_rounds=20):
     for parameter, output, _switch, offset in case.vehicle.references:
         case.p[index(parameter)] = _output(case, q, output) + offset
     case.p[switches] = 0.0
-    return static_equilibrium(case.model, case.p, q0=q)
+    settled = static_equilibrium(case.model, case.p, q0=q)
+    _check_plausible(case, settled.q)
+    return settled
+
+
+# A vehicle at rest on flat ground pitches a few degrees at most (the M113A1 variants: 0.4°,
+# the bundled wheeled vehicles 0.2°); beyond this the "equilibrium" is a vehicle tipped over
+# its only support, not a ride position.
+MAX_STATIC_PITCH_DEG = 15.0
+
+
+def _check_plausible(case: Case, q):
+    """InputError, naming the vehicle, if the static equilibrium is not a ride position: the
+    hull pitched beyond MAX_STATIC_PITCH_DEG, or its bottom under the ground."""
+    where = case.vehicle.spec.get("file") or case.vehicle.name
+    names = case.model.coordinate_names
+    if "theta_h" in names:
+        pitch = np.degrees(q[names.index("theta_h")])
+        if not abs(pitch) <= MAX_STATIC_PITCH_DEG:
+            raise InputError(f"{where}: implausible vehicle: at rest on flat ground the hull "
+                             f"settles pitched {pitch:.0f}° (limit ±{MAX_STATIC_PITCH_DEG:g}°); "
+                             "check the stations' positions and suspension laws")
+    corners = np.array(case.vehicle.outline(0.0, q, case.p)[0])        # 2 x 4: FT, FB, RB, RT
+    bottom = corners[:, 1:3]
+    clearance = bottom[1] - np.interp(bottom[0], case.course.x, case.course.y)
+    if not np.all(clearance > 0):
+        raise InputError(f"{where}: implausible vehicle: at rest on flat ground the hull's "
+                         f"bottom is {-clearance.min():.2f} m under the ground; check the "
+                         "hull's c.g. height and outline and the suspension laws")
+
+
+def _named(case: Case, error: InputError) -> InputError:
+    where = case.vehicle.spec.get("file") or case.vehicle.name
+    return InputError(f"{where}: {error}")
 
 
 def _output(case, q, name):
@@ -81,7 +114,10 @@ def _output(case, q, name):
 
 def modes(case: Case, stiffness="tangent"):
     settled = equilibrium(case)
-    return settled, natural_modes(case.model, case.p, settled.q, stiffness=stiffness)
+    try:
+        return settled, natural_modes(case.model, case.p, settled.q, stiffness=stiffness)
+    except InputError as error:                         # an unstable equilibrium
+        raise _named(case, error) from None
 
 
 def tangent_beside(case: Case, settled, secant):

@@ -15,10 +15,12 @@ import numpy as np
 from scipy.optimize import brentq
 
 from . import pipeline
+from .errors import InputError
 
 RIDE_LIMIT_W = 6.0
 SHOCK_LIMIT_G = 2.5
 KINDS = {"ride": ("absorbed_power_w", RIDE_LIMIT_W), "shock": ("seat_peak_g", SHOCK_LIMIT_G)}
+HULL_METRICS = {"ride": "hull_absorbed_power_w", "shock": "hull_peak_g"}   # without a seat
 
 
 @dataclass
@@ -40,14 +42,36 @@ def limiting_speed(vehicle, course, kind="shock", bracket=(5.0, 60.0), t_end=Non
                    distance_m=None, tol_kmh=0.2, model=None, wheel=None, track=None, seed=None):
     """The speed in `bracket` (km/h) at which the metric of `kind` reaches its limit.
 
-    Each run lasts t_end seconds, or covers `distance_m` (default: the course's length plus
-    10 m) at the speed being tried, plus a second to settle. `seed`: the sample of a synthetic
-    random course."""
+    Each run covers the whole crossing at the speed being tried: the course's length plus the
+    vehicle's (hull front to rear), plus a second to settle; or lasts `t_end` seconds, or covers
+    `distance_m`, and the note says when that is less than the crossing. The bracket is clipped
+    to the vehicle's speed range (the speed parameter's). A vehicle without a seat is judged at
+    the hull c.g. (hull_peak_g, hull_absorbed_power_w), and the note says so. `seed`: the
+    sample of a synthetic random course."""
     metric, limit = KINDS[kind]
     prepared = pipeline.prepare(vehicle, course, model=model, wheel=wheel, track=track,
                                 speed_kmh=bracket[0], seed=seed)
+    notes = []
+    if "seat_acc_y" not in prepared.model.output_names:
+        metric = HULL_METRICS[kind]
+        notes.append(f"no seat: {metric} at the hull c.g.")
+    top = prepared.model.parameters["V"].upper / pipeline.KMH
+    if bracket[0] >= top:
+        raise InputError(f"--bracket {bracket[0]:g} km/h is at or beyond the vehicle's speed "
+                         f"range (up to {top:g} km/h)")
+    if bracket[1] > top:
+        notes.append(f"bracket clipped to the vehicle's speed range, {top:g} km/h")
+        bracket = (bracket[0], top)
     speed_index = prepared.model.parameters.names.index("V")
-    distance = distance_m or prepared.course.length + 10.0
+    hull = prepared.vehicle.spec["hull"]
+    crossing = prepared.course.length + hull["front"] - hull["rear"]
+    distance = distance_m or crossing
+    if t_end is not None and t_end * bracket[0] * pipeline.KMH < crossing:
+        notes.append(f"t_end {t_end:g} s covers {t_end * bracket[0] * pipeline.KMH:.1f} m of "
+                     f"the {crossing:.1f} m crossing at {bracket[0]:g} km/h: the metric is of "
+                     "that part only")
+    elif distance < crossing:
+        notes.append(f"runs cover {distance:.1f} m of the {crossing:.1f} m crossing")
     curve, seen = [], {}
 
     def miss(v_kmh):
@@ -61,15 +85,15 @@ def limiting_speed(vehicle, course, kind="shock", bracket=(5.0, 60.0), t_end=Non
             curve.append((float(v_kmh), float(seen[v_kmh])))
         return seen[v_kmh] - limit
 
+    def answer(speed, note):
+        return LimitingSpeed(kind, metric, limit, speed, "; ".join([note, *notes]), curve)
+
     low, high = miss(bracket[0]), miss(bracket[1])
     if low > 0:
-        return LimitingSpeed(kind, metric, limit, None,
-                             f"{metric} exceeds {limit:g} already at {bracket[0]:g} km/h", curve)
+        return answer(None, f"{metric} exceeds {limit:g} already at {bracket[0]:g} km/h")
     if high < 0:
-        return LimitingSpeed(kind, metric, limit, None,
-                             f"{metric} stays below {limit:g} up to {bracket[1]:g} km/h", curve)
-    speed = brentq(miss, *bracket, xtol=tol_kmh)
-    return LimitingSpeed(kind, metric, limit, float(speed), "found", curve)
+        return answer(None, f"{metric} stays below {limit:g} up to {bracket[1]:g} km/h")
+    return answer(float(brentq(miss, *bracket, xtol=tol_kmh)), "found")
 
 
 @dataclass

@@ -31,8 +31,8 @@ import hashlib
 import itertools
 import json
 import math
+import re
 import time
-import tomllib
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 
@@ -40,12 +40,17 @@ import numpy as np
 
 from .core.parameters import unknown_name_message
 from .errors import InputError
+from .inputs import read_toml
 
 METRICS = ("seat_peak_g", "seat_rms_g", "pitch_rms_rad_s2", "hull_peak_g", "absorbed_power_w",
            "seat_wk_rms_m_s2", "seat_vdv_m_s175")
 BUNDLED = Path(__file__).parent / "studies"
 KEYS = {"name", "description", "vehicle", "model", "wheel", "track", "metrics", "traces",
         "runs", "vary"}
+MAX_CASES = 10_000           # a study beyond this is more likely a typo than a plan (--max-cases)
+MAX_SPEED_KMH = 180.0        # the hull's speed parameter's range (V <= 50 m/s)
+MAX_T_END_S = 3600.0
+SAFE_NAME = re.compile(r"[A-Za-z0-9_][A-Za-z0-9_.-]{0,99}")
 BATCHES_PER_WORKER = 3      # small batches: a kill loses little, the last batches balance
 MAX_BATCH = 4               # cases; the archive is written after every batch
 
@@ -81,20 +86,17 @@ class Study:
         return hashlib.sha256(json.dumps(body, sort_keys=True).encode()).hexdigest()[:16]
 
 
-def load_study(name_or_path) -> Study:
-    """A study file by path, or a bundled study by name (ridsim_sym/studies/NAME.toml)."""
+def load_study(name_or_path, max_cases: int = MAX_CASES) -> Study:
+    """A study file by path, or a bundled study by name (ridsim_sym/studies/NAME.toml); a study
+    of more than `max_cases` cases is refused."""
     path = Path(name_or_path)
     if not path.exists() and (BUNDLED / f"{name_or_path}.toml").exists():
         path = BUNDLED / f"{name_or_path}.toml"
-    try:
-        with open(path, "rb") as handle:
-            data = tomllib.load(handle)
-    except OSError as error:
+    if not path.exists():
         known = ", ".join(sorted(p.stem for p in BUNDLED.glob("*.toml")))
-        raise InputError(f"cannot read study file {path}: {error.strerror} (bundled studies: "
-                         f"{known})") from None
-    except tomllib.TOMLDecodeError as error:
-        raise InputError(f"{path}: not valid TOML ({error})") from None
+        raise InputError(f"cannot read study file {path}: no such file (bundled studies: "
+                         f"{known})")
+    data = read_toml(path, "study file")
 
     def fail(key, reason):
         raise InputError(f"{path}: {key}: {reason}")
@@ -105,6 +107,14 @@ def load_study(name_or_path) -> Study:
     for key in ("name", "vehicle", "runs"):
         if key not in data:
             fail(key, "missing")
+    for key in ("name", "description", "vehicle", "model", "wheel", "track"):
+        if key in data and not isinstance(data[key], str):
+            fail(key, f"must be a string, got {data[key]!r}")
+    if not SAFE_NAME.fullmatch(data["name"]):
+        fail("name", f"{data['name']!r}: use letters, digits, '-', '_' and '.' (it names the "
+                     "archive under results/)")
+    if not isinstance(data.get("traces", True), bool):
+        fail("traces", f"must be true or false, got {data['traces']!r}")
     runs = []
     if not isinstance(data["runs"], list) or not data["runs"]:
         fail("runs", "must be an array of tables [[runs]] with course, speed_kmh, t_end")
@@ -114,12 +124,19 @@ def load_study(name_or_path) -> Study:
                 or not {"course", "speed_kmh", "t_end"} <= set(run):
             fail(where, "needs exactly course, speed_kmh and t_end")
         speeds = run["speed_kmh"] if isinstance(run["speed_kmh"], list) else [run["speed_kmh"]]
+        if not speeds:
+            fail(f"{where}.speed_kmh", "needs a speed or a non-empty list of speeds")
         for speed in speeds:
-            _number(fail, f"{where}.speed_kmh", speed, positive=False)
-        _number(fail, f"{where}.t_end", run["t_end"])
-        runs += [{"course": str(run["course"]), "speed_kmh": float(v),
+            _number(fail, f"{where}.speed_kmh", speed, positive=False, high=MAX_SPEED_KMH)
+        _number(fail, f"{where}.t_end", run["t_end"], high=MAX_T_END_S)
+        if not isinstance(run["course"], str):
+            fail(f"{where}.course", f"must be a course name or file, got {run['course']!r}")
+        runs += [{"course": run["course"], "speed_kmh": float(v),
                   "t_end": float(run["t_end"])} for v in speeds]
-    metrics = tuple(data.get("metrics", METRICS))
+    metrics = data.get("metrics", list(METRICS))
+    if not isinstance(metrics, list) or not metrics:
+        fail("metrics", f"must be a non-empty list of metric names ({', '.join(METRICS)})")
+    metrics = tuple(metrics)
     for metric in metrics:
         if metric not in METRICS:
             fail("metrics", f"unknown metric {metric!r} (use {', '.join(METRICS)})")
@@ -139,22 +156,28 @@ def load_study(name_or_path) -> Study:
     vehicle = str(data["vehicle"])
     if (path.parent / vehicle).exists():          # a vehicle file beside the study file
         vehicle = str((path.parent / vehicle).resolve())
-    study = Study(str(data["name"]), str(data.get("description", "")), vehicle,
+    if not all(model is None or isinstance(model, str) for model in models):
+        fail("vary.models", "must be a list of MODEL names")
+    study = Study(data["name"], data.get("description", ""), vehicle,
                   runs, models, {}, method, data.get("wheel"), data.get("track"), metrics,
-                  bool(data.get("traces", True)), source=str(path))
-    study.parameters, study.points = _points(fail, method, parameters, vary)
+                  data.get("traces", True), source=str(path))
+    study.parameters, study.points = _points(fail, method, parameters, vary,
+                                             max_cases // (len(models) * len(runs)))
     return study
 
 
-def _number(fail, where, value, positive=True):
+def _number(fail, where, value, positive=True, high=math.inf):
     if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
         fail(where, f"must be a finite number, got {value!r}")
     if value < 0 or (positive and value == 0):
         fail(where, f"must be {'positive' if positive else 'non-negative'}, got {value!r}")
+    if value > high:
+        fail(where, f"must be at most {high:g}, got {value!r}")
 
 
-def _points(fail, method, parameters, vary):
-    """({pattern: kind}, [{pattern: number}]) for the study's method."""
+def _points(fail, method, parameters, vary, max_points):
+    """({pattern: kind}, [{pattern: number}]) for the study's method; more than `max_points`
+    parameter points is refused before any is made (a grid multiplies)."""
     kinds, columns = {}, {}
     for pattern, spec in parameters.items():
         where = f"vary.parameters.{pattern}"
@@ -179,6 +202,11 @@ def _points(fail, method, parameters, vary):
     if not columns:
         return kinds, [{}]
     names = list(columns)
+    count = (math.prod(len(columns[n]) for n in names) if method == "grid"
+             else vary.get("samples") if method == "lhs" else len(columns[names[0]]))
+    if isinstance(count, int) and count > max_points:
+        fail("vary", f"{count:.3g} parameter points make more cases than the cap allows "
+                     f"({max_points} per MODEL and run); raise it with --max-cases")
     if method == "grid":
         return kinds, [dict(zip(names, combo)) for combo in
                        itertools.product(*(columns[n] for n in names))]
@@ -280,20 +308,28 @@ def batches(study: Study, pending: list[dict], workers: int) -> list[dict]:
 
 
 def check_parameters(study: Study):
-    """Every pattern names a parameter of every layout the study runs (assembled, not
-    compiled: a typo stops the study before any case runs)."""
+    """Every course loads, and every pattern names a parameter of every layout the study runs
+    and gives it a value in its range at every parameter point (assembled, not compiled): a
+    mistake stops the study before any case runs, instead of failing every case."""
     from .components import course
     from .vehicles import vehicle
+    for name in {run["course"] for run in study.runs}:
+        course(name)
     flat = course("flat")
     for model in study.models:
-        names = vehicle(study.vehicle, flat, model=model, wheel=study.wheel,
-                        track=study.track).model.parameters.names
-        overrides(dict.fromkeys(study.parameters, 1.0), study.parameters, names,
-                  dict.fromkeys(names, 1.0))
+        parameters = vehicle(study.vehicle, flat, model=model, wheel=study.wheel,
+                             track=study.track).model.parameters
+        names = parameters.names
+        nominal = dict(zip(names, parameters.values()))
+        for point in study.points:
+            for name, value in overrides(point, study.parameters, names, nominal).items():
+                parameters[name].check(value)
 
 
-def run_study(study: Study, out, executor, workers: int, progress=None) -> dict:
-    """Run every case of `study` not yet recorded in the archive `out`; returns a summary."""
+def run_study(study: Study, out, executor, workers: int, progress=None,
+              retry_failed=False) -> dict:
+    """Run every case of `study` not yet recorded in the archive `out` (with `retry_failed`
+    also those recorded as failed); returns a summary."""
     from .io.archive import read_study, remove_stale_scratch, write_study_rows
     check_parameters(study)
     out = Path(out)
@@ -303,9 +339,11 @@ def run_study(study: Study, out, executor, workers: int, progress=None) -> dict:
     if recorded is not None and recorded["digest"] != study.digest():
         raise InputError(f"{out} holds another study ({recorded['name']}, {recorded['digest']}); "
                          f"use another --out to run {study.name}")
-    done = {row["case"] for row in recorded["rows"]} if recorded else set()
+    done = {row["case"] for row in recorded["rows"]
+            if not (retry_failed and row["status"] != "ok")} if recorded else set()
     pending = [case for case in cases if case["case"] not in done]
-    counts = {"ok": sum(r["status"] == "ok" for r in recorded["rows"]) if recorded else 0}
+    counts = {"ok": sum(r["status"] == "ok" and r["case"] in done for r in recorded["rows"])
+              if recorded else 0}
     counts["failed"] = len(done) - counts["ok"]
     kept = len(done)
     start = time.perf_counter()

@@ -38,7 +38,7 @@ def test_simulate_json_has_the_contract_keys_and_writes_archive_and_figure(capsy
     summary = json.loads(stdout)
     for key in ("vehicle", "course", "speed_kmh", "t_end_s", "wall_s", "metrics"):
         assert key in summary
-    assert set(summary["metrics"]) == METRIC_KEYS
+    assert set(summary["metrics"]) == METRIC_KEYS | {"hull_absorbed_power_w"}   # "at least"
     metrics = summary["metrics"]
     # The course is felt: the seat sees several tenths of a g, the 25 Hz filter bounds the peak.
     assert 0.2 < metrics["seat_peak_g"] < 5.0 and 0 < metrics["seat_rms_g"] < metrics["seat_peak_g"]
@@ -196,3 +196,16 @@ def test_a_closed_pipe_ends_quietly():
     child = subprocess.run(f"{sys.executable} -c \"{script}\" | head -c 10", shell=True,
                            capture_output=True, text=True)
     assert child.stderr == "" and child.stdout == "x" * 10
+
+
+def test_course_and_study_files_that_are_not_text_give_one_line(capsys, tmp_path):
+    csv = tmp_path / "course.csv"
+    csv.write_bytes(b"x,y\n0,0\n1,\xff\n")
+    study = tmp_path / "study.toml"
+    study.write_bytes(b'name = "caf\xe9"\n')
+    for argv, fragment in [(["simulate", "m113a1-B", "--course", str(csv)], "not UTF-8"),
+                           (["sweep", str(study)], "not UTF-8"),
+                           (["simulate", "m113a1-B", "--course", "/dev/zero"],
+                            "not a regular file")]:
+        code, _, stderr = run_cli(capsys, *argv)
+        assert code == 2 and fragment in stderr and len(stderr.splitlines()) == 1, stderr

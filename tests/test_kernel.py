@@ -225,3 +225,20 @@ def test_force_between_points_and_torque_between_bodies_do_virtual_work():
     along = 1.6 / np.hypot(1.6, 0.5)
     np.testing.assert_allclose(Q, [100.0 * stretch * along, -100.0 * stretch * along,
                                    -7.0, 7.0], rtol=1e-12)
+
+
+def test_an_unstable_equilibrium_is_refused_not_reported_as_a_0_hz_mode():
+    """A spring that pushes away from its rest point (negative stiffness): x = 0 is an
+    equilibrium, but K < 0; natural_modes used to clip omega^2 to 0 and report 0 Hz."""
+    from ridsim_sym.core import Frame, Model
+    from ridsim_sym.errors import InputError
+    import casadi as ca
+    m = Model("inverted")
+    x = m.coordinate("x")
+    m.body("mass", 10.0, 0.0, Frame(ca.vertcat(0, x.q), 0))
+    m.element("repelling spring", x.q, -1000.0 * x.q)
+    model = build(m, compile_c=False)
+    p = model.p()
+    assert static_equilibrium(model, p, q0=[0.0]).residual < 1e-12
+    with pytest.raises(InputError, match=r"unstable equilibrium: mode 1 \(x\) has negative"):
+        natural_modes(model, p, [0.0])

@@ -103,3 +103,23 @@ def test_ride_limits_over_seeds_give_the_mean_and_spread_of_the_samples(monkeypa
         assert report["min_kmh"] <= report["speed_kmh"] <= report["max_kmh"]
     else:
         assert report["speed_kmh"] is None
+
+
+def test_the_bracket_stays_in_the_vehicles_speed_range_and_short_runs_are_named(tmp_path):
+    """Before, a bracket up to 500 km/h ran at 500 km/h, and a short t_end reported the speed at
+    which the wheels merely reached the obstacle, silently."""
+    path = tmp_path / "small.toml"
+    path.write_text(SMALL)
+    found = limiting_speed(str(path), "triangle-bump", "shock", bracket=(5.0, 500.0),
+                           t_end=0.5, tol_kmh=5.0)
+    assert max(v for v, _ in found.curve) == 180.0                     # V <= 50 m/s
+    assert "clipped to the vehicle's speed range, 180 km/h" in found.note
+    assert "covers 0.7 m of the" in found.note and "crossing" in found.note
+
+
+def test_a_vehicle_without_a_seat_is_judged_at_the_hull(tmp_path):
+    path = tmp_path / "seatless.toml"
+    path.write_text(f'extends = "{EXAMPLES / "two-axle.toml"}"\n[seat]\ntype = "none"\n')
+    found = limiting_speed(str(path), "triangle-bump", "shock", bracket=(5.0, 10.0))
+    assert found.metric == "hull_peak_g" and "no seat: hull_peak_g at the hull c.g." in found.note
+    assert all(np.isfinite(value) and value > 0 for _, value in found.curve)

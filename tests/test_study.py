@@ -102,21 +102,60 @@ def test_pool_and_dask_give_the_same_case_table_and_it_is_the_direct_run(tmp_pat
     assert peaks[0.8] < peaks[1.0] < peaks[1.2]
 
 
-def test_a_failed_case_is_recorded_and_the_study_goes_on(tmp_path, capsys):
+def test_a_failed_case_is_recorded_the_study_goes_on_and_a_retry_reruns_it(tmp_path, capsys):
     """No suspension rate: valid input, but nothing holds the hull up (the static solution
-    fails); an out-of-range value fails its case too."""
-    path = study_file(tmp_path, STUDY.replace('{ scale = [0.8, 1.0, 1.2] }',
-                                              '[40000.0, 0.0, -5.0]'))
+    fails). --retry-failed runs those cases again, and their rows replace the old ones."""
+    path = study_file(tmp_path, STUDY.replace('{ scale = [0.8, 1.0, 1.2] }', '[40000.0, 0.0]'))
     out = tmp_path / "s.h5"
-    assert main(["sweep", str(path), "--workers", "1", "--out", str(out), "--json"]) == 0
+    sweep = ["sweep", str(path), "--workers", "1", "--out", str(out), "--json"]
+    assert main(sweep) == 0
     summary = json.loads(capsys.readouterr().out)
-    assert summary["ok"] == 4 and summary["failed"] == 8
+    assert summary["ok"] == 4 and summary["failed"] == 4
     failed = [r for r in read_study(out)["rows"] if r["status"] == "failed"]
-    assert {r["point"]["susp?_k"] for r in failed} == {0.0, -5.0}
+    assert {r["point"]["susp?_k"] for r in failed} == {0.0}
     for row in failed:
         assert all(v is None for v in row["metrics"].values())
-        expected = "SolveError" if row["point"]["susp?_k"] == 0.0 else "susp1_k"
-        assert expected in row["error"], row["error"]
+        assert "Error" in row["error"], row["error"]
+    assert main(sweep) == 0 and json.loads(capsys.readouterr().out)["ran"] == 0
+    assert main([*sweep, "--retry-failed"]) == 0
+    again = json.loads(capsys.readouterr().out)
+    assert again["ran"] == 4 and again["kept"] == 4 and again["failed"] == 4
+    assert sorted(r["case"] for r in read_study(out)["rows"]) == list(range(8))
+
+
+@pytest.mark.parametrize("old, new, fragment", [
+    ('[1000.0, 3000.0]', '[1000.0, -5.0]', "susp1_c = -5 N s/m is outside its valid range"),
+    ('course = "triangle-bump"', 'course = "moon"', "unknown course"),
+    ("speed_kmh = [10.0, 20.0]", "speed_kmh = 1000", "speed_kmh: must be at most 180"),
+    ('name = "small-k"', 'name = "../../x"', "name: '../../x': use letters"),
+], ids=["range", "course", "speed", "name"])
+def test_a_bad_study_stops_before_any_case_runs(tmp_path, capsys, old, new, fragment):
+    path = study_file(tmp_path, STUDY.replace(old, new))
+    out = tmp_path / "s.h5"
+    assert main(["sweep", str(path), "--workers", "1", "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and fragment in err, err
+    assert not out.exists()
+
+
+@pytest.mark.parametrize("old, new, fragment", [
+    ("t_end = 1.5", "t_end = 1.5\n", None),
+    ('description = "suspension', 'traces = "false"\ndescription = "suspension',
+     "traces: must be true or false"),
+    ('description = "suspension', 'metrics = []\ndescription = "suspension',
+     "metrics: must be a non-empty list"),
+    ('"susp?_c" = [1000.0, 3000.0]', '"susp?_c" = [1000.0, 3000.0]\n"susp?_friction" = '
+     + str([float(k) for k in range(2000)]) + '\n"susp?_upper_rate" = '
+     + str([float(k) for k in range(2000)]), "more cases than the cap allows"),
+], ids=["nothing", "traces", "metrics", "cap"])
+def test_study_fields_are_type_checked_and_a_huge_grid_is_refused(tmp_path, old, new, fragment):
+    from ridsim_sym.errors import InputError
+    path = study_file(tmp_path, STUDY.replace(old, new))
+    if fragment is None:
+        assert load_study(path).traces is True
+        return
+    with pytest.raises(InputError, match=fragment):
+        load_study(path)
 
 
 def test_a_killed_sweep_resumes_keeping_every_finished_case_and_running_none_twice(tmp_path):

@@ -119,6 +119,16 @@ MISTAKES = [
     ('default_model = "I"', 'default_model = "IV"', "unknown model 'IV'"),
     ("[models.I]\n", "[models.I]\ntrack = \"2\"\n", "a track model needs a [track] section"),
     ('name = "two-axle"', 'extends = "nowhere.toml"\nname = "two-axle"', "cannot read vehicle file"),
+    ('name = "two-axle"', 'extends = "/dev/zero"\nname = "two-axle"', "not a regular file"),
+    ('type = "vertical"\na = 1.2', 'type = ["vertical"]\na = 1.2', "must be a string"),
+    ("law = { k = 40000.0, c = 2000.0 }\n[[models.I.stations]]",
+     "law = { k = 40000.0, c = 2000.0, upper_from_static = true }\n[[models.I.stations]]",
+     "needs upper_limit"),
+    ("type = \"rigid\"\na = 0.5", "type = \"rigid\"\na = 5e5", "seat.a: 500000.0 is outside"),
+    ("law = { k = 40000.0, c = 2000.0 }\n[[models.I.stations]]",
+     "law = { k = 40000.0, c = 1e300 }\n[[models.I.stations]]", "law.c: 1e+300 is outside"),
+    ("mass = 1000.0", "mass = 1000000000.0", "outside the physical range"),
+    ("y = [-4000.0, 0.0, 4000.0]", "y = [-4e12, 0.0, 4000.0]", "outside the physical range"),
 ]
 
 
@@ -186,3 +196,50 @@ def test_static_c_g_height_is_the_files_measured_height(tmp_path):
     rear = 480 * g / 80_000 + 540 * g / K_tyre
     sink = (1.3 * front + 1.2 * rear) / 2.5
     assert Y_cg0 - 0.8 == pytest.approx(sink, rel=0.01)   # small-angle pitch: 1 % is plenty
+
+
+ONE_STATION = SMALL[:SMALL.index("[[models.I.stations]]", SMALL.index("[[models.I.stations]]") + 5)]
+ONE_STATION += SMALL[SMALL.index("[[estimates]]"):]
+
+
+@pytest.mark.parametrize("text, fragment", [
+    (ONE_STATION, "the hull settles pitched"),
+    (SMALL.replace("bottom = -0.3", "bottom = -0.95"), "bottom is 0.2"),
+], ids=["one station", "hull under the ground"])
+def test_a_vehicle_that_cannot_stand_is_refused(tmp_path, capsys, monkeypatch, text, fragment):
+    """Before, both gave exit 0: an 'equilibrium' with the hull tipped over its only station
+    (about 80°), or resting under the ground, and modes of it."""
+    monkeypatch.setenv("RIDSIM_COMPILE", "0")
+    path = write(tmp_path, text)
+    assert main(["modes", str(path)]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and fragment in err and str(path) in err, err
+
+
+def test_input_files_that_are_not_vehicle_files_give_one_line(tmp_path, capsys):
+    """Bytes that are not UTF-8, a TOML array nested 5 000 deep (the parser's recursion), an
+    `extends` chain of 1 200 files, a folder."""
+    bad_byte = tmp_path / "latin1.toml"
+    bad_byte.write_bytes(SMALL.replace("two-axle test vehicle", "v\xe9hicule").encode("latin-1"))
+    deep = write(tmp_path, "a = " + "[" * 5000 + "]" * 5000 + "\n" + SMALL, "deep.toml")
+    write(tmp_path, SMALL, "link0.toml")
+    for k in range(1, 1200):
+        write(tmp_path, f'extends = "link{k - 1}.toml"\n', f"link{k}.toml")
+    for path, fragment in [(bad_byte, "not UTF-8"), (deep, "nested too deeply"),
+                           (tmp_path / "link1199.toml", "more than 16 files"),
+                           (tmp_path, "Is a directory")]:
+        assert main(["modes", str(path)]) == 2
+        err = capsys.readouterr().err
+        assert err.count("\n") == 1 and fragment in err, err
+
+
+@pytest.mark.parametrize("track, fragment", [
+    ("stiffness = 1e-300", "track.stiffness: 1e-300 is outside"),
+    ("sprocket = [inf, -0.4, 0.24]", "track.sprocket: must be [a, b, radius]"),
+    ("idler = [-2.0, -0.5, 50.0]", "track.idler: radius = 50.0 is outside"),
+])
+def test_a_track_out_of_physical_range_is_refused(tmp_path, capsys, track, fragment):
+    path = write(tmp_path, f'extends = "{bundled()["m113a1-B"]}"\n[track]\n{track}\n')
+    assert main(["modes", str(path)]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and fragment in err, err

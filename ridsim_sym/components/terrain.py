@@ -26,6 +26,7 @@ import numpy as np
 
 from ..core.compile import c_external, compiler
 from ..errors import InputError
+from ..inputs import read_text
 from .forces import validated_points
 
 EXTENT = 1000.0   # m: the profile is extended flat to +-EXTENT (sec 2.3.2)
@@ -309,11 +310,9 @@ def course(name_or_path: str, seed: int | None = None) -> Profile:
 
 
 def load_csv(path: Path) -> Profile:
-    try:
-        with open(path, newline="") as handle:
-            rows = [row for row in csv.reader(handle) if row and not row[0].lstrip().startswith("#")]
-    except OSError as error:
-        raise InputError(f"cannot read course file {path}: {error.strerror}") from None
+    text = read_text(path, "course file")
+    rows = [row for row in csv.reader(text.splitlines())
+            if row and not row[0].lstrip().startswith("#")]
     if rows and not _is_number(rows[0][0]):
         rows = rows[1:]                                   # header line
     try:

@@ -270,6 +270,8 @@ def write_study_rows(path, study, cases, rows):
         group.attrs["metrics"] = json.dumps(list(study.metrics))
         group.attrs["cases_total"] = len(cases)
         runs = archive.require_group("runs")
+        rerun = {row["case"] for row in rows}            # a retried case replaces its row
+        table = [r for r in table if r["case"] not in rerun]
         for row in rows:
             case = by_case[row["case"]]
             table.append({"case": row["case"], "model": case["model"] or "",

@@ -42,7 +42,8 @@ def trace_metrics(t, outputs, cutoff=25.0) -> dict:
     fs = 1.0 / (t[1] - t[0])
     hull = lowpass(outputs["hull_acc_y"], fs, cutoff)
     pitch = lowpass(outputs["pitch_acc"], fs, cutoff)
-    metrics = {"pitch_rms_rad_s2": rms(pitch), "hull_peak_g": peak(hull) / G}
+    metrics = {"pitch_rms_rad_s2": rms(pitch), "hull_peak_g": peak(hull) / G,
+               "hull_absorbed_power_w": absorbed_power(outputs["hull_acc_y"], fs)}
     if "seat_acc_y" not in outputs:               # a vehicle without a seat (the M923's data)
         return {**dict.fromkeys(SEAT_KEYS), **metrics}
     raw = outputs["seat_acc_y"]

@@ -15,6 +15,9 @@ import scipy.optimize
 from ..errors import InputError
 
 
+UNSTABLE_TOLERANCE = 1e-9      # of the largest |omega^2|: what rounding can make negative
+
+
 @dataclass
 class Modes:
     coordinate_names: list[str]
@@ -54,10 +57,16 @@ def natural_modes(model, p, q_eq, stiffness="tangent", t=0.0) -> Modes:
     K = K_tangent if stiffness == "tangent" else np.array(model.functions["secant"](t, q_eq, p))
     K_sym = 0.5 * (K + K.T)
     w2, phi = scipy.linalg.eigh(K_sym, M)        # mass-normalised: phi^T M phi = I
-    f_hz = np.sqrt(np.clip(w2, 0.0, None)) / (2 * np.pi)
     energy_share = phi * (M @ phi)
     dominant = [model.coordinate_names[int(np.argmax(np.abs(energy_share[:, k])))]
-                for k in range(len(f_hz))]
+                for k in range(len(w2))]
+    # a negative eigenvalue beyond rounding is an unstable equilibrium, not a 0 Hz mode
+    unstable = np.flatnonzero(w2 < -UNSTABLE_TOLERANCE * max(np.abs(w2).max(), 1.0))
+    if unstable.size:
+        k = int(unstable[0])
+        raise InputError(f"unstable equilibrium: mode {k + 1} ({dominant[k]}) has negative "
+                         f"{stiffness} stiffness (omega^2 = {w2[k]:.3g} 1/s^2)")
+    f_hz = np.sqrt(np.clip(w2, 0.0, None)) / (2 * np.pi)
     # Damped: x' = A x with x = [q; qd].
     n = model.n
     Minv = np.linalg.inv(M)

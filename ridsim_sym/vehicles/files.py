@@ -12,16 +12,37 @@ gives one InputError naming the file, the key and the reason.
 from __future__ import annotations
 
 import math
-import tomllib
 from pathlib import Path
 
 from ..core.parameters import unknown_name_message
 from ..errors import InputError
+from ..inputs import read_toml
 
 # key -> (kind, constraint, required, doc). kind: "num", "str", "section" (a table of its own
 # schema), "law", "shock", "point" ([a, b, radius]), "curve", "any" (checked separately).
 # Constraint for numbers: "+" > 0, "0+" >= 0, "-" < 0, "any"; for strings: the choices.
 NUM, POS, NONNEG, ANY = "num", "+", "0+", "any"
+
+# Physical ranges (SI) of the numbers, by key, checked after the sign: what a half-vehicle model
+# of a road or off-road vehicle can have. A value outside is a slip (millimetres for metres,
+# grams for kilograms, a stray exponent), not a design; the model would run and give nonsense
+# (a seat 500 km from the hull, 10^6 g) or take hours (a damper of 1e300).
+LENGTH = (-30.0, 30.0)          # m: a point of the vehicle from the hull's c.g.
+RANGES = {
+    "mass": (1.0, 1e6), "pitch_inertia": (1.0, 1e8), "cg_height": (0.05, 10.0),
+    "front": (0.05, 30.0), "rear": (-30.0, -0.05), "top": (0.01, 10.0), "bottom": (-10.0, -0.01),
+    "a": LENGTH, "b": LENGTH, "a_t": LENGTH, "b_t": LENGTH, "a_s": LENGTH, "b_s": LENGTH,
+    "wheel_mass": (0.1, 1e5), "radius": (0.05, 5.0), "contact_stiffness": (1e2, 1e10),
+    "contact_damping": (0.0, 1e8), "arm_length": (0.02, 5.0), "arm_inertia": (0.0, 1e5),
+    "cg_distance": (0.0, 5.0), "beam_inertia": (1e-3, 1e6), "l_front": (0.05, 10.0),
+    "l_rear": (-10.0, -0.05), "S_a": (0.01, 5.0), "xi_deg": (-360.0, 360.0),
+    "k": (0.0, 1e10), "c": (0.0, 1e8), "friction": (0.0, 1e7), "friction_vs": (1e-6, 1e3),
+    "upper_limit": (-10.0, 10.0), "lower_limit": (-10.0, 10.0), "upper_rate": (0.0, 1e11),
+    "lower_rate": (0.0, 1e11), "free_length": (0.01, 5.0), "rate_ratio": (0.01, 100.0),
+    "jounce_stroke": (1e-3, 2.0), "rebound_limit": (-2.0, 2.0), "stop_rate": (0.0, 1e11),
+    "weight": (0.1, 1e5), "stiffness": (1e3, 1e10), "pretension": (1.0, 1e7),
+}
+CURVE_X, CURVE_Y = 1e4, 1e9      # |x| (m, rad, m/s) and |y| (N, N m) of a force table
 
 LAW = {      # a suspension unit's law (components.stations.UnitLaw)
     "k": (NUM, NONNEG, False, "linear rate, N/m or N m/rad"),
@@ -69,7 +90,7 @@ STATION_COMMON = {
 }
 BEAM = {
     "a": (NUM, ANY, True, "pivot, m"),
-    "beam_inertia": (NUM, NONNEG, True, "beam inertia about the pivot, kg m^2"),
+    "beam_inertia": (NUM, POS, True, "beam inertia about the pivot, kg m^2"),
     "l_front": (NUM, POS, True, "front wheel along the beam, m"),
     "l_rear": (NUM, "-", True, "rear wheel along the beam, m"),
     "beam_law": ("law", None, False, "torque on the beam's rotation relative to the hull (rad)"),
@@ -140,16 +161,15 @@ def load(path) -> dict:
     return data
 
 
+MAX_EXTENDS = 16      # files in one `extends` chain
+
+
 def _read(path: Path, seen: set) -> dict:
     if path in seen:
         raise InputError(f"{path}: extends itself (circular 'extends')")
-    try:
-        with open(path, "rb") as handle:
-            data = tomllib.load(handle)
-    except OSError as error:
-        raise InputError(f"cannot read vehicle file {path}: {error.strerror}") from None
-    except tomllib.TOMLDecodeError as error:
-        raise InputError(f"{path}: not valid TOML ({error})") from None
+    if len(seen) >= MAX_EXTENDS:
+        raise InputError(f"{path}: more than {MAX_EXTENDS} files in one 'extends' chain")
+    data = read_toml(path, "vehicle file")
     base = data.pop("extends", None)
     if base is None:
         return data
@@ -199,6 +219,10 @@ class _Checker:
                 self.fail(where, f"must not be negative, got {v!r}")
             if constraint == "-" and v >= 0:
                 self.fail(where, f"must be negative (behind/below the c.g.), got {v!r}")
+            low, high = RANGES.get(where.rsplit(".", 1)[-1], (-math.inf, math.inf))
+            if not low <= v <= high:
+                self.fail(where, f"{v!r} is outside the physical range {low:g} .. {high:g} "
+                                 "(SI units)")
         elif kind == "bool":
             if not isinstance(v, bool):
                 self.fail(where, f"must be true or false, got {v!r}")
@@ -211,6 +235,9 @@ class _Checker:
             self.table(where, v, constraint)
         elif kind == "law":
             self.table(where, v, LAW)
+            if v.get("upper_from_static") and "upper_limit" not in v:
+                self.fail(f"{where}.upper_from_static", "needs upper_limit (the clearance it "
+                                                        "counts from the static position)")
             for curve in ("spring", "damper"):
                 if curve in v:
                     self.curve(f"{where}.{curve}", v[curve])
@@ -233,10 +260,14 @@ class _Checker:
                 self.table(f"{where}[{n}]", unit, OUTBOARD)
         elif kind == "point":
             if (not isinstance(v, list) or len(v) != 3
-                    or not all(isinstance(x, (int, float)) and not isinstance(x, bool) for x in v)):
+                    or not all(isinstance(x, (int, float)) and not isinstance(x, bool)
+                               and math.isfinite(x) for x in v)):
                 self.fail(where, f"must be [a, b, radius] in metres, got {v!r}")
-            if v[2] <= 0:
-                self.fail(where, f"radius must be positive, got {v[2]!r}")
+            for name, x, (low, high) in zip(("a", "b", "radius"), v,
+                                            (LENGTH, LENGTH, RANGES["radius"])):
+                if not low <= x <= high:
+                    self.fail(where, f"{name} = {x!r} is outside the physical range "
+                                     f"{low:g} .. {high:g} m")
         elif kind == "curve":
             self.curve(where, v)
 
@@ -245,9 +276,12 @@ class _Checker:
         if not isinstance(v, dict) or set(v) - {"x", "y", "source", "beyond"} or not {"x", "y"} <= set(v):
             self.fail(where, "must be a table {x = [...], y = [...], source = \"...\"}")
         try:
-            validated_points("", v["x"], v["y"])
+            x, y = validated_points("", v["x"], v["y"])
         except (InputError, TypeError, ValueError) as error:
             self.fail(where, str(error).lstrip(": ") or "bad points")
+        if abs(x).max() > CURVE_X or abs(y).max() > CURVE_Y:
+            self.fail(where, f"values outside the physical range (|x| <= {CURVE_X:g}, "
+                             f"|y| <= {CURVE_Y:g}, SI units)")
 
 
 def _check(path, data):
@@ -280,7 +314,7 @@ def _check(path, data):
             if not isinstance(station, dict):
                 check.fail(key, "must be a table")
             kind = station.get("type")
-            if kind not in STATIONS:
+            if not isinstance(kind, str) or kind not in STATIONS:
                 check.value(f"{key}.type", kind, "str", STATION_COMMON["type"][1])
             check.table(key, station, STATION_COMMON | STATIONS[kind])
             a = station.get("a", station.get("a_t"))

@@ -1,0 +1,44 @@
+"""Reading the user's input files (vehicle and study TOML, course CSV) so that any file a user
+can point at gives one InputError, never a traceback or a hang: regular files only (not a
+device such as /dev/zero, not a folder), at most MAX_INPUT_BYTES, UTF-8, and TOML no deeper than
+the standard parser can take."""
+from __future__ import annotations
+
+import os
+import stat
+import tomllib
+from pathlib import Path
+
+from .errors import InputError
+
+# A vehicle or study file is a few kB; a course CSV of 100 000 points about 3 MB.
+MAX_INPUT_BYTES = 20_000_000
+
+
+def read_text(path, what: str) -> str:
+    """The text of the `what` file at `path` (e.g. "vehicle file")."""
+    path = Path(path)
+    try:
+        with open(path, "rb") as handle:
+            mode = os.fstat(handle.fileno()).st_mode
+            if not stat.S_ISREG(mode):
+                raise InputError(f"cannot read {what} {path}: not a regular file")
+            data = handle.read(MAX_INPUT_BYTES + 1)
+    except OSError as error:
+        raise InputError(f"cannot read {what} {path}: {error.strerror or error}") from None
+    if len(data) > MAX_INPUT_BYTES:
+        raise InputError(f"{what} {path}: larger than {MAX_INPUT_BYTES // 1_000_000} MB")
+    try:
+        return data.decode("utf-8")
+    except UnicodeDecodeError as error:
+        raise InputError(f"{what} {path}: not UTF-8 text (byte {error.start})") from None
+
+
+def read_toml(path, what: str) -> dict:
+    text = read_text(path, what)
+    try:
+        return tomllib.loads(text)
+    except tomllib.TOMLDecodeError as error:
+        raise InputError(f"{path}: not valid TOML ({error})") from None
+    except RecursionError:
+        raise InputError(f"{path}: nested too deeply to be a {what}") from None
