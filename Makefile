@@ -5,7 +5,7 @@ VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
 
-.PHONY: demo test matrix validate bench venv clean
+.PHONY: demo test matrix fuzz validate bench venv clean
 
 $(STAMP): pyproject.toml
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
@@ -31,6 +31,12 @@ test: $(STAMP)
 matrix: $(STAMP)
 	RIDSIM_FULL_MATRIX=1 RIDSIM_COMPILE=0 $(BIN)/python -m pytest -q -n auto \
 	    tests/test_bundled_vehicles.py -k crosses_its_course
+
+# 5 000 new mutated inputs (vehicle files, damaged bytes, course CSVs, study files, command
+# lines): each must be refused with one line or accepted and sane (tests/test_fuzz.py). About
+# 30 s; `make test` runs a fixed sample of 125.
+fuzz: $(STAMP)
+	RIDSIM_FUZZ_RANDOM=1 RIDSIM_FUZZ_EXAMPLES=1000 $(BIN)/python -m pytest -q -s tests/test_fuzz.py
 
 validate: $(STAMP)
 	$(BIN)/ridsim validate

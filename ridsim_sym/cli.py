@@ -532,6 +532,12 @@ def _check_targets(args):
         raise InputError(f"--figures {figures}: is a file, not a folder")
 
 
+def one_line(message) -> str:
+    """`message` as one printable line: a user's text echoed in it (a key, a file name, an
+    argument) may hold line breaks or other control characters; they are shown escaped."""
+    return "".join(c if c.isprintable() else repr(c)[1:-1] for c in str(message).strip())
+
+
 def _warnings_to_stderr():
     """The library's warnings (logger ridsim_sym) as `ridsim: warning: ...` lines."""
     import logging
@@ -561,7 +567,7 @@ def main(argv=None):
                     else lambda text: print(text, file=sys.stderr, flush=True))
         commands[args.command](args)
     except RidsimError as error:
-        print(f"ridsim: error: {error}", file=sys.stderr)
+        print(f"ridsim: error: {one_line(error)}", file=sys.stderr)
         return error.exit_code
     except BrokenPipeError:
         # the reader went away (`| head`): end quietly, and keep Python's own flush at exit
@@ -574,8 +580,8 @@ def main(argv=None):
     except Exception as error:                     # a bug: one line, the traceback on request
         if debug:
             raise
-        print(f"ridsim: internal error: {type(error).__name__}: {error} — a bug in ridsim_sym; "
-              "run with --debug for the traceback", file=sys.stderr)
+        print(f"ridsim: internal error: {type(error).__name__}: {one_line(error)} — a bug in "
+              "ridsim_sym; run with --debug for the traceback", file=sys.stderr)
         return 1
     finally:
         announce_to(None)
