@@ -331,6 +331,7 @@ def run_study(study: Study, out, executor, workers: int, progress=None,
     """Run every case of `study` not yet recorded in the archive `out` (with `retry_failed`
     also those recorded as failed); returns a summary."""
     from .io.archive import read_study, remove_stale_scratch, write_study_rows
+    from .solvers.executors import WorkerDied
     check_parameters(study)
     out = Path(out)
     remove_stale_scratch(out)
@@ -350,7 +351,10 @@ def run_study(study: Study, out, executor, workers: int, progress=None,
     if progress:
         progress(counts["ok"], counts["failed"], len(pending))
     ran = 0
-    for _, rows in executor.map_unordered(run_batch, batches(study, pending, workers)):
+    jobs = batches(study, pending, workers)
+    for index, rows in executor.map_unordered(run_batch, jobs):
+        if isinstance(rows, WorkerDied):             # the job took its worker down, twice
+            rows = [_failed(case, rows, 0.0) for case in jobs[index]["cases"]]
         write_study_rows(out, study, cases, rows)
         ran += len(rows)
         for row in rows:

@@ -218,3 +218,51 @@ def test_the_bundled_thesis_studies_load_and_name_real_parameters():
         assert len(study.cases()) == size
         assert {c["course"] for c in study.cases()} == {"half-round-6in", "lete48"}
         check_parameters(study)
+
+
+def _dies_or_squares(k):
+    """A job for the pool: job 3 kills its worker every time, job 5 the first time only."""
+    import tempfile
+    once = Path(tempfile.gettempdir()) / f"ridsim-test-once-{os.getppid()}"
+    if k == 3 or (k == 5 and not once.exists()):
+        once.touch()
+        os.kill(os.getpid(), signal.SIGKILL)
+    return k * k
+
+
+def test_a_dead_worker_takes_only_its_own_job_down():
+    """Before, one killed worker aborted the whole sweep (BrokenProcessPool)."""
+    from ridsim_sym.solvers.executors import WorkerDied
+    import tempfile
+    results = dict(LocalPool(2).map_unordered(_dies_or_squares, range(8)))
+    (Path(tempfile.gettempdir()) / f"ridsim-test-once-{os.getpid()}").unlink(missing_ok=True)
+    assert sorted(results) == list(range(8))
+    assert isinstance(results.pop(3), WorkerDied)
+    assert results == {k: k * k for k in range(8) if k != 3}          # job 5 on its second try
+
+
+def test_pool_workers_end_when_the_parent_is_killed(tmp_path):
+    script = f"""
+import os, time
+from ridsim_sym.solvers.executors import LocalPool
+def job(k):
+    open({str(tmp_path)!r} + f"/worker-{{os.getpid()}}", "w").close()
+    time.sleep(120)
+if __name__ == "__main__":
+    list(LocalPool(2).map_unordered(job, range(2)))
+"""
+    (tmp_path / "parent.py").write_text(script)
+    parent = subprocess.Popen([sys.executable, str(tmp_path / "parent.py")], cwd=tmp_path)
+    deadline = time.time() + 60
+    while len(list(tmp_path.glob("worker-*"))) < 2 and time.time() < deadline:
+        time.sleep(0.2)
+    workers = [int(p.name.split("-")[1]) for p in tmp_path.glob("worker-*")]
+    assert len(workers) == 2
+    parent.kill()
+    parent.wait()
+    deadline = time.time() + 15
+    alive = lambda pid: Path(f"/proc/{pid}").exists() and "zombie" not in \
+        Path(f"/proc/{pid}/status").read_text().lower()
+    while any(alive(pid) for pid in workers) and time.time() < deadline:
+        time.sleep(0.2)
+    assert not any(alive(pid) for pid in workers)

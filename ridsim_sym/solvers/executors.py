@@ -9,14 +9,32 @@ from __future__ import annotations
 
 import logging
 import multiprocessing
+import os
+import threading
+import time
 from concurrent.futures import ProcessPoolExecutor, as_completed
+from concurrent.futures.process import BrokenProcessPool
+from dataclasses import dataclass
 
 from ..errors import InputError
 
 
+@dataclass
+class WorkerDied:
+    """The result of a job whose worker process died under it (a signal, the out-of-memory
+    killer, a crash in compiled code) on each of its tries."""
+
+    message: str
+
+
 class LocalPool:
     """`workers` processes on this machine (spawned: a fresh interpreter each, no forked
-    compiled-library state)."""
+    compiled-library state). A worker that dies (a signal, the out-of-memory killer, a crash in
+    compiled code) breaks the whole pool, so the jobs left unfinished then run one at a time,
+    each in a fresh worker of its own, at most TRIES times: the job that kills its worker comes
+    back as a WorkerDied, the others as usual. Workers end themselves when the parent dies."""
+
+    TRIES = 2
 
     def __init__(self, workers: int = 2):
         if workers < 1:
@@ -25,11 +43,45 @@ class LocalPool:
         self.name = f"local pool, {workers} worker{'s' if workers > 1 else ''}"
 
     def map_unordered(self, function, jobs):
-        with ProcessPoolExecutor(self.workers, mp_context=multiprocessing.get_context("spawn")
-                                 ) as pool:
-            futures = {pool.submit(function, job): index for index, job in enumerate(jobs)}
-            for future in as_completed(futures):
-                yield futures[future], future.result()
+        jobs = dict(enumerate(jobs))
+        unfinished = set(jobs)
+        for index, result in _pool(function, jobs, self.workers):
+            unfinished.discard(index)
+            yield index, result
+        for index in sorted(unfinished):                     # the pool broke: one by one
+            for _ in range(self.TRIES):
+                done = list(_pool(function, {index: jobs[index]}, 1))
+                if done:
+                    yield done[0]
+                    break
+            else:
+                yield index, WorkerDied(f"its worker process died on each of {self.TRIES} "
+                                        "tries (a signal, out of memory, or a crash)")
+
+
+def _pool(function, jobs: dict, workers: int):
+    """(index, result) of `jobs` run on a fresh pool, as they finish, until all are done or a
+    worker dies (the pool is then broken: the rest are not yielded)."""
+    with ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn"),
+                             initializer=_end_with_parent, initargs=(os.getpid(),)) as pool:
+        futures = {pool.submit(function, job): index for index, job in jobs.items()}
+        for future in as_completed(futures):
+            try:
+                result = future.result()
+            except BrokenProcessPool:
+                return
+            yield futures[future], result
+
+
+def _end_with_parent(parent: int):
+    """In a pool worker: exit as soon as the parent process is gone (it was killed: nobody will
+    collect this worker's results)."""
+    def watch():
+        while True:
+            time.sleep(1.0)
+            if os.getppid() != parent:
+                os._exit(1)
+    threading.Thread(target=watch, daemon=True).start()
 
 
 class DaskCluster:
