@@ -209,3 +209,19 @@ def test_course_and_study_files_that_are_not_text_give_one_line(capsys, tmp_path
                             "not a regular file")]:
         code, _, stderr = run_cli(capsys, *argv)
         assert code == 2 and fragment in stderr and len(stderr.splitlines()) == 1, stderr
+
+
+def test_report_on_what_is_not_a_study_archive_gives_one_line(capsys, tmp_path):
+    import h5py
+    empty, foreign, text = tmp_path / "empty.h5", tmp_path / "foreign.h5", tmp_path / "a.txt"
+    h5py.File(empty, "w").close()
+    with h5py.File(foreign, "w") as archive:
+        archive["data"] = [1.0, 2.0]
+    text.write_text("notes")
+    for argv, fragment in [(["report", str(empty)], "not a study archive"),
+                           (["report", str(foreign)], "not a study archive"),
+                           (["report", str(text)], "cannot read archive"),
+                           (["report", str(foreign), "--figures", str(text)], "is a file"),
+                           (["validate", "--out", str(tmp_path)], "is a folder")]:
+        code, _, stderr = run_cli(capsys, *argv)
+        assert code == 2 and fragment in stderr and len(stderr.splitlines()) == 1, stderr

@@ -241,15 +241,18 @@ def test_a_dead_worker_takes_only_its_own_job_down():
     assert results == {k: k * k for k in range(8) if k != 3}          # job 5 on its second try
 
 
-def test_pool_workers_end_when_the_parent_is_killed(tmp_path):
+@pytest.mark.parametrize("executor", ["LocalPool(2)", "DaskCluster(None, 2)"])
+def test_workers_end_when_the_parent_is_killed(tmp_path, executor):
+    """The pool's workers watch their parent; a local Dask cluster's go with its scheduler,
+    which lives in the parent."""
     script = f"""
 import os, time
-from ridsim_sym.solvers.executors import LocalPool
+from ridsim_sym.solvers.executors import DaskCluster, LocalPool
 def job(k):
     open({str(tmp_path)!r} + f"/worker-{{os.getpid()}}", "w").close()
     time.sleep(120)
 if __name__ == "__main__":
-    list(LocalPool(2).map_unordered(job, range(2)))
+    list({executor}.map_unordered(job, range(2)))
 """
     (tmp_path / "parent.py").write_text(script)
     parent = subprocess.Popen([sys.executable, str(tmp_path / "parent.py")], cwd=tmp_path)
@@ -260,7 +263,7 @@ if __name__ == "__main__":
     assert len(workers) == 2
     parent.kill()
     parent.wait()
-    deadline = time.time() + 15
+    deadline = time.time() + 45
     alive = lambda pid: Path(f"/proc/{pid}").exists() and "zombie" not in \
         Path(f"/proc/{pid}/status").read_text().lower()
     while any(alive(pid) for pid in workers) and time.time() < deadline:
