@@ -58,7 +58,7 @@ def equilibrium(case: Case, tol=1e-9, max_rounds=20):
     switches = [index(switch) for _, _, switch, _ in case.vehicle.references if switch]
     case.p[switches] = 1.0
     for _ in range(max_rounds):
-        q = static_equilibrium(case.model, case.p, q0=q).q
+        q = _standing(case, q)
         misses = [(index(parameter), value - _output(case, q, output))
                   for parameter, output, value in case.vehicle.targets]
         for position, miss in misses:
@@ -70,9 +70,21 @@ def equilibrium(case: Case, tol=1e-9, max_rounds=20):
     for parameter, output, _switch, offset in case.vehicle.references:
         case.p[index(parameter)] = _output(case, q, output) + offset
     case.p[switches] = 0.0
-    settled = static_equilibrium(case.model, case.p, q0=q)
+    settled = _standing(case, q, full=True)
     _check_plausible(case, settled.q)
     return settled
+
+
+def _standing(case: Case, q, full=False):
+    """The static solution from q; one that does not converge on flat ground is a vehicle that
+    cannot stand (nothing holds the hull up, or holds it in balance): bad input, named."""
+    try:
+        settled = static_equilibrium(case.model, case.p, q0=q)
+    except SolveError as error:
+        where = case.vehicle.spec.get("file") or case.vehicle.name
+        raise InputError(f"{where}: the vehicle cannot stand on flat ground ({error}); check "
+                         "the suspension laws and the stations") from None
+    return settled if full else settled.q
 
 
 # A vehicle at rest on flat ground pitches a few degrees at most (the M113A1 variants: 0.4°,

@@ -269,3 +269,23 @@ if __name__ == "__main__":
     while any(alive(pid) for pid in workers) and time.time() < deadline:
         time.sleep(0.2)
     assert not any(alive(pid) for pid in workers)
+
+
+def test_a_garbled_study_archive_is_named_as_damaged_not_resumed(tmp_path):
+    """Before, a study archive garbled in the middle was reported as '8 kept' by sweep."""
+    import h5py
+    from ridsim_sym.errors import InputError
+    from ridsim_sym.io import write_study_rows
+    study = load_study(study_file(tmp_path))
+    cases = study.cases()
+    rows = [{"case": c["case"], "status": "ok", "error": "", "wall_s": 1.0, "applied": {},
+             "metrics": dict.fromkeys(study.metrics, 0.5), "result": None} for c in cases[:8]]
+    out = tmp_path / "s.h5"
+    write_study_rows(out, study, cases, rows)
+    with h5py.File(out, "r") as archive:
+        chunk = archive["study/speed_kmh"].id.get_chunk_info(0)
+    data = bytearray(out.read_bytes())
+    data[chunk.byte_offset + 3] ^= 0xFF
+    out.write_bytes(bytes(data))
+    with pytest.raises(InputError, match="is damaged"):
+        run_study(study, out, LocalPool(1), 1)

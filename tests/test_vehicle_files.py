@@ -205,7 +205,10 @@ ONE_STATION += SMALL[SMALL.index("[[estimates]]"):]
 @pytest.mark.parametrize("text, fragment", [
     (ONE_STATION, "the hull settles pitched"),
     (SMALL.replace("bottom = -0.3", "bottom = -0.95"), "bottom is 0.2"),
-], ids=["one station", "hull under the ground"])
+    (SMALL.replace("law = { k = 40000.0, c = 2000.0 }", "law = { }", 1).replace(
+        'law = { k = 40000.0, c = 2000.0, spring = { x = [-0.1, 0.0, 0.1], y = [-4000.0, 0.0, '
+        '4000.0], source = "test" } }', "law = { }"), "cannot stand on flat ground"),
+], ids=["one station", "hull under the ground", "empty law"])
 def test_a_vehicle_that_cannot_stand_is_refused(tmp_path, capsys, monkeypatch, text, fragment):
     """Before, both gave exit 0: an 'equilibrium' with the hull tipped over its only station
     (about 80°), or resting under the ground, and modes of it."""
@@ -243,3 +246,12 @@ def test_a_track_out_of_physical_range_is_refused(tmp_path, capsys, track, fragm
     assert main(["modes", str(path)]) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and fragment in err, err
+
+
+def test_a_beam_without_inertia_is_refused(tmp_path, capsys):
+    """A zero beam inertia made the mass matrix singular (a traceback in the solve)."""
+    m923 = (bundled()["m923"]).read_text()
+    path = write(tmp_path, m923.replace("beam_inertia = 19.4", "beam_inertia = 0.0"))
+    assert main(["modes", str(path)]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "beam_inertia: must be positive" in err, err
