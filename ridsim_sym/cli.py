@@ -57,6 +57,24 @@ def _parser():
     modes.add_argument("--stiffness", default="tangent", choices=["tangent", "secant"])
     modes.add_argument("--plot", default=None, help="PNG of the mode shapes on the outline")
 
+    linear = sub.add_parser("linearize", help="the linearised model at static equilibrium: "
+                                              "M, C, K and the state space A, B, C, D with the "
+                                              "terrain under every contact as inputs")
+    common(linear)
+    linear.add_argument("--stiffness", default="tangent", choices=["tangent", "secant"])
+    linear.add_argument("--out", dest="matrices", default=None,
+                        help=".mat (MATLAB, scipy.io.savemat) or .npz file of the matrices and "
+                             "the names and units of states, inputs and outputs")
+
+    frf = sub.add_parser("frf", help="frequency response per unit terrain elevation (one "
+                                     "profile, wheelbase delays), from the linearised model")
+    common(frf)
+    frf.add_argument("--speed", type=float, default=14.3, help="km/h (default 14.3)")
+    frf.add_argument("--output", default=None,
+                     help="a named output (default seat_acc_y, or hull_acc_y without a seat)")
+    frf.add_argument("--stiffness", default="tangent", choices=["tangent", "secant"])
+    frf.add_argument("--plot", default=None, help="PNG of magnitude and phase")
+
     validate = sub.add_parser("validate", help="calibration set side by side with the thesis, "
                                                "then predictions for the field-test conditions")
     validate.add_argument("--json", action="store_true", help="print one JSON object")
@@ -193,6 +211,83 @@ class ProgressBar(_StderrLine):
 def _layout(case):
     spec = case.vehicle.spec
     return f"MODEL {spec['model']} ({spec['wheel']} wheels, track {spec['track']})"
+
+
+def cmd_linearize(args):
+    from . import pipeline
+    from .io.archive import check_writable
+    from .solvers.linear import linearize
+    if args.matrices is not None:
+        if Path(args.matrices).suffix not in (".mat", ".npz"):
+            raise InputError(f"--out {args.matrices}: the file name must end in .mat or .npz")
+        check_writable(args.matrices, "--out")
+    # nothing to integrate: the model stays on CasADi's VM (no compile)
+    case = pipeline.prepare(args.vehicle, "flat", args.model, args.wheel, args.track, 0.0,
+                            _overrides(args.set), compile_c=False)
+    settled = pipeline.equilibrium(case)
+    linear = linearize(case.model, case.p, settled.q, args.stiffness)
+    if args.matrices is not None:
+        Path(args.matrices).parent.mkdir(parents=True, exist_ok=True)
+        linear.save(args.matrices)
+    eigen = np.linalg.eigvals(linear.A)
+    damped = np.sort(eigen[eigen.imag > 1e-9].imag) / (2 * np.pi)
+    summary = {"vehicle": args.vehicle, "model": case.vehicle.spec["model"],
+               "stiffness": args.stiffness, "states": linear.states, "inputs": linear.inputs,
+               "outputs": linear.outputs, "state_units": linear.state_units,
+               "input_units": linear.input_units, "output_units": linear.output_units,
+               "input_x_m": linear.input_x.tolist(), "shape": {
+                   name: list(getattr(linear, name).shape) for name in "ABCD"},
+               "damped_f_hz": damped.tolist(), "file": args.matrices}
+    if args.json:
+        print(json.dumps(summary))
+        return
+    print(f"{args.vehicle} {_layout(case)} linearised at static equilibrium "
+          f"({args.stiffness} stiffness): {len(linear.states)} states, {len(linear.inputs)} "
+          f"inputs (terrain elevation and rate under {len(linear.input_x)} contacts), "
+          f"{len(linear.outputs)} outputs")
+    print("  damped natural frequencies (Hz): " + ", ".join(f"{f:.3g}" for f in damped))
+    if args.matrices:
+        print(f"  written to {args.matrices}")
+
+
+FRF_HZ = np.logspace(np.log10(0.5), np.log10(30.0), 200)       # the ride band
+
+
+def cmd_frf(args):
+    from . import pipeline
+    from .solvers.linear import linearize
+    if not (math.isfinite(args.speed) and 0 < args.speed <= 180):
+        raise InputError(f"--speed must lie in (0, 180] km/h, got {args.speed}")
+    case = pipeline.prepare(args.vehicle, "flat", args.model, args.wheel, args.track, 0.0,
+                            _overrides(args.set), compile_c=False)
+    linear = linearize(case.model, case.p, pipeline.equilibrium(case).q, args.stiffness)
+    output = args.output or ("seat_acc_y" if "seat_acc_y" in linear.outputs else "hull_acc_y")
+    if output not in linear.outputs:
+        from .core.parameters import unknown_name_message
+        raise InputError(unknown_name_message("output", output, linear.outputs))
+    row = linear.outputs.index(output)
+    response = linear.profile_response(2 * np.pi * FRF_HZ, args.speed * pipeline.KMH)[row]
+    unit = linear.output_units[row]
+    figure = None
+    if args.plot:
+        from .plot import frequency_response
+        Path(args.plot).parent.mkdir(parents=True, exist_ok=True)
+        figure = str(frequency_response(FRF_HZ, response, args.plot,
+                                        f"{args.vehicle} at {args.speed:g} km/h: {output}",
+                                        output, unit))
+    peak = int(np.argmax(np.abs(response)))
+    summary = {"vehicle": args.vehicle, "model": case.vehicle.spec["model"], "output": output,
+               "unit": f"{unit}/m", "speed_kmh": args.speed, "f_hz": FRF_HZ.tolist(),
+               "magnitude": np.abs(response).tolist(),
+               "phase_deg": np.degrees(np.angle(response)).tolist(),
+               "peak_f_hz": float(FRF_HZ[peak]), "peak_magnitude": float(abs(response[peak])),
+               "figure": figure}
+    if args.json:
+        print(json.dumps(summary))
+        return
+    print(f"{args.vehicle} {_layout(case)} at {args.speed:g} km/h: {output} per m of profile, "
+          f"{FRF_HZ[0]:g}-{FRF_HZ[-1]:g} Hz; largest {abs(response[peak]):.4g} {unit}/m at "
+          f"{FRF_HZ[peak]:.3g} Hz" + (f"; figure {figure}" if figure else ""))
 
 
 def cmd_modes(args):
@@ -551,6 +646,7 @@ def _warnings_to_stderr():
 
 def main(argv=None):
     commands = {"vehicles": cmd_vehicles, "courses": cmd_courses, "modes": cmd_modes,
+                "linearize": cmd_linearize, "frf": cmd_frf,
                 "simulate": cmd_simulate,
                 "bench": cmd_bench, "validate": cmd_validate, "limits": cmd_limits,
                 "sweep": cmd_sweep, "report": cmd_report, "sensitivities": cmd_sensitivities}

@@ -262,6 +262,9 @@ def wheel_contact(model: Model, name: str, kind: str, center, radius: float, ter
     function = contact_function(kind, terrain, segment_deg)
     force_x, force_y, elastic, rear, front, in_contact = model.call(
         function, center, model.velocity(center), K, C, R)
+    # the linearised model's input: the terrain raised under this wheel (and its rate) acts on
+    # the contact as the centre lowered by as much
+    model.call_input(f"z_{name}", "m", arg=0, rate_arg=1, index=1, sign=-1.0)
     model.point_force(f"contact_{name}", center, ca.vertcat(force_x, force_y))
     vertical_gap = terrain.height(center[0]) + R - center[1]        # Delta_w on flat ground
     model.element(f"{name}_secant", vertical_gap, elastic, applies_force=False)

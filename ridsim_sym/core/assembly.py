@@ -25,7 +25,7 @@ from dataclasses import dataclass
 
 import casadi as ca
 
-from .model import Model, given_jacobian, inlinable, stacked
+from .model import Call, Model, given_jacobian, inlinable, stacked
 
 
 @dataclass
@@ -73,12 +73,13 @@ class Equations:
     def resolve(self, *exprs) -> list[ca.SX]:
         return self.model.resolve(*exprs, differentiable=self.differentiable)
 
-    def jacobian(self, expr, wrt, *others) -> list[ca.SX]:
+    def jacobian(self, expr, wrt, *others, calls=None) -> list[ca.SX]:
         """[d expr/d wrt, *others], all resolved, the Jacobian by the chain rule through every
-        call's own Jacobian (module docstring). `wrt` is a vector of the model's symbols."""
+        call's own Jacobian (module docstring). `wrt` is a vector of the model's symbols, or of
+        symbols that enter `calls` (the model's calls with some arguments changed)."""
         J = ca.jacobian(expr, wrt)
         placeholders, values = [], []
-        for call in self.model.calls:
+        for call in self.model.calls if calls is None else calls:
             Y = stacked(call.results)
             if not ca.depends_on(expr, Y):
                 continue
@@ -226,6 +227,35 @@ class Equations:
             terms += rate * ca.mtimes(jac.T, jac)
         terms = self._at_rest(self.resolve(terms)[0])
         return ca.Function("secant", [self.t, self.q, self.p], [terms], ["t", "q", "p"], ["K"])
+
+    def input_function(self) -> ca.Function:
+        """The linearisation's input and output matrices at a state (t, q, qd, qdd): with u the
+        model's inputs (CallInput) and u' their rates, F_u = dF/d[u; u'] and Y_u = dY/d[u; u']
+        at u = u' = 0, Y_x = dY/d[q; qd; qdd] for the named outputs Y, and the abscissa of
+        each input's call argument (where the input acts: a contact's centre)."""
+        inputs = self.model.inputs
+        u = ca.SX.sym("u", len(inputs))
+        u_rate = ca.SX.sym("u_rate", len(inputs))
+        calls = list(self.model.calls)
+        for k, entry in enumerate(inputs):
+            call = calls[entry.call]
+            args = list(call.args)
+            for position, value in ((entry.arg, u[k]), (entry.rate_arg, u_rate[k])):
+                shift = ca.SX.zeros(args[position].shape)
+                shift[entry.index] = entry.sign * value
+                args[position] = args[position] + shift
+            calls[entry.call] = Call(call.function, tuple(args), call.results)
+        outputs = ca.vertcat(*[o.expr for o in self.model.outputs.values()])
+        n = self.F.numel()
+        by_input, = self.jacobian(ca.vertcat(self.F, outputs), ca.vertcat(u, u_rate),
+                                  calls=calls)
+        by_input = ca.substitute(by_input, ca.vertcat(u, u_rate), ca.DM.zeros(2 * len(inputs)))
+        by_state, = self.jacobian(outputs, ca.vertcat(self.q, self.qd, self.qdd))
+        where, = self.resolve(ca.vertcat(*[ca.SX(self.model.calls[e.call].args[e.arg])[0]
+                                            for e in inputs]) if inputs else ca.SX(0, 1))
+        return ca.Function("inputs", [self.t, self.q, self.qd, self.qdd, self.p],
+                           [by_input[:n, :], by_input[n:, :], by_state, where],
+                           ["t", "q", "qd", "qdd", "p"], ["F_u", "Y_u", "Y_x", "x"])
 
     def outputs_function(self) -> ca.Function:
         exprs = [o.expr for o in self.model.outputs.values()]

@@ -131,6 +131,22 @@ class Call:
     results: tuple
 
 
+@dataclass(frozen=True)
+class CallInput:
+    """An external input u of the linearised model that enters one call's arguments: argument
+    `arg`, component `index`, shifted by `sign` u, and argument `rate_arg` (same component) by
+    `sign` du/dt. (A terrain elevation under a contact: raising the ground under a wheel by u
+    acts on the contact as lowering its centre by u.)"""
+
+    name: str
+    unit: str
+    call: int
+    arg: int
+    rate_arg: int
+    index: int
+    sign: float
+
+
 @dataclass
 class Output:
     name: str
@@ -154,6 +170,7 @@ class Model:
     virtual_work: list[tuple[str, ca.SX, ca.SX]] = field(default_factory=list)
     outputs: dict[str, Output] = field(default_factory=dict)
     calls: list[Call] = field(default_factory=list)
+    inputs: list[CallInput] = field(default_factory=list)
     time: ca.SX = field(default_factory=lambda: ca.SX.sym("t"))
 
     def __post_init__(self):
@@ -232,6 +249,15 @@ class Model:
                                   function.sparsity_out(i)) for i in range(function.n_out()))
         self.calls.append(Call(function, args, results))
         return list(results)
+
+    def call_input(self, name, unit, arg, rate_arg, index, sign=-1.0):
+        """Declare an input of the linearised model entering the last call (CallInput)."""
+        if not self.calls:
+            raise ValueError(f"input {name!r}: no call to enter")
+        if any(i.name == name for i in self.inputs):
+            raise ValueError(f"input {name!r} declared twice")
+        self.inputs.append(CallInput(name, unit, len(self.calls) - 1, arg, rate_arg, index,
+                                     float(sign)))
 
     def resolve(self, *exprs, differentiable=False) -> list[ca.SX]:
         """The expressions with every call's placeholders replaced by the call itself (one call

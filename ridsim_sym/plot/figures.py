@@ -129,6 +129,21 @@ def course_spectra(path):
                  "spatial frequency n (cycle/m)")
 
 
+def frequency_response(f_hz, response, path, title="", label="output", unit="-"):
+    """Magnitude (log-log) and phase of a response per unit terrain elevation against
+    frequency (StateSpace.profile_response of one output)."""
+    fig, (magnitude, phase) = plt.subplots(2, 1, figsize=(7, 6), sharex=True,
+                                           gridspec_kw={"height_ratios": [2, 1]})
+    magnitude.loglog(f_hz, np.abs(response), color="C0", lw=1.4, label=label)
+    magnitude.set_ylabel(f"|{label}| per m of profile ({unit}/m)")
+    magnitude.grid(alpha=0.3, which="both")
+    magnitude.legend(fontsize=8)
+    phase.semilogx(f_hz, np.degrees(np.unwrap(np.angle(response))), color="C1", lw=1.2)
+    phase.set_ylabel("phase (deg)")
+    phase.grid(alpha=0.3, which="both")
+    return _save(fig, phase, path, title, "frequency (Hz)")
+
+
 def _save(fig, bottom_axis, path, title, xlabel="time (s)"):
     """Axis label on the bottom panel, title, layout, file; the figure is closed."""
     bottom_axis.set_xlabel(xlabel)

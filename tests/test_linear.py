@@ -1,0 +1,154 @@
+"""The linearised model as a product: state space with terrain inputs, frequency responses,
+export. Against the quarter car's closed-form transmissibility, the damped modes, and a file
+round trip."""
+import casadi as ca
+import numpy as np
+import pytest
+
+from ridsim_sym import pipeline
+from ridsim_sym.components import PointContactWheel, course
+from ridsim_sym.core import Frame, Model
+from ridsim_sym.solvers import build, natural_modes, static_equilibrium
+from ridsim_sym.solvers.linear import linearize
+
+MS, MU, KS, CS, KT, CT, R = 400.0, 40.0, 2.0e4, 1.5e3, 2.0e5, 300.0, 0.3
+
+
+def quarter_car_on_a_contact():
+    """Sprung and unsprung masses, a spring-damper between them, a point-contact tyre (linear
+    spring and dashpot under the centre) on flat ground."""
+    m = Model("quarter_car_contact")
+    ys, yu = m.coordinate("y_s"), m.coordinate("y_u")
+    m.body("sprung", MS, 0.0, Frame(ca.vertcat(0, 1.0 + ys.q), 0))
+    m.body("unsprung", MU, 0.0, Frame(ca.vertcat(0, R + yu.q), 0))
+    stroke = yu.q - ys.q
+    m.element("suspension", stroke, KS * stroke, CS * m.velocity(stroke))
+    PointContactWheel(m, "tyre", ca.vertcat(0, R + yu.q), R, KT, CT, course("flat"))
+    m.output("sprung_acc", m.acceleration(ys.q), "m/s^2", "sprung mass acceleration")
+    return m
+
+
+def closed_form(omega):
+    """X_s / Z of the two-mass quarter car: [[-w^2 m_s + k + iwc, -(k + iwc)], [-(k + iwc),
+    -w^2 m_u + k + kt + iw(c + ct)]] [X_s, X_u] = [0, (kt + iw ct) Z]."""
+    out = []
+    for w in omega:
+        s, t = KS + 1j * w * CS, KT + 1j * w * CT
+        A = np.array([[-w ** 2 * MS + s, -s], [-s, -w ** 2 * MU + s + t]])
+        out.append(np.linalg.solve(A, [0, t])[0])
+    return np.array(out)
+
+
+def test_quarter_car_transmissibility_is_the_closed_form():
+    model = build(quarter_car_on_a_contact(), compile_c=False)
+    p = model.p()
+    settled = static_equilibrium(model, p, q0=[-0.03, -0.02])
+    linear = linearize(model, p, settled.q)
+    assert linear.inputs == ["z_tyre", "z_tyre_rate"] and linear.input_units == ["m", "m/s"]
+    omega = 2 * np.pi * np.array([0.5, 1.0, 1.2, 3.0, 8.0, 10.0, 15.0, 30.0])
+    ours = linear.profile_response(omega, speed=5.0)[linear.outputs.index("sprung_acc")]
+    theirs = -omega ** 2 * closed_form(omega)
+    np.testing.assert_allclose(ours, theirs, rtol=1e-9)
+    # not trivially zero: the body resonance amplifies (~1.1 Hz), the wheel hop isolates
+    displacement = np.abs(ours / omega ** 2)
+    assert displacement[2] > 1.5 and displacement[-1] < 0.02
+
+
+def test_the_state_matrix_has_the_damped_modes_and_the_file_round_trips(tmp_path):
+    import scipy.io
+    case = pipeline.prepare("m113a1-B", "flat", compile_c=False)
+    settled, modes = pipeline.modes(case)
+    linear = linearize(case.model, case.p, settled.q)
+    n = case.model.n
+    assert linear.A.shape == (2 * n, 2 * n) and linear.B.shape == (2 * n, 2 * 7)
+    eigen = np.linalg.eigvals(linear.A)
+    oscillating = np.sort(eigen[eigen.imag > 1e-9].imag / (2 * np.pi))
+    np.testing.assert_allclose(oscillating, np.sort(modes.damped_f_hz), rtol=1e-9)
+    # on flat ground the seven contacts' elevations raised together lift the vehicle bodily:
+    # no steady acceleration anywhere (the profile response at w -> 0 of an acceleration)
+    low = linear.profile_response([1e-3], speed=4.0)[:, 0]
+    assert abs(low[linear.outputs.index("hull_acc_y")]) < 1e-4
+    path = tmp_path / "lin.mat"
+    linear.save(path)
+    back = scipy.io.loadmat(path)
+    for name in ("A", "B", "C", "D", "M", "K"):
+        np.testing.assert_array_equal(back[name], getattr(linear, name))
+    assert [str(s[0]) for s in back["inputs"].ravel()] == linear.inputs
+    npz = tmp_path / "lin.npz"
+    linear.save(npz)
+    assert list(np.load(npz)["outputs"]) == linear.outputs
+
+
+def test_a_secant_linearisation_uses_the_secant_matrix():
+    case = pipeline.prepare("m113a1-B", "flat", compile_c=False)
+    settled = pipeline.equilibrium(case)
+    secant = linearize(case.model, case.p, settled.q, stiffness="secant")
+    f_secant = natural_modes(case.model, case.p, settled.q, stiffness="secant").f_hz
+    w2 = np.sort(np.linalg.eigvals(np.linalg.solve(secant.M, secant.K)).real)
+    np.testing.assert_allclose(np.sqrt(w2) / (2 * np.pi), f_secant, rtol=1e-9)
+    with pytest.raises(Exception, match="unknown stiffness"):
+        linearize(case.model, case.p, settled.q, stiffness="soft")
+
+
+def test_linearize_cli_writes_the_matrices_with_their_names(tmp_path, capsys):
+    import json
+    from pathlib import Path
+
+    from ridsim_sym.cli import main
+    vehicle = str(Path(__file__).resolve().parents[1] / "examples" / "two-axle.toml")
+    out = tmp_path / "lin.npz"
+    assert main(["linearize", vehicle, "--out", str(out), "--json"]) == 0
+    summary = json.loads(capsys.readouterr().out)
+    assert summary["inputs"] == ["z_wheel1", "z_wheel2", "z_wheel1_rate", "z_wheel2_rate"]
+    assert summary["shape"]["B"] == [8, 4] and len(summary["damped_f_hz"]) == 4
+    saved = np.load(out)
+    assert saved["A"].shape == (8, 8) and list(saved["states"])[:4] == summary["states"][:4]
+    assert main(["linearize", vehicle, "--out", str(tmp_path / "lin.txt")]) == 2
+    assert "must end in .mat or .npz" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("f_hz", [1.5, 3.0, 6.0])
+def test_the_profile_response_is_the_nonlinear_models_over_a_small_sine(tmp_path, f_hz):
+    """The two-axle example (point contact, linear suspension) over a 4 mm sine at 36 km/h:
+    the steady seat acceleration amplitude of the time-domain run, by a least-squares fit at
+    the excitation frequency over the last 4 s of 8, against the linearised profile response
+    times the amplitude (within 5 %; where the model is this linear, much closer)."""
+    from pathlib import Path
+    vehicle = str(Path(__file__).resolve().parents[1] / "examples" / "two-axle.toml")
+    speed, amplitude = 10.0, 0.004
+    wavelength = speed / f_hz
+    x = np.arange(0.0, 100.0, 0.02)
+    course_file = tmp_path / "sine.csv"
+    np.savetxt(course_file, np.column_stack([x, amplitude * np.sin(2 * np.pi * x / wavelength)]),
+               delimiter=",")
+    case = pipeline.prepare(vehicle, str(course_file), speed_kmh=speed / pipeline.KMH,
+                            compile_c=False)
+    result, settled, _, _ = pipeline.run(case, 8.0, rtol=1e-6)
+    t, seat = result.t, result.outputs["seat_acc_y"]
+    steady = t > 4.0
+    w = 2 * np.pi * f_hz
+    basis = np.column_stack([np.cos(w * t[steady]), np.sin(w * t[steady]),
+                             np.ones(steady.sum())])
+    fit = np.linalg.lstsq(basis, seat[steady], rcond=None)[0]
+    measured = np.hypot(fit[0], fit[1])
+    linear = linearize(case.model, case.p, settled.q)
+    predicted = amplitude * abs(linear.profile_response([w], speed)[
+        linear.outputs.index("seat_acc_y"), 0])
+    assert measured == pytest.approx(predicted, rel=0.05)
+    assert measured > 0.05                               # the sine is felt
+
+
+def test_frf_cli_gives_the_response_and_its_figure(tmp_path, capsys):
+    import json
+    from pathlib import Path
+
+    from ridsim_sym.cli import main
+    vehicle = str(Path(__file__).resolve().parents[1] / "examples" / "two-axle.toml")
+    figure = tmp_path / "frf.png"
+    assert main(["frf", vehicle, "--speed", "36", "--plot", str(figure), "--json"]) == 0
+    summary = json.loads(capsys.readouterr().out)
+    assert summary["output"] == "seat_acc_y" and summary["unit"] == "m/s^2/m"
+    assert len(summary["f_hz"]) == len(summary["magnitude"]) == 200
+    assert 0.5 <= summary["peak_f_hz"] <= 30 and figure.stat().st_size > 10_000
+    assert main(["frf", vehicle, "--output", "seat_acc"]) == 2
+    assert "unknown output 'seat_acc'" in capsys.readouterr().err
