@@ -75,6 +75,14 @@ def _parser():
     frf.add_argument("--stiffness", default="tangent", choices=["tangent", "secant"])
     frf.add_argument("--plot", default=None, help="PNG of magnitude and phase")
 
+    spectral = sub.add_parser("spectral", help="spectral ride estimate: the course's PSD "
+                                               "through the linearised model (milliseconds)")
+    common(spectral)
+    spectral.add_argument("--course", default="lete48")
+    spectral.add_argument("--seed", type=int, default=None,
+                          help="the sample of a synthetic random course (default 0)")
+    spectral.add_argument("--speed", type=float, default=13.5, help="km/h (default 13.5)")
+
     validate = sub.add_parser("validate", help="calibration set side by side with the thesis, "
                                                "then predictions for the field-test conditions")
     validate.add_argument("--json", action="store_true", help="print one JSON object")
@@ -288,6 +296,38 @@ def cmd_frf(args):
     print(f"{args.vehicle} {_layout(case)} at {args.speed:g} km/h: {output} per m of profile, "
           f"{FRF_HZ[0]:g}-{FRF_HZ[-1]:g} Hz; largest {abs(response[peak]):.4g} {unit}/m at "
           f"{FRF_HZ[peak]:.3g} Hz" + (f"; figure {figure}" if figure else ""))
+
+
+def cmd_spectral(args):
+    from . import pipeline
+    from .ride.spectral import spectral_ride
+    from .solvers.linear import linearize
+    if not (math.isfinite(args.speed) and 0 < args.speed <= 180):
+        raise InputError(f"--speed must lie in (0, 180] km/h, got {args.speed}")
+    case = pipeline.prepare(args.vehicle, args.course, args.model, args.wheel, args.track,
+                            args.speed, _overrides(args.set), seed=args.seed, compile_c=False)
+    settled = pipeline.equilibrium(case)
+    start = time.perf_counter()
+    linear = linearize(case.model, case.p, settled.q)
+    linearized = time.perf_counter()
+    output = "seat_acc_y" if "seat_acc_y" in linear.outputs else "hull_acc_y"
+    estimate = spectral_ride(linear, case.course, args.speed * pipeline.KMH, output)
+    wall = time.perf_counter() - linearized
+    summary = {"vehicle": args.vehicle, "model": case.vehicle.spec["model"],
+               "course": case.course.name, "course_seed": case.course.seed,
+               "speed_kmh": args.speed, "output": output,
+               **{k: estimate[k] for k in ("rms_g", "absorbed_power_w", "wk_rms_m_s2")},
+               "wall_s": wall, "linearize_s": linearized - start}
+    if args.json:
+        print(json.dumps(summary))
+        return
+    print(f"{args.vehicle} {_layout(case)} over {case.course.name} at {args.speed:g} km/h, "
+          f"spectral estimate of {output} in {wall * 1e3:.0f} ms (the linearisation "
+          f"{linearized - start:.2f} s; linear about static equilibrium: see "
+          "docs/spectral_vs_time.md for how far that holds)")
+    print(f"  rms (25 Hz)        {estimate['rms_g']:.4g} g")
+    print(f"  absorbed power     {estimate['absorbed_power_w']:.4g} W")
+    print(f"  Wk-weighted rms    {estimate['wk_rms_m_s2']:.4g} m/s^2")
 
 
 def cmd_modes(args):
@@ -646,7 +686,7 @@ def _warnings_to_stderr():
 
 def main(argv=None):
     commands = {"vehicles": cmd_vehicles, "courses": cmd_courses, "modes": cmd_modes,
-                "linearize": cmd_linearize, "frf": cmd_frf,
+                "linearize": cmd_linearize, "frf": cmd_frf, "spectral": cmd_spectral,
                 "simulate": cmd_simulate,
                 "bench": cmd_bench, "validate": cmd_validate, "limits": cmd_limits,
                 "sweep": cmd_sweep, "report": cmd_report, "sensitivities": cmd_sensitivities}

@@ -132,6 +132,12 @@ def modes(case: Case, stiffness="tangent"):
         raise _named(case, error) from None
 
 
+def linearize(case: Case, stiffness="tangent"):
+    """The case's StateSpace at its static equilibrium on flat ground (solvers.linear)."""
+    from .solvers.linear import linearize as at_state
+    return at_state(case.model, case.p, equilibrium(case).q, stiffness)
+
+
 def tangent_beside(case: Case, settled, secant):
     """For each of the secant modes, the tangent-stiffness mode of the same shape at the same
     equilibrium (Modes.paired_with): its frequency and the pair's MAC."""

@@ -68,8 +68,9 @@ def test_the_state_matrix_has_the_damped_modes_and_the_file_round_trips(tmp_path
     # no steady acceleration anywhere (the profile response at w -> 0 of an acceleration)
     low = linear.profile_response([1e-3], speed=4.0)[:, 0]
     assert abs(low[linear.outputs.index("hull_acc_y")]) < 1e-4
+    np.testing.assert_allclose(pipeline.linearize(case).A, linear.A, rtol=1e-6, atol=1e-9)
     path = tmp_path / "lin.mat"
-    linear.save(path)
+    linear.to_mat(path)
     back = scipy.io.loadmat(path)
     for name in ("A", "B", "C", "D", "M", "K"):
         np.testing.assert_array_equal(back[name], getattr(linear, name))
@@ -152,3 +153,55 @@ def test_frf_cli_gives_the_response_and_its_figure(tmp_path, capsys):
     assert 0.5 <= summary["peak_f_hz"] <= 30 and figure.stat().st_size > 10_000
     assert main(["frf", vehicle, "--output", "seat_acc"]) == 2
     assert "unknown output 'seat_acc'" in capsys.readouterr().err
+
+
+def test_the_spectral_estimate_is_the_linear_models_run_over_the_same_course():
+    """The two-axle example on the Belgian pave at 25 km/h: the spectral route (the course's
+    PSD through the profile response) against the same linear model integrated over the same
+    profile (scipy.signal.lsim: an independent, time-domain route) and against the nonlinear
+    run, which is nearly linear there. Without the piecewise-linear profile's sinc^4 the
+    spectral absorbed power was 40 % high."""
+    import scipy.signal
+    from pathlib import Path
+
+    from ridsim_sym.ride.metrics import trace_metrics
+    from ridsim_sym.ride.spectral import spectral_ride
+    vehicle = str(Path(__file__).resolve().parents[1] / "examples" / "two-axle.toml")
+    speed_kmh = 25.0
+    speed = speed_kmh * pipeline.KMH
+    case = pipeline.prepare(vehicle, "belgian-pave", speed_kmh=speed_kmh, compile_c=False)
+    settled = pipeline.equilibrium(case)
+    linear = linearize(case.model, case.p, settled.q)
+    estimate = spectral_ride(linear, case.course, speed)
+    on = (case.course.x[0] - linear.input_x.min()) / speed
+    off = (case.course.x[-1] - linear.input_x.max()) / speed
+    result, *_ = pipeline.run(case, off)
+    t = result.t
+    z = np.interp(linear.input_x[None, :] + speed * t[:, None], case.course.x, case.course.y)
+    u = np.hstack([z, np.gradient(z, t, axis=0)])
+    _, y, _ = scipy.signal.lsim(scipy.signal.StateSpace(linear.A, linear.B, linear.C, linear.D),
+                                u, t)
+    window = t >= on
+    names = ("seat_acc_y", "hull_acc_y", "pitch_acc")
+    linear_run = trace_metrics(t[window], {n: y[window, linear.outputs.index(n)] for n in names})
+    nonlinear = trace_metrics(t[window], {n: result.outputs[n][window] for n in names})
+    for run, tolerance in ((linear_run, 0.05), (nonlinear, 0.1)):
+        assert estimate["rms_g"] == pytest.approx(run["seat_rms_g"], rel=tolerance)
+        assert estimate["absorbed_power_w"] == pytest.approx(run["absorbed_power_w"],
+                                                             rel=2 * tolerance)
+        assert estimate["wk_rms_m_s2"] == pytest.approx(run["seat_wk_rms_m_s2"], rel=tolerance)
+
+
+def test_spectral_cli_gives_the_three_metrics_in_milliseconds(capsys):
+    import json
+    from pathlib import Path
+
+    from ridsim_sym.cli import main
+    vehicle = str(Path(__file__).resolve().parents[1] / "examples" / "two-axle.toml")
+    assert main(["spectral", vehicle, "--course", "belgian-pave", "--speed", "25",
+                 "--json"]) == 0
+    summary = json.loads(capsys.readouterr().out)
+    assert summary["course"] == "belgian-pave" and summary["course_seed"] == 0
+    assert 0 < summary["rms_g"] < 1 and summary["absorbed_power_w"] > 0
+    assert summary["wall_s"] < 1.0
+    assert main(["spectral", vehicle, "--speed", "-3"]) == 2

@@ -73,6 +73,12 @@ class StateSpace:
                 "input_units": text(self.input_units), "output_units": text(self.output_units),
                 "input_x": self.input_x}
 
+    def to_mat(self, path):
+        """MATLAB's .mat file (scipy.io.savemat): A, B, C, D, M, C_damping, K and the names."""
+        if not str(path).endswith(".mat"):
+            raise InputError(f"{path}: a .mat file name ends in .mat")
+        self.save(path)
+
     def save(self, path):
         """Write to `path`: .mat (scipy.io.savemat: MATLAB opens it; names as cell arrays) or
         .npz."""
