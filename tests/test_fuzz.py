@@ -108,6 +108,17 @@ def mutated(tree, choice, value, action):
     return tree
 
 
+def edited(tree, edits):
+    """`tree` after the (path, (action, value)) edits in turn; an edit whose path an earlier
+    one removed is skipped."""
+    for choice, (action, value) in edits:
+        try:
+            tree = mutated(tree, choice, value, action)
+        except (KeyError, IndexError, TypeError):
+            continue
+    return tree
+
+
 def toml(value, top=True) -> str:
     """A TOML writer for the trees above: inline tables and arrays (valid TOML 1.0)."""
     key = lambda k: '"' + str(k).replace("\\", "\\\\").replace('"', '\\"') + '"'
@@ -154,12 +165,7 @@ def modes_of(path):
 @FUZZ
 @given(st.lists(st.tuples(st.sampled_from(VEHICLE_PATHS), mutation), min_size=1, max_size=3))
 def test_mutated_vehicle_files_are_refused_or_sane(tmp_path_factory, edits):
-    tree = VEHICLE
-    for choice, (action, value) in edits:
-        try:
-            tree = mutated(tree, choice, value, action)
-        except (KeyError, IndexError, TypeError):     # the path went away with an earlier edit
-            continue
+    tree = edited(VEHICLE, edits)
     path = tmp_path_factory.mktemp("vehicle") / "vehicle.toml"
     path.write_text(toml(tree))
     classify("vehicle file", lambda: modes_of(path))
@@ -200,12 +206,7 @@ def test_course_csvs_are_refused_or_finite(tmp_path_factory, rows):
 @given(st.lists(st.tuples(st.sampled_from(STUDY_PATHS), mutation), min_size=1, max_size=3))
 def test_mutated_study_files_are_refused_or_finite(tmp_path_factory, edits):
     from ridsim_sym.study import load_study
-    tree = STUDY_TREE
-    for choice, (action, value) in edits:
-        try:
-            tree = mutated(tree, choice, value, action)
-        except (KeyError, IndexError, TypeError):
-            continue
+    tree = edited(STUDY_TREE, edits)
     folder = tmp_path_factory.mktemp("study")
     (folder / "small.toml").write_text(SMALL)
     path = folder / "study.toml"
