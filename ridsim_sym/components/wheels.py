@@ -9,7 +9,10 @@ vertical penetration y_k = Y_p - (Y - R cos psi) (> 0 inside the terrain).
 The rear and front contact points P1, P2 are found at ray resolution and refined by the exact
 circle-line intersection (eqs 2.37-2.38) with the terrain chord between the two rays that
 bracket each crossing, so the patch is exact on straight terrain and moves continuously with the
-wheel (an integrator needs forces continuous in the state).
+wheel (an integrator needs forces continuous in the state). The two continuous radial springs,
+the fidelity models, also have the whole contact in one C call, values and Jacobian
+(rim_radial.c); the CasADi formulas below stay as their differentiable twin and the path
+without a compiler.
 
 Models (Table 4.3 constants; CLI names in brackets):
   point contact [point]             eqs I.1-I.3: vertical spring/dashpot under the centre
