@@ -635,7 +635,7 @@ def cmd_simulate(args):
     print(f"{args.vehicle} {_layout(case)} over {case.course.name} at {args.speed:g} km/h, "
           f"{args.t_end:g} s simulated in {result.wall_s:.3f} s ({wall:.2f} s with set-up)")
     for key, value in metrics.items():
-        print(f"  {key:18s} " + ("n/a (no seat)" if value is None else f"{value:.4g}"))
+        print(f"  {key:22s} " + ("n/a (no seat)" if value is None else f"{value:.4g}"))
     stats = result.stats
     steps = "" if stats["nsteps"] is None else f"{stats['nsteps']} steps, "
     print(f"  {args.integrator}: {steps}{stats['nfevals']} right-hand sides, "
