@@ -63,8 +63,8 @@ def _parser():
     common(linear)
     linear.add_argument("--stiffness", default="tangent", choices=["tangent", "secant"])
     linear.add_argument("--out", dest="matrices", default=None,
-                        help=".mat (MATLAB, scipy.io.savemat) or .npz file of the matrices and "
-                             "the names and units of states, inputs and outputs")
+                        help=".mat (MATLAB, scipy.io.savemat), .npz or .h5 file of the matrices "
+                             "and the names and units of states, inputs and outputs")
 
     frf = sub.add_parser("frf", help="frequency response per unit terrain elevation (one "
                                      "profile, wheelbase delays), from the linearised model")
@@ -82,6 +82,10 @@ def _parser():
     spectral.add_argument("--seed", type=int, default=None,
                           help="the sample of a synthetic random course (default 0)")
     spectral.add_argument("--speed", type=float, default=13.5, help="km/h (default 13.5)")
+    spectral.add_argument("--plot", default=None, help="PNG of the estimated seat PSD")
+    spectral.add_argument("--iso-class", default=None, metavar="A-H",
+                          help="an ISO 8608 class mean (waviness 2) instead of the course's "
+                               "own PSD")
 
     validate = sub.add_parser("validate", help="calibration set side by side with the thesis, "
                                                "then predictions for the field-test conditions")
@@ -226,8 +230,9 @@ def cmd_linearize(args):
     from .io.archive import check_writable
     from .solvers.linear import linearize
     if args.matrices is not None:
-        if Path(args.matrices).suffix not in (".mat", ".npz"):
-            raise InputError(f"--out {args.matrices}: the file name must end in .mat or .npz")
+        if Path(args.matrices).suffix not in (".mat", ".npz", ".h5"):
+            raise InputError(f"--out {args.matrices}: the file name must end in .mat, .npz or "
+                             ".h5")
         check_writable(args.matrices, "--out")
     # nothing to integrate: the model stays on CasADi's VM (no compile)
     case = pipeline.prepare(args.vehicle, "flat", args.model, args.wheel, args.track, 0.0,
@@ -304,6 +309,10 @@ def cmd_spectral(args):
     from .solvers.linear import linearize
     if not (math.isfinite(args.speed) and 0 < args.speed <= 180):
         raise InputError(f"--speed must lie in (0, 180] km/h, got {args.speed}")
+    psd = None
+    if args.iso_class is not None:
+        from .ride.spectral import iso_8608_psd
+        psd = iso_8608_psd(args.iso_class)
     case = pipeline.prepare(args.vehicle, args.course, args.model, args.wheel, args.track,
                             args.speed, _overrides(args.set), seed=args.seed, compile_c=False)
     settled = pipeline.equilibrium(case)
@@ -311,23 +320,34 @@ def cmd_spectral(args):
     linear = linearize(case.model, case.p, settled.q)
     linearized = time.perf_counter()
     output = "seat_acc_y" if "seat_acc_y" in linear.outputs else "hull_acc_y"
-    estimate = spectral_ride(linear, case.course, args.speed * pipeline.KMH, output)
+    estimate = spectral_ride(linear, case.course, args.speed * pipeline.KMH, output, psd)
+    course_label = f"ISO 8608 class {args.iso_class}" if psd else case.course.name
     wall = time.perf_counter() - linearized
+    figure = None
+    if args.plot:
+        from .plot import estimated_psd
+        Path(args.plot).parent.mkdir(parents=True, exist_ok=True)
+        figure = str(estimated_psd(estimate["f_hz"], estimate["psd"], args.plot,
+                                   f"{args.vehicle} over {course_label} at "
+                                   f"{args.speed:g} km/h: spectral estimate", output))
     summary = {"vehicle": args.vehicle, "model": case.vehicle.spec["model"],
-               "course": case.course.name, "course_seed": case.course.seed,
+               "course": course_label,
+               "course_seed": None if psd else case.course.seed,
                "speed_kmh": args.speed, "output": output,
                **{k: estimate[k] for k in ("rms_g", "absorbed_power_w", "wk_rms_m_s2")},
-               "wall_s": wall, "linearize_s": linearized - start}
+               "wall_s": wall, "linearize_s": linearized - start, "figure": figure}
     if args.json:
         print(json.dumps(summary))
         return
-    print(f"{args.vehicle} {_layout(case)} over {case.course.name} at {args.speed:g} km/h, "
+    print(f"{args.vehicle} {_layout(case)} over {course_label} at {args.speed:g} km/h, "
           f"spectral estimate of {output} in {wall * 1e3:.0f} ms (the linearisation "
           f"{linearized - start:.2f} s; linear about static equilibrium: see "
           "docs/spectral_vs_time.md for how far that holds)")
     print(f"  rms (25 Hz)        {estimate['rms_g']:.4g} g")
     print(f"  absorbed power     {estimate['absorbed_power_w']:.4g} W")
     print(f"  Wk-weighted rms    {estimate['wk_rms_m_s2']:.4g} m/s^2")
+    if figure:
+        print(f"  figure: {figure}")
 
 
 def cmd_modes(args):

@@ -78,6 +78,29 @@ def test_the_state_matrix_has_the_damped_modes_and_the_file_round_trips(tmp_path
     npz = tmp_path / "lin.npz"
     linear.save(npz)
     assert list(np.load(npz)["outputs"]) == linear.outputs
+    import h5py
+    linear.save(tmp_path / "lin.h5")
+    with h5py.File(tmp_path / "lin.h5") as archive:
+        np.testing.assert_array_equal(archive["B"][()], linear.B)
+        assert [s.decode() for s in archive["states"][()]] == linear.states
+
+
+def test_to_control_carries_the_names_or_says_what_to_install(monkeypatch):
+    import sys
+
+    from ridsim_sym.errors import InputError
+    model = build(quarter_car_on_a_contact(), compile_c=False)
+    p = model.p()
+    linear = linearize(model, p, static_equilibrium(model, p, q0=[-0.03, -0.02]).q)
+    control = pytest.importorskip("control")
+    system = linear.to_control()
+    assert system.input_labels == linear.inputs and system.output_labels == linear.outputs
+    omega = np.array([2.0, 20.0])
+    np.testing.assert_allclose(system(1j * omega), linear.frf(omega), rtol=1e-10)
+    monkeypatch.setitem(sys.modules, "control", None)          # as if it were not installed
+    with pytest.raises(InputError, match=r"pip install 'ridsim_sym\[control\]'"):
+        linear.to_control()
+    assert control.__name__ == "control"
 
 
 def test_a_secant_linearisation_uses_the_secant_matrix():
@@ -105,7 +128,7 @@ def test_linearize_cli_writes_the_matrices_with_their_names(tmp_path, capsys):
     saved = np.load(out)
     assert saved["A"].shape == (8, 8) and list(saved["states"])[:4] == summary["states"][:4]
     assert main(["linearize", vehicle, "--out", str(tmp_path / "lin.txt")]) == 2
-    assert "must end in .mat or .npz" in capsys.readouterr().err
+    assert "must end in .mat, .npz or .h5" in capsys.readouterr().err
 
 
 @pytest.mark.parametrize("f_hz", [1.5, 3.0, 6.0])
@@ -192,7 +215,7 @@ def test_the_spectral_estimate_is_the_linear_models_run_over_the_same_course():
         assert estimate["wk_rms_m_s2"] == pytest.approx(run["seat_wk_rms_m_s2"], rel=tolerance)
 
 
-def test_spectral_cli_gives_the_three_metrics_in_milliseconds(capsys):
+def test_spectral_cli_gives_the_three_metrics_in_milliseconds(capsys, tmp_path):
     import json
     from pathlib import Path
 
@@ -205,3 +228,25 @@ def test_spectral_cli_gives_the_three_metrics_in_milliseconds(capsys):
     assert 0 < summary["rms_g"] < 1 and summary["absorbed_power_w"] > 0
     assert summary["wall_s"] < 1.0
     assert main(["spectral", vehicle, "--speed", "-3"]) == 2
+    capsys.readouterr()
+    figure = tmp_path / "psd.png"
+    assert main(["spectral", vehicle, "--plot", str(figure)]) == 0
+    assert figure.stat().st_size > 10_000 and "figure:" in capsys.readouterr().out
+
+
+def test_an_iso_8608_class_four_times_rougher_gives_four_times_the_power(capsys):
+    import json
+    from pathlib import Path
+
+    from ridsim_sym.cli import main
+    vehicle = str(Path(__file__).resolve().parents[1] / "examples" / "two-axle.toml")
+    estimates = {}
+    for iso_class in ("C", "D"):
+        assert main(["spectral", vehicle, "--iso-class", iso_class, "--speed", "30",
+                     "--json"]) == 0
+        estimates[iso_class] = json.loads(capsys.readouterr().out)
+    assert estimates["C"]["course"] == "ISO 8608 class C"
+    ratio = lambda key: estimates["D"][key] / estimates["C"][key]
+    assert ratio("absorbed_power_w") == pytest.approx(4.0, rel=1e-12)
+    assert ratio("rms_g") == pytest.approx(2.0, rel=1e-12)
+    assert main(["spectral", vehicle, "--iso-class", "Z"]) == 2

@@ -144,6 +144,25 @@ def frequency_response(f_hz, response, path, title="", label="output", unit="-")
     return _save(fig, phase, path, title, "frequency (Hz)")
 
 
+def estimated_psd(f_hz, psd_values, path, title="", label="seat_acc_y", exposure_h=1.0):
+    """An acceleration PSD from the spectral estimate (ride/spectral.py) against frequency,
+    with the ISO 2631 FDP boundary for `exposure_h` (as `spectra` draws a run's)."""
+    fig, ax = plt.subplots(figsize=(7, 4.5))
+    band = (f_hz >= 0.5) & (f_hz <= 80.0)
+    ax.loglog(f_hz[band], psd_values[band], color="C0", lw=1.4,
+              label=f"{label}, spectral estimate")
+    f = np.geomspace(1.0, 80.0, 200)                 # where the FDP boundary is defined
+    ax.loglog(f, fdp_psd(f, exposure_h), color="C3", ls="--",
+              label=f"ISO 2631 FDP, {exposure_h:g} h")
+    ax.set_ylabel("PSD ((m/s²)²/Hz)")
+    # the piecewise-linear profile has no content at multiples of speed / spacing (sinc^4
+    # zeros): six decades below the peak are enough to read the rest
+    ax.set_ylim(bottom=psd_values[band].max() * 1e-6)
+    ax.grid(alpha=0.3, which="both")
+    ax.legend(fontsize=8)
+    return _save(fig, ax, path, title, "frequency (Hz)")
+
+
 def _save(fig, bottom_axis, path, title, xlabel="time (s)"):
     """Axis label on the bottom panel, title, layout, file; the figure is closed."""
     bottom_axis.set_xlabel(xlabel)

@@ -51,10 +51,25 @@ def profile_psd(profile, segment_m=None):
     return n, np.interp(image, folded, G_samples) * np.sinc(n * spacing) ** 4
 
 
-def spectral_ride(linear, profile, speed, output="seat_acc_y") -> dict:
+ISO_BAND = (0.011, 2.83)    # cycle/m: the spatial band ISO 8608 defines its classes over
+
+
+def iso_8608_psd(iso_class: str, points=400):
+    """(n, Gd) of an ISO 8608 class mean, Gd0 (n / 0.1)^-2 over ISO_BAND (waviness 2)."""
+    from ..components.terrain import ISO_8608_CLASSES, ISO_8608_N0
+    from ..errors import InputError
+    if iso_class not in ISO_8608_CLASSES:
+        raise InputError(f"unknown ISO 8608 class {iso_class!r} (use one of "
+                         f"{', '.join(ISO_8608_CLASSES)})")
+    n = np.geomspace(*ISO_BAND, points)
+    return n, ISO_8608_CLASSES[iso_class] * (n / ISO_8608_N0) ** -2
+
+
+def spectral_ride(linear, profile, speed, output="seat_acc_y", psd=None) -> dict:
     """The spectral estimate of `output` (an acceleration, m/s^2) of StateSpace `linear` over
-    `profile` at `speed` (m/s): {rms_g, absorbed_power_w, wk_rms_m_s2, f_hz, psd}."""
-    n, Gd = profile_psd(profile)
+    `profile` at `speed` (m/s), or over a given displacement PSD `psd` = (n, Gd) (an ISO 8608
+    class: iso_8608_psd): {rms_g, absorbed_power_w, wk_rms_m_s2, f_hz, psd}."""
+    n, Gd = profile_psd(profile) if psd is None else psd
     f = n * speed
     Gz = Gd / speed
     response = linear.profile_response(2 * np.pi * f, speed)[linear.outputs.index(output)]

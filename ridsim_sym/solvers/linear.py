@@ -79,19 +79,43 @@ class StateSpace:
             raise InputError(f"{path}: a .mat file name ends in .mat")
         self.save(path)
 
+    def to_control(self):
+        """A python-control StateSpace with the state, input and output names (the `control`
+        extra: pip install 'ridsim_sym[control]')."""
+        try:
+            import control
+        except ImportError:
+            raise InputError("StateSpace.to_control needs python-control: pip install "
+                             "'ridsim_sym[control]' (or control)") from None
+        return control.ss(self.A, self.B, self.C, self.D, states=self.states,
+                          inputs=self.inputs, outputs=self.outputs)
+
     def save(self, path):
-        """Write to `path`: .mat (scipy.io.savemat: MATLAB opens it; names as cell arrays) or
-        .npz."""
+        """Write to `path`: .mat (scipy.io.savemat: MATLAB opens it; names as cell arrays),
+        .npz, or .h5 (one data set per matrix, names as string data sets, units and the
+        stiffness as attributes)."""
         path = str(path)
         arrays = self.as_arrays()
+        text = {k: v.astype(str) for k, v in arrays.items()
+                if isinstance(v, np.ndarray) and v.dtype == object}
         if path.endswith(".mat"):
             import scipy.io
             scipy.io.savemat(path, arrays, oned_as="column")
         elif path.endswith(".npz"):
-            np.savez(path, **{k: (v.astype(str) if isinstance(v, np.ndarray)
-                                  and v.dtype == object else v) for k, v in arrays.items()})
+            np.savez(path, **{**arrays, **text})
+        elif path.endswith(".h5"):
+            import h5py
+            with h5py.File(path, "w") as archive:
+                for name, value in arrays.items():
+                    if name in text:
+                        archive[name] = np.array(text[name], dtype=h5py.string_dtype())
+                    elif isinstance(value, np.ndarray):
+                        archive[name] = value
+                archive.attrs["stiffness"] = self.stiffness
+                archive.attrs["description"] = ("x' = A x + B u, y = C x + D u about the static "
+                                                "equilibrium (ridsim_sym.solvers.linear)")
         else:
-            raise InputError(f"--out {path}: the file name must end in .mat or .npz")
+            raise InputError(f"--out {path}: the file name must end in .mat, .npz or .h5")
 
 
 def linearize(model, p, q_eq, stiffness="tangent", t=0.0) -> StateSpace:
