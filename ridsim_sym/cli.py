@@ -29,7 +29,9 @@ class _Parser(argparse.ArgumentParser):
 
 
 def _parser():
+    from . import __version__
     parser = _Parser(prog="ridsim", description="Ride dynamics of off-road vehicles (RIDSIM).")
+    parser.add_argument("--version", action="version", version=f"ridsim_sym {__version__}")
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
     sub.add_parser("vehicles", help="list bundled vehicles")
     courses = sub.add_parser("courses", help="list the built-in courses: length, spacing, rms "
@@ -605,9 +607,14 @@ def cmd_simulate(args):
     start = time.perf_counter()
     case = pipeline.prepare(args.vehicle, args.course, args.model, args.wheel, args.track,
                             args.speed, _overrides(args.set), seed=args.seed)
-    run_id = f"{args.vehicle}_{case.course.name}_{args.speed:g}kmh_{datetime.now():%Y%m%dT%H%M%S}"
-    attrs = {"course": case.course.spec(), "speed_kmh": args.speed,
-             "build": case.model.build_info}
+    # the vehicle's name, not the path it was given by (io.archive.safe_id cleans the rest)
+    run_id = (f"{case.vehicle.name}_{case.course.name}_{args.speed:g}kmh_"
+              f"{datetime.now():%Y%m%dT%H%M%S}")
+    build = dict(case.model.build_info)
+    build.pop("libraries", None)
+    if build.get("library"):                  # the cache's file name, not the user's path
+        build["library"] = Path(build["library"]).name
+    attrs = {"course": case.course.spec(), "speed_kmh": args.speed, "build": build}
     try:
         bar = None if args.json else ProgressBar(sys.stderr)
         try:
@@ -624,7 +631,7 @@ def cmd_simulate(args):
         raise
     wall = time.perf_counter() - start
     run_id = write_run(args.out, run_id, result, case.vehicle.spec, metrics, modes,
-                       dict(attrs, equilibrium_residual=settled.residual))
+                       dict(attrs, equilibrium_residual=settled.residual), q_static=settled.q)
     title = f"{args.vehicle} over {case.course.name} at {args.speed:g} km/h"
     figures = []
     if args.plot:
@@ -715,6 +722,8 @@ def main(argv=None):
     debug = "--debug" in argv or os.environ.get("RIDSIM_DEBUG") == "1"
     argv = [a for a in argv if a != "--debug"]
     _warnings_to_stderr()
+    from .io import archive
+    archive.command_line = " ".join(["ridsim", *argv])
     try:
         args = _parser().parse_args(argv)
         _check_targets(args)

@@ -42,7 +42,7 @@ def test_round_trip_of_a_run_and_its_modes(tmp_path, run):
     assert write_run(path, "r1", result) == "r1-2"            # never overwrites a run
     assert list_runs(path) == ["r1", "r1-2"]
     with h5py.File(path) as archive:
-        assert archive.attrs["format_version"] == "1"
+        assert archive.attrs["format_version"] == "2"
 
 
 def test_exception_during_a_write_leaves_the_archive_as_it_was(tmp_path, run, monkeypatch):
@@ -140,3 +140,50 @@ def test_a_garbled_archive_is_named_as_damaged(tmp_path, run):
     path.write_bytes(bytes(data))
     with pytest.raises(InputError, match="is damaged"):
         read_run(path, "r")
+
+
+def test_format_2_describes_every_data_set_and_records_where_it_came_from(tmp_path, run):
+    """Units and a description on every data set, t the dimension scale of every series and
+    coordinate_names of the coordinate axis, the static equilibrium, the provenance."""
+    import dataclasses
+
+    from ridsim_sym.io.archive import FORMAT_VERSION, safe_id
+    result, modes = run
+    result = dataclasses.replace(result, outputs={"sprung_acc": result.qdd[:, 0]}, described={
+        **result.described, "sprung_acc": ("m/s^2", "sprung mass acceleration")})
+    path = tmp_path / "v2.h5"
+    run_id = write_run(path, "examples/two axle.toml_run", result, modes=modes,
+                       q_static=result.q[0])
+    assert run_id == "examples_two_axle.toml_run" and safe_id("../../x") == "x"
+    with h5py.File(path) as archive:
+        assert archive.attrs["format_version"] == FORMAT_VERSION == "2"
+        assert {"versions", "git_describe", "command", "created"} <= set(archive.attrs)
+        group = archive["runs"][run_id]
+        described = []
+        group.visititems(lambda name, obj: described.append(name)
+                         if isinstance(obj, h5py.Dataset) and not
+                         {"units", "description"} <= set(obj.attrs) else None)
+        assert described == []
+        assert list(group["q"].attrs["units"]) == ["m", "m"]
+        assert group["qdd"].attrs["units"][0] == "m/s^2"
+        assert group["outputs"]["sprung_acc"].attrs["units"] == "m/s^2"
+        assert group["t"].is_scale and group["q"].dims[0][0] == group["t"]
+        assert group["q"].dims[1][0] == group["coordinate_names"]
+        for dataset in group["outputs"].values():
+            assert dataset.dims[0][0] == group["t"]
+        np.testing.assert_array_equal(group["q_static"][()], result.q[0])
+    back = read_run(path, run_id)                                    # the reader is unchanged
+    np.testing.assert_array_equal(back["q"], result.q)
+
+
+def test_a_run_opens_in_xarray_with_named_dimensions_and_units(tmp_path, run):
+    xr = pytest.importorskip("xarray")
+    pytest.importorskip("h5netcdf")
+    result, _ = run
+    path = tmp_path / "x.h5"
+    run_id = write_run(path, "r", result)
+    dataset = xr.open_dataset(path, group=f"runs/{run_id}", engine="h5netcdf")
+    assert dataset["q"].dims == ("t", "coordinate_names") and dataset.sizes["t"] == result.t.size
+    np.testing.assert_array_equal(dataset["q"].values, result.q)
+    outputs = xr.open_dataset(path, group=f"runs/{run_id}/outputs", engine="h5netcdf")
+    assert all(outputs[name].dims == ("t",) for name in outputs.data_vars)

@@ -1,5 +1,6 @@
 """The CLI contract (DESIGN.md): JSON keys, one-line errors and exit codes."""
 import json
+from pathlib import Path
 
 import h5py
 import numpy as np
@@ -225,3 +226,24 @@ def test_report_on_what_is_not_a_study_archive_gives_one_line(capsys, tmp_path):
                            (["validate", "--out", str(tmp_path)], "is a folder")]:
         code, _, stderr = run_cli(capsys, *argv)
         assert code == 2 and fragment in stderr and len(stderr.splitlines()) == 1, stderr
+
+
+def test_a_vehicle_given_by_path_gives_a_flat_run_id_and_the_version_is_known(capsys, tmp_path):
+    """Before, examples/two-axle.toml became the nested run id runs/examples/two-axle.toml_...,
+    which list_runs and read_run could not find."""
+    import subprocess
+    import sys
+
+    from ridsim_sym import __version__
+    from ridsim_sym.io import list_runs, read_run
+    out = tmp_path / "a.h5"
+    vehicle = str(Path(__file__).resolve().parents[1] / "examples" / "two-axle.toml")
+    code, stdout, _ = run_cli(capsys, "simulate", vehicle, "--t-end", "0.2", "--out", str(out),
+                              "--json")
+    assert code == 0
+    run_id = json.loads(stdout)["run_id"]
+    assert run_id.startswith("two-axle_half-round-6in_") and "/" not in run_id
+    assert list_runs(out) == [run_id] and read_run(out, run_id)["q"].shape[1] == 4
+    child = subprocess.run([sys.executable, "-m", "ridsim_sym", "--version"],
+                           capture_output=True, text=True)
+    assert child.returncode == 0 and child.stdout.strip() == f"ridsim_sym {__version__}"

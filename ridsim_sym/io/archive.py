@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import json
 import os
+import re
 import shutil
 import tempfile
 import time
@@ -31,7 +32,7 @@ try:
 except ImportError:                   # not POSIX: writers are not serialised
     fcntl = None
 
-FORMAT_VERSION = "1"
+FORMAT_VERSION = "2"        # docs/archive_format.md; format 1 archives read the same way
 
 
 @contextmanager
@@ -94,14 +95,28 @@ def _kept(path, fill):
 
 
 def write_run(path, run_id: str, result, spec: dict | None = None, metrics: dict | None = None,
-              modes=None, attrs: dict | None = None) -> str:
-    """Add one run to the archive at `path` (created if missing); returns the run id used."""
+              modes=None, attrs: dict | None = None, q_static=None) -> str:
+    """Add one run to the archive at `path` (created if missing); returns the run id used (made
+    safe: letters, digits, '-', '_', '.', '+'; never a path). `q_static`: the static
+    equilibrium the run started from."""
     def fill(archive):
         runs = archive.require_group("runs")
-        unique = _unique(runs, run_id)
-        _write_run_group(runs.create_group(unique), result, spec, metrics, modes, attrs)
+        unique = _unique(runs, safe_id(run_id))
+        group = runs.create_group(unique)
+        _write_run_group(group, result, spec, metrics, modes, attrs)
+        if q_static is not None:
+            _dataset(group, "q_static", np.asarray(q_static, dtype=float))
+            _describe(group["q_static"], _coordinate_units(result),
+                      "static equilibrium on flat ground, by coordinate")
+            group["q_static"].dims[0].attach_scale(group["coordinate_names"])
         return unique
     return _kept(path, fill)
+
+
+def safe_id(text: str) -> str:
+    """`text` as an HDF5 group name that is one level deep and portable."""
+    cleaned = re.sub(r"[^A-Za-z0-9_.+-]+", "_", str(text)).strip("._") or "run"
+    return cleaned[:200]
 
 
 def write_report(path, name: str, rows, markdown: str = "") -> str:
@@ -180,13 +195,52 @@ def _dataset(group, name, data, compress=False):
     return group.create_dataset(name, data=data, fletcher32=True, **options)
 
 
+MODE_SETS = (("f_hz", "Hz", "undamped natural frequencies, ascending"),
+             ("shapes", "-", "mode shapes by column, mass-normalised (phi^T M phi = 1, M in "
+                             "the coordinates' units)"),
+             ("damped_f_hz", "Hz", "damped natural frequencies of the oscillatory modes"),
+             ("damping_ratio", "-", "their damping ratios"),
+             ("dominant", "-", "coordinate holding the largest share of each mode's energy"),
+             ("coordinate_names", "-", "the shapes' rows"))
+SERIES = {"q": ("", "generalised coordinates"), "qd": ("/s", "their velocities"),
+          "qdd": ("/s^2", "their accelerations")}
+
+
+def _describe(dataset, units, description):
+    """The data set's `units` (one per column where columns differ) and `description`."""
+    dataset.attrs["units"] = units if isinstance(units, str) else np.array(
+        units, dtype=h5py.string_dtype())
+    dataset.attrs["description"] = description
+
+
+def _coordinate_units(result):
+    return [result.described.get(name, ("-", ""))[0] for name in result.coordinate_names]
+
+
 def _write_run_group(group, result, spec, metrics, modes, attrs):
-    for name in ("t", "q", "qd", "qdd"):
-        _dataset(group, name, getattr(result, name), compress=True)
+    """One run: `t` is the dimension scale of every series and `coordinate_names` of the
+    coordinate axis; every data set has `units` and `description` (format 2)."""
+    group.attrs["format_version"] = FORMAT_VERSION
+    _dataset(group, "t", result.t, compress=True)
+    _describe(group["t"], "s", "time from the start of the run")
+    group["t"].make_scale("t")
     _dataset(group, "coordinate_names", np.array(result.coordinate_names, dtype="S"))
+    _describe(group["coordinate_names"], "-", "names of the generalised coordinates")
+    group["coordinate_names"].make_scale("coordinate")
+    units = _coordinate_units(result)
+    for name, (rate, description) in SERIES.items():
+        _dataset(group, name, getattr(result, name), compress=True)
+        _describe(group[name], [f"{u}{rate}" for u in units], f"{description}, by time and "
+                  "coordinate (columns: coordinate_names)")
+        group[name].dims[0].attach_scale(group["t"])
+        if group[name].ndim == 2:
+            group[name].dims[1].attach_scale(group["coordinate_names"])
     outputs = group.create_group("outputs")
     for name, values in result.outputs.items():
         _dataset(outputs, name, values, compress=True)
+        unit, description = result.described.get(name, ("-", ""))
+        _describe(outputs[name], unit, description)
+        outputs[name].dims[0].attach_scale(group["t"])
     group.attrs["status"] = result.status
     group.attrs["message"] = result.message
     group.attrs["wall_s"] = result.wall_s
@@ -200,17 +254,57 @@ def _write_run_group(group, result, spec, metrics, modes, attrs):
         table.attrs[key] = np.nan if value is None else value   # NaN marks "not computed"
     if modes is not None:
         m = group.create_group("modes")
-        for name in ("f_hz", "shapes", "damped_f_hz", "damping_ratio"):
-            _dataset(m, name, getattr(modes, name))
-        _dataset(m, "dominant", np.array(modes.dominant, dtype="S"))
-        _dataset(m, "coordinate_names", np.array(modes.coordinate_names, dtype="S"))
+        for name, unit, description in MODE_SETS:
+            _dataset(m, name, getattr(modes, name) if name not in ("dominant", "coordinate_names")
+                     else np.array(getattr(modes, name), dtype="S"))
+            _describe(m[name], unit, description)
         m.attrs["stiffness"] = modes.stiffness
 
 
 def _stamp_root(archive):
+    """Format, creation time and provenance: what wrote the archive, with which versions and
+    command (no path of the user's machine but what the command itself names)."""
     archive.attrs.setdefault("format_version", FORMAT_VERSION)
     archive.attrs.setdefault("created", datetime.now(timezone.utc).isoformat())
     archive.attrs["library_version"] = __version__
+    archive.attrs["modified"] = datetime.now(timezone.utc).isoformat()
+    for key, value in provenance().items():
+        archive.attrs[key] = value
+
+
+_PROVENANCE: dict = {}
+
+
+def provenance() -> dict:
+    """{git_describe, casadi/numpy/scipy/h5py/sksundae versions, command}, found once."""
+    if not _PROVENANCE:
+        import casadi
+        import scipy
+        versions = {"casadi": casadi.__version__, "numpy": np.__version__,
+                    "scipy": scipy.__version__, "h5py": h5py.__version__}
+        try:
+            from importlib.metadata import version
+            versions["scikit-sundae"] = version("scikit-sundae")
+        except Exception:                          # not installed: no CVODE to record
+            pass
+        _PROVENANCE["versions"] = json.dumps(versions)
+        _PROVENANCE["git_describe"] = _git_describe()
+    _PROVENANCE["command"] = command_line
+    return dict(_PROVENANCE)
+
+
+command_line = ""       # set by the CLI: the command as typed (ridsim ...)
+
+
+def _git_describe() -> str:
+    """`git describe --always --dirty` of the package's checkout, or "" (an installed copy)."""
+    import subprocess
+    try:
+        run = subprocess.run(["git", "describe", "--always", "--dirty"], capture_output=True,
+                             text=True, timeout=5, cwd=Path(__file__).resolve().parents[2])
+    except (OSError, subprocess.TimeoutExpired):
+        return ""
+    return run.stdout.strip() if run.returncode == 0 else ""
 
 
 def _unique(runs, run_id):

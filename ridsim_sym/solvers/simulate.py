@@ -34,6 +34,8 @@ class Result:
     wall_s: float = 0.0
     status: str = "ok"
     message: str = ""
+    # name -> (unit, description) of every coordinate and output: what the archive records
+    described: dict = field(default_factory=dict)
 
     def __getitem__(self, name) -> np.ndarray:
         """A coordinate (`y_h`), its velocity (`y_h_d`) or acceleration (`y_h_dd`), or an output."""
@@ -95,10 +97,19 @@ def simulate(model, p, q0, t_end, qd0=None, dt_out=1 / 150, max_step=None, rtol=
                  max_step_s=max_step, dt_out_s=dt_out)
     result = Result(t, X[:n].T, X[n:].T, Z.T, list(model.coordinate_names),
                     evaluate_outputs(model, t, X[:n], X[n:], Z, p),
-                    model.parameters.as_dict(p), stats, wall, status, message)
+                    model.parameters.as_dict(p), stats, wall, status, message,
+                    described(model))
     if status != "ok":
         raise SolveError(message, partial=result)
     return result
+
+
+def described(model) -> dict:
+    """{name: (unit, description)} of the model's coordinates and named outputs."""
+    declared = model.equations.model
+    entries = {c.name: (c.unit, c.doc or f"coordinate {c.name}") for c in declared.coordinates}
+    entries.update({o.name: (o.unit, o.doc) for o in declared.outputs.values()})
+    return entries
 
 
 def evaluate_outputs(model, t, q, qd, qdd, p) -> dict[str, np.ndarray]:
