@@ -89,6 +89,16 @@ def _parser():
                           help="an ISO 8608 class mean (waviness 2) instead of the course's "
                                "own PSD")
 
+    export = sub.add_parser("export", help="runs of an archive as CSV files (a units row "
+                                           "under the names) or one netCDF file")
+    export.add_argument("archive")
+    export.add_argument("--run", default=None, help="one run id (default: every run)")
+    target = export.add_mutually_exclusive_group(required=True)
+    target.add_argument("--csv", default=None, metavar="DIR", help="one CSV per run in DIR")
+    target.add_argument("--netcdf", default=None, metavar="F.nc",
+                        help="one netCDF-4 file, a group per run (the xarray extra)")
+    export.add_argument("--json", action="store_true")
+
     validate = sub.add_parser("validate", help="calibration set side by side with the thesis, "
                                                "then predictions for the field-test conditions")
     validate.add_argument("--json", action="store_true", help="print one JSON object")
@@ -350,6 +360,47 @@ def cmd_spectral(args):
     print(f"  Wk-weighted rms    {estimate['wk_rms_m_s2']:.4g} m/s^2")
     if figure:
         print(f"  figure: {figure}")
+
+
+def cmd_export(args):
+    import csv
+    from .io import list_runs, read_result
+    from .io.archive import check_writable
+    runs = list_runs(args.archive)
+    if args.run is not None and args.run not in runs:
+        from .core.parameters import unknown_name_message
+        raise InputError(unknown_name_message("run", args.run, runs))
+    chosen = [args.run] if args.run else runs
+    if not chosen:
+        raise InputError(f"archive {args.archive} holds no runs")
+    written = []
+    if args.csv is not None:
+        folder = Path(args.csv)
+        if folder.exists() and not folder.is_dir():
+            raise InputError(f"--csv {folder}: is a file, not a folder")
+        check_writable(folder / "x.csv", "--csv")
+        folder.mkdir(parents=True, exist_ok=True)
+        for run_id in chosen:
+            columns = read_result(args.archive, run_id).columns()
+            path = folder / f"{run_id}.csv"
+            with open(path, "w", newline="") as handle:
+                writer = csv.writer(handle)
+                writer.writerow(list(columns))
+                writer.writerow([unit for _, unit in columns.values()])
+                writer.writerows(np.column_stack([v for v, _ in columns.values()]).tolist())
+            written.append(str(path))
+    else:
+        check_writable(args.netcdf, "--netcdf")
+        Path(args.netcdf).unlink(missing_ok=True)
+        for run_id in chosen:
+            read_result(args.archive, run_id).to_xarray().to_netcdf(
+                args.netcdf, mode="a", group=run_id, engine="h5netcdf")
+        written.append(str(args.netcdf))
+    if args.json:
+        print(json.dumps({"archive": args.archive, "runs": chosen, "written": written}))
+        return
+    print(f"exported {len(chosen)} run{'s' if len(chosen) > 1 else ''} of {args.archive}: "
+          + ", ".join(written))
 
 
 def cmd_modes(args):
@@ -714,6 +765,7 @@ def _warnings_to_stderr():
 def main(argv=None):
     commands = {"vehicles": cmd_vehicles, "courses": cmd_courses, "modes": cmd_modes,
                 "linearize": cmd_linearize, "frf": cmd_frf, "spectral": cmd_spectral,
+                "export": cmd_export,
                 "simulate": cmd_simulate,
                 "bench": cmd_bench, "validate": cmd_validate, "limits": cmd_limits,
                 "sweep": cmd_sweep, "report": cmd_report, "sensitivities": cmd_sensitivities}

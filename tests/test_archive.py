@@ -187,3 +187,40 @@ def test_a_run_opens_in_xarray_with_named_dimensions_and_units(tmp_path, run):
     np.testing.assert_array_equal(dataset["q"].values, result.q)
     outputs = xr.open_dataset(path, group=f"runs/{run_id}/outputs", engine="h5netcdf")
     assert all(outputs[name].dims == ("t",) for name in outputs.data_vars)
+
+
+def test_a_run_as_a_dataframe_an_xarray_dataset_and_exported_files(tmp_path, run, capsys,
+                                                                  monkeypatch):
+    import csv
+    import sys
+
+    from ridsim_sym.cli import main
+    from ridsim_sym.errors import InputError
+    from ridsim_sym.io import open_run, read_result
+    pytest.importorskip("xarray")
+    result, _ = run
+    path = tmp_path / "e.h5"
+    run_id = write_run(path, "r", result)
+    back = read_result(path, run_id)
+    frame = back.to_dataframe()
+    np.testing.assert_array_equal(frame["y_s"].to_numpy(), result.q[:, 0])
+    np.testing.assert_array_equal(frame.index.to_numpy(), result.t)
+    assert frame.attrs["units"]["y_u_dd"] == "m/s^2"
+    dataset = open_run(path, run_id)
+    assert dataset["qd"].dims == ("t", "coordinate") and dataset["qd"].attrs["units"] == [
+        "m/s", "m/s"]
+    assert main(["export", str(path), "--csv", str(tmp_path / "csv")]) == 0
+    with open(tmp_path / "csv" / f"{run_id}.csv") as handle:
+        rows = list(csv.reader(handle))
+    assert rows[0][:3] == ["t", "y_s", "y_u"] and rows[1][:3] == ["s", "m", "m"]
+    assert len(rows) == 2 + result.t.size and float(rows[-1][1]) == pytest.approx(result.q[-1, 0])
+    netcdf = tmp_path / "e.nc"
+    assert main(["export", str(path), "--netcdf", str(netcdf), "--run", run_id]) == 0
+    import xarray
+    np.testing.assert_array_equal(xarray.open_dataset(netcdf, group=run_id,
+                                                      engine="h5netcdf")["q"].values, result.q)
+    assert main(["export", str(path), "--csv", str(tmp_path / "c2"), "--run", "nope"]) == 2
+    capsys.readouterr()
+    monkeypatch.setitem(sys.modules, "pandas", None)
+    with pytest.raises(InputError, match=r"pip install 'ridsim_sym\[xarray\]'"):
+        back.to_dataframe()

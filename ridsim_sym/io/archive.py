@@ -217,6 +217,32 @@ def _coordinate_units(result):
     return [result.described.get(name, ("-", ""))[0] for name in result.coordinate_names]
 
 
+def read_result(path, run_id: str):
+    """A run of the archive as a solvers.Result (units and descriptions from format 2's data
+    sets; "-" for a format 1 run): for `.to_dataframe()`, `.to_xarray()`, `.columns()`."""
+    from ..solvers import Result
+    run = read_run(path, run_id)
+    with _reading(path) as archive:
+        group = archive["runs"][run_id]
+        described = {}
+        for name, dataset in [*zip(run["coordinate_names"], [group["q"]] * len(
+                run["coordinate_names"])), *group["outputs"].items()]:
+            unit = dataset.attrs.get("units", "-")
+            if not isinstance(unit, str):                     # one per column: q's
+                unit = str(unit[run["coordinate_names"].index(name)])
+            described[name] = (unit, str(dataset.attrs.get("description", "")))
+    attrs = run["attrs"]
+    return Result(run["t"], run["q"], run["qd"], run["qdd"], run["coordinate_names"],
+                  run["outputs"], attrs.get("parameters", {}), attrs.get("solver_stats", {}),
+                  attrs.get("wall_s", 0.0), attrs.get("status", "ok"), attrs.get("message", ""),
+                  described)
+
+
+def open_run(path, run_id: str):
+    """A run of the archive as an xarray Dataset (the xarray extra)."""
+    return read_result(path, run_id).to_xarray()
+
+
 def _write_run_group(group, result, spec, metrics, modes, attrs):
     """One run: `t` is the dimension scale of every series and `coordinate_names` of the
     coordinate axis; every data set has `units` and `description` (format 2)."""
