@@ -771,6 +771,8 @@ def main(argv=None):
                 "sweep": cmd_sweep, "report": cmd_report, "sensitivities": cmd_sensitivities}
     from .core.compile import announce_to
     argv = sys.argv[1:] if argv is None else list(argv)
+    # figures go to files: the CLI needs no display (the library leaves the backend alone)
+    os.environ.setdefault("MPLBACKEND", "Agg")
     debug = "--debug" in argv or os.environ.get("RIDSIM_DEBUG") == "1"
     argv = [a for a in argv if a != "--debug"]
     _warnings_to_stderr()

@@ -135,3 +135,19 @@ def test_a_sine_on_the_1_h_fdp_boundary_fills_its_band_to_the_boundary():
     a = fdp_band_rms(f0)
     f, Gxx = psd(np.sqrt(2) * a * np.sin(2 * np.pi * f0 * t), fs)
     assert band_rms(f, Gxx, [f0])[0] == pytest.approx(a, rel=0.02)
+
+
+def test_importing_the_plots_leaves_the_backend_and_a_figure_comes_back_without_a_path():
+    """A notebook user's matplotlib backend is theirs; without a path a figure function
+    returns the open Figure to show inline."""
+    import subprocess
+    import sys
+    script = ("import matplotlib; matplotlib.use('svg'); import ridsim_sym.plot, "
+              "ridsim_sym.cli; print(matplotlib.get_backend())")
+    child = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True)
+    assert child.stdout.strip() == "svg", child.stderr
+    import matplotlib.figure
+    from ridsim_sym.plot import frequency_response
+    f = np.linspace(0.5, 30, 50)
+    figure = frequency_response(f, 1 / (1 + 1j * f), title="a first-order lag")
+    assert isinstance(figure, matplotlib.figure.Figure) and len(figure.axes) == 2

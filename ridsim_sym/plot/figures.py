@@ -1,20 +1,20 @@
 """Figures in the style of the thesis's: acceleration traces against time, spectra against the
-ISO 2631 FDP boundary (Figs 3.25-3.27), a ride metric against speed."""
+ISO 2631 FDP boundary (Figs 3.25-3.27), a ride metric against speed, frequency responses.
+
+Every function takes `path` last among its data: given, the figure is written there, closed
+and the path returned; None (the default), the open matplotlib Figure is returned (a notebook
+shows it inline). Importing this never changes matplotlib's backend (the CLI picks Agg)."""
 from __future__ import annotations
 
-import matplotlib
+import matplotlib.pyplot as plt
+import numpy as np
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-
-import numpy as np  # noqa: E402
-
-from ..ride.fdp import fdp_psd  # noqa: E402
-from ..ride.metrics import G, lowpass  # noqa: E402
-from ..ride.spectra import psd  # noqa: E402
+from ..ride.fdp import fdp_psd
+from ..ride.metrics import G, lowpass
+from ..ride.spectra import psd
 
 
-def ride_traces(result, path, title="", cutoff=25.0):
+def ride_traces(result, path=None, title="", cutoff=25.0):
     """Seat vertical (g), hull c.g. vertical (g) and hull pitch (rad/s^2) accelerations."""
     fs = 1.0 / (result.t[1] - result.t[0])
     rows = [("seat_acc_y", G, "seat vertical (g)"), ("hull_acc_y", G, "hull c.g. vertical (g)"),
@@ -30,7 +30,7 @@ def ride_traces(result, path, title="", cutoff=25.0):
     return _save(fig, axes[-1], path, title)
 
 
-def component_traces(result, path, title=""):
+def component_traces(result, path=None, title=""):
     """Road-arm angular accelerations (or road wheel vertical accelerations), and track tension
     and sag when a track is fitted."""
     arms = sorted(n for n in result.outputs if n.startswith("arm") and n.endswith("_acc"))
@@ -52,7 +52,7 @@ def component_traces(result, path, title=""):
     return _save(fig, axes[-1, 0], path, title)
 
 
-def spectra(result, path, title="", exposure_h=1.0, cutoff=25.0):
+def spectra(result, path=None, title="", exposure_h=1.0, cutoff=25.0):
     """Seat vertical acceleration PSD with the ISO 2631 FDP boundary for `exposure_h` hours
     (eq 1.10), and hull pitch acceleration PSD; both of the 25 Hz filtered traces."""
     fs = 1.0 / (result.t[1] - result.t[0])
@@ -76,7 +76,7 @@ def spectra(result, path, title="", exposure_h=1.0, cutoff=25.0):
     return _save(fig, axes[-1], path, title, "frequency (Hz)")
 
 
-def speed_sweep(searches, path, title=""):
+def speed_sweep(searches, path=None, title=""):
     """Limiting-speed searches (speeds.LimitingSpeed, one per sample of a random course): the
     metric at every speed tried, the limit (6 W or 2.5 g) and the speed where each curve
     crosses it."""
@@ -98,7 +98,7 @@ def speed_sweep(searches, path, title=""):
     return _save(fig, ax, path, title, "speed (km/h)")
 
 
-def course_spectra(path):
+def course_spectra(path=None):
     """Displacement PSD of each synthetic random course (Welch, one-sided, against the spatial
     frequency) over the ISO 8608 classes A-H (class means, waviness 2), with each course's rms
     roughness and spectral parameters."""
@@ -129,7 +129,7 @@ def course_spectra(path):
                  "spatial frequency n (cycle/m)")
 
 
-def frequency_response(f_hz, response, path, title="", label="output", unit="-"):
+def frequency_response(f_hz, response, path=None, title="", label="output", unit="-"):
     """Magnitude (log-log) and phase of a response per unit terrain elevation against
     frequency (StateSpace.profile_response of one output)."""
     fig, (magnitude, phase) = plt.subplots(2, 1, figsize=(7, 6), sharex=True,
@@ -144,7 +144,8 @@ def frequency_response(f_hz, response, path, title="", label="output", unit="-")
     return _save(fig, phase, path, title, "frequency (Hz)")
 
 
-def estimated_psd(f_hz, psd_values, path, title="", label="seat_acc_y", exposure_h=1.0):
+def estimated_psd(f_hz, psd_values, path=None, title="", label="seat_acc_y",
+                  exposure_h=1.0):
     """An acceleration PSD from the spectral estimate (ride/spectral.py) against frequency,
     with the ISO 2631 FDP boundary for `exposure_h` (as `spectra` draws a run's)."""
     fig, ax = plt.subplots(figsize=(7, 4.5))
@@ -164,11 +165,14 @@ def estimated_psd(f_hz, psd_values, path, title="", label="seat_acc_y", exposure
 
 
 def _save(fig, bottom_axis, path, title, xlabel="time (s)"):
-    """Axis label on the bottom panel, title, layout, file; the figure is closed."""
+    """Axis label on the bottom panel, title, layout; then the file (the figure closed, the path
+    returned) or, without a path, the figure itself."""
     bottom_axis.set_xlabel(xlabel)
     if title:
         fig.suptitle(title)
     fig.tight_layout()
+    if path is None:
+        return fig
     fig.savefig(path, dpi=120)
     plt.close(fig)
     return path

@@ -6,18 +6,15 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import matplotlib
+import matplotlib.pyplot as plt
+import numpy as np
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-
-from ..errors import InputError  # noqa: E402
-from ..io import read_run  # noqa: E402
-from ..ride.fdp import fdp_psd  # noqa: E402
-from ..ride.metrics import G, lowpass  # noqa: E402
-from ..ride.spectra import psd  # noqa: E402
-from .figures import _save  # noqa: E402
+from ..errors import InputError
+from ..io import read_run
+from ..ride.fdp import fdp_psd
+from ..ride.metrics import G, lowpass
+from ..ride.spectra import psd
+from .figures import _save
 
 TRANSIENT_S = 5.0     # runs up to this long are drawn as traces, longer ones as spectra
 

@@ -7,13 +7,10 @@ deflection of the spans is in the model, not in the drawing).
 from __future__ import annotations
 
 import casadi as ca
-import matplotlib
+import matplotlib.pyplot as plt
 import numpy as np
-
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-from matplotlib.animation import FuncAnimation, PillowWriter  # noqa: E402
-from matplotlib.patches import Circle, Polygon  # noqa: E402
+from matplotlib.animation import FuncAnimation, PillowWriter
+from matplotlib.patches import Circle, Polygon
 
 
 def _shape(outline, t, q, p):
@@ -41,7 +38,7 @@ def _draw(ax, hull, centers, radii, tracked, road_wheels, style):
     return artists
 
 
-def mode_shapes(vehicle, p, q_static, modes, path, count=None, amplitude=0.15):
+def mode_shapes(vehicle, p, q_static, modes, path=None, count=None, amplitude=0.15):
     """One panel per mode: the static outline (grey) and the mode shape scaled so its largest
     displacement of a drawn point is `amplitude` m."""
     outline = vehicle.outline
@@ -64,6 +61,8 @@ def mode_shapes(vehicle, p, q_static, modes, path, count=None, amplitude=0.15):
                      fontsize=9, loc="left")
         ax.autoscale_view()
     fig.tight_layout()
+    if path is None:                         # the open figure (figures.py's convention)
+        return fig
     fig.savefig(path, dpi=110)
     plt.close(fig)
     return path
