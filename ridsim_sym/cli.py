@@ -34,6 +34,16 @@ def _parser():
     parser.add_argument("--version", action="version", version=f"ridsim_sym {__version__}")
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
     sub.add_parser("vehicles", help="list bundled vehicles")
+    schema = sub.add_parser("schema", help="the vehicle-file reference: every key, kind, "
+                                           "range and meaning")
+    schema.add_argument("--json", action="store_true", help="print one JSON object")
+    params = sub.add_parser("params", help="the parameters a vehicle's model takes (--set "
+                                           "NAME=VALUE, studies): value, unit, range, meaning")
+    params.add_argument("vehicle", help="bundled vehicle name or vehicle file")
+    params.add_argument("--model", default=None)
+    params.add_argument("--wheel", default=None, choices=WHEEL_MODELS)
+    params.add_argument("--track", default=None, choices=TRACK_MODELS)
+    params.add_argument("--json", action="store_true", help="print one JSON object")
     courses = sub.add_parser("courses", help="list the built-in courses: length, spacing, rms "
                                              "roughness, synthetic or measured")
     courses.add_argument("--plot", default=None, help="PNG of the synthetic courses' "
@@ -192,6 +202,40 @@ def _overrides(pairs):
             raise InputError(f"--set expects NAME=VALUE with a finite number, got {pair!r}")
         values[name.strip()] = value
     return values
+
+
+def cmd_schema(args):
+    from .vehicles.files import schema_markdown, schema_tables
+    if args.json:
+        print(json.dumps({title: {key: {"kind": kind, "required": required, "doc": doc,
+                                        "allowed": list(c) if isinstance(c, tuple) else c}
+                                  for key, (kind, c, required, doc) in keys.items()
+                                  if not isinstance(c, dict)}
+                          for title, keys in schema_tables()}))
+        return
+    print(schema_markdown())
+
+
+def cmd_params(args):
+    from .components import course
+    from .vehicles import vehicle
+    chosen = vehicle(args.vehicle, course("flat"), model=args.model, wheel=args.wheel,
+                     track=args.track)
+    set_up = ({target for target, _, _ in chosen.targets}
+              | {reference for reference, *_ in chosen.references})
+    rows = [{"name": p.name, "value": p.default, "unit": p.unit, "lower": p.lower,
+             "upper": p.upper, "doc": p.doc, "set_up_at_static": p.name in set_up}
+            for p in chosen.model.parameters]
+    if args.json:
+        print(json.dumps({"vehicle": args.vehicle, "model": chosen.spec["model"],
+                          "parameters": rows}))
+        return
+    print(f"{args.vehicle} MODEL {chosen.spec['model']}: {len(rows)} parameters (--set "
+          "NAME=VALUE, SI units; * = found by the static set-up, a --set value is its start)")
+    for r in rows:
+        mark = "*" if r["set_up_at_static"] else " "
+        print(f"{mark} {r['name']:24s} {r['value']:<12.6g} {r['unit']:10s} "
+              f"[{r['lower']:g}, {r['upper']:g}]  {r['doc']}")
 
 
 def cmd_vehicles(args):
@@ -764,6 +808,7 @@ def _warnings_to_stderr():
 
 def main(argv=None):
     commands = {"vehicles": cmd_vehicles, "courses": cmd_courses, "modes": cmd_modes,
+                "schema": cmd_schema, "params": cmd_params,
                 "linearize": cmd_linearize, "frf": cmd_frf, "spectral": cmd_spectral,
                 "export": cmd_export,
                 "simulate": cmd_simulate,

@@ -255,3 +255,28 @@ def test_a_beam_without_inertia_is_refused(tmp_path, capsys):
     assert main(["modes", str(path)]) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "beam_inertia: must be positive" in err, err
+
+
+def test_the_vehicle_file_reference_is_generated_from_the_schema(capsys):
+    """docs/vehicle_file.md is `ridsim schema`'s output: this fails when the schema changes
+    and the document was not regenerated (ridsim schema > docs/vehicle_file.md)."""
+    from pathlib import Path
+
+    from ridsim_sym.vehicles.files import RANGES, schema_markdown
+    reference = Path(__file__).resolve().parents[1] / "docs" / "vehicle_file.md"
+    assert reference.read_text() == schema_markdown() + "\n"
+    assert main(["schema"]) == 0 and capsys.readouterr().out == reference.read_text()
+    for key in ("wheel_mass", "arm_length", "pretension", "upper_from_static"):
+        assert f"| `{key}` |" in reference.read_text()
+    assert f"{RANGES['mass'][1]:g}" in reference.read_text()
+
+
+def test_params_lists_what_set_accepts_and_marks_the_static_set_up(tmp_path, capsys):
+    path = write(tmp_path, SMALL)
+    assert main(["params", str(path), "--json"]) == 0
+    rows = {r["name"]: r for r in json.loads(capsys.readouterr().out)["parameters"]}
+    assert rows["m_h"]["value"] == 1000.0 and rows["m_h"]["unit"] == "kg"
+    assert rows["Y_cg0"]["set_up_at_static"] and not rows["m_h"]["set_up_at_static"]
+    assert main(["simulate", str(path), "--set", "m_h=1200", "--t-end", "0.1", "--out",
+                 str(tmp_path / "a.h5"), "--json"]) == 0                  # a name it listed
+    assert main(["params", "no-such-vehicle"]) == 2
