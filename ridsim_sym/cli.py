@@ -2,12 +2,14 @@
 
 Errors print one line on stderr: exit code 2 for bad input, 1 for a failed solve, an output
 that had to be kept elsewhere, or a bug (`--debug`, anywhere on the line, or RIDSIM_DEBUG=1
-shows its traceback). Every output path is checked before any work starts.
+shows its traceback). Every output path is checked before any work starts. `-q/--quiet`:
+errors only; `-v/--verbose`: the library's info and debug messages too.
 """
 from __future__ import annotations
 
 import argparse
 import json
+import logging
 import math
 import os
 import sys
@@ -634,7 +636,7 @@ def cmd_sweep(args):
     if args.out is None:
         from .io.archive import check_target
         check_target(out)
-    bar = None if args.json else StudyProgress(sys.stderr)
+    bar = None if args.json or args.quiet else StudyProgress(sys.stderr)
     try:
         summary = run_study(study, out, executor, args.workers, bar, args.retry_failed)
     finally:
@@ -711,7 +713,7 @@ def cmd_simulate(args):
         build["library"] = Path(build["library"]).name
     attrs = {"course": case.course.spec(), "speed_kmh": args.speed, "build": build}
     try:
-        bar = None if args.json else ProgressBar(sys.stderr)
+        bar = None if args.json or args.quiet else ProgressBar(sys.stderr)
         try:
             result, settled, modes, metrics = pipeline.run(case, args.t_end,
                                                            rtol=args.rtol or pipeline.RIDE_RTOL,
@@ -795,15 +797,27 @@ def one_line(message) -> str:
     return "".join(c if c.isprintable() else repr(c)[1:-1] for c in str(message).strip())
 
 
-def _warnings_to_stderr():
-    """The library's warnings (logger ridsim_sym) as `ridsim: warning: ...` lines."""
-    import logging
+class _OneLine(logging.Formatter):
+    """`ridsim: warning: ...`: the library's messages in the CLI's one-line form."""
+
+    def format(self, record):
+        return f"ridsim: {record.levelname.lower()}: {one_line(record.getMessage())}"
+
+
+def logging_level(quiet=False, verbose=False) -> int:
+    """-q: errors only (no warnings, no progress, no compile line); -v: the library's info and
+    debug messages too; else warnings."""
+    return logging.ERROR if quiet else logging.DEBUG if verbose else logging.WARNING
+
+
+def _warnings_to_stderr(level):
+    """The library's messages (logger ridsim_sym) as `ridsim: <level>: ...` lines."""
     log = logging.getLogger("ridsim_sym")
-    if not log.handlers:
-        handler = logging.StreamHandler(sys.stderr)
-        handler.setFormatter(logging.Formatter("ridsim: warning: %(message)s"))
-        log.addHandler(handler)
-        log.propagate = False
+    handler = logging.StreamHandler(sys.stderr)       # this call's stderr (a test swaps it)
+    handler.setFormatter(_OneLine())
+    log.handlers = [handler]
+    log.propagate = False
+    log.setLevel(level)
 
 
 def main(argv=None):
@@ -818,16 +832,20 @@ def main(argv=None):
     argv = sys.argv[1:] if argv is None else list(argv)
     # figures go to files: the CLI needs no display (the library leaves the backend alone)
     os.environ.setdefault("MPLBACKEND", "Agg")
+    # --debug, -q/--quiet and -v/--verbose are taken anywhere on the line
     debug = "--debug" in argv or os.environ.get("RIDSIM_DEBUG") == "1"
-    argv = [a for a in argv if a != "--debug"]
-    _warnings_to_stderr()
+    quiet = bool({"-q", "--quiet"} & set(argv))
+    verbose = bool({"-v", "--verbose"} & set(argv))
+    argv = [a for a in argv if a not in ("--debug", "-q", "--quiet", "-v", "--verbose")]
+    _warnings_to_stderr(logging_level(quiet, verbose))
     from .io import archive
     archive.command_line = " ".join(["ridsim", *argv])
     try:
         args = _parser().parse_args(argv)
+        args.quiet = quiet
         _check_targets(args)
-        # a cold build takes a while: say so on stderr, except for --json
-        announce_to(None if getattr(args, "json", False)
+        # a cold build takes a while: say so on stderr, except for --json and --quiet
+        announce_to(None if getattr(args, "json", False) or quiet
                     else lambda text: print(text, file=sys.stderr, flush=True))
         commands[args.command](args)
     except RidsimError as error:

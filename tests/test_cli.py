@@ -247,3 +247,19 @@ def test_a_vehicle_given_by_path_gives_a_flat_run_id_and_the_version_is_known(ca
     child = subprocess.run([sys.executable, "-m", "ridsim_sym", "--version"],
                            capture_output=True, text=True)
     assert child.returncode == 0 and child.stdout.strip() == f"ridsim_sym {__version__}"
+
+
+def test_quiet_keeps_only_errors(capsys, monkeypatch, tmp_path):
+    """-q anywhere on the line: no warnings (here the broken compiler's), no compile line."""
+    from ridsim_sym.core import compile as cache
+    monkeypatch.setenv("CC", "false")
+    monkeypatch.setenv("RIDSIM_CACHE", str(tmp_path / "cache"))
+    vehicle = str(Path(__file__).resolve().parents[1] / "examples" / "two-axle.toml")
+    monkeypatch.setattr(cache, "_working", {})
+    code, _, stderr = run_cli(capsys, "modes", vehicle, "-q")
+    assert code == 0 and stderr == ""
+    monkeypatch.setattr(cache, "_working", {})
+    code, _, stderr = run_cli(capsys, "modes", vehicle)
+    assert code == 0 and stderr.startswith("ridsim: warning: the C compiler")
+    code, _, stderr = run_cli(capsys, "--quiet", "modes", "no-such-vehicle")
+    assert code == 2 and stderr.startswith("ridsim: error: unknown vehicle")

@@ -19,7 +19,7 @@ from ..components.wheels import IDLER, SPROCKET
 from ..core import Model
 from ..core.parameters import unknown_name_message
 from ..errors import InputError
-from .registry import Vehicle
+from .vehicle import Vehicle
 
 G = 9.81
 # Static-deflection estimate of a wheel on the ground, only for Newton's starting point: the
