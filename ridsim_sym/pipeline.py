@@ -81,9 +81,8 @@ def _standing(case: Case, q, full=False):
     try:
         settled = static_equilibrium(case.model, case.p, q0=q)
     except SolveError as error:
-        where = case.vehicle.spec.get("file") or case.vehicle.name
-        raise InputError(f"{where}: the vehicle cannot stand on flat ground ({error}); check "
-                         "the suspension laws and the stations") from None
+        raise _named(case, f"the vehicle cannot stand on flat ground ({error}); check the "
+                           "suspension laws and the stations") from None
     return settled if full else settled.q
 
 
@@ -96,26 +95,25 @@ MAX_STATIC_PITCH_DEG = 15.0
 def _check_plausible(case: Case, q):
     """InputError, naming the vehicle, if the static equilibrium is not a ride position: the
     hull pitched beyond MAX_STATIC_PITCH_DEG, or its bottom under the ground."""
-    where = case.vehicle.spec.get("file") or case.vehicle.name
     names = case.model.coordinate_names
     if "theta_h" in names:
         pitch = np.degrees(q[names.index("theta_h")])
         if not abs(pitch) <= MAX_STATIC_PITCH_DEG:
-            raise InputError(f"{where}: implausible vehicle: at rest on flat ground the hull "
-                             f"settles pitched {pitch:.0f}° (limit ±{MAX_STATIC_PITCH_DEG:g}°); "
-                             "check the stations' positions and suspension laws")
+            raise _named(case, f"implausible vehicle: at rest on flat ground the hull settles "
+                               f"pitched {pitch:.0f}° (limit ±{MAX_STATIC_PITCH_DEG:g}°); check "
+                               "the stations' positions and suspension laws")
     corners = np.array(case.vehicle.outline(0.0, q, case.p)[0])        # 2 x 4: FT, FB, RB, RT
     bottom = corners[:, 1:3]
     clearance = bottom[1] - np.interp(bottom[0], case.course.x, case.course.y)
     if not np.all(clearance > 0):
-        raise InputError(f"{where}: implausible vehicle: at rest on flat ground the hull's "
-                         f"bottom is {-clearance.min():.2f} m under the ground; check the "
-                         "hull's c.g. height and outline and the suspension laws")
+        raise _named(case, f"implausible vehicle: at rest on flat ground the hull's bottom is "
+                           f"{-clearance.min():.2f} m under the ground; check the hull's c.g. "
+                           "height and outline and the suspension laws")
 
 
-def _named(case: Case, error: InputError) -> InputError:
-    where = case.vehicle.spec.get("file") or case.vehicle.name
-    return InputError(f"{where}: {error}")
+def _named(case: Case, message) -> InputError:
+    """An InputError naming the vehicle's file (or its name when it has none)."""
+    return InputError(f"{case.vehicle.spec.get('file') or case.vehicle.name}: {message}")
 
 
 def _output(case, q, name):

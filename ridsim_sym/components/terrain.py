@@ -24,7 +24,7 @@ from pathlib import Path
 import casadi as ca
 import numpy as np
 
-from ..core.compile import c_external, compiler
+from ..core.compile import c_external
 from ..errors import InputError
 from ..inputs import read_text
 from .forces import validated_points
@@ -135,8 +135,6 @@ def surface_kernel(terrain: Profile) -> ca.Function | None:
     """x -> (height, slope, curvature) in C (terrain_pieces.c): Profile.surface's numbers but
     for the curvature in its slivers; CasADi cannot differentiate it. None without a C
     compiler."""
-    if compiler() is None:
-        return None
     return terrain_kernel("surface", "SURFACE", terrain, [], [])
 
 

@@ -51,6 +51,7 @@ import casadi as ca
 import numpy as np
 
 from ..core import never_inlined
+from ..core.compile import compiler
 from .terrain import surface_kernel
 
 
@@ -184,8 +185,7 @@ def loop_function(terrain, road_wheels: int, samples: int = 16, bridging=False) 
     ground. With `bridging` the pulls of the spans below follow sec 4.2.2.3 (see _bridged). One
     never-inlined Function per (terrain, N, samples, bridging): its derivatives are generated once
     (as for the wheel contacts)."""
-    surface = surface_kernel(terrain)
-    key = (terrain.identifier, road_wheels, samples, bridging, surface is not None)
+    key = (terrain.identifier, road_wheels, samples, bridging, compiler() is not None)
     if key not in _LOOPS:
         n = road_wheels + 2
         C, R = ca.SX.sym("centers", 2, n), ca.SX.sym("radii", n)
@@ -194,6 +194,7 @@ def loop_function(terrain, road_wheels: int, samples: int = 16, bridging=False) 
         name = (f"track_loop_{terrain.identifier}_{road_wheels}_{samples}"
                 f"{'_bridged' if bridging else ''}")
         outputs = _loop(C, R, terrain.height, samples, bridging)
+        surface = surface_kernel(terrain)
         if surface is None:
             _LOOPS[key] = never_inlined(name, [C, R], outputs, ["centers", "radii"], names)
         else:

@@ -19,8 +19,8 @@ one warning (logger "ridsim_sym").
 Cache location: $RIDSIM_CACHE, else ~/.cache/ridsim_sym. Every library is stored with its
 SHA-256 (`<name>.so.sha256`, written before the library appears) and checked before it is
 loaded: a truncated or overwritten library (which would crash the process when loaded) is moved
-aside (`.corrupt`) and rebuilt; one without a record (built by an earlier version) is rebuilt. Build folders left by an interrupted build are removed after an
-hour.
+aside (`.corrupt`) and rebuilt; one without a record (built by an earlier version) is rebuilt.
+Build folders left by an interrupted build are removed after an hour.
 """
 from __future__ import annotations
 
@@ -41,6 +41,7 @@ CFLAGS = ["-O1", "-fPIC", "-shared"]
 _compile_count = 0
 _loaded: dict[str, dict[str, ca.Function]] = {}
 _c_sources: dict[str, str] = {}       # c_external's functions by name: their C source
+_externals: dict[str, ca.Function] = {}   # c_external's functions loaded in this process
 _announce = None                      # callable(text) told of every library built (announce_to)
 _working: dict[tuple, bool] = {}      # (compiler, flags) -> whether its probe build succeeded
 STALE_BUILD_S = 3600.0                # a build folder this old belongs to an interrupted build
@@ -63,6 +64,7 @@ def forget_loaded():
     """Drop this process's table of loaded libraries, so that the next build of a model looks
     at the disk cache again (a benchmark measures a cold build into an empty cache)."""
     _loaded.clear()
+    _externals.clear()
 
 
 def _with_jacobian(function: ca.Function, jacobian: ca.Function | None) -> ca.Function:
@@ -244,6 +246,8 @@ def c_external(name: str, source: str) -> ca.Function | None:
     model libraries that call it are cached by their graphs, which hold only the name."""
     if compiler() is None:
         return None
+    if name in _externals:                     # built, checked and loaded in this process
+        return _externals[name]
     library = cache_dir() / f"{name}.so"
     if not _verified(library):
         try:
@@ -252,4 +256,5 @@ def c_external(name: str, source: str) -> ca.Function | None:
             log.warning("%s; %s runs on CasADi's virtual machine", error, name)
             return None
     _c_sources[name] = source
-    return ca.external(name, str(library))
+    _externals[name] = ca.external(name, str(library))
+    return _externals[name]

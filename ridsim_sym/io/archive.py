@@ -174,6 +174,13 @@ def read_run(path, run_id: str) -> dict:
         run["outputs"] = {name: ds[()] for name, ds in group["outputs"].items()}
         run["attrs"] = {key: _decode(value) for key, value in group.attrs.items()}
         run["metrics"] = {key: _decode(value) for key, value in group["metrics"].attrs.items()}
+        # format 2's units and descriptions (q's units are one per coordinate); "-" in format 1
+        q_units = group["q"].attrs.get("units", ["-"] * len(run["coordinate_names"]))
+        run["described"] = {name: (str(unit), "") for name, unit in
+                            zip(run["coordinate_names"], q_units)}
+        run["described"].update({name: (str(ds.attrs.get("units", "-")),
+                                        str(ds.attrs.get("description", "")))
+                                 for name, ds in group["outputs"].items()})
         if "modes" in group:
             modes = group["modes"]
             run["modes"] = {name: modes[name][()] for name in modes}
@@ -202,10 +209,6 @@ MODE_SETS = (("f_hz", "Hz", "undamped natural frequencies, ascending"),
              ("damping_ratio", "-", "their damping ratios"),
              ("dominant", "-", "coordinate holding the largest share of each mode's energy"),
              ("coordinate_names", "-", "the shapes' rows"))
-SERIES = {"q": ("", "generalised coordinates"), "qd": ("/s", "their velocities"),
-          "qdd": ("/s^2", "their accelerations")}
-
-
 def _describe(dataset, units, description):
     """The data set's `units` (one per column where columns differ) and `description`."""
     dataset.attrs["units"] = units if isinstance(units, str) else np.array(
@@ -222,20 +225,11 @@ def read_result(path, run_id: str):
     sets; "-" for a format 1 run): for `.to_dataframe()`, `.to_xarray()`, `.columns()`."""
     from ..solvers import Result
     run = read_run(path, run_id)
-    with _reading(path) as archive:
-        group = archive["runs"][run_id]
-        described = {}
-        for name, dataset in [*zip(run["coordinate_names"], [group["q"]] * len(
-                run["coordinate_names"])), *group["outputs"].items()]:
-            unit = dataset.attrs.get("units", "-")
-            if not isinstance(unit, str):                     # one per column: q's
-                unit = str(unit[run["coordinate_names"].index(name)])
-            described[name] = (unit, str(dataset.attrs.get("description", "")))
     attrs = run["attrs"]
     return Result(run["t"], run["q"], run["qd"], run["qdd"], run["coordinate_names"],
                   run["outputs"], attrs.get("parameters", {}), attrs.get("solver_stats", {}),
                   attrs.get("wall_s", 0.0), attrs.get("status", "ok"), attrs.get("message", ""),
-                  described)
+                  run["described"])
 
 
 def open_run(path, run_id: str):
@@ -254,7 +248,7 @@ def _write_run_group(group, result, spec, metrics, modes, attrs):
     _describe(group["coordinate_names"], "-", "names of the generalised coordinates")
     group["coordinate_names"].make_scale("coordinate")
     units = _coordinate_units(result)
-    for name, (rate, description) in SERIES.items():
+    for name, rate, description in result.SERIES:
         _dataset(group, name, getattr(result, name), compress=True)
         _describe(group[name], [f"{u}{rate}" for u in units], f"{description}, by time and "
                   "coordinate (columns: coordinate_names)")

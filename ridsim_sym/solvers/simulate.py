@@ -37,6 +37,10 @@ class Result:
     # name -> (unit, description) of every coordinate and output: what the archive records
     described: dict = field(default_factory=dict)
 
+    # the series by coordinate: (attribute, unit suffix on the coordinate's unit, description)
+    SERIES = (("q", "", "generalised coordinates"), ("qd", "/s", "velocities"),
+              ("qdd", "/s^2", "accelerations"))
+
     def columns(self) -> dict:
         """{name: (values, unit)}: t, every coordinate, its velocity (`_d`) and acceleration
         (`_dd`), every output, in that order (the flat view a table or a CSV wants)."""
@@ -68,9 +72,7 @@ class Result:
         units = [self.described.get(n, ("-", ""))[0] for n in self.coordinate_names]
         data = {name: (("t", "coordinate"), getattr(self, name), {"units": [
             f"{u}{rate}" for u in units], "description": text})
-            for name, rate, text in (("q", "", "generalised coordinates"),
-                                     ("qd", "/s", "velocities"),
-                                     ("qdd", "/s^2", "accelerations"))}
+            for name, rate, text in self.SERIES}
         for name, values in self.outputs.items():
             unit, text = self.described.get(name, ("-", ""))
             data[name] = (("t",), values, {"units": unit, "description": text})
