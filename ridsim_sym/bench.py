@@ -26,6 +26,8 @@ from __future__ import annotations
 import os
 import resource
 import statistics
+import subprocess
+import sys
 import tempfile
 import time
 from pathlib import Path
@@ -100,20 +102,19 @@ def solve_ivp_run(case, q0, t_end, rtol, atol, max_step, dt_out=1 / 150):
 
 
 def _cold_compile_s(course, speed):
-    from .core import compile as compile_module
+    """Seconds of C compilation for the headline model in a new process with an empty cache
+    (the model's library, its kernels and the terrain table: what a new user's first run
+    builds)."""
+    script = ("import json, sys; from ridsim_sym import pipeline; "
+              "from ridsim_sym.core.compile import compile_seconds; "
+              f"pipeline.prepare({HEADLINE[0]!r}, {course!r}, model={HEADLINE[1]!r}, "
+              f"speed_kmh={speed!r}); print(json.dumps(compile_seconds()))")
     with tempfile.TemporaryDirectory() as empty:
-        previous = os.environ.get("RIDSIM_CACHE")
-        os.environ["RIDSIM_CACHE"] = empty
-        compile_module.forget_loaded()
-        try:
-            cold = pipeline.prepare(HEADLINE[0], course, model=HEADLINE[1], speed_kmh=speed)
-        finally:
-            if previous is None:
-                os.environ.pop("RIDSIM_CACHE")
-            else:
-                os.environ["RIDSIM_CACHE"] = previous
-            compile_module.forget_loaded()
-    return cold.model.build_info["compile_s"]
+        run = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True,
+                             env={**os.environ, "RIDSIM_CACHE": empty})
+    if run.returncode != 0:
+        raise RuntimeError(f"the cold build failed: {run.stderr.strip()[-300:]}")
+    return float(run.stdout.split()[-1])
 
 
 def _integrator_row(case, t_end, name, repeats):

@@ -2,16 +2,22 @@
 modes -> simulation -> metrics. Each stage is also usable on its own (see the README)."""
 from __future__ import annotations
 
+import json
 from dataclasses import dataclass
 
 import numpy as np
 
 from .components import Profile, course
+from .components.terrain import terrain_key
+from .core.compile import cache_dir, compiler
 from .errors import InputError, SolveError
 from .ride import ride_metrics
 from .solvers import CompiledModel, build, natural_modes, simulate, static_equilibrium
+from .solvers.compiled import CourseFunctions
 from .solvers.integrators import DEFAULT as INTEGRATOR
-from .vehicles import Vehicle, vehicle
+from .vehicles import Vehicle, vehicle_path
+from .vehicles.files import load
+from .vehicles.layout import build_vehicle
 
 KMH = 1 / 3.6
 STEPS_PER_FEATURE = 4   # IDAS may not step further than a quarter of the shortest terrain feature
@@ -35,13 +41,36 @@ def prepare(vehicle_name="m113a1-B", course_name="flat", model=None, wheel=None,
         raise InputError(f"speed must be a non-negative number of km/h, got {speed_kmh}")
     profile = (course_name if isinstance(course_name, Profile)
                else course(course_name, seed))
-    chosen = vehicle(vehicle_name, profile, model=model, wheel=wheel, track=track)
-    spec = chosen.spec
-    compiled = build(chosen.model, f"{spec['name']} MODEL {spec['model']} ({spec['wheel']}, "
-                                   f"track {spec['track']}) on {profile.name}", compile_c)
+    chosen, compiled = _variant(vehicle_name, profile, model, wheel, track, compile_c)
     values = dict(overrides or {})
     values.setdefault("V", speed_kmh * KMH)
     return Case(chosen, profile, compiled, compiled.p(values))
+
+
+# (vehicle file's content, MODEL, wheel, track, backend, compiler, course key, cache) -> (Vehicle,
+# CompiledModel) already built in this process
+_VARIANTS: dict = {}
+
+
+def _variant(vehicle_name, profile: Profile, model, wheel, track, compile_c):
+    """The vehicle variant (file, MODEL, wheel, track), built and compiled once per process:
+    where the course is run-time data (a C compiler) it serves every course, each case's
+    CompiledModel installing its own (components/terrain.py); on the VM, whose graphs hold
+    the course, once per course. A changed vehicle file is a new variant."""
+    spec = load(vehicle_path(vehicle_name))
+    key = (json.dumps(spec, sort_keys=True, default=str), model, wheel, track, compile_c,
+           compiler(), terrain_key(profile), str(cache_dir()))
+    if key in _VARIANTS:
+        chosen, built = _VARIANTS[key]
+        reused = dict(built.build_info, cached=True, compile_s=0.0, assemble_s=0.0, build_s=0.0)
+        return chosen, CompiledModel(built.equations, CourseFunctions(built.functions, profile),
+                                     reused)
+    chosen = build_vehicle(spec, profile, model=model, wheel=wheel, track=track)
+    spec = chosen.spec
+    compiled = build(chosen.model, f"{spec['name']} MODEL {spec['model']} ({spec['wheel']}, "
+                                   f"track {spec['track']})", compile_c, profile)
+    _VARIANTS[key] = (chosen, compiled)
+    return chosen, compiled
 
 
 def equilibrium(case: Case, tol=1e-9, max_rounds=20):

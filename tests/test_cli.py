@@ -140,16 +140,17 @@ def test_a_cold_build_says_so_on_stderr_once_and_not_with_json(capsys, monkeypat
     from test_vehicle_files import SMALL
     path = tmp_path / "small.toml"
     path.write_text(SMALL)
+    from ridsim_sym.core.compile import compile_count, forget_loaded
     monkeypatch.setenv("RIDSIM_CACHE", str(tmp_path / "cold"))
+    forget_loaded()                 # cold on disk and in this process (another test built it)
     argv = ["modes", str(path)]
     code, _, stderr = run_cli(capsys, *argv)
     assert code == 0
     lines = stderr.splitlines()
-    assert lines[0].startswith("compiling two-axle MODEL I (point, track none) on flat — first "
+    assert lines[0].startswith("compiling two-axle MODEL I (point, track none) — first "
                                "time only, cached in ") and str(tmp_path / "cold") in lines[0]
     assert lines[1].startswith("compiled in ")
     assert run_cli(capsys, *argv)[2] == ""                         # warm: nothing
-    from ridsim_sym.core.compile import compile_count, forget_loaded
     monkeypatch.setenv("RIDSIM_CACHE", str(tmp_path / "cold-json"))
     forget_loaded()                                   # cold again, on disk and in this process
     built = compile_count()

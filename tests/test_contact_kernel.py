@@ -56,7 +56,8 @@ def test_c_ray_kernel_gives_casadis_rays(name):
     else:
         profile = course(name)
     psi = ray_angles(2.0, 88.0)
-    kernel = _ray_kernel(profile, psi)
+    kernel = _ray_kernel(psi)
+    profile.install()
     rng = np.random.default_rng(3)
     cases = [([rng.uniform(profile.x[0] - 1.5, profile.x[-1] + 1.5), rng.uniform(0, 0.5)],
               rng.normal(size=2), rng.uniform(0.1, 0.6)) for _ in range(200)]

@@ -289,3 +289,18 @@ def test_a_garbled_study_archive_is_named_as_damaged_not_resumed(tmp_path):
     out.write_bytes(bytes(data))
     with pytest.raises(InputError, match="is damaged"):
         run_study(study, out, LocalPool(1), 1)
+
+
+def test_a_study_over_two_courses_builds_its_vehicle_once(tmp_path, monkeypatch):
+    """The thesis's studies run each variant over the 6" half-round and LETE48: with the course
+    as run-time data one model library serves both (counted in an empty cache, the workers'
+    builds included)."""
+    monkeypatch.setenv("RIDSIM_CACHE", str(tmp_path / "cache"))
+    two_courses = STUDY.replace('speed_kmh = [10.0, 20.0]', 'speed_kmh = 10.0').replace(
+        't_end = 1.5', 't_end = 0.5\n[[runs]]\ncourse = "half-round-6in"\nspeed_kmh = 12.0\n'
+                       't_end = 0.5').replace('{ scale = [0.8, 1.0, 1.2] }', '[40000.0]')
+    summary = run_study(load_study(study_file(tmp_path, two_courses)), tmp_path / "s.h5",
+                        LocalPool(1), 1)
+    assert summary["ok"] == 4 and summary["failed"] == 0
+    models = [p for p in (tmp_path / "cache").glob("ridsim_*.so")]
+    assert len(models) == 1, models

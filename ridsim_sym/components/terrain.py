@@ -10,13 +10,19 @@ slope is continuous. The thesis takes the slope gamma of the segment under each 
 half-round, 300 N on LETE48): an integrator answers a jump in the state with error-test failures.
 With the fillet the force is continuous and equal to eq 4.4 on every straight stretch.
 
-The surface enters the model as one linear look-up per point (binary search) that gives height,
-slope and curvature together (`_surface_function`); the wheels' rays read the same pieces
-(`Profile.pieces`) in a C kernel (components/wheels.py).
+The terrain is run-time data. With a C compiler, no profile is compiled into anything: the C
+kernels (the wheels' rays and radial springs, the surface at a point that every other graph
+calls) read the pieces (`Profile.pieces`) from the process's one terrain table
+(terrain_pieces.c), which `Profile.install()` points at a profile's arrays; so one compiled
+model per vehicle variant serves every course, and a CSV course of any length is a binary search
+(`CompiledModel` installs its course before each use). Without a compiler the profile enters the
+graphs as constants: one linear look-up per point (binary search) that gives height, slope and
+curvature together (`_surface_function`), each course its own graphs on CasADi's VM.
 """
 from __future__ import annotations
 
 import csv
+import ctypes
 import hashlib
 from dataclasses import dataclass
 from pathlib import Path
@@ -24,7 +30,7 @@ from pathlib import Path
 import casadi as ca
 import numpy as np
 
-from ..core.compile import c_external
+from ..core.compile import c_external, c_library, compiler
 from ..errors import InputError
 from ..inputs import read_text
 from .forces import validated_points
@@ -51,8 +57,9 @@ class Profile:
         if not (np.isfinite(self.fillet) and self.fillet > 0):
             raise InputError(f"course {self.name}: fillet must be a length > 0, got {self.fillet}")
         self._surface = None
+        self._pieces = None
         # A C identifier from the name and the points: equal profiles give equal names, so a
-        # rebuilt model hashes to the same compiled library.
+        # rebuilt model (on the VM, where the profile is part of the graphs) has the same names.
         digest = hashlib.sha1(self.x.tobytes() + self.y.tobytes()
                               + np.float64(self.fillet).tobytes()).hexdigest()[:8]
         self.identifier = f"{_identifier(self.name)}_{digest}"
@@ -62,11 +69,23 @@ class Profile:
         return float(self.x[-1] - self.x[0])
 
     def surface(self, x):
-        """(elevation, slope dY/dX, curvature d slope/dX) at x, numeric or symbolic (a row of
-        points is looked up point by point)."""
-        if self._surface is None:
-            self._surface = _surface_function(self)
-        return self._surface(x)
+        """(elevation, slope dY/dX, curvature d slope/dX) at x: numbers for numbers (arrays of
+        x's shape, from the pieces), expressions for a CasADi symbol (a row of points looked up
+        point by point): with a C compiler, calls of the run-time surface, which reads the
+        installed profile (and this installs this one: a graph evaluated right after it is
+        declared reads its own course), else this profile's look-up."""
+        if not isinstance(x, (ca.SX, ca.MX)):
+            return self._numeric_surface(np.asarray(ca.DM(x) if isinstance(x, ca.DM) else x,
+                                                    dtype=float))
+        kernel = run_time_surface()
+        if kernel is None:
+            if self._surface is None:
+                self._surface = _surface_function(self)
+            return self._surface(x)
+        self.install()
+        looked_up = [kernel(x[i]) for i in range(x.numel())]
+        return tuple(ca.reshape(ca.vertcat(*[v[k] for v in looked_up]), x.shape)
+                     for k in range(3))
 
     def height(self, x):
         """Terrain elevation at x (numeric or symbolic)."""
@@ -76,29 +95,62 @@ class Profile:
         """Terrain slope dY/dX at x: continuous, the segment's own away from the vertices."""
         return self.surface(x)[1]
 
+    def top(self, anchor):
+        """The highest point of the course, as a graph sees it: a number on the VM, with a C
+        compiler a call of the installed course's, anchored to the graph's symbol `anchor`
+        (not used; the wheels' gate, components/wheels.py)."""
+        kernel = run_time_top()
+        if kernel is None:
+            return float(np.max(self.y))
+        self.install()
+        return kernel(anchor)
+
+    def _numeric_surface(self, x):
+        starts, a, b, c = self.pieces()
+        i = np.maximum(np.searchsorted(starts, x, side="right") - 1, 0)
+        u = x - starts[i]
+        return a[i] + (b[i] + c[i] * u) * u, b[i] + 2 * c[i] * u, 2 * c[i] + 0 * u
+
     def pieces(self):
         """The filleted surface as intervals: (starts, a, b, c), h = a + b u + c u^2 with u the
-        distance from the interval's start, over the extended profile (-EXTENT, EXTENT)."""
-        xs = np.concatenate([[-EXTENT], self.x, [EXTENT]])
-        ys = np.concatenate([[self.y[0]], self.y, [self.y[-1]]])
-        slopes = np.diff(ys) / np.diff(xs)
-        dx = np.diff(xs)
-        starts, a, b, c = [xs[0]], [ys[0]], [slopes[0]], [0.0]
-        for j in range(1, xs.size - 1):                         # interior vertices
-            delta = min(self.fillet, 0.25 * dx[j - 1], 0.25 * dx[j])
-            turn = slopes[j] - slopes[j - 1]
-            if turn != 0:
-                starts.append(xs[j] - delta)                    # the fillet
-                a.append(ys[j] - slopes[j - 1] * delta)
-                b.append(slopes[j - 1])
-                c.append(turn / (4 * delta))
-            else:
-                delta = 0.0
-            starts.append(xs[j] + delta)                        # the straight rest of segment j
-            a.append(ys[j] + slopes[j] * delta)
-            b.append(slopes[j])
-            c.append(0.0)
-        return tuple(np.array(v) for v in (starts, a, b, c))
+        distance from the interval's start, over the extended profile (-EXTENT, EXTENT). Every
+        interior vertex j with a turn gives a fillet piece over its +-delta and then the
+        straight rest of segment j; one without a turn only the segment."""
+        if self._pieces is None:
+            xs = np.concatenate([[-EXTENT], self.x, [EXTENT]])
+            ys = np.concatenate([[self.y[0]], self.y, [self.y[-1]]])
+            slopes = np.diff(ys) / np.diff(xs)
+            dx = np.diff(xs)
+            x_j, y_j = xs[1:-1], ys[1:-1]                            # interior vertices
+            before, after = slopes[:-1], slopes[1:]
+            turn = after - before
+            delta = np.where(turn != 0, np.minimum(self.fillet, 0.25 * np.minimum(dx[:-1], dx[1:])),
+                             0.0)
+            fillet = np.column_stack([x_j - delta, y_j - before * delta, before,
+                                      turn / np.where(turn != 0, 4 * delta, 1.0)])
+            straight = np.column_stack([x_j + delta, y_j + after * delta, after,
+                                        np.zeros_like(x_j)])
+            both = np.stack([fillet, straight], axis=1)               # vertex by vertex
+            keep = np.column_stack([turn != 0, np.ones_like(turn, dtype=bool)])
+            rows = np.vstack([[xs[0], ys[0], slopes[0], 0.0], both[keep]])
+            self._pieces = tuple(np.ascontiguousarray(rows[:, k]) for k in range(4))
+        return self._pieces
+
+    def install(self):
+        """Make this the profile the C kernels read (the process's terrain table); nothing to
+        do without a C compiler (the graphs hold the profile) or when it is installed."""
+        global _installed
+        table = _table()
+        if table is None or _installed is self:
+            return
+        starts, a, b, c = self.pieces()
+        pointer = ctypes.POINTER(ctypes.c_double)
+        table.n = 0                    # never a count that does not match the arrays
+        table.start, table.a, table.b, table.c = (v.ctypes.data_as(pointer)
+                                                  for v in (starts, a, b, c))
+        table.top = float(np.max(self.y))
+        table.n = starts.size
+        _installed = self               # keeps the arrays the table points at alive
 
     def spec(self) -> dict:
         return {"name": self.name, "length_m": self.length, "points": int(self.x.size),
@@ -108,6 +160,50 @@ class Profile:
 
 PIECES_C = Path(__file__).with_name("terrain_pieces.c")
 _INTERFACE = ("", "_n_in", "_n_out", "_sparsity_in", "_sparsity_out", "_work")
+_NUMBER_TYPES = ["#include <math.h>", "#define casadi_real double",
+                 "#define casadi_int long long int"]
+
+
+class _TerrainTable(ctypes.Structure):
+    """ridsim_terrain_table of terrain_pieces.c."""
+    _fields_ = [("n", ctypes.c_longlong),
+                *((field, ctypes.POINTER(ctypes.c_double)) for field in ("start", "a", "b", "c")),
+                ("top", ctypes.c_double)]
+
+
+_installed: Profile | None = None
+# the process's terrain table and the run-time surface and top, loaded together on first use
+# (None: not loaded, the graphs hold their course), and the compiler last tried with
+_RUN_TIME: dict = {"table": None, "surface": None, "top": None, "tried": ()}
+
+
+def _run_time(part: str):
+    """"table", "surface" or "top" of the run-time terrain: the table's library built and
+    loaded globally (so that the kernels' libraries, loaded after it, resolve to it), then the
+    surface kernel; all or none. Once loaded they stay; until then each new compiler (or
+    RIDSIM_COMPILE turned on) is tried once."""
+    if _RUN_TIME["table"] is None and _RUN_TIME["tried"] != (compiler(),):
+        _RUN_TIME["tried"] = (compiler(),)
+        source = "\n".join([*_NUMBER_TYPES, "#define TERRAIN_TABLE", PIECES_C.read_text()])
+        name = "terrain_table_" + hashlib.sha1(source.encode()).hexdigest()[:10]
+        library = c_library(name, source) if compiler() is not None else None
+        if library is not None:
+            table = _TerrainTable.in_dll(ctypes.CDLL(str(library), mode=ctypes.RTLD_GLOBAL),
+                                         "ridsim_terrain_v1")
+            kernels = _kernel("terrain", ["SURFACE", "TOP"], [], [])
+            if kernels is not None:
+                _RUN_TIME.update(table=table, surface=kernels[0], top=kernels[1])
+    return _RUN_TIME[part]
+
+
+def _table() -> _TerrainTable | None:
+    return _run_time("table")
+
+
+def terrain_key(terrain: Profile) -> str:
+    """What a terrain-dependent Function is named and cached by: "course", one for every
+    course, where the terrain is run-time data (a C compiler), else the profile's identifier."""
+    return "course" if _table() is not None else terrain.identifier
 
 
 def c_array(label, values) -> str:
@@ -115,27 +211,36 @@ def c_array(label, values) -> str:
             + ", ".join(f"{v!r}" for v in map(float, values)) + "};")
 
 
-def terrain_kernel(prefix, macro, terrain: Profile, defines, templates) -> ca.Function | None:
-    """A C kernel over `terrain`'s pieces (terrain_pieces.c): the `templates` (paths) after the
-    pieces and `defines`, exporting CasADi's external-function interface under `macro`'s names
-    (None without a working C compiler: core.compile.c_external)."""
-    starts, a, b, c = terrain.pieces()
-    body = "\n".join([
-        "#include <math.h>", "#define casadi_real double", "#define casadi_int long long int",
-        f"#define N_PIECES {starts.size}", c_array("PIECE_START", starts),
-        c_array("PIECE_A", a), c_array("PIECE_B", b), c_array("PIECE_C", c), *defines,
-        PIECES_C.read_text(), *(Path(t).read_text() for t in templates)])
-    digest = hashlib.sha1(body.encode()).hexdigest()[:10]
-    name = f"{prefix}_{terrain.identifier}_{digest}"
-    header = "\n".join(f"#define {macro}{suffix.upper()} {name}{suffix}" for suffix in _INTERFACE)
-    return c_external(name, header + "\n" + body + "\n")
+def terrain_kernel(prefix, macros, defines, templates) -> list[ca.Function] | None:
+    """The C kernel of the `templates` (paths) after the terrain table's declarations
+    (terrain_pieces.c) and `defines`, exporting CasADi's external-function interface under each
+    of `macros`' names (one Function each; JAC_<macro> and JAC2_<macro> name its Jacobian and
+    the Jacobian's, if the source defines them). None without a working C compiler
+    (core.compile.c_external) or a run-time terrain."""
+    return None if _table() is None else _kernel(prefix, macros, defines, templates)
 
 
-def surface_kernel(terrain: Profile) -> ca.Function | None:
-    """x -> (height, slope, curvature) in C (terrain_pieces.c): Profile.surface's numbers but
-    for the curvature in its slivers; CasADi cannot differentiate it. None without a C
+def _kernel(prefix, macros, defines, templates) -> list[ca.Function] | None:
+    body = "\n".join([*_NUMBER_TYPES, *defines, PIECES_C.read_text(),
+                      *(Path(t).read_text() for t in templates)])
+    digest = hashlib.sha1((repr(macros) + body).encode()).hexdigest()[:10]
+    names = {macro: f"{prefix}_{macro.lower()}_{digest}" for macro in macros}
+    header = "\n".join(f"#define {level}{macro}{suffix.upper()} {jac}{name}{suffix}"
+                       for macro, name in names.items() for suffix in _INTERFACE
+                       for level, jac in (("", ""), ("JAC_", "jac_"), ("JAC2_", "jac_jac_")))
+    return c_external(list(names.values()), header + "\n" + body + "\n")
+
+
+def run_time_surface() -> ca.Function | None:
+    """x -> (height, slope, curvature) of the installed course in C (terrain_pieces.c), with
+    its Jacobian and the Jacobian's (CasADi differentiates it); None without a C compiler."""
+    return _run_time("surface")
+
+
+def run_time_top() -> ca.Function | None:
+    """x -> the installed course's highest point (whatever x), in C; None without a C
     compiler."""
-    return terrain_kernel("surface", "SURFACE", terrain, [], [])
+    return _run_time("top")
 
 
 CURVATURE_SLIVER = 1e-9   # m (at most 1e-6 of an interval): where the curvature channel changes

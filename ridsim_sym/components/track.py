@@ -51,8 +51,7 @@ import casadi as ca
 import numpy as np
 
 from ..core import never_inlined
-from ..core.compile import compiler
-from .terrain import surface_kernel
+from .terrain import run_time_surface, terrain_key
 
 
 def belt_tangent(c1, r1, c2, r2):
@@ -183,18 +182,20 @@ def loop_function(terrain, road_wheels: int, samples: int = 16, bridging=False) 
     unit tension. Off the terrain it is exactly -dL/d(centre), so model 1 is then a potential;
     on the terrain it is the thesis's load, which a loaded wheel passes through its patch to the
     ground. With `bridging` the pulls of the spans below follow sec 4.2.2.3 (see _bridged). One
-    never-inlined Function per (terrain, N, samples, bridging): its derivatives are generated once
-    (as for the wheel contacts)."""
-    key = (terrain.identifier, road_wheels, samples, bridging, compiler() is not None)
+    never-inlined Function per (N, samples, bridging): its derivatives are generated once (as for
+    the wheel contacts). With a C compiler it reads the installed course (components/terrain.py),
+    one Function for every course; this installs `terrain`. Without one, a Function per course."""
+    key = (terrain_key(terrain), road_wheels, samples, bridging)
+    terrain.install()                # what it is asked for is what a numeric call reads
     if key not in _LOOPS:
         n = road_wheels + 2
         C, R = ca.SX.sym("centers", 2, n), ca.SX.sym("radii", n)
         names = ["L", "d", "pull"] + [f"{side}_{item}" for side in ("front", "rear")
                                       for item in ("deflection", "P", "Q", "peak")]
-        name = (f"track_loop_{terrain.identifier}_{road_wheels}_{samples}"
+        name = (f"track_loop_{key[0]}_{road_wheels}_{samples}"
                 f"{'_bridged' if bridging else ''}")
         outputs = _loop(C, R, terrain.height, samples, bridging)
-        surface = surface_kernel(terrain)
+        surface = run_time_surface()
         if surface is None:
             _LOOPS[key] = never_inlined(name, [C, R], outputs, ["centers", "radii"], names)
         else:

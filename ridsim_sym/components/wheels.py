@@ -42,7 +42,7 @@ import numpy as np
 from ..core import Model, never_inlined
 from ..core.compile import compiler
 from ..errors import InputError
-from .terrain import Profile, c_array, terrain_kernel
+from .terrain import Profile, c_array, terrain_kernel, terrain_key
 
 # Table 4.3: (stiffness, damping) for road wheel/track; hull wheels per model below.
 ROAD_WHEEL = {
@@ -165,9 +165,11 @@ def ray_values(terrain: Profile, center, velocity, radius, segment_deg=2.0, half
     """Rows (x, h, s, y, y rate, curvature) of the rays over the lower rim (RimSampler): with
     `kernel` and a C compiler one call of the C ray kernel (rim_rays.c), else one CasADi
     Function mapped over the rays (the same numbers to rounding; a test compares them). CasADi
-    can differentiate only the second."""
+    can differentiate only the second. Both read the installed course with a C compiler: this
+    installs `terrain`."""
+    terrain.install()
     psi = ray_angles(segment_deg, half_range_deg)
-    c_kernel = _ray_kernel(terrain, psi) if kernel and ray_kernel_available() else None
+    c_kernel = _ray_kernel(psi) if kernel and ray_kernel_available() else None
     if c_kernel is not None:                  # None also when its build failed (a warning)
         return c_kernel(center, velocity, radius)
     rays = _ray_function(terrain).map(psi.size)
@@ -182,22 +184,23 @@ def ray_kernel_available() -> bool:
     return compiler() is not None
 
 
-def _ray_kernel(terrain: Profile, psi: np.ndarray) -> ca.Function | None:
-    """The C ray kernel for this terrain and these ray angles (None without a working C
-    compiler)."""
-    return terrain_kernel("rays", "RAYS", terrain, _ray_defines(psi), [_RAYS_C])
+def _ray_kernel(psi: np.ndarray) -> ca.Function | None:
+    """The C ray kernel for these ray angles, on the installed course (None without a working
+    C compiler)."""
+    kernels = terrain_kernel("rays", ["RAYS"], _ray_defines(psi), [_RAYS_C])
+    return None if kernels is None else kernels[0]
 
 
-def _radial_kernel(kind: str, terrain: Profile, psi: np.ndarray, jacobian: bool = False
-                   ) -> ca.Function | None:
-    """The C radial-spring contact (rim_radial.c) for this terrain and these ray angles:
+def _radial_kernel(kind: str, psi: np.ndarray, jacobian: bool = False) -> ca.Function | None:
+    """The C radial-spring contact (rim_radial.c) for these ray angles, on the installed course:
     (center, velocity, K, C, R) -> the values of contact_function, and with `jacobian` also
     D = d(F_x, F_y) / d(center, velocity) (None without a working C compiler)."""
     defines = [*_ray_defines(psi), f"#define ADAPTIVE {int(kind == 'adaptive-spring')}",
                f"#define WITH_JACOBIAN {int(jacobian)}",
                c_array("RAY_PSI", psi), f"#define RAY_STEP {float(psi[1] - psi[0])!r}"]
     prefix = kind.replace("-", "_") + ("_jacobian" if jacobian else "")
-    return terrain_kernel(prefix, "RADIAL", terrain, defines, [_RAYS_C, _RADIAL_C])
+    kernels = terrain_kernel(prefix, ["RADIAL"], defines, [_RAYS_C, _RADIAL_C])
+    return None if kernels is None else kernels[0]
 
 
 def _ray_defines(psi) -> list[str]:
@@ -210,7 +213,7 @@ def _ray_defines(psi) -> list[str]:
 
 
 def _ray_function(terrain: Profile) -> ca.Function:
-    key = terrain.identifier
+    key = terrain_key(terrain)
     if key not in _RAYS:
         sin, cos, R = ca.SX.sym("sin_psi"), ca.SX.sym("cos_psi"), ca.SX.sym("R")
         center, velocity = ca.SX.sym("center", 2), ca.SX.sym("velocity", 2)
@@ -296,12 +299,14 @@ def contact_function(kind, terrain: Profile, segment_deg=2.0) -> ca.Function:
     With a C compiler the rays come from the C kernel, and the radial springs (RADIAL_KERNEL)
     are a C kernel of their own, values and Jacobian (rim_radial.c); CasADi cannot
     differentiate either, so the same formulas on CasADi's rays are the differentiable twin
-    (never_inlined)."""
-    key = (kind, terrain.identifier, segment_deg, ray_kernel_available())
+    (never_inlined). With a C compiler the Function reads the installed course
+    (components/terrain.py), one for every course; this installs `terrain`."""
+    key = (kind, terrain_key(terrain), segment_deg, ray_kernel_available())
+    terrain.install()                # what it is asked for is what a numeric call reads
     if key not in _FUNCTIONS:
         center, velocity = ca.SX.sym("center", 2), ca.SX.sym("velocity", 2)
         K, C, R = ca.SX.sym("K"), ca.SX.sym("C"), ca.SX.sym("R")
-        name = f"contact_{kind}_{terrain.identifier}_{int(segment_deg * 100)}".replace("-", "_")
+        name = f"contact_{kind}_{key[1]}_{int(segment_deg * 100)}".replace("-", "_")
         names = (["center", "velocity", "K", "C", "R"],
                  ["F_x", "F_y", "elastic", "psi_rear", "psi_front", "in_contact"])
         inputs = [center, velocity, K, C, R]
@@ -342,14 +347,14 @@ def contact_function(kind, terrain: Profile, segment_deg=2.0) -> ca.Function:
         # M113A1 that is the sprocket and the idler nearly always: two of seven contacts.
         # (An MX graph: only there is a conditional a branch that is skipped, a Switch.)
         args = [ca.MX.sym(label, a.sparsity()) for label, a in zip(names[0], inputs)]
-        may_touch = args[0][1] - args[4] <= float(np.max(terrain.y))
+        may_touch = args[0][1] - args[4] <= terrain.top(args[0][1])
 
         def gated(label, outputs):
             engaged = ca.Function.conditional(f"{name}_{label}_if_touching",
                                               ca.Function(f"{name}_{label}", inputs, outputs))
             return engaged(may_touch, *args)
 
-        radial = ([_radial_kernel(kind, terrain, sampler.psi, jacobian)
+        radial = ([_radial_kernel(kind, sampler.psi, jacobian)
                    for jacobian in (False, True)]
                   if kind in RADIAL_KERNEL and ray_kernel_available() else [None])
         if None not in radial:

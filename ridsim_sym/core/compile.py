@@ -9,7 +9,9 @@ the integrators use it rather than sweeping the function once per state.
 
 A component may also give a Function as C source (`c_external`): it is built into its own small
 library so that graphs can call it, and its source is compiled into every model library whose
-code calls it.
+code calls it. (The terrain's C kernels read the course from a table in a library of its own,
+`c_library`, loaded once per process: components/terrain.py. No course is compiled into any
+library, so a model's library, and its cache key, serve every course.)
 
 Without a C compiler, or with RIDSIM_COMPILE=0, the functions run on CasADi's virtual machine,
 each with its Jacobian attached as a custom Jacobian, and `c_external` gives None (the component
@@ -39,8 +41,9 @@ from ..errors import InputError
 
 CFLAGS = ["-O1", "-fPIC", "-shared"]
 _compile_count = 0
+_compile_seconds = 0.0
 _loaded: dict[str, dict[str, ca.Function]] = {}
-_c_sources: dict[str, str] = {}       # c_external's functions by name: their C source
+_c_sources: dict[str, str] = {}       # c_external's functions (and Jacobians) by name: their C source
 _externals: dict[str, ca.Function] = {}   # c_external's functions loaded in this process
 _announce = None                      # callable(text) told of every library built (announce_to)
 _working: dict[tuple, bool] = {}      # (compiler, flags) -> whether its probe build succeeded
@@ -56,8 +59,14 @@ def announce_to(callback):
 
 
 def compile_count() -> int:
-    """How many shared libraries this process has built (cache hits do not count)."""
+    """How many shared libraries this process has built, models and kernels (cache hits do not
+    count)."""
     return _compile_count
+
+
+def compile_seconds() -> float:
+    """The seconds this process has spent building shared libraries, models and kernels."""
+    return _compile_seconds
 
 
 def forget_loaded():
@@ -161,7 +170,6 @@ def compile_functions(functions: list[ca.Function], jacobians: list[ca.Function]
     Info: {"backend": "c" | "vm", "compile_s": seconds spent compiling (0 on a cache hit),
     "cached": bool, "library": path or None}.
     """
-    global _compile_count
     with_jacobian = {j.name()[len("jac_"):]: j for j in jacobians}
     if vm or compiler() is None:
         return ({f.name(): _with_jacobian(f, with_jacobian.get(f.name())) for f in functions},
@@ -187,15 +195,14 @@ def compile_functions(functions: list[ca.Function], jacobians: list[ca.Function]
             generator.add(f)
         code = generator.dump()
         # the C externals the code calls (CasADi declares each one it calls by name)
-        called = {name: source for name, source in _c_sources.items()
+        called = {source for name, source in _c_sources.items()
                   if f"int {name}(const casadi_real** arg" in code}
         try:
             _build(library, {f"{key}.c": code,
-                             **{f"{name}.c": src for name, src in called.items()}})
+                             **{f"external_{k}.c": src for k, src in enumerate(sorted(called))}})
         except RuntimeError as error:
             log.warning("%s; running %s on CasADi's virtual machine", error, label or key)
             return compile_functions(functions, jacobians, label, vm=True)
-        _compile_count += 1
         info["compile_s"] = time.perf_counter() - start
         if _announce is not None:
             _announce(f"compiled in {info['compile_s']:.0f} s")
@@ -209,6 +216,8 @@ def compile_functions(functions: list[ca.Function], jacobians: list[ca.Function]
 def _build(library: Path, sources: dict[str, str]):
     """Compile C `sources` (file name -> text) into the shared library `library`, its SHA-256
     recorded beside it first (a reader that sees the library finds its record)."""
+    global _compile_count, _compile_seconds
+    start = time.perf_counter()
     folder = _writable_cache()
     _remove_stale_builds(folder)
     with tempfile.TemporaryDirectory(dir=folder) as work:
@@ -226,6 +235,8 @@ def _build(library: Path, sources: dict[str, str]):
         record.write_text(hashlib.sha256(built.read_bytes()).hexdigest() + "\n")
         os.replace(record, library.with_name(record.name))
         os.replace(built, library)  # atomic: a concurrent process sees all or nothing
+    _compile_count += 1
+    _compile_seconds += time.perf_counter() - start
 
 
 def _remove_stale_builds(folder: Path):
@@ -239,15 +250,12 @@ def _remove_stale_builds(folder: Path):
             pass
 
 
-def c_external(name: str, source: str) -> ca.Function | None:
-    """The CasADi external function `name` defined by the C `source` (CasADi's calling
-    convention: name, name_n_in, name_n_out, name_sparsity_in/out, name_work), built once into
-    its own cached library; None without a C compiler. `name` must change with `source`: the
-    model libraries that call it are cached by their graphs, which hold only the name."""
+def c_library(name: str, source: str) -> Path | None:
+    """The cached shared library `name` built from the C `source` (checked against its
+    recorded SHA-256 before use); None without a working C compiler or if the build fails (a
+    warning). `name` must change with `source`."""
     if compiler() is None:
         return None
-    if name in _externals:                     # built, checked and loaded in this process
-        return _externals[name]
     library = cache_dir() / f"{name}.so"
     if not _verified(library):
         try:
@@ -255,6 +263,22 @@ def c_external(name: str, source: str) -> ca.Function | None:
         except RuntimeError as error:
             log.warning("%s; %s runs on CasADi's virtual machine", error, name)
             return None
-    _c_sources[name] = source
-    _externals[name] = ca.external(name, str(library))
-    return _externals[name]
+    return library
+
+
+def c_external(names: list[str], source: str) -> list[ca.Function] | None:
+    """The CasADi external functions `names` defined by the C `source` (CasADi's calling
+    convention: name, name_n_in, name_n_out, name_sparsity_in/out, name_work, and jac_name ...
+    for a Jacobian), built once into their own cached library; None without a C compiler. The
+    names must change with `source`: the model libraries that call them are cached by their
+    graphs, which hold only the names."""
+    if all(name in _externals for name in names):     # built, checked and loaded in this process
+        return [_externals[name] for name in names]
+    library = c_library(names[0], source)
+    if library is None:
+        return None
+    for name in names:
+        for level in ("", "jac_", "jac_jac_"):         # a model may call any of them
+            _c_sources[level + name] = source
+        _externals[name] = ca.external(name, str(library))
+    return [_externals[name] for name in names]

@@ -5,6 +5,12 @@ for CVODES, built with the model; the DAE for IDAS, in a second library on first
 named outputs, evaluated at every output point. What runs a few times per case (the static
 residual and its Jacobian, the linearisation, the secant matrix, the mass matrix, the energy)
 runs on CasADi's virtual machine, which keeps the compile to what pays for itself.
+
+No course is compiled in (components/terrain.py): the C kernels read the process's installed
+course, and a CompiledModel installs its own whenever one of its functions is taken from
+`functions` or `system`, so models of one vehicle on different courses share a library and can
+be used in turn. A Function kept from one model and called after another model's was taken
+reads the other's course: take it again.
 """
 from __future__ import annotations
 
@@ -14,18 +20,46 @@ from dataclasses import dataclass, field
 import casadi as ca
 import numpy as np
 
+from ..components.terrain import Profile
 from ..core import Equations, assemble, compile_functions
 from ..core.model import Model
 
 SYSTEMS = {"cvodes": "ode", "idas": "dae"}
 
 
+class CourseFunctions(dict):
+    """A model's functions by name; taking one installs the model's course (Profile.install)."""
+
+    def __init__(self, functions, course: Profile | None):
+        super().__init__(functions)
+        self.course = course
+
+    def __getitem__(self, name) -> ca.Function:
+        if self.course is not None:
+            self.course.install()
+        return super().__getitem__(name)
+
+    def get(self, name, default=None):
+        return self[name] if name in self else default
+
+
 @dataclass
 class CompiledModel:
     equations: Equations
-    functions: dict[str, ca.Function]
+    functions: CourseFunctions
     build_info: dict
     _integrators: dict = field(default_factory=dict, repr=False)
+
+    @property
+    def course(self) -> Profile | None:
+        """The course the model runs on (None: a model whose equations read no terrain)."""
+        return self.functions.course
+
+    def install(self):
+        """Make the model's course the one the C kernels read (for Functions formed from
+        `equations` rather than taken from `functions`)."""
+        if self.course is not None:
+            self.course.install()
 
     @property
     def parameters(self):
@@ -59,13 +93,14 @@ class CompiledModel:
                                                      f"for {kind}")
             self.functions.update(compiled)
             self.build_info.setdefault("libraries", []).append(info)
-        return self.functions[name]
+        return self.functions[name]             # (installs the course)
 
     def integrator(self, kind: str, n_points: int, dt: float, options: dict) -> ca.Function:
         """A SUNDIALS integrator over the local grid dt, 2 dt, ..., n_points dt (reused by
         segments): "idas" on the DAE, "cvodes" on the explicit ODE, each with the kernel's
         Jacobian."""
         key = (kind, n_points, round(dt, 12), tuple(sorted(options.items())))
+        self.install()
         if key not in self._integrators:
             grid = dt * np.arange(1, n_points + 1)
             self._integrators[key] = ca.integrator("ride", kind, self.system(kind), 0.0, grid,
@@ -73,11 +108,13 @@ class CompiledModel:
         return self._integrators[key]
 
 
-def build(model: Model, label: str | None = None, compile_c: bool = True) -> CompiledModel:
+def build(model: Model, label: str | None = None, compile_c: bool = True,
+          course: Profile | None = None) -> CompiledModel:
     """Assemble the Lagrangian equations of `model`; compile the explicit ODE, its Jacobian and the
     outputs (one cached library), and keep the rest on the VM. `label`: what the compile
     announcement calls the model (default its name); compile_c=False: all on the VM (statics and
-    modes need nothing compiled)."""
+    modes need nothing compiled); `course`: the course the model was declared on, installed
+    whenever a function is taken."""
     start = time.perf_counter()
     equations = assemble(model)
     assembled = time.perf_counter()
@@ -90,4 +127,4 @@ def build(model: Model, label: str | None = None, compile_c: bool = True) -> Com
     functions.update(compiled)
     info["assemble_s"] = assembled - start
     info["build_s"] = time.perf_counter() - start
-    return CompiledModel(equations, functions, info)
+    return CompiledModel(equations, CourseFunctions(functions, course), info)

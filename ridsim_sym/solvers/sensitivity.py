@@ -31,6 +31,7 @@ def output_sensitivities(model, p, names, outputs, t_end, q_guess, qd0=None, dt_
     `model` a CompiledModel, `p` the full parameter vector (set-up included), `names` the
     parameters to differentiate by, `outputs` the output names, `q_guess` the static Newton's
     start (the nominal equilibrium); `qd0` initial velocities (default: at rest)."""
+    model.install()
     equations = dataclasses.replace(model.equations, differentiable=True)
     all_names = list(model.parameters.names)
     for name in list(names) + list(outputs):

@@ -16,17 +16,20 @@ def bundled() -> dict[str, Path]:
     return {path.stem: path for path in sorted(DATA.glob("*.toml"))}
 
 
+def vehicle_path(name: str) -> Path:
+    """The file of a bundled vehicle by name, or `name` as a path to a vehicle file."""
+    files = bundled()
+    if name in files:
+        return files[name]
+    if name.endswith(".toml") or Path(name).exists():
+        return Path(name)
+    raise InputError(unknown_name_message("vehicle", name, files))
+
+
 def vehicle(name: str, course, model: str | None = None, wheel: str | None = None,
             track: str | None = None) -> Vehicle:
     """A bundled vehicle by name, or a vehicle file by path, built for `course`."""
-    files = bundled()
-    if name in files:
-        path = files[name]
-    elif name.endswith(".toml") or Path(name).exists():
-        path = Path(name)
-    else:
-        raise InputError(unknown_name_message("vehicle", name, files))
-    return build_vehicle(load(path), course, model=model, wheel=wheel, track=track)
+    return build_vehicle(load(vehicle_path(name)), course, model=model, wheel=wheel, track=track)
 
 
 def vehicles() -> dict[str, str]:
