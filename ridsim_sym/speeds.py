@@ -119,7 +119,7 @@ class LimitingSpeeds:
 
 
 def limiting_speeds(vehicle, course, seeds, **options) -> LimitingSpeeds:
-    """`limiting_speed` on each seed of a synthetic random course (one compile per seed: the
-    profile is compiled into the model)."""
+    """`limiting_speed` on each seed of a synthetic random course (every seed on the
+    variant's one compiled model: the course is run-time data)."""
     return LimitingSpeeds({int(seed): limiting_speed(vehicle, course, seed=int(seed), **options)
                            for seed in seeds})
