@@ -116,9 +116,12 @@ def test_bad_input_gives_one_line_and_exit_code_2(capsys, argv, fragment):
     assert len(lines) == 1 and fragment in lines[0] and lines[0].startswith("ridsim: error:")
 
 
-def test_bad_csv_profile_is_refused(capsys, tmp_path):
+@pytest.mark.parametrize("points", ["0,0\n1,0.1\n0.5,0", "0,0\n1,0\n1,0.1\n2,0.1",
+                                    "0,0\n1,0.1\n1,0.1\n2,0"],
+                         ids=["backwards", "vertical step", "duplicate point"])
+def test_bad_csv_profile_is_refused(capsys, tmp_path, points):
     profile = tmp_path / "p.csv"
-    profile.write_text("x,y\n0,0\n1,0.1\n0.5,0\n")
+    profile.write_text(f"x,y\n{points}\n")
     code, _, stderr = run_cli(capsys, "simulate", "m113a1-B", *LIGHT, "--course", str(profile))
     assert code == 2 and "increase strictly" in stderr
 
