@@ -69,7 +69,8 @@ def _variant(vehicle_name, profile: Profile, model, wheel, track, compile_c):
     spec = chosen.spec
     compiled = build(chosen.model, f"{spec['name']} MODEL {spec['model']} ({spec['wheel']}, "
                                    f"track {spec['track']})", compile_c, profile)
-    _VARIANTS[key] = (chosen, compiled)
+    if not (compile_c and compiler() is not None and compiled.build_info["backend"] != "c"):
+        _VARIANTS[key] = (chosen, compiled)      # (a build that failed is not kept: try again)
     return chosen, compiled
 
 

@@ -89,7 +89,7 @@ def test_cases_on_different_courses_used_in_turn_each_read_their_own(tmp_path):
     pipeline.prepare(TWO_AXLE, "sine", wheel="adaptive-spring", speed_kmh=15.0)
     again = crossing(bump)
     assert compile_count() == builds
-    assert all(again[k] == first[k] for k in METRICS)
+    assert all(again[k] == first[k] for k in METRICS), (first, again)
     assert all(abs(other[k] - first[k]) > 1e-3 * abs(first[k]) for k in METRICS[:3])
 
 

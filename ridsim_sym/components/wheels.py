@@ -306,7 +306,10 @@ def contact_function(kind, terrain: Profile, segment_deg=2.0) -> ca.Function:
     if key not in _FUNCTIONS:
         center, velocity = ca.SX.sym("center", 2), ca.SX.sym("velocity", 2)
         K, C, R = ca.SX.sym("K"), ca.SX.sym("C"), ca.SX.sym("R")
-        name = f"contact_{kind}_{key[1]}_{int(segment_deg * 100)}".replace("-", "_")
+        # the name tells the C-kernel and the CasADi builds apart: the kernel's registries of
+        # twins and Jacobians (core.model.never_inlined) are by name
+        name = (f"contact_{kind}_{key[1]}_{int(segment_deg * 100)}"
+                f"{'' if ray_kernel_available() else '_vm'}").replace("-", "_")
         names = (["center", "velocity", "K", "C", "R"],
                  ["F_x", "F_y", "elastic", "psi_rear", "psi_front", "in_contact"])
         inputs = [center, velocity, K, C, R]
@@ -365,9 +368,17 @@ def contact_function(kind, terrain: Profile, segment_deg=2.0) -> ca.Function:
         differentiable = (gated("values_differentiable",
                                 with_rays(kernel=False, jacobian=False))
                           if ray_kernel_available() else None)
-        _FUNCTIONS[key] = never_inlined(name, args, gated("values", values), *names,
-                                        jacobian=((0, 1), (0, 1), gated("jacobian", fast)),
-                                        differentiable=differentiable)
+        # the C kernel's build failed although there is a compiler (a warning said so): the
+        # CasADi formulas serve, under a name of their own, and are not kept (the next model
+        # tries the kernel again)
+        degraded = kind in RADIAL_KERNEL and ray_kernel_available() and None in radial
+        function = never_inlined(name + ("_formulas" if degraded else ""), args,
+                                 gated("values", values), *names,
+                                 jacobian=((0, 1), (0, 1), gated("jacobian", fast)),
+                                 differentiable=differentiable)
+        if degraded:
+            return function
+        _FUNCTIONS[key] = function
     return _FUNCTIONS[key]
 
 
