@@ -19,6 +19,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .components.terrain import COURSES
 from .components.track import TRACK_MODELS
 from .components.wheels import MODELS as WHEEL_MODELS
 from .errors import InputError, RidsimError, SolveError
@@ -28,6 +29,12 @@ from .solvers.integrators import DEFAULT as INTEGRATOR, INTEGRATORS
 class _Parser(argparse.ArgumentParser):
     def error(self, message):               # one line instead of usage + message
         raise InputError(message)
+
+
+VEHICLE_HELP = ("a bundled vehicle's name (`ridsim vehicles`) or the path of a vehicle file "
+                "(`ridsim schema`)")
+COURSE_HELP = (f"a built-in course ({', '.join(COURSES)}; `ridsim courses`) or a CSV file "
+               "of x, y in metres")
 
 
 def _parser():
@@ -41,7 +48,7 @@ def _parser():
     schema.add_argument("--json", action="store_true", help="print one JSON object")
     params = sub.add_parser("params", help="the parameters a vehicle's model takes (--set "
                                            "NAME=VALUE, studies): value, unit, range, meaning")
-    params.add_argument("vehicle", help="bundled vehicle name or vehicle file")
+    params.add_argument("vehicle", help=VEHICLE_HELP)
     params.add_argument("--model", default=None)
     params.add_argument("--wheel", default=None, choices=WHEEL_MODELS)
     params.add_argument("--track", default=None, choices=TRACK_MODELS)
@@ -53,7 +60,7 @@ def _parser():
     courses.add_argument("--json", action="store_true", help="print one JSON object")
 
     def common(p):
-        p.add_argument("vehicle", help="bundled vehicle name (see `ridsim vehicles`)")
+        p.add_argument("vehicle", help=VEHICLE_HELP)
         p.add_argument("--model", default=None,
                        help="MODEL variant of the vehicle file: I, II, III, and for the M113A1 "
                             "also III-shocks-125, III-shocks-all, III-hydrogas-all, -125, -15 "
@@ -92,7 +99,7 @@ def _parser():
     spectral = sub.add_parser("spectral", help="spectral ride estimate: the course's PSD "
                                                "through the linearised model (milliseconds)")
     common(spectral)
-    spectral.add_argument("--course", default="lete48")
+    spectral.add_argument("--course", default="lete48", help=COURSE_HELP)
     spectral.add_argument("--seed", type=int, default=None,
                           help="the sample of a synthetic random course (default 0)")
     spectral.add_argument("--speed", type=float, default=13.5, help="km/h (default 13.5)")
@@ -119,10 +126,11 @@ def _parser():
     validate.add_argument("--out", default="results/validate.h5", help="HDF5 archive")
 
     limits = sub.add_parser("limits", help="ride- (6 W) or shock- (2.5 g) limiting speed")
-    limits.add_argument("vehicle")
+    limits.add_argument("vehicle", help=VEHICLE_HELP)
     limits.add_argument("--kind", default="shock", choices=["shock", "ride"])
     limits.add_argument("--course", default=None,
-                        help="default: half-round-8in (shock), lete48 (ride)")
+                        help=f"{COURSE_HELP} (default: half-round-8in for shock, lete48 for "
+                             "ride)")
     limits.add_argument("--model", default=None)
     limits.add_argument("--seeds", type=int, default=None,
                         help="on a synthetic random course, the number of samples (seeds 0..N-1) "
@@ -166,7 +174,7 @@ def _parser():
     common(sens)
     sens.add_argument("--param", action="append", required=True,
                       help="parameter to differentiate by (repeat for more)")
-    sens.add_argument("--course", default="half-round-6in")
+    sens.add_argument("--course", default="half-round-6in", help=COURSE_HELP)
     sens.add_argument("--speed", type=float, default=14.3, help="km/h")
     sens.add_argument("--t-end", type=float, default=2.5, help="seconds simulated")
     sens.add_argument("--method", default="fd", choices=["fd", "ad"],
@@ -174,7 +182,7 @@ def _parser():
 
     sim = sub.add_parser("simulate", help="cross a course at constant speed")
     common(sim)
-    sim.add_argument("--course", default="half-round-6in")
+    sim.add_argument("--course", default="half-round-6in", help=COURSE_HELP)
     sim.add_argument("--seed", type=int, default=None,
                      help="sample of a synthetic random course (lete48, belgian-pave; default 0)")
     sim.add_argument("--speed", type=float, default=14.3, help="km/h")

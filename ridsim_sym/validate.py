@@ -131,6 +131,11 @@ def calibration_rows():
         ours = np.sort(frequencies(pipeline.prepare(name, "flat")))
         rows += [_row(f"{name} mode {k} Hz", t, t, f)
                  for k, (t, f) in enumerate(zip(targets, ours), start=1)]
+    for model in ("I", "II"):          # the thesis's MODEL I and II figures are not disclosed
+        other = pipeline.run(pipeline.prepare("m113a1-B", "half-round-6in", model=model,
+                                              speed_kmh=14.3), 2.5)[3]
+        rows += [_row(f'm113a1-B MODEL {model} 6" at 14.3 km/h {key}', FIELD_6IN[key], None,
+                      other[key]) for key in FIELD_6IN]
     case = pipeline.prepare("m113a1-B", "half-round-6in", model="III", speed_kmh=14.3)
     result, _, _, metrics = pipeline.run(case, 2.5)
     rows += [_row(f'm113a1-B MODEL III 6" at 14.3 km/h {key}', FIELD_6IN[key], THESIS_6IN[key],
@@ -176,7 +181,8 @@ def prediction_rows(archive=None):
 def markdown(rows, predictions):
     lines = ["# ridsim validate", "", "| quantity | target | thesis | ours | error % |",
              "|---|---|---|---|---|"]
-    lines += [f"| {r['quantity']} | {r['target']:.4g} | {r['thesis']:.4g} | {r['ours']:.4g} | "
+    lines += [f"| {r['quantity']} | {r['target']:.4g} | "
+              f"{'—' if r['thesis'] is None else format(r['thesis'], '.4g')} | {r['ours']:.4g} | "
               f"{r['error_pct']:+.1f} |" for r in rows]
     if predictions:
         lines += ["", "Predictions (no disclosed target; LETE48 and Belgian pave are synthetic):",

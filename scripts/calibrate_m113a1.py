@@ -12,7 +12,28 @@ What is fitted (and only this), with the secant stiffness of the thesis's sec 2.
   * SHOCK_INCLINED, the level of the Fig 3.17 shock absorber curve (a figure only), by one scale
     on the curve, to the one disclosed transient run: config B MODEL III over the 6" half-round
     at 14.3 km/h, 2.5 s, field seat peak 0.660 g, seat rms 0.197 g, pitch rms 1.60 rad/s^2
-    (least squares on the log ratios of the three).
+    (least squares on the log ratios of the three);
+  * SHOCK_VERTICAL, the level of MODEL I and II's vertical shock absorbers on the inclined
+    unit's vertical equivalent by its geometry (vertical_shock_curve: the unit's stroke per
+    metre of wheel travel at the static position, r = 0.952, so r F(r v)), to the same run with
+    MODEL I, as SHOCK_INCLINED's to MODEL III. MODEL II (its own contact and track models) and
+    configs A, C and D follow; C_EQUIVALENT stays MODEL III's disclosed torsional damping seen
+    at the wheel.
+
+Why MODEL I and II were 23-52 % high (the issue's finding, in the estimates' sources): the
+vertical shock absorbers were read as 0.4 of the inclined slope ("the unit moves about 0.6x the
+wheel"), but the inclined unit's own geometry (Table 5.1: lever 0.278 m/rad on an arm whose
+wheel travels 0.292 m/rad) makes it stroke 0.95x the wheel: 0.91 of the inclined slope at the
+wheel, 2.3x what MODEL I and II had. The thesis's text calls the dotted curve of Fig 3.17 both
+the vertical equivalent (sec 3.6.1) and the inclined curve lowered by 25 % (sec 5.4.3): 0.75,
+between the two. The friction damper's vertical equivalent (150 N m s/rad over (R_a cos
+theta_s)^2 = 1759 N s/m) was right. With the geometric curve and its fitted level, MODEL I's
+seat peak and pitch rms meet the field; its seat rms stays about 20 % high at every level
+(0.8-1.8: +25 to +19 %): not the dampers. MODEL II's seat peak rises with damping: on this
+obstacle its adaptive continuous spring on vertical (perpendicular) units gives the high
+footprint forces the thesis itself reports for MODEL II ("relatively high primarily due to the
+adaptive foot-print formulation", sec 4.3); with the idealised spring the same MODEL II gives
+-10 / +17 / +4 % (validate's wheel-model comparison is not built yet).
 Everything else in the table - the wheel modes, configs C and D, MODEL III bounce and pitch and
 the other configs' arms - is a prediction with those values, shown beside the targets and beside
 the tangent-stiffness frequency of the same mode (paired by shape: the mass-metric MAC).
@@ -28,6 +49,8 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from ridsim_sym import pipeline  # noqa: E402
+from ridsim_sym.vehicles import vehicle_path  # noqa: E402
+from ridsim_sym.vehicles.files import load  # noqa: E402
 from ridsim_sym.validate import (FIELD_6IN, FREQUENCY_TARGETS, MODE_NAMES,  # noqa: E402
                                  THESIS_6IN, frequencies, secant_and_tangent)
 
@@ -105,6 +128,61 @@ def fit_shock(overrides):
     return float(np.exp(best.x))
 
 
+def unit_motion_ratio(config="B", station=1):
+    """MODEL III's inclined shock absorber at `station`: its stroke per metre of vertical wheel
+    travel at the static position, d(unit length)/d(arm angle) over R_a cos(theta_s), the
+    wheel centre's vertical travel per radian: a_t - a_w, the torsion bar's and the wheel's
+    horizontal distances from the c.g. (Table 5.1; the MODEL I station's a is a_w)."""
+    case = pipeline.prepare(f"m113a1-{config}", "flat", model="III", compile_c=False)
+    settled = pipeline.equilibrium(case)
+    names, outputs = case.model.coordinate_names, case.model.output_names
+    a_t = case.vehicle.spec["stations"][station - 1]["a_t"]
+    a_w = load(vehicle_path(f"m113a1-{config}"))["models"]["I"]["stations"][station - 1]["a"]
+    k, step = names.index(f"theta_w{station}"), 1e-6
+    zeros = np.zeros(len(names))
+
+    def length(q):
+        values = case.model.functions["outputs"](0.0, q, zeros, zeros, case.p)
+        return float(values[outputs.index(f"shock{station}_length")])
+
+    moved = settled.q.copy()
+    moved[k] += step
+    lever = (length(moved) - length(settled.q)) / step
+    return lever / (a_t - a_w)
+
+
+def vertical_shock_curve(inclined_x, inclined_y, ratio, level=1.0):
+    """Fig 3.17's dotted curve, the vertical equivalent of the inclined unit: at wheel velocity v
+    the unit strokes at r v and its force F(r v) acts on the wheel as r F(r v) (virtual work);
+    the break velocity moves to v_b / r. `level` scales the forces."""
+    x = np.asarray(inclined_x, dtype=float)
+    wheel_x = np.where(np.abs(x) < np.max(np.abs(x)), x / ratio, x)       # the break moves
+    return wheel_x, level * ratio * np.interp(ratio * wheel_x, x, np.asarray(inclined_y))
+
+
+def vertical_metrics(model, scale):
+    """MODEL I or II on the disclosed run with the vertical shock absorbers' curve scaled."""
+    case = pipeline.prepare("m113a1-B", "half-round-6in", model=model, speed_kmh=14.3,
+                            overrides={"susp1_damper_scale": scale, "susp5_damper_scale": scale})
+    return pipeline.run(case, 2.5)[3]
+
+
+LEVELS = np.round(np.arange(0.8, 1.81, 0.05), 2)   # the vertical level's grid
+
+
+def fit_vertical_shock(in_files):
+    """The level of the vertical equivalent (SHOCK_VERTICAL, on the geometric curve; the files'
+    curves hold `in_files`) fitted to the disclosed run with MODEL I, as SHOCK_INCLINED's to
+    MODEL III: least squares on the three log ratios, on a grid of levels (the misfit is flat
+    near its minimum and, at the integrator's tolerance, not smooth: a bounded search stopped
+    anywhere in 1.22-1.30). MODEL II's contact and track models are its own: a prediction."""
+    def misfit(level):
+        metrics = vertical_metrics("I", level / in_files)
+        return sum(np.log(metrics[k] / v) ** 2 for k, v in FIELD_6IN.items())
+
+    return float(min(LEVELS, key=misfit))
+
+
 def main():
     parser = argparse.ArgumentParser()
     parser.add_argument("--write", default=None, help="markdown file for the result")
@@ -124,20 +202,33 @@ def main():
             secant, tangent = secant_and_tangent(case)
             for name, target, s, t in zip(NAMES, TARGETS[(model, config)], secant, tangent):
                 rows.append((model, config, name, target, s, t))
+    in_files = next(e["value"] for e in load(vehicle_path("m113a1-B"))["estimates"]
+                    if e["name"] == "SHOCK_VERTICAL")       # the level the files' curves hold
+    level = fit_vertical_shock(in_files)
+    scale = level / in_files                               # on the files' curves
+    vertical = {model: {1.0: vertical_metrics(model, 1.0 / in_files),
+                        level: vertical_metrics(model, scale)} for model in ("I", "II")}
     shock_scale = fit_shock({"I_h": unladen["I_h"], **arm})
     metrics = obstacle_metrics({"I_h": unladen["I_h"], **arm, "shock1_damper_scale": shock_scale,
                                 "shock5_damper_scale": shock_scale})
-    transient = ["| quantity | field | thesis MODEL III | ours | error vs field % |",
-                 "|---|---|---|---|---|"]
-    transient += [f"| {k} | {v:.3f} | {THESIS_6IN[k]:.3f} | {metrics[k]:.3f} | "
+    transient = ["| model | quantity | field | thesis | ours | error vs field % |",
+                 "|---|---|---|---|---|---|"]
+    transient += [f"| III | {k} | {v:.3f} | {THESIS_6IN[k]:.3f} | {metrics[k]:.3f} | "
                   f"{100 * (metrics[k] / v - 1):+.1f} |" for k, v in FIELD_6IN.items()]
+    for model in ("I", "II"):
+        fitted_run, geometric = vertical[model][level], vertical[model][1.0]
+        transient += [f"| {model} | {k} | {v:.3f} | | {fitted_run[k]:.3f} (geometric level: "
+                      f"{geometric[k]:.3f}) | {100 * (fitted_run[k] / v - 1):+.1f} "
+                      f"({100 * (geometric[k] / v - 1):+.1f}) |" for k, v in FIELD_6IN.items()]
     summary = (f"Fitted: K_EQUIVALENT = {spring['susp1_k']:.0f} N/m (all MODEL I/II stations), "
                f"I_h unladen = {unladen['I_h']:.0f} kg m^2, I_h laden = {laden['I_h']:.0f} kg m^2, "
                f"ARM_CG l_c = {arm['l_c1']:.4f} m (all MODEL III stations).")
     worst = max(abs(r[4] / r[3] - 1) for r in rows) * 100
     text = (f"{summary} Largest error {worst:.1f} %. SHOCK_INCLINED scale on the file's curve: "
-            f"{shock_scale:.3f}.\n\n{table(rows)}\n\nTransient (m113a1-B MODEL III, 6\" at "
-            f"14.3 km/h, 2.5 s, 25 Hz low-pass):\n\n" + "\n".join(transient) + "\n")
+            f"{shock_scale:.3f}. SHOCK_VERTICAL level on the geometric vertical equivalent "
+            f"(MODEL I): {level:.3f} (the files hold {in_files:g}).\n\n{table(rows)}\n\nTransient "
+            f"(m113a1-B, 6\" at 14.3 km/h, 2.5 s, 25 Hz low-pass; the thesis's MODEL I and II "
+            f"figures are not disclosed):\n\n" + "\n".join(transient) + "\n")
     print(text)
     if args.write:
         Path(args.write).write_text(

@@ -108,3 +108,36 @@ def test_outline_puts_the_wheels_on_the_ground_at_rest():
     _, centers, radii = (np.array(v) for v in case.vehicle.outline(0.0, settled.q, case.p))
     sink = radii.ravel() - centers[1]
     assert np.all((sink > 0.005) & (sink < 0.05))
+
+
+@pytest.mark.parametrize("config", ["A", "B"])
+def test_model_i_and_ii_shocks_are_the_inclined_units_seen_at_the_wheel(config):
+    """SHOCK_VERTICAL (issue: MODEL I/II 23-52 % high): the vertical shock absorbers of MODEL I
+    and II at stations 1 and 5 are MODEL III's inclined unit seen at the wheel, level x r F(r v),
+    r the unit's stroke per metre of vertical wheel travel. Here r is derived independently of
+    the model, from Table 5.1's geometry at the static arm angle (cos theta_s = (a_t - a_w) /
+    R_a), to 1.5 % (the files' curves take r at the model's settled position, the hull pitched
+    and the arms where the bars hold them: r differs by about 0.5 %, the force by r^2); the
+    calibrated level is pinned."""
+    spec = load(Path(bundled()[f"m113a1-{config}"]))
+    level = next(e["value"] for e in spec["estimates"] if e["name"] == "SHOCK_VERTICAL")
+    assert level == 1.25
+    for number in (1, 5):
+        arm = spec["models"]["III"]["stations"][number - 1]
+        unit = arm["shock"]
+        pivot, hull_point = np.array([arm["a_t"], arm["b_t"]]), np.array([unit["a_s"], unit["b_s"]])
+        a_w = spec["models"]["I"]["stations"][number - 1]["a"]
+        angle = np.arccos((arm["a_t"] - a_w) / arm["arm_length"])
+        xi = np.radians(unit["xi_deg"])
+
+        ends = [pivot - unit["S_a"] * np.array([np.cos(phi + xi), np.sin(phi + xi)])
+                for phi in (angle + 1e-7, angle - 1e-7)]
+        lever = (np.linalg.norm(hull_point - ends[0]) - np.linalg.norm(hull_point - ends[1])) / 2e-7
+        r = lever / (arm["arm_length"] * np.cos(angle))
+        inclined = unit["law"]["damper"]
+        for model in ("I", "II"):
+            vertical = spec["models"][model]["stations"][number - 1]["law"]["damper"]
+            v = np.array(vertical["x"])
+            expected = level * r * np.interp(r * v, inclined["x"], inclined["y"])
+            np.testing.assert_allclose(vertical["y"], expected, rtol=0.015)
+            assert abs(v[3] * r / inclined["x"][3] - 1) < 0.01          # the break moved to v_b / r

@@ -267,3 +267,13 @@ def test_quiet_keeps_only_errors(capsys, monkeypatch, tmp_path):
     assert code == 0 and stderr.startswith("ridsim: warning: the C compiler")
     code, _, stderr = run_cli(capsys, "--quiet", "modes", "no-such-vehicle")
     assert code == 2 and stderr.startswith("ridsim: error: unknown vehicle")
+
+
+def test_help_says_a_vehicle_may_be_a_file_and_lists_the_courses(capsys):
+    from ridsim_sym.components.terrain import COURSES
+    for command in ("simulate", "limits", "spectral"):
+        with pytest.raises(SystemExit):
+            main([command, "--help"])
+        text = " ".join(capsys.readouterr().out.split())
+        assert "path of a vehicle file" in text and "or a CSV file" in text, command
+        assert all(name in text.replace("- ", "-") for name in COURSES), command
