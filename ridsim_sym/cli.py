@@ -497,7 +497,8 @@ def cmd_validate(args):
     if args.json:
         print(json.dumps(report))
         return
-    print(validate.markdown(report["rows"], report["predictions"]))
+    print(validate.markdown(report["rows"], report["predictions"],
+                            report["model_ii_comparison"]))
     print(f"archive: {report['archive']}; report: {report['report']}")
 
 

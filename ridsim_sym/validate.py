@@ -178,7 +178,25 @@ def prediction_rows(archive=None):
     return rows
 
 
-def markdown(rows, predictions):
+def model_ii_comparison():
+    """Config B's MODEL II on the disclosed run (6" at 14.3 km/h, 2.5 s), every wheel model with
+    track 2 and every track model with the adaptive spring, beside the field: seat peak, seat
+    rms, pitch rms and the run's wall time (each variant compiled once, cached)."""
+    from .components import WHEEL_MODELS
+    from .components.track import TRACK_MODELS
+    rows = []
+    for wheel, track in ([(w, None) for w in WHEEL_MODELS]
+                         + [(None, t) for t in TRACK_MODELS if t != "none"]):
+        case = pipeline.prepare("m113a1-B", "half-round-6in", model="II", wheel=wheel,
+                                track=track, speed_kmh=14.3)
+        result, _, _, metrics = pipeline.run(case, 2.5)
+        rows.append({"wheel": case.vehicle.spec["wheel"], "track": case.vehicle.spec["track"],
+                     "varied": "wheel" if wheel else "track", "wall_s": result.wall_s,
+                     **{key: metrics[key] for key in FIELD_6IN}})
+    return rows
+
+
+def markdown(rows, predictions, comparison=()):
     lines = ["# ridsim validate", "", "| quantity | target | thesis | ours | error % |",
              "|---|---|---|---|---|"]
     lines += [f"| {r['quantity']} | {r['target']:.4g} | "
@@ -197,6 +215,17 @@ def markdown(rows, predictions):
         lines += [f"| {p['condition']} | {cell(p, 'seat_peak_g', '.3f')} | "
                   f"{cell(p, 'seat_rms_g', '.3f')} | {cell(p, 'pitch_rms_rad_s2', '.3f')} | "
                   f"{cell(p, 'absorbed_power_w', '.2f')} |" for p in predictions]
+    if comparison:
+        field = FIELD_6IN
+        lines += ["", 'MODEL II by wheel model (track 2) and by track model (adaptive spring), '
+                  'm113a1-B, 6" at 14.3 km/h, 2.5 s; error against the field in brackets:', "",
+                  "| wheel | track | seat peak g | seat rms g | pitch rms rad/s² | wall s |",
+                  "|---|---|---|---|---|---|"]
+        lines.append(f"| field | | {field['seat_peak_g']:.3f} | {field['seat_rms_g']:.3f} | "
+                     f"{field['pitch_rms_rad_s2']:.3f} | |")
+        lines += ["| {wheel} | {track} | ".format(**r) + " | ".join(
+            f"{r[k]:.3f} ({100 * (r[k] / field[k] - 1):+.0f} %)" for k in field)
+            + f" | {r['wall_s']:.2f} |" for r in comparison]
     return "\n".join(lines) + "\n"
 
 
@@ -207,9 +236,11 @@ def run(archive="results/validate.h5", report="results/validate.md", predictions
     write_run(archive, "validate_B_half-round-6in_14.3kmh", result, case.vehicle.spec, metrics,
               attrs={"course": case.course.spec(), "speed_kmh": 14.3})
     predicted = prediction_rows(archive) if predictions else []
-    text = markdown(rows, predicted)
-    write_report(archive, "validation", {"rows": rows, "predictions": predicted}, text)
+    comparison = model_ii_comparison() if predictions else []
+    text = markdown(rows, predicted, comparison)
+    write_report(archive, "validation", {"rows": rows, "predictions": predicted,
+                                         "model_ii_comparison": comparison}, text)
     Path(report).parent.mkdir(parents=True, exist_ok=True)
     Path(report).write_text(text)
-    return {"rows": rows, "predictions": predicted, "archive": str(archive),
-            "report": str(report)}
+    return {"rows": rows, "predictions": predicted, "model_ii_comparison": comparison,
+            "archive": str(archive), "report": str(report)}

@@ -35,8 +35,15 @@ def test_validation_report_goes_to_markdown_and_the_archive(tmp_path):
                     "pitch_rms_rad_s2": 1.5, "absorbed_power_w": 3.0,
                     "spread": {"seat_peak_g": [0.9, 1.1], "seat_rms_g": [0.1, 0.3],
                                "pitch_rms_rad_s2": [1.4, 1.6], "absorbed_power_w": [2.5, 3.5]}}]
-    text = markdown(rows, predictions)
+    rows.append({"quantity": "MODEL I seat_peak_g", "target": 0.66, "thesis": None,
+                 "ours": 0.726, "error_pct": 10.0})                   # not disclosed: a dash
+    comparison = [{"wheel": "ideal-spring", "track": "2", "varied": "wheel", "wall_s": 0.07,
+                   "seat_peak_g": 0.726, "seat_rms_g": 0.197, "pitch_rms_rad_s2": 0.8}]
+    text = markdown(rows, predictions, comparison)
     assert "| bounce Hz | 1.856 | 1.856 | 1.85 | -0.3 |" in text and "| x | 1.000 |" in text
+    assert "| MODEL I seat_peak_g | 0.66 | — | 0.726 | +10.0 |" in text
+    assert ("| ideal-spring | 2 | 0.726 (+10 %) | 0.197 (+0 %) | 0.800 (-50 %) | 0.07 |"
+            in text)
     assert "| y | 1.000 (0.900-1.100) |" in text and "3.00 (2.50-3.50) |" in text
     archive = tmp_path / "v.h5"
     write_report(archive, "validation", {"rows": rows}, text)
