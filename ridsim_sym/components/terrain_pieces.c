@@ -62,18 +62,30 @@ static int no_work(casadi_int n_in, casadi_int n_out, casadi_int* sz_arg, casadi
   return 0;
 }
 
-/* height, slope and curvature at x (NaN for NaN: the search puts NaN on piece 0) */
-int SURFACE(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
-  casadi_real x = arg[0] ? arg[0][0] : 0, u;
-  casadi_int i;
-  (void)iw; (void)w; (void)mem;
+/* (height, slope, curvature) at x into surface[0..2] (NaN for NaN: the search puts NaN on
+   piece 0) */
+static void surface_at(casadi_real x, casadi_real* surface) {
+  casadi_int i = piece_search(x);
+  casadi_real u = x - PIECE_START[i];
+  surface[0] = PIECE_A[i] + (PIECE_B[i] + PIECE_C[i] * u) * u;
+  surface[1] = PIECE_B[i] + 2 * PIECE_C[i] * u;
+  surface[2] = 2 * PIECE_C[i] + 0 * u;
+}
+
+/* writes `count` of the values from `first` on into the non-NULL results res[0 ..] */
+static int surface_results(const casadi_real** arg, casadi_real** res, int first, int count) {
+  casadi_real surface[3];
+  int k;
   if (TERRAIN_MISSING) return 1;
-  i = piece_search(x);
-  u = x - PIECE_START[i];
-  if (res[0]) res[0][0] = PIECE_A[i] + (PIECE_B[i] + PIECE_C[i] * u) * u;
-  if (res[1]) res[1][0] = PIECE_B[i] + 2 * PIECE_C[i] * u;
-  if (res[2]) res[2][0] = 2 * PIECE_C[i] + 0 * u;
+  surface_at(arg[0] ? arg[0][0] : 0, surface);
+  for (k = 0; k < count; ++k)
+    if (res[k]) res[k][0] = surface[first + k];
   return 0;
+}
+
+int SURFACE(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  (void)iw; (void)w; (void)mem;
+  return surface_results(arg, res, 0, 3);
 }
 
 casadi_int SURFACE_N_IN(void) { return 1; }
@@ -88,15 +100,8 @@ int SURFACE_WORK(casadi_int* sz_arg, casadi_int* sz_res, casadi_int* sz_iw, casa
    0): the curvature is constant on a piece (its jump between pieces is not differentiated) */
 int JAC_SURFACE(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w,
                 int mem) {
-  casadi_real x = arg[0] ? arg[0][0] : 0, u;
-  casadi_int i;
   (void)iw; (void)w; (void)mem;
-  if (TERRAIN_MISSING) return 1;
-  i = piece_search(x);
-  u = x - PIECE_START[i];
-  if (res[0]) res[0][0] = PIECE_B[i] + 2 * PIECE_C[i] * u;
-  if (res[1]) res[1][0] = 2 * PIECE_C[i] + 0 * u;
-  return 0;
+  return surface_results(arg, res, 1, 2);
 }
 
 casadi_int JAC_SURFACE_N_IN(void) { return 4; }
@@ -114,11 +119,8 @@ int JAC_SURFACE_WORK(casadi_int* sz_arg, casadi_int* sz_res, casadi_int* sz_iw, 
    zero */
 int JAC2_SURFACE(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w,
                  int mem) {
-  casadi_real x = arg[0] ? arg[0][0] : 0;
   (void)iw; (void)w; (void)mem;
-  if (TERRAIN_MISSING) return 1;
-  if (res[0]) res[0][0] = 2 * PIECE_C[piece_search(x)];
-  return 0;
+  return surface_results(arg, res, 2, 1);
 }
 
 casadi_int JAC2_SURFACE_N_IN(void) { return 7; }
