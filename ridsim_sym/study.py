@@ -78,6 +78,14 @@ class Study:
             rows.append({"case": len(rows), "model": model, **run, "point": point})
         return rows
 
+    def vehicle_record(self) -> tuple[str, dict]:
+        """The vehicle file's text and the spec it resolves to (extends merged): what a study
+        archive keeps so that it is complete without the file."""
+        from .vehicles import vehicle_path
+        from .vehicles.files import load
+        path = vehicle_path(self.vehicle)
+        return Path(path).read_text(), load(path)
+
     def digest(self) -> str:
         """What makes two study runs the same study (resuming checks it)."""
         body = {"vehicle": self.vehicle, "wheel": self.wheel, "track": self.track,
@@ -269,7 +277,8 @@ def run_batch(job) -> list[dict]:
             rows.append({"case": case["case"], "status": "ok", "error": "",
                          "wall_s": time.perf_counter() - start, "applied": values,
                          "metrics": {k: metrics[k] for k in job["metrics"]},
-                         "result": result if job["traces"] else None})
+                         "result": result if job["traces"] else None,
+                         "spec": base.vehicle.spec if job["traces"] else None})
         except Exception as error:            # recorded with the case; the study goes on
             partial = getattr(error, "partial", None)   # a Result when IDAS stopped part-way
             partial = partial if job["traces"] and isinstance(partial, Result) else None

@@ -224,3 +224,26 @@ def test_a_run_as_a_dataframe_an_xarray_dataset_and_exported_files(tmp_path, run
     monkeypatch.setitem(sys.modules, "pandas", None)
     with pytest.raises(InputError, match=r"pip install 'ridsim_sym\[xarray\]'"):
         back.to_dataframe()
+
+
+def test_parameters_form_a_table_with_units_defaults_and_ranges(tmp_path, run):
+    """Issue 16: every parameter with its value, unit, default, range and meaning, read back as
+    rows, into a Result, and in xarray as a table indexed by name."""
+    from ridsim_sym.io import read_parameter_table, read_result
+    result, _ = run
+    path = tmp_path / "p.h5"
+    run_id = write_run(path, "r", result)
+    rows = read_parameter_table(path, run_id)
+    assert [r["name"] for r in rows] == list(result.parameters)
+    for row in rows:
+        info = result.parameter_info[row["name"]]
+        assert row["value"] == result.parameters[row["name"]]
+        assert (row["unit"], row["default"], row["lower"], row["upper"], row["description"]) == (
+            info["unit"], info["default"], info["lower"], info["upper"], info["description"])
+    assert read_result(path, run_id).parameter_info == result.parameter_info
+    assert any(r["unit"] == "N/m" for r in rows)              # the quarter car's spring rate
+    xr = pytest.importorskip("xarray")
+    pytest.importorskip("h5netcdf")
+    table = xr.open_dataset(path, group=f"runs/{run_id}/parameter_table", engine="h5netcdf")
+    first = rows[0]["name"]
+    assert table["value"].sel(name=first).item() == result.parameters[first]

@@ -304,3 +304,12 @@ def test_a_study_over_two_courses_builds_its_vehicle_once(tmp_path, monkeypatch)
     assert summary["ok"] == 4 and summary["failed"] == 0
     models = [p for p in (tmp_path / "cache").glob("ridsim_*.so")]
     assert len(models) == 1, models
+    # the archive is complete without the vehicle file: its text, its spec, each run's
+    info = read_study(tmp_path / "s.h5")
+    assert info["vehicle_file_text"] == SMALL and info["vehicle_spec"]["name"] == "two-axle"
+    import h5py
+    with h5py.File(tmp_path / "s.h5") as archive:
+        runs = archive["runs"]
+        assert len(runs) == 4
+        assert all(json.loads(run.attrs["vehicle_spec"])["name"] == "two-axle"
+                   and "parameter_table" in run for run in runs.values())

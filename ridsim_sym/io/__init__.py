@@ -1,6 +1,6 @@
 """HDF5 archives: one file, many runs."""
-from .archive import (FORMAT_VERSION, list_runs, open_run, read_result, read_run, read_study,
-                      write_report, write_run, write_study_rows)
+from .archive import (FORMAT_VERSION, list_runs, open_run, read_parameter_table, read_result,
+                      read_run, read_study, write_report, write_run, write_study_rows)
 
-__all__ = ["FORMAT_VERSION", "list_runs", "open_run", "read_result", "read_run", "read_study",
-           "write_report", "write_run", "write_study_rows"]
+__all__ = ["FORMAT_VERSION", "list_runs", "open_run", "read_parameter_table", "read_result",
+           "read_run", "read_study", "write_report", "write_run", "write_study_rows"]

@@ -226,10 +226,13 @@ def read_result(path, run_id: str):
     from ..solvers import Result
     run = read_run(path, run_id)
     attrs = run["attrs"]
+    info = {row["name"]: {key: row[key] for key in ("unit", "default", "lower", "upper",
+                                                    "description")}
+            for row in read_parameter_table(path, run_id) if row["unit"] != "?"}
     return Result(run["t"], run["q"], run["qd"], run["qdd"], run["coordinate_names"],
                   run["outputs"], attrs.get("parameters", {}), attrs.get("solver_stats", {}),
                   attrs.get("wall_s", 0.0), attrs.get("status", "ok"), attrs.get("message", ""),
-                  run["described"])
+                  run["described"], info)
 
 
 def open_run(path, run_id: str):
@@ -266,6 +269,8 @@ def _write_run_group(group, result, spec, metrics, modes, attrs):
     group.attrs["wall_s"] = result.wall_s
     group.attrs["solver_stats"] = json.dumps(result.stats)
     group.attrs["parameters"] = json.dumps(result.parameters)
+    if result.parameter_info:
+        _write_parameter_table(group.create_group("parameter_table"), result)
     group.attrs["vehicle_spec"] = json.dumps(spec or {})
     for key, value in (attrs or {}).items():
         group.attrs[key] = value if isinstance(value, (int, float, str)) else json.dumps(value)
@@ -279,6 +284,53 @@ def _write_run_group(group, result, spec, metrics, modes, attrs):
                      else np.array(getattr(modes, name), dtype="S"))
             _describe(m[name], unit, description)
         m.attrs["stiffness"] = modes.stiffness
+
+
+# the parameter table's columns: (name, kind, units, description); one row per parameter
+PARAMETER_COLUMNS = (("name", "S", "-", "parameter name (--set NAME=VALUE, studies)"),
+                     ("value", "f", "unit", "the value this run used"),
+                     ("unit", "S", "-", "its unit (SI)"),
+                     ("default", "f", "unit", "the vehicle file's value"),
+                     ("lower", "f", "unit", "lower end of the valid range"),
+                     ("upper", "f", "unit", "upper end of the valid range"),
+                     ("description", "S", "-", "what it is"))
+
+
+def _write_parameter_table(group, result):
+    """One column data set per field (PARAMETER_COLUMNS), rows in the parameter vector's order;
+    the numeric columns' units are the `unit` column's (one per row)."""
+    names = list(result.parameter_info)
+    info = result.parameter_info
+    row_units = [info[n]["unit"] for n in names]
+    columns = {"name": names, "value": [result.parameters[n] for n in names], "unit": row_units,
+               **{key: [info[n][key] for n in names] for key in ("default", "lower", "upper")},
+               "description": [info[n]["description"] for n in names]}
+    for name, kind, units, description in PARAMETER_COLUMNS:
+        data = (np.array(columns[name], dtype=h5py.string_dtype()) if kind == "S"
+                else np.array(columns[name], dtype=float))
+        _dataset(group, name, data)
+        _describe(group[name], row_units if units == "unit" else units, description)
+    group["name"].make_scale("name")              # xarray: the table's dimension is `name`
+    for name, *_ in PARAMETER_COLUMNS[1:]:
+        group[name].dims[0].attach_scale(group["name"])
+
+
+def read_parameter_table(path, run_id: str) -> list[dict]:
+    """The run's parameters as rows {name, value, unit, default, lower, upper, description}; a
+    run written before the table existed gives its values only (unit "?", NaN for the rest)."""
+    with _reading(path) as archive:
+        if "runs" not in archive or run_id not in archive["runs"]:
+            raise InputError(f"archive {path} has no run {run_id!r}")
+        group = archive["runs"][run_id]
+        if "parameter_table" not in group:
+            values = json.loads(group.attrs.get("parameters", "{}"))
+            return [{"name": n, "value": v, "unit": "?", "default": np.nan, "lower": np.nan,
+                     "upper": np.nan, "description": ""} for n, v in values.items()]
+        table = group["parameter_table"]
+        columns = {name: [v.decode() if isinstance(v, bytes) else str(v) if kind == "S"
+                          else float(v) for v in table[name][()]]
+                   for name, kind, _, _ in PARAMETER_COLUMNS}
+    return [dict(zip(columns, row)) for row in zip(*columns.values())]
 
 
 def _stamp_root(archive):
@@ -382,6 +434,9 @@ def write_study_rows(path, study, cases, rows):
             group.attrs[key] = value
         group.attrs["parameters"] = json.dumps(study.parameters)
         group.attrs["metrics"] = json.dumps(list(study.metrics))
+        text, spec = study.vehicle_record()        # the archive is complete without the file
+        group.attrs["vehicle_file_text"] = text
+        group.attrs["vehicle_spec"] = json.dumps(spec)
         group.attrs["cases_total"] = len(cases)
         runs = archive.require_group("runs")
         rerun = {row["case"] for row in rows}            # a retried case replaces its row
@@ -397,7 +452,7 @@ def write_study_rows(path, study, cases, rows):
                 run_id = f"case-{row['case']:04d}"
                 if run_id in runs:
                     del runs[run_id]
-                _write_run_group(runs.create_group(run_id), row["result"], None,
+                _write_run_group(runs.create_group(run_id), row["result"], row.get("spec"),
                                  row["metrics"], None, {"case": row["case"]})
         _write_table(group, sorted(table, key=lambda r: r["case"]), study)
 

@@ -36,6 +36,9 @@ class Result:
     message: str = ""
     # name -> (unit, description) of every coordinate and output: what the archive records
     described: dict = field(default_factory=dict)
+    # name -> {unit, default, lower, upper, description} of every parameter (its value is in
+    # `parameters`): the archive's parameter table
+    parameter_info: dict = field(default_factory=dict)
 
     # the series by coordinate: (attribute, unit suffix on the coordinate's unit, description)
     SERIES = (("q", "", "generalised coordinates"), ("qd", "/s", "velocities"),
@@ -141,7 +144,7 @@ def simulate(model, p, q0, t_end, qd0=None, dt_out=1 / 150, max_step=None, rtol=
     result = Result(t, X[:n].T, X[n:].T, Z.T, list(model.coordinate_names),
                     evaluate_outputs(model, t, X[:n], X[n:], Z, p),
                     model.parameters.as_dict(p), stats, wall, status, message,
-                    described(model))
+                    described(model), parameter_info(model))
     if status != "ok":
         raise SolveError(message, partial=result)
     return result
@@ -153,6 +156,12 @@ def described(model) -> dict:
     entries = {c.name: (c.unit, c.doc or f"coordinate {c.name}") for c in declared.coordinates}
     entries.update({o.name: (o.unit, o.doc) for o in declared.outputs.values()})
     return entries
+
+
+def parameter_info(model) -> dict:
+    """{name: {unit, default, lower, upper, description}} of the model's parameters."""
+    return {p.name: {"unit": p.unit, "default": p.default, "lower": p.lower, "upper": p.upper,
+                     "description": p.doc} for p in model.parameters}
 
 
 def evaluate_outputs(model, t, q, qd, qdd, p) -> dict[str, np.ndarray]:
