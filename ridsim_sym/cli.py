@@ -738,10 +738,11 @@ def cmd_simulate(args):
     wall = time.perf_counter() - start
     run_id = write_run(args.out, run_id, result, case.vehicle.spec, metrics, modes,
                        dict(attrs, equilibrium_residual=settled.residual), q_static=settled.q)
-    title = f"{args.vehicle} over {case.course.name} at {args.speed:g} km/h"
     figures = []
     if args.plot:
         from .plot import component_traces, ride_traces, spectra
+        from .plot.figures import run_title
+        title = run_title(case.vehicle.spec, case.course.name, args.speed)
         Path(args.plot).parent.mkdir(parents=True, exist_ok=True)
         figures.append(ride_traces(result, args.plot, title))
         stem = Path(args.plot)

@@ -151,3 +151,21 @@ def test_importing_the_plots_leaves_the_backend_and_a_figure_comes_back_without_
     f = np.linspace(0.5, 30, 50)
     figure = frequency_response(f, 1 / (1 + 1j * f), title="a first-order lag")
     assert isinstance(figure, matplotlib.figure.Figure) and len(figure.axes) == 2
+
+
+def test_a_run_plots_itself_titled_with_its_models_and_the_sag_panel_says_taut_or_sagging():
+    import matplotlib.figure
+    from ridsim_sym import pipeline
+    from ridsim_sym.plot import component_traces
+    from ridsim_sym.plot.figures import run_title
+    case = pipeline.prepare("m113a1-B", "half-round-6in", speed_kmh=14.3)
+    result = pipeline.run(case, 0.5)[0]
+    title = run_title(case.vehicle.spec, case.course.name, 14.3)
+    assert title == ("m113a1-B MODEL III (adaptive-spring wheels, track 2) over half-round-6in "
+                     "at 14.3 km/h")
+    figure = result.plot(title=title)
+    assert isinstance(figure, matplotlib.figure.Figure) and len(figure.axes) == 3
+    assert figure.texts[0].get_text() == title
+    sag = component_traces(result).axes[-1]
+    assert sag.get_ylabel() == "upper strand sag (m)"
+    assert "sagging" in [t.get_text() for t in sag.get_legend().get_texts()]

@@ -14,6 +14,12 @@ from ..ride.metrics import G, lowpass
 from ..ride.spectra import psd
 
 
+def run_title(spec: dict, course: str, speed_kmh: float) -> str:
+    """What a run's figure is of: vehicle, MODEL, wheel and track models, course and speed."""
+    return (f"{spec['name']} MODEL {spec['model']} ({spec['wheel']} wheels, track "
+            f"{spec['track']}) over {course} at {speed_kmh:g} km/h")
+
+
 def ride_traces(result, path=None, title="", cutoff=25.0):
     """Seat vertical (g), hull c.g. vertical (g) and hull pitch (rad/s^2) accelerations."""
     fs = 1.0 / (result.t[1] - result.t[0])
@@ -42,11 +48,20 @@ def component_traces(result, path=None, title=""):
         return None
     fig, axes = plt.subplots(len(panels), 1, figsize=(8, 2.4 * len(panels)), sharex=True,
                              squeeze=False)
-    for ax, (_, names, label, scale) in zip(axes[:, 0], panels):
+    for ax, (kind, names, label, scale) in zip(axes[:, 0], panels):
         for name in names:
             ax.plot(result.t, result[name] / scale, lw=1.0, label=name.replace("_acc", ""))
         ax.set_ylabel(label)
         ax.grid(alpha=0.3)
+        if kind == "sag":
+            # the strand is taut (sag 0, tension carried straight) or hangs with a sag: the
+            # trace jumps between the two; shade the sagging stretches and say so
+            sagging = np.asarray(result["track_sag"]) > 0
+            ax.fill_between(result.t, 0, 1, where=sagging, transform=ax.get_xaxis_transform(),
+                            color="C1", alpha=0.15, label="sagging")
+            ax.text(0.01, 0.92, "unshaded: taut, sag 0", transform=ax.transAxes, fontsize=7,
+                    va="top")
+            ax.legend(fontsize=7, loc="upper right")
         if len(names) > 1:
             ax.legend(fontsize=7, ncol=5, loc="upper right")
     return _save(fig, axes[-1, 0], path, title)

@@ -44,6 +44,12 @@ class Result:
     SERIES = (("q", "", "generalised coordinates"), ("qd", "/s", "velocities"),
               ("qdd", "/s^2", "accelerations"))
 
+    def plot(self, path=None, title="", cutoff=25.0):
+        """The ride traces (plot.ride_traces): seat, hull c.g. and pitch accelerations, raw and
+        low-passed; the Figure (or, with `path`, the file written)."""
+        from ..plot.figures import ride_traces
+        return ride_traces(self, path, title, cutoff)
+
     def columns(self) -> dict:
         """{name: (values, unit)}: t, every coordinate, its velocity (`_d`) and acceleration
         (`_dd`), every output, in that order (the flat view a table or a CSV wants)."""
