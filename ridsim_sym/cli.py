@@ -254,36 +254,32 @@ def cmd_vehicles(args):
         print(f"{name:12s} {text}")
 
 
-class _StderrLine:
-    """One status line on stderr, rewritten in place; ended with a newline if it was shown."""
-
-    def __init__(self, stream):
-        self.stream, self.start, self.shown = stream, time.perf_counter(), False
-
-    def show(self, text):
-        self.stream.write("\r" + text)
-        self.stream.flush()
-        self.shown = True
-
-    def close(self):
-        if self.shown:
-            self.stream.write("\n")
-            self.stream.flush()
+def _progress(args, **options):
+    """A tqdm bar on stderr (tqdm: one well-kept library for every progress display); None
+    with --json or -q, and tqdm shows nothing when stderr is not a terminal."""
+    if getattr(args, "json", False) or getattr(args, "quiet", False):
+        return None
+    from tqdm import tqdm
+    return tqdm(file=sys.stderr, disable=None, leave=False, dynamic_ncols=True, **options)
 
 
-class ProgressBar(_StderrLine):
-    """Simulated time on one stderr line, shown once a run has taken more than a few seconds."""
+class ProgressBar:
+    """Simulated time of one run (shown once the run has taken more than a few seconds)."""
 
     DELAY_S = 3.0
-    WIDTH = 30
+
+    def __init__(self, args, t_end):
+        self.bar = _progress(args, total=round(t_end, 3), unit="s simulated",
+                             delay=self.DELAY_S, bar_format="{l_bar}{bar}| t = {n:.2f} / "
+                                                            "{total:.2f} s [{elapsed}]")
 
     def __call__(self, done, total):
-        elapsed = time.perf_counter() - self.start
-        if elapsed < self.DELAY_S:
-            return
-        filled = int(self.WIDTH * done / total)
-        self.show(f"[{'#' * filled}{'.' * (self.WIDTH - filled)}] "
-                  f"t = {done:.2f} / {total:.2f} s, {elapsed:.0f} s")
+        if self.bar is not None:
+            self.bar.update(round(done, 3) - self.bar.n)
+
+    def close(self):
+        if self.bar is not None:
+            self.bar.close()
 
 
 def _layout(case):
@@ -492,8 +488,19 @@ def cmd_modes(args):
 
 def cmd_validate(args):
     from . import validate
-    report = validate.run(args.out, str(Path(args.out).with_suffix(".md")),
-                          predictions=not args.no_predictions)
+    bar = _progress(args, unit="step", desc="validate")
+
+    def told(text):
+        if bar is not None:
+            bar.set_postfix_str(text, refresh=False)
+            bar.update()
+
+    try:
+        report = validate.run(args.out, str(Path(args.out).with_suffix(".md")),
+                              predictions=not args.no_predictions, progress=told)
+    finally:
+        if bar is not None:
+            bar.close()
     if args.json:
         print(json.dumps(report))
         return
@@ -514,16 +521,28 @@ def cmd_limits(args):
     if args.seeds is not None and not (random and args.seeds >= 1):
         raise InputError("--seeds needs a synthetic random course "
                          f"({', '.join(RANDOM_COURSES)}) and a count >= 1")
+    bar = _progress(args, unit="run", desc=f"{args.kind} limit")
+
+    def told(speed, value):                 # every run of the bracketed search
+        if bar is not None:
+            bar.set_postfix_str(f"{speed:.1f} km/h: {value:.3g}", refresh=False)
+            bar.update()
+
     options = {"kind": args.kind, "bracket": (low, high), "t_end": args.t_end,
-               "model": args.model}
-    if random:
-        over_seeds = limiting_speeds(args.vehicle, course, range(args.seeds or 3), **options)
-        report = dict(over_seeds.as_dict(), vehicle=args.vehicle, course=course)
-        results = list(over_seeds.by_seed.items())
-    else:
-        found = limiting_speed(args.vehicle, course, **options)
-        report = dict(found.as_dict(), vehicle=args.vehicle, course=course)
-        results = [(None, found)]
+               "model": args.model, "progress": told}
+    try:
+        if random:
+            over_seeds = limiting_speeds(args.vehicle, course, range(args.seeds or 3),
+                                         **options)
+            report = dict(over_seeds.as_dict(), vehicle=args.vehicle, course=course)
+            results = list(over_seeds.by_seed.items())
+        else:
+            found = limiting_speed(args.vehicle, course, **options)
+            report = dict(found.as_dict(), vehicle=args.vehicle, course=course)
+            results = [(None, found)]
+    finally:
+        if bar is not None:
+            bar.close()
     if args.plot:
         from .plot import speed_sweep
         Path(args.plot).parent.mkdir(parents=True, exist_ok=True)
@@ -621,12 +640,21 @@ def cmd_bench(args):
     print(f"peak memory {report['peak_rss_mb']:.0f} MB")
 
 
-class StudyProgress(_StderrLine):
-    """Cases done, failed and remaining on one stderr line."""
+class StudyProgress:
+    """Cases done (and failed) of the study's total."""
+
+    def __init__(self, args):
+        self.bar = _progress(args, unit="case", desc="cases")
 
     def __call__(self, ok, failed, remaining):
-        self.show(f"cases: {ok} done, {failed} failed, {remaining} remaining "
-                  f"({time.perf_counter() - self.start:.0f} s)")
+        if self.bar is not None:
+            self.bar.total = ok + failed + remaining
+            self.bar.set_postfix(failed=failed, refresh=False)
+            self.bar.update(ok + failed - self.bar.n)
+
+    def close(self):
+        if self.bar is not None:
+            self.bar.close()
 
 
 def cmd_sweep(args):
@@ -645,12 +673,11 @@ def cmd_sweep(args):
     if args.out is None:
         from .io.archive import check_target
         check_target(out)
-    bar = None if args.json or args.quiet else StudyProgress(sys.stderr)
+    bar = StudyProgress(args)
     try:
         summary = run_study(study, out, executor, args.workers, bar, args.retry_failed)
     finally:
-        if bar is not None:
-            bar.close()
+        bar.close()
     if args.json:
         print(json.dumps(summary))
         return
@@ -722,15 +749,14 @@ def cmd_simulate(args):
         build["library"] = Path(build["library"]).name
     attrs = {"course": case.course.spec(), "speed_kmh": args.speed, "build": build}
     try:
-        bar = None if args.json or args.quiet else ProgressBar(sys.stderr)
+        bar = ProgressBar(args, args.t_end)
         try:
             result, settled, modes, metrics = pipeline.run(case, args.t_end,
                                                            rtol=args.rtol or pipeline.RIDE_RTOL,
                                                            progress=bar,
                                                            integrator=args.integrator)
         finally:
-            if bar is not None:
-                bar.close()
+            bar.close()
     except SolveError as error:
         if isinstance(error.partial, Result):        # the solve failed part-way: keep it
             write_run(args.out, run_id, error.partial, case.vehicle.spec, attrs=attrs)

@@ -39,7 +39,8 @@ class LimitingSpeed:
 
 
 def limiting_speed(vehicle, course, kind="shock", bracket=(5.0, 60.0), t_end=None,
-                   distance_m=None, tol_kmh=0.2, model=None, wheel=None, track=None, seed=None):
+                   distance_m=None, tol_kmh=0.2, model=None, wheel=None, track=None, seed=None,
+                   progress=None):
     """The speed in `bracket` (km/h) at which the metric of `kind` reaches its limit.
 
     Each run covers the whole crossing at the speed being tried: the course's length plus the
@@ -47,7 +48,7 @@ def limiting_speed(vehicle, course, kind="shock", bracket=(5.0, 60.0), t_end=Non
     `distance_m`, and the note says when that is less than the crossing. The bracket is clipped
     to the vehicle's speed range (the speed parameter's). A vehicle without a seat is judged at
     the hull c.g. (hull_peak_g, hull_absorbed_power_w), and the note says so. `seed`: the
-    sample of a synthetic random course."""
+    sample of a synthetic random course. `progress(speed_kmh, value)` is told of every run."""
     metric, limit = KINDS[kind]
     prepared = pipeline.prepare(vehicle, course, model=model, wheel=wheel, track=track,
                                 speed_kmh=bracket[0], seed=seed)
@@ -83,6 +84,8 @@ def limiting_speed(vehicle, course, kind="shock", bracket=(5.0, 60.0), t_end=Non
             window = t_end or distance / (v_kmh * pipeline.KMH) + 1.0
             seen[v_kmh] = pipeline.run(case, window)[3][metric]
             curve.append((float(v_kmh), float(seen[v_kmh])))
+            if progress is not None:
+                progress(float(v_kmh), float(seen[v_kmh]))
         return seen[v_kmh] - limit
 
     def answer(speed, note):

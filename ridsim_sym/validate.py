@@ -74,16 +74,22 @@ TABLE_4_9 = {
 }
 
 
-def model_ii_rows():
+def _tell(progress, text):
+    if progress is not None:
+        progress(text)
+
+
+def model_ii_rows(progress=None):
     """Tables 4.4 and 4.9: config B's MODEL II frequencies by wheel and by track model (modes
     only: the models stay on CasADi's VM, nothing is compiled)."""
     rows = []
     for table, column, targets in ([("Table 4.4", {"wheel": k}, v) for k, v in TABLE_4_4.items()]
                                    + [("Table 4.9", {"track": k}, v)
                                       for k, v in TABLE_4_9.items()]):
-        case = pipeline.prepare("m113a1-B", "flat", model="II", compile_c=False, **column)
         label = (f"{column['wheel']} wheels" if "wheel" in column
                  else f"track {column['track']}")
+        _tell(progress, f"MODEL II modes, {label}")
+        case = pipeline.prepare("m113a1-B", "flat", model="II", compile_c=False, **column)
         rows += [_row(f"m113a1-B MODEL II, {label}, {name} Hz ({table})", t, t, f)
                  for name, t, f in zip(MODE_NAMES, targets, frequencies(case))]
     return rows
@@ -113,9 +119,11 @@ def _row(quantity, target, thesis, ours):
             "error_pct": 100.0 * (float(ours) / target - 1.0)}
 
 
-def calibration_rows():
+def calibration_rows(progress=None):
+    """The calibration set, target beside ours; `progress(text)` is told of each step."""
     rows = []
     for (model, config), targets in FREQUENCY_TARGETS.items():
+        _tell(progress, f"m113a1-{config} MODEL {model} modes")
         case = pipeline.prepare(f"m113a1-{config}", "flat", model=model)
         ours = frequencies(case)
         rows += [_row(f"m113a1-{config} MODEL {model} {name} Hz", t, t, f)
@@ -126,12 +134,14 @@ def calibration_rows():
             rows += [_row(f"m113a1-{config} measured {name} resonance Hz ({source})", t, th, f)
                      for name, t, th, f in zip(("bounce", "pitch"),
                                                MEASURED_RESONANCES[config], thesis, ours)]
-    rows += model_ii_rows()
+    rows += model_ii_rows(progress)
     for name, targets in WHEELED_TARGETS.items():
+        _tell(progress, f"{name} modes")
         ours = np.sort(frequencies(pipeline.prepare(name, "flat")))
         rows += [_row(f"{name} mode {k} Hz", t, t, f)
                  for k, (t, f) in enumerate(zip(targets, ours), start=1)]
     for model in ("I", "II"):          # the thesis's MODEL I and II figures are not disclosed
+        _tell(progress, f'm113a1-B MODEL {model} over the 6"')
         other = pipeline.run(pipeline.prepare("m113a1-B", "half-round-6in", model=model,
                                               speed_kmh=14.3), 2.5)[3]
         rows += [_row(f'm113a1-B MODEL {model} 6" at 14.3 km/h {key}', FIELD_6IN[key], None,
@@ -146,7 +156,7 @@ def calibration_rows():
 RANDOM_COURSE_SEEDS = 3      # samples of a synthetic random course per prediction
 
 
-def prediction_rows(archive=None):
+def prediction_rows(archive=None, progress=None):
     """One row per field-test condition; on a synthetic random course the metrics are the mean
     over RANDOM_COURSE_SEEDS samples, with their range ("spread": metric -> [min, max])."""
     from .components.terrain import RANDOM_COURSES
@@ -157,6 +167,8 @@ def prediction_rows(archive=None):
         seeds = range(RANDOM_COURSE_SEEDS) if course in RANDOM_COURSES else [None]
         samples = []
         for seed in seeds:
+            _tell(progress, f"m113a1-{config} {course} at {speed:g} km/h"
+                            + ("" if seed is None else f", seed {seed}"))
             case = pipeline.prepare(f"m113a1-{config}", course, model="III", speed_kmh=speed,
                                     seed=seed)
             result, _, modes, metrics = pipeline.run(case, window)
@@ -178,7 +190,7 @@ def prediction_rows(archive=None):
     return rows
 
 
-def model_ii_comparison():
+def model_ii_comparison(progress=None):
     """Config B's MODEL II on the disclosed run (6" at 14.3 km/h, 2.5 s), every wheel model with
     track 2 and every track model with the adaptive spring, beside the field: seat peak, seat
     rms, pitch rms and the run's wall time (each variant compiled once, cached)."""
@@ -187,6 +199,8 @@ def model_ii_comparison():
     rows = []
     for wheel, track in ([(w, None) for w in WHEEL_MODELS]
                          + [(None, t) for t in TRACK_MODELS if t != "none"]):
+        _tell(progress, f"MODEL II over the 6\", {wheel or 'adaptive-spring'} wheels, track "
+                        f"{track or '2'}")
         case = pipeline.prepare("m113a1-B", "half-round-6in", model="II", wheel=wheel,
                                 track=track, speed_kmh=14.3)
         result, _, _, metrics = pipeline.run(case, 2.5)
@@ -229,14 +243,15 @@ def markdown(rows, predictions, comparison=()):
     return "\n".join(lines) + "\n"
 
 
-def run(archive="results/validate.h5", report="results/validate.md", predictions=True):
+def run(archive="results/validate.h5", report="results/validate.md", predictions=True,
+        progress=None):
     from pathlib import Path
     from .io import write_report, write_run
-    rows, (case, result, metrics) = calibration_rows()
+    rows, (case, result, metrics) = calibration_rows(progress)
     write_run(archive, "validate_B_half-round-6in_14.3kmh", result, case.vehicle.spec, metrics,
               attrs={"course": case.course.spec(), "speed_kmh": 14.3})
-    predicted = prediction_rows(archive) if predictions else []
-    comparison = model_ii_comparison() if predictions else []
+    predicted = prediction_rows(archive, progress) if predictions else []
+    comparison = model_ii_comparison(progress) if predictions else []
     text = markdown(rows, predicted, comparison)
     write_report(archive, "validation", {"rows": rows, "predictions": predicted,
                                          "model_ii_comparison": comparison}, text)

@@ -1,5 +1,6 @@
 """The CLI contract (DESIGN.md): JSON keys, one-line errors and exit codes."""
 import json
+import sys
 from pathlib import Path
 
 import h5py
@@ -277,3 +278,23 @@ def test_help_says_a_vehicle_may_be_a_file_and_lists_the_courses(capsys):
         text = " ".join(capsys.readouterr().out.split())
         assert "path of a vehicle file" in text and "or a CSV file" in text, command
         assert all(name in text.replace("- ", "-") for name in COURSES), command
+
+
+def test_progress_shows_on_a_terminal_only_and_never_with_json(monkeypatch, tmp_path):
+    """tqdm's bar on stderr when it is a terminal; nothing when it is not, nor with --json."""
+    import io
+
+    class Terminal(io.StringIO):
+        def isatty(self):
+            return True
+
+    vehicle = str(Path(__file__).resolve().parents[1] / "examples" / "two-axle.toml")
+    argv = ["limits", vehicle, "--course", "triangle-bump", "--bracket", "5", "30",
+            "--out", str(tmp_path / "l.h5")]
+    for stream, extra, shown in ((Terminal(), [], True), (Terminal(), ["--json"], False),
+                                 (io.StringIO(), [], False)):
+        monkeypatch.setattr(sys, "stderr", stream)
+        monkeypatch.setattr(sys, "stdout", io.StringIO())
+        assert main([*argv, *extra]) == 0
+        text = stream.getvalue()
+        assert ("shock limit" in text and "run" in text) == shown, text
