@@ -766,7 +766,7 @@ def cmd_simulate(args):
                        dict(attrs, equilibrium_residual=settled.residual), q_static=settled.q)
     figures = []
     if args.plot:
-        from .plot import component_traces, ride_traces, spectra
+        from .plot import band_spectrum, component_traces, ride_traces, spectra
         from .plot.figures import run_title
         title = run_title(case.vehicle.spec, case.course.name, args.speed)
         Path(args.plot).parent.mkdir(parents=True, exist_ok=True)
@@ -775,6 +775,9 @@ def cmd_simulate(args):
         figures.append(component_traces(result, stem.with_name(stem.stem + "_components.png"),
                                         title))
         figures.append(spectra(result, stem.with_name(stem.stem + "_psd.png"), title))
+        if "seat_acc_y" in result.outputs:
+            figures.append(band_spectrum(result, stem.with_name(stem.stem + "_bands.png"),
+                                         title))
     if args.animate:
         from .plot import animate
         Path(args.animate).parent.mkdir(parents=True, exist_ok=True)

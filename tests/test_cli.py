@@ -57,6 +57,8 @@ def test_simulate_json_has_the_contract_keys_and_writes_archive_and_figure(capsy
     assert plot.stat().st_size > 10_000
     spectra = plot.with_name("run_psd.png")
     assert str(spectra) in summary["figures"] and spectra.stat().st_size > 10_000
+    bands = plot.with_name("run_bands.png")              # 1/3-octave rms against the FDP
+    assert str(bands) in summary["figures"] and bands.stat().st_size > 10_000
 
 
 def test_modes_json_lists_sorted_frequencies_with_shapes(capsys):

@@ -169,3 +169,26 @@ def test_a_run_plots_itself_titled_with_its_models_and_the_sag_panel_says_taut_o
     sag = component_traces(result).axes[-1]
     assert sag.get_ylabel() == "upper strand sag (m)"
     assert "sagging" in [t.get_text() for t in sag.get_legend().get_texts()]
+
+
+def test_the_band_chart_is_band_rms_against_the_fdp_boundary_in_its_own_form():
+    """A 5 Hz sine of rms a puts a (to 2 %) in the 5 Hz bar and nearly nothing beyond its
+    neighbours; the boundary drawn is fdp_band_rms at the band centres."""
+    from ridsim_sym.plot import band_spectrum
+    from ridsim_sym.ride.fdp import fdp_band_rms
+    fs, a = 150.0, 0.3
+    t = np.arange(0, 60, 1 / fs)
+
+    class Run(dict):                    # what band_spectrum reads of a Result
+        pass
+
+    run = Run(seat_acc_y=np.sqrt(2) * a * np.sin(2 * np.pi * 5.0 * t))
+    run.t, run.outputs = t, dict(run)
+    ax = band_spectrum(run).axes[0]
+    heights = np.array([bar.get_height() for bar in ax.patches])
+    labels = [tick.get_text() for tick in ax.get_xticklabels()]
+    five = labels.index("5.01")
+    assert heights[five] == pytest.approx(a, rel=0.02)
+    assert np.delete(heights, [five - 1, five, five + 1]).max() < 0.05 * a
+    centres = np.array([float(x) for x in labels])
+    np.testing.assert_allclose(ax.lines[0].get_ydata(), fdp_band_rms(centres), rtol=0.01)

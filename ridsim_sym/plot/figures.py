@@ -9,9 +9,9 @@ from __future__ import annotations
 import matplotlib.pyplot as plt
 import numpy as np
 
-from ..ride.fdp import fdp_psd
+from ..ride.fdp import fdp_band_rms, fdp_psd
 from ..ride.metrics import G, lowpass
-from ..ride.spectra import psd
+from ..ride.spectra import band_rms, psd, third_octave_centres
 
 
 def run_title(spec: dict, course: str, speed_kmh: float) -> str:
@@ -89,6 +89,26 @@ def spectra(result, path=None, title="", exposure_h=1.0, cutoff=25.0):
                        label=f"ISO 2631 FDP, {exposure_h:g} h")
         axes[0].legend(fontsize=8)
     return _save(fig, axes[-1], path, title, "frequency (Hz)")
+
+
+def band_spectrum(result, path=None, title="", exposure_h=1.0, cutoff=25.0, output="seat_acc_y"):
+    """The seat's vertical acceleration as rms per 1/3-octave band (1-20 Hz; of the 25 Hz
+    filtered trace), against the ISO 2631 FDP boundary for `exposure_h` hours, which is
+    defined in that form: a band over the boundary is where the exposure limits the ride."""
+    fs = 1.0 / (result.t[1] - result.t[0])
+    f, Gxx = psd(lowpass(result[output], fs, cutoff), fs)
+    centres = third_octave_centres(1.0, min(20.0, cutoff))
+    rms = band_rms(f, Gxx, centres)
+    fig, ax = plt.subplots(figsize=(8, 4.5))
+    ax.bar(np.arange(centres.size), rms, color="C0", width=0.7, label="simulated, band rms")
+    ax.plot(np.arange(centres.size), fdp_band_rms(centres, exposure_h), color="C3", ls="--",
+            marker="_", markersize=14, lw=1.2, label=f"ISO 2631 FDP, {exposure_h:g} h")
+    ax.set_xticks(np.arange(centres.size), [f"{c:.3g}" for c in centres], rotation=45)
+    ax.set_yscale("log")
+    ax.set_ylabel("rms acceleration per 1/3-octave band (m/s²)")
+    ax.grid(alpha=0.3, which="both", axis="y")
+    ax.legend(fontsize=8)
+    return _save(fig, ax, path, title, "1/3-octave band centre (Hz)")
 
 
 def speed_sweep(searches, path=None, title=""):

@@ -80,6 +80,8 @@ def animate(vehicle, result, course, p, path, fps=15, window=4.0):
     x_ground = np.linspace(-20, 400, 20000)
     ax.plot(x_ground, np.array(course.height(ca.DM(x_ground[None, :]))).ravel(), color="0.3")
     ax.set_aspect("equal")
+    ax.set_xlabel("distance along the course x (m)")
+    ax.set_ylabel("height y (m)")
     drawn = []
 
     def frame(i):
