@@ -242,3 +242,42 @@ def test_an_unstable_equilibrium_is_refused_not_reported_as_a_0_hz_mode():
     assert static_equilibrium(model, p, q0=[0.0]).residual < 1e-12
     with pytest.raises(InputError, match=r"unstable equilibrium: mode 1 \(x\) has negative"):
         natural_modes(model, p, [0.0])
+
+
+def test_each_modes_damping_ratio_is_the_closed_form_and_the_mode_figure_says_it():
+    """Issue 16: mode shapes with their damping. Two uncoupled damped oscillators: each mode's
+    damping ratio is c / (2 sqrt(k m)) and equals the damped eigenvalue's; the figure's panels
+    carry it, axes in metres and the exaggeration."""
+    import casadi as ca
+    from ridsim_sym.core import Frame, Model
+    from ridsim_sym.solvers import build, natural_modes, static_equilibrium
+    m = Model("two_oscillators")
+    rows = [(10.0, 1000.0, 20.0), (2.0, 5000.0, 30.0)]                 # mass, k, c
+    for i, (mass, k, c) in enumerate(rows):
+        x = m.coordinate(f"x{i}")
+        m.body(f"mass{i}", mass, 0.0, Frame(ca.vertcat(0, x.q), 0))
+        m.element(f"spring{i}", x.q, k * x.q, c * x.qd)
+    model = build(m, compile_c=False)
+    p = model.p()
+    modes = natural_modes(model, p, static_equilibrium(model, p).q)
+    expected = sorted(rows, key=lambda r: r[1] / r[0])
+    np.testing.assert_allclose(modes.modal_damping_ratio,
+                               [c / (2 * np.sqrt(k * mass)) for mass, k, c in expected],
+                               rtol=1e-9)
+    np.testing.assert_allclose(np.sort(modes.damping_ratio), np.sort(modes.modal_damping_ratio),
+                               rtol=1e-9)
+    # the figure, on a vehicle: each panel's frequency and damping ratio, metres, the front
+    from pathlib import Path
+    from ridsim_sym import pipeline
+    from ridsim_sym.plot import mode_shapes
+    case = pipeline.prepare(str(Path(__file__).resolve().parents[1] / "examples" /
+                                "two-axle.toml"), "flat", compile_c=False)
+    settled, found = pipeline.modes(case)
+    figure = mode_shapes(case.vehicle, case.p, settled.q, found, count=2)
+    for k, ax in enumerate(figure.axes):
+        assert ax.get_title(loc="left").startswith(
+            f"mode {k + 1}: {found.f_hz[k]:.3f} Hz, damping ratio "
+            f"{found.modal_damping_ratio[k]:.3f}")
+        assert ax.get_ylabel() == "y (m)" and "front" in [t.get_text() for t in ax.texts]
+    assert "x along the course (m)" in figure.axes[-1].get_xlabel()
+    assert "largest displacement 0.15 m" in figure.texts[0].get_text()

@@ -207,6 +207,8 @@ MODE_SETS = (("f_hz", "Hz", "undamped natural frequencies, ascending"),
                              "the coordinates' units)"),
              ("damped_f_hz", "Hz", "damped natural frequencies of the oscillatory modes"),
              ("damping_ratio", "-", "their damping ratios"),
+             ("modal_damping_ratio", "-", "each undamped mode's damping ratio, "
+                                          "phi_k^T C phi_k / (2 omega_k)"),
              ("dominant", "-", "coordinate holding the largest share of each mode's energy"),
              ("coordinate_names", "-", "the shapes' rows"))
 def _describe(dataset, units, description):
@@ -280,6 +282,8 @@ def _write_run_group(group, result, spec, metrics, modes, attrs):
     if modes is not None:
         m = group.create_group("modes")
         for name, unit, description in MODE_SETS:
+            if getattr(modes, name) is None:          # (not computed for these modes)
+                continue
             _dataset(m, name, getattr(modes, name) if name not in ("dominant", "coordinate_names")
                      else np.array(getattr(modes, name), dtype="S"))
             _describe(m[name], unit, description)

@@ -40,7 +40,9 @@ def _draw(ax, hull, centers, radii, tracked, road_wheels, style):
 
 def mode_shapes(vehicle, p, q_static, modes, path=None, count=None, amplitude=0.15):
     """One panel per mode: the static outline (grey) and the mode shape scaled so its largest
-    displacement of a drawn point is `amplitude` m."""
+    displacement of a drawn point is `amplitude` m (said in the title: an exaggeration), on
+    axes in metres, the front marked; each panel gives the frequency and the mode's damping
+    ratio (Modes.modal_damping_ratio)."""
     outline = vehicle.outline
     rest = _shape(outline, 0.0, q_static, p)
     road = rest[1].shape[1] - (2 if vehicle.tracked else 0)
@@ -56,10 +58,19 @@ def mode_shapes(vehicle, p, q_static, modes, path=None, count=None, amplitude=0.
         _draw(ax, *bent, vehicle.tracked, road, {"color": "C3", "lw": 1.2})
         ax.axhline(0, color="0.4", lw=0.8)
         ax.set_aspect("equal")
-        ax.set_axis_off()
-        ax.set_title(f"mode {k + 1}: {modes.f_hz[k]:.3f} Hz, dominant {modes.dominant[k]}",
-                     fontsize=9, loc="left")
+        ax.set_ylabel("y (m)", fontsize=8)
+        ax.tick_params(labelsize=7)
+        front = rest[0][:, np.argmax(rest[0][0])]                  # the hull's front corner
+        ax.annotate("front", xy=front, xytext=(8, 0), textcoords="offset points",
+                    fontsize=7, va="center", arrowprops={"arrowstyle": "<-", "lw": 0.8})
+        zeta = (np.nan if modes.modal_damping_ratio is None
+                else modes.modal_damping_ratio[k])
+        ax.set_title(f"mode {k + 1}: {modes.f_hz[k]:.3f} Hz, damping ratio {zeta:.3f}, "
+                     f"dominant {modes.dominant[k]}", fontsize=9, loc="left")
         ax.autoscale_view()
+    axes[-1, 0].set_xlabel("x along the course (m), the vehicle facing right", fontsize=8)
+    fig.suptitle(f"{modes.stiffness} stiffness; shapes drawn exaggerated, the largest "
+                 f"displacement {amplitude:g} m (grey: at rest)", fontsize=9)
     fig.tight_layout()
     if path is None:                         # the open figure (figures.py's convention)
         return fig

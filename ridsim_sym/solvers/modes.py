@@ -28,6 +28,10 @@ class Modes:
     damped_f_hz: np.ndarray        # damped natural frequencies of the oscillatory modes
     damping_ratio: np.ndarray
     mass: np.ndarray               # M at the equilibrium, the metric the shapes are normalised in
+    # each undamped mode's own damping ratio, phi_k^T C phi_k / (2 omega_k) (the diagonal of the
+    # modal damping matrix: exact for proportional damping, close for light damping); NaN at
+    # 0 Hz
+    modal_damping_ratio: np.ndarray | None = None
 
     def as_list(self):
         rows = []
@@ -74,5 +78,9 @@ def natural_modes(model, p, q_eq, stiffness="tangent", t=0.0) -> Modes:
     lam = np.linalg.eigvals(A)
     lam = lam[lam.imag > 1e-9]
     lam = lam[np.argsort(np.abs(lam))]
+    omega = 2 * np.pi * f_hz
+    modal = np.einsum("ik,ij,jk->k", phi, C, phi)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        modal_zeta = np.where(omega > 0, modal / (2 * omega), np.nan)
     return Modes(list(model.coordinate_names), stiffness, f_hz, phi, dominant,
-                 lam.imag / (2 * np.pi), -lam.real / np.abs(lam), M)
+                 lam.imag / (2 * np.pi), -lam.real / np.abs(lam), M, modal_zeta)
