@@ -20,7 +20,7 @@ def test_the_quickstart_notebook_runs_and_its_answers_are_right():
     nbclient = pytest.importorskip("nbclient", reason="pip install 'ridsim_sym[notebook]'")
     notebook = nbformat.read(NOTEBOOK, as_version=4)
     nbclient.NotebookClient(notebook, timeout=900, kernel_name="python3",
-                            cwd=str(NOTEBOOK.parent)).execute()
+                            resources={"metadata": {"path": str(NOTEBOOK.parent)}}).execute()
     text = "\n".join(output.get("text", "") for cell in notebook.cells
                      if cell.cell_type == "code" for output in cell.outputs)
     ours = float(text.split("natural frequencies (Hz): [")[1].split()[0])
