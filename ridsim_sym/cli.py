@@ -283,8 +283,8 @@ class ProgressBar:
 
 
 def _layout(case):
-    spec = case.vehicle.spec
-    return f"MODEL {spec['model']} ({spec['wheel']} wheels, track {spec['track']})"
+    from .vehicles.vehicle import layout_label
+    return layout_label(case.vehicle.spec)
 
 
 def cmd_linearize(args):

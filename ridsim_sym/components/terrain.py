@@ -140,8 +140,10 @@ class Profile:
         """Make this the profile the C kernels read (the process's terrain table); nothing to
         do without a C compiler (the graphs hold the profile) or when it is installed."""
         global _installed
+        if _installed is self:                      # (every function taken checks: cheap)
+            return
         table = _table()
-        if table is None or _installed is self:
+        if table is None:
             return
         starts, a, b, c = self.pieces()
         pointer = ctypes.POINTER(ctypes.c_double)
@@ -182,11 +184,12 @@ def _run_time(part: str):
     loaded globally (so that the kernels' libraries, loaded after it, resolve to it), then the
     surface kernel; all or none. Once loaded they stay; until then each new compiler (or
     RIDSIM_COMPILE turned on) is tried once."""
-    if _RUN_TIME["table"] is None and _RUN_TIME["tried"] != (compiler(),):
-        _RUN_TIME["tried"] = (compiler(),)
+    found = compiler() if _RUN_TIME["table"] is None else None
+    if _RUN_TIME["table"] is None and _RUN_TIME["tried"] != (found,):
+        _RUN_TIME["tried"] = (found,)
         source = "\n".join([*_NUMBER_TYPES, "#define TERRAIN_TABLE", PIECES_C.read_text()])
         name = "terrain_table_" + hashlib.sha1(source.encode()).hexdigest()[:10]
-        library = c_library(name, source) if compiler() is not None else None
+        library = c_library(name, source) if found is not None else None
         if library is not None:
             table = _TerrainTable.in_dll(ctypes.CDLL(str(library), mode=ctypes.RTLD_GLOBAL),
                                          "ridsim_terrain_v1")

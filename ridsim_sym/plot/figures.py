@@ -16,8 +16,8 @@ from ..ride.spectra import band_rms, psd, third_octave_centres
 
 def run_title(spec: dict, course: str, speed_kmh: float) -> str:
     """What a run's figure is of: vehicle, MODEL, wheel and track models, course and speed."""
-    return (f"{spec['name']} MODEL {spec['model']} ({spec['wheel']} wheels, track "
-            f"{spec['track']}) over {course} at {speed_kmh:g} km/h")
+    from ..vehicles.vehicle import layout_label
+    return f"{spec['name']} {layout_label(spec)} over {course} at {speed_kmh:g} km/h"
 
 
 def ride_traces(result, path=None, title="", cutoff=25.0):

@@ -7,6 +7,11 @@ from dataclasses import dataclass, field
 from ..core import Model
 
 
+def layout_label(spec: dict) -> str:
+    """The variant a spec was built as: "MODEL III (adaptive-spring wheels, track 2)"."""
+    return f"MODEL {spec['model']} ({spec['wheel']} wheels, track {spec['track']})"
+
+
 @dataclass
 class Vehicle:
     name: str
