@@ -12,28 +12,35 @@ What is fitted (and only this), with the secant stiffness of the thesis's sec 2.
   * SHOCK_INCLINED, the level of the Fig 3.17 shock absorber curve (a figure only), by one scale
     on the curve, to the one disclosed transient run: config B MODEL III over the 6" half-round
     at 14.3 km/h, 2.5 s, field seat peak 0.660 g, seat rms 0.197 g, pitch rms 1.60 rad/s^2
-    (least squares on the log ratios of the three);
+    (least squares on the log ratios of the three). The misfit is flat and, at the ride
+    tolerance, not smooth: over 0.97-1.03 of the files' curve it moves by 5 % and the largest
+    error stays 4.4-5.1 %, so a fitted scale inside that band leaves the files' curve as it is
+    (the files took 0.969 of the previous curve in issue 18, when the fit reported it);
   * SHOCK_VERTICAL, the level of MODEL I and II's vertical shock absorbers on the inclined
     unit's vertical equivalent by its geometry (vertical_shock_curve: the unit's stroke per
-    metre of wheel travel at the static position, r = 0.952, so r F(r v)), to the same run with
-    MODEL I, as SHOCK_INCLINED's to MODEL III. MODEL II (its own contact and track models) and
-    configs A, C and D follow; C_EQUIVALENT stays MODEL III's disclosed torsional damping seen
-    at the wheel.
+    metre of wheel travel at the static position, r = 0.952, so r F(r v)), and
+    FRICTION_EQUIVALENT, the Coulomb level of the A1 units' friction damper (Fig 3.16), together
+    to the same run with MODEL I, as SHOCK_INCLINED's to MODEL III (a grid, at rtol 1e-5).
+    MODEL II (its own contact and track models) and configs A, C and D follow.
 
-Why MODEL I and II were 23-52 % high (the issue's finding, in the estimates' sources): the
-vertical shock absorbers were read as 0.4 of the inclined slope ("the unit moves about 0.6x the
-wheel"), but the inclined unit's own geometry (Table 5.1: lever 0.278 m/rad on an arm whose
-wheel travels 0.292 m/rad) makes it stroke 0.95x the wheel: 0.91 of the inclined slope at the
-wheel, 2.3x what MODEL I and II had. The thesis's text calls the dotted curve of Fig 3.17 both
-the vertical equivalent (sec 3.6.1) and the inclined curve lowered by 25 % (sec 5.4.3): 0.75,
-between the two. The friction damper's vertical equivalent (150 N m s/rad over (R_a cos
-theta_s)^2 = 1759 N s/m) was right. With the geometric curve and its fitted level, MODEL I's
-seat peak and pitch rms meet the field; its seat rms stays about 20 % high at every level
-(0.8-1.8: +25 to +19 %): not the dampers. MODEL II's seat peak rises with damping: on this
-obstacle its adaptive continuous spring on vertical (perpendicular) units gives the high
-footprint forces the thesis itself reports for MODEL II ("relatively high primarily due to the
-adaptive foot-print formulation", sec 4.3); with the idealised spring the same MODEL II gives
--10 / +17 / +4 % (validate's wheel-model comparison is not built yet).
+Why MODEL I and II were 23-52 % high (issue 18's findings, in the estimates' sources):
+  * the vertical shock absorbers were read as 0.4 of the inclined slope ("the unit moves about
+    0.6x the wheel"), but the inclined unit's own geometry (Table 5.1: lever 0.278 m/rad on an
+    arm whose wheel travels 0.292 m/rad) makes it stroke 0.95x the wheel: 0.91 of the inclined
+    slope at the wheel, 2.3x what MODEL I and II had. The thesis's text calls the dotted curve
+    of Fig 3.17 both the vertical equivalent (sec 3.6.1) and the inclined curve lowered by 25 %
+    (sec 5.4.3): 0.75, between the two;
+  * the friction damper of Fig 3.16 was read as viscous (MODEL III's 150 N m s/rad over
+    (R_a cos theta_s)^2 = 1759 N s/m). The thesis calls it Coulomb friction that accounts for
+    the suspension's hysteresis (sec 3.6.1, App. II). Viscous, it left MODEL I's seat rms +20 %
+    at every shock absorber level (0.8-1.8) and +12 % at best over 0.5-4x its level: a viscous
+    damper strong enough to damp the hull's slow bounce and pitch passes the first wheel's
+    impact into the hull. Coulomb friction damps the slow motions with a force that stays
+    bounded at impact velocities; its level is fitted (1200 N, 17 % of a station's static load).
+MODEL II keeps a high seat peak (+49 %): on this obstacle its adaptive continuous spring on
+perpendicular units gives the high footprint forces the thesis itself reports for MODEL II
+("relatively high primarily due to the adaptive foot-print formulation", sec 4.3); with the
+idealised spring the same MODEL II is within 7 % (validate's wheel-model comparison).
 Everything else in the table - the wheel modes, configs C and D, MODEL III bounce and pitch and
 the other configs' arms - is a prediction with those values, shown beside the targets and beside
 the tangent-stiffness frequency of the same mode (paired by shape: the mass-metric MAC).
@@ -113,6 +120,10 @@ def obstacle_metrics(overrides):
     return pipeline.run(case, 2.5)[3]
 
 
+FLAT_BAND = 0.03     # a fitted SHOCK_INCLINED scale this close to 1 leaves the files' curve
+KEPT_NOTE = " (inside the flat band: the files keep their curve; the MODEL III rows are the files')"
+
+
 def fit_shock(overrides):
     """One scale on both shock absorbers' curves; golden-section search on the log misfit."""
     from scipy.optimize import minimize_scalar
@@ -160,27 +171,45 @@ def vertical_shock_curve(inclined_x, inclined_y, ratio, level=1.0):
     return wheel_x, level * ratio * np.interp(ratio * wheel_x, x, np.asarray(inclined_y))
 
 
-def vertical_metrics(model, scale):
-    """MODEL I or II on the disclosed run with the vertical shock absorbers' curve scaled."""
+def vertical_metrics(model, level_scale, friction, viscous=0.0, rtol=pipeline.RIDE_RTOL):
+    """MODEL I or II on the disclosed run: the vertical shock absorbers' curves scaled by
+    `level_scale`, the A1 units' friction damper (Fig 3.16) at `friction` N, and `viscous`
+    N s/m of linear damping beside it (the former reading of Fig 3.16)."""
+    overrides = {"susp1_damper_scale": level_scale, "susp5_damper_scale": level_scale}
+    for i in range(1, 6):
+        overrides.update({f"susp{i}_friction": friction, f"susp{i}_c": viscous})
     case = pipeline.prepare("m113a1-B", "half-round-6in", model=model, speed_kmh=14.3,
-                            overrides={"susp1_damper_scale": scale, "susp5_damper_scale": scale})
-    return pipeline.run(case, 2.5)[3]
+                            overrides=overrides)
+    return pipeline.run(case, 2.5, rtol=rtol)[3]
 
 
-LEVELS = np.round(np.arange(0.8, 1.81, 0.05), 2)   # the vertical level's grid
+FORMER_LEVEL, FORMER_VISCOUS = 1.25, 1759.0   # Fig 3.16 read as viscous (to 38fc458), its fit
+
+# The grids of the vertical shock absorbers' level (on the geometric curve) and of the friction
+# damper's level, N: the misfit is flat near its minimum, so a grid it is, run at FIT_RTOL: at
+# the ride tolerance (1e-3) the stick-slip of a friction damper puts the odd run several per
+# cent off (friction 1700 N, level 1.0: seat peak +5.7 % against -4.3 % converged, while its
+# neighbours agree within 1 %), and a search over the grid finds such outliers.
+LEVELS = np.round(np.arange(0.9, 1.41, 0.05), 2)
+FRICTIONS = np.arange(800.0, 2001.0, 100.0)
+FIT_RTOL = 1e-5
 
 
-def fit_vertical_shock(in_files):
-    """The level of the vertical equivalent (SHOCK_VERTICAL, on the geometric curve; the files'
-    curves hold `in_files`) fitted to the disclosed run with MODEL I, as SHOCK_INCLINED's to
-    MODEL III: least squares on the three log ratios, on a grid of levels (the misfit is flat
-    near its minimum and, at the integrator's tolerance, not smooth: a bounded search stopped
-    anywhere in 1.22-1.30). MODEL II's contact and track models are its own: a prediction."""
-    def misfit(level):
-        metrics = vertical_metrics("I", level / in_files)
+def in_files_friction():
+    """The friction damper's level the file holds (its A1 units, every MODEL I station)."""
+    return load(vehicle_path("m113a1-B"))["models"]["I"]["stations"][0]["law"]["friction"]
+
+
+def fit_vertical_damping(in_files):
+    """SHOCK_VERTICAL's level and FRICTION_EQUIVALENT fitted together to the disclosed run with
+    MODEL I, as SHOCK_INCLINED to MODEL III: least squares on the three log ratios, over the
+    grid. MODEL II's contact and track models are its own: a prediction with these values."""
+    def misfit(point):
+        metrics = vertical_metrics("I", point[0] / in_files, point[1], rtol=FIT_RTOL)
         return sum(np.log(metrics[k] / v) ** 2 for k, v in FIELD_6IN.items())
 
-    return float(min(LEVELS, key=misfit))
+    level, friction = min(((lv, f) for lv in LEVELS for f in FRICTIONS), key=misfit)
+    return float(level), float(friction)
 
 
 def main():
@@ -204,29 +233,34 @@ def main():
                 rows.append((model, config, name, target, s, t))
     in_files = next(e["value"] for e in load(vehicle_path("m113a1-B"))["estimates"]
                     if e["name"] == "SHOCK_VERTICAL")       # the level the files' curves hold
-    level = fit_vertical_shock(in_files)
-    scale = level / in_files                               # on the files' curves
-    vertical = {model: {1.0: vertical_metrics(model, 1.0 / in_files),
-                        level: vertical_metrics(model, scale)} for model in ("I", "II")}
+    level, friction = fit_vertical_damping(in_files)
+    vertical = {model: {"fit": vertical_metrics(model, level / in_files, friction),
+                        "former": vertical_metrics(model, FORMER_LEVEL / in_files, 0.0,
+                                                   viscous=FORMER_VISCOUS)}
+                for model in ("I", "II")}
     shock_scale = fit_shock({"I_h": unladen["I_h"], **arm})
-    metrics = obstacle_metrics({"I_h": unladen["I_h"], **arm, "shock1_damper_scale": shock_scale,
-                                "shock5_damper_scale": shock_scale})
+    kept = abs(shock_scale - 1) <= FLAT_BAND            # the files' curve stands (docstring)
+    metrics = obstacle_metrics({} if kept else {"I_h": unladen["I_h"], **arm,
+                                                "shock1_damper_scale": shock_scale,
+                                                "shock5_damper_scale": shock_scale})
     transient = ["| model | quantity | field | thesis | ours | error vs field % |",
                  "|---|---|---|---|---|---|"]
     transient += [f"| III | {k} | {v:.3f} | {THESIS_6IN[k]:.3f} | {metrics[k]:.3f} | "
                   f"{100 * (metrics[k] / v - 1):+.1f} |" for k, v in FIELD_6IN.items()]
     for model in ("I", "II"):
-        fitted_run, geometric = vertical[model][level], vertical[model][1.0]
-        transient += [f"| {model} | {k} | {v:.3f} | | {fitted_run[k]:.3f} (geometric level: "
-                      f"{geometric[k]:.3f}) | {100 * (fitted_run[k] / v - 1):+.1f} "
-                      f"({100 * (geometric[k] / v - 1):+.1f}) |" for k, v in FIELD_6IN.items()]
+        fitted_run, former = vertical[model]["fit"], vertical[model]["former"]
+        transient += [f"| {model} | {k} | {v:.3f} | | {fitted_run[k]:.3f} (viscous reading: "
+                      f"{former[k]:.3f}) | {100 * (fitted_run[k] / v - 1):+.1f} "
+                      f"({100 * (former[k] / v - 1):+.1f}) |" for k, v in FIELD_6IN.items()]
     summary = (f"Fitted: K_EQUIVALENT = {spring['susp1_k']:.0f} N/m (all MODEL I/II stations), "
                f"I_h unladen = {unladen['I_h']:.0f} kg m^2, I_h laden = {laden['I_h']:.0f} kg m^2, "
                f"ARM_CG l_c = {arm['l_c1']:.4f} m (all MODEL III stations).")
     worst = max(abs(r[4] / r[3] - 1) for r in rows) * 100
     text = (f"{summary} Largest error {worst:.1f} %. SHOCK_INCLINED scale on the file's curve: "
-            f"{shock_scale:.3f}. SHOCK_VERTICAL level on the geometric vertical equivalent "
-            f"(MODEL I): {level:.3f} (the files hold {in_files:g}).\n\n{table(rows)}\n\nTransient "
+            f"{shock_scale:.3f}{KEPT_NOTE if kept else ''}. "
+            f"SHOCK_VERTICAL level on the geometric vertical equivalent "
+            f"(MODEL I): {level:.3f}, FRICTION_EQUIVALENT {friction:.0f} N (the files hold "
+            f"{in_files:g} and {in_files_friction():g} N).\n\n{table(rows)}\n\nTransient "
             f"(m113a1-B, 6\" at 14.3 km/h, 2.5 s, 25 Hz low-pass; the thesis's MODEL I and II "
             f"figures are not disclosed):\n\n" + "\n".join(transient) + "\n")
     print(text)

@@ -174,19 +174,20 @@ READING = """## Reading
   predicted. At 12.8 and 18.9 km/h the rear crosses faster and the idler clears it.
 - **The sprocket at 12.8 and 18.9 km/h: not reproduced, and the gap is small.** After the front
   road wheel comes off the obstacle the hull pitches nose-down and the sprocket comes within
-  about 30 mm (12.8 km/h) and 16 mm (18.9 km/h) of the ground, without touching. The hull's
+  about 27 mm (12.8 km/h) and 15 mm (18.9 km/h) of the ground, without touching. The hull's
   bottom corners stay more than 0.3 m clear: a hull-terrain contact would not change these
   runs, so none is added. The track is wrapped around the sprocket at the same radius the
   road wheels roll on, so a track thickness would move both alike and not close the gap.
 - **What closes it: less jounce travel at the front arms.** With the jounce stops 19 deg from
   the static arm angle instead of 26 the sprocket strikes at 12.8 and 18.9 km/h and not at
-  7.8, as in the field; at 22 deg it misses by 8-9 mm. The stops' reference is the one open
+  7.8, as in the field; at 22 deg it misses by 7-9 mm. The stops' reference is the one open
   reading of Table 5.2 (data_and_targets.md: "the text does not pin down from which reference
   the clearances are measured"); 26 deg from static is the reading that gives Fig 3.15's total
   wheel travel of 0.216 m, and 19 deg would give about 0.18 m. The price is the calibration run:
-  the 6" errors grow from -3/-2/-5 % to about +12/+11/+11 % (the same stops, closer, over the
+  the 6" errors grow from -4/-2/-4 % to about +12/+12/+12 % (the same stops, closer, over the
   6" obstacle). Halving the shock absorbers brings the sprocket to touch
-  at 12.8 km/h only; the pitch inertia moves the gap the wrong way at one speed or the other.
+  at 12.8 km/h (2 kN) and to graze it at 18.9 (0.1 kN); the pitch inertia moves the gap the
+  wrong way at one speed or the other.
 - **Not tuned.** STOP_READING stays at 26 deg: the two disclosed statements it would trade
   between (Fig 3.15's travel and the 6" run against the sprocket impact seen in the field)
   cannot both be met by it, and the 8" runs are not a calibration target. The figures above

@@ -121,7 +121,7 @@ def test_model_i_and_ii_shocks_are_the_inclined_units_seen_at_the_wheel(config):
     calibrated level is pinned."""
     spec = load(Path(bundled()[f"m113a1-{config}"]))
     level = next(e["value"] for e in spec["estimates"] if e["name"] == "SHOCK_VERTICAL")
-    assert level == 1.25
+    assert level == 1.15
     for number in (1, 5):
         arm = spec["models"]["III"]["stations"][number - 1]
         unit = arm["shock"]
@@ -182,3 +182,24 @@ def test_wheel_lift_off_is_an_output_and_the_animation_draws_it_red():
     front, rear = artists[1], artists[2]
     assert front.get_fill() and front.get_facecolor()[0] > 0.8 and not rear.get_fill()
     plt.close(fig)
+
+
+@pytest.mark.parametrize("model, tolerance", [("I", 0.10), ("III", 0.05)])
+def test_models_i_and_iii_reproduce_the_disclosed_run(model, tolerance):
+    """The one disclosed transient (m113a1-B over the 6" half-round at 14.3 km/h, 2.5 s; field
+    seat peak 0.660 g, seat rms 0.197 g, pitch rms 1.60 rad/s^2): MODEL III within 5 % on each
+    (SHOCK_INCLINED's fit), MODEL I within 10 % (SHOCK_VERTICAL's and FRICTION_EQUIVALENT's,
+    issue 18), with the fitted values pinned, so a change that moves them fails here. MODEL II
+    follows with the same units and is not held to it (seat peak +49 %: the closing note of
+    issue 18)."""
+    from ridsim_sym.validate import FIELD_6IN
+    for config in ("A", "B"):
+        spec = load(Path(bundled()[f"m113a1-{config}"]))
+        friction = next(e["value"] for e in spec["estimates"] if e["name"] == "FRICTION_EQUIVALENT")
+        assert friction == 1200.0
+        for station in spec["models"]["I"]["stations"] + spec["models"]["II"]["stations"]:
+            assert station["law"]["friction"] == friction and "c" not in station["law"]
+    case = pipeline.prepare("m113a1-B", "half-round-6in", model=model, speed_kmh=14.3)
+    metrics = pipeline.run(case, 2.5)[3]
+    for key, field in FIELD_6IN.items():
+        assert abs(metrics[key] / field - 1) < tolerance, (key, metrics[key])
