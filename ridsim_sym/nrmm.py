@@ -33,6 +33,7 @@ from .components.terrain import EXTENT, course, nrmm_roughness
 from .errors import InputError
 from .speeds import (STATIONARY_S, SETTLE_S, TOP_SPEED_KMH, RunPlan, drive, run_at,
                      speed_search)
+from .study import inputs_fingerprint
 
 RMS_IN = (0.5, 1.0, 1.5, 2.0, 2.5, 3.0, 3.5)       # NRMM's roughness range (thesis sec 1.2)
 HEIGHTS_IN = (6.0, 8.0, 10.0, 12.0, 14.0, 16.0)   # and its obstacle heights
@@ -96,8 +97,10 @@ class NrmmPlan:
         body = {"vehicle": self.vehicle, "model": self.model, "courses": [s.course for s in
                                                                           self.searches],
                 "bracket": self.bracket, "tol": self.tol_kmh, "settle": SETTLE_S,
-                "stationary": STATIONARY_S}
-        return hashlib.sha256(json.dumps(body, sort_keys=True).encode()).hexdigest()[:16]
+                "stationary": STATIONARY_S,
+                "inputs": inputs_fingerprint(self.vehicle, [s.profile for s in self.searches])}
+        return hashlib.sha256(json.dumps(body, sort_keys=True, default=str).encode()
+                              ).hexdigest()[:16]
 
     def vehicle_record(self):
         """The vehicle file's text and its resolved spec (what a study archive keeps)."""
@@ -227,8 +230,9 @@ def run_nrmm(plan: NrmmPlan, out, executor, progress=None) -> dict:
     remove_stale_scratch(out)
     recorded = read_study(out) if out.exists() else None
     if recorded is not None and recorded["digest"] != plan.digest():
-        raise InputError(f"{out} holds another job ({recorded['name']}, {recorded['digest']}); "
-                         "use another --out for this one")
+        raise InputError(f"{out} holds another job ({recorded['name']}, {recorded['digest']}: "
+                         "another plan, or its vehicle file or a course changed since); use "
+                         "another --out for this one")
     rows = {row["case"]: row for row in recorded["rows"]} if recorded else {}
     answers = {}
     for search in plan.searches:

@@ -88,10 +88,25 @@ class Study:
 
     def digest(self) -> str:
         """What makes two study runs the same study (resuming checks it)."""
+        from .components import course
+        profiles = [course(name) for name in sorted({run["course"] for run in self.runs})]
         body = {"vehicle": self.vehicle, "wheel": self.wheel, "track": self.track,
                 "metrics": list(self.metrics), "traces": self.traces, "cases": self.cases(),
-                "kinds": self.parameters}
-        return hashlib.sha256(json.dumps(body, sort_keys=True).encode()).hexdigest()[:16]
+                "kinds": self.parameters, "inputs": inputs_fingerprint(self.vehicle, profiles)}
+        return hashlib.sha256(json.dumps(body, sort_keys=True, default=str).encode()
+                              ).hexdigest()[:16]
+
+
+def inputs_fingerprint(vehicle_name: str, profiles) -> dict:
+    """What a job's runs were made of, for a resume to check beside the job's own plan: the
+    vehicle file's resolved spec (without the path it was read from: a bundled vehicle is the
+    same wherever the package is installed) and each course's points (Profile.identifier), so
+    that an edited vehicle file, a course recalibrated or a CSV changed between a run and its
+    resumption is another job, not a mixture of the two."""
+    from .vehicles import vehicle_path
+    from .vehicles.files import load
+    spec = {k: v for k, v in load(vehicle_path(vehicle_name)).items() if k != "file"}
+    return {"vehicle_spec": spec, "courses": {p.name: p.identifier for p in profiles}}
 
 
 def load_study(name_or_path, max_cases: int = MAX_CASES) -> Study:
@@ -347,8 +362,9 @@ def run_study(study: Study, out, executor, workers: int, progress=None,
     cases = study.cases()
     recorded = read_study(out) if out.exists() else None
     if recorded is not None and recorded["digest"] != study.digest():
-        raise InputError(f"{out} holds another study ({recorded['name']}, {recorded['digest']}); "
-                         f"use another --out to run {study.name}")
+        raise InputError(f"{out} holds another study ({recorded['name']}, {recorded['digest']}: "
+                         f"another plan, or its vehicle file or a course changed since); use "
+                         f"another --out to run {study.name}")
     done = {row["case"] for row in recorded["rows"]
             if not (retry_failed and row["status"] != "ok")} if recorded else set()
     pending = [case for case in cases if case["case"] not in done]

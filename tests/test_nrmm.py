@@ -9,8 +9,8 @@ import numpy as np
 import pytest
 
 from ridsim_sym import pipeline
-from ridsim_sym.components.terrain import (course, nrmm_roughness, random_profile, rms_roughness,
-                                           sine)
+from ridsim_sym.components.terrain import (CORNER_WAVELENGTH, course, nrmm_roughness,
+                                           random_profile, rms_roughness, sine)
 from ridsim_sym.errors import InputError
 from ridsim_sym.nrmm import plan_nrmm, run_nrmm
 from ridsim_sym.speeds import (RIDE_LIMIT_W, SETTLE_S, SHOCK_LIMIT_G, RunPlan, drive,
@@ -79,7 +79,7 @@ def test_nrmm_roughness_removes_the_long_waves_only():
     assert nrmm_roughness(short) == pytest.approx(rms_roughness(short.y), rel=0.02)
     long = sine(wavelength=30.0, peak_to_peak=0.2, length=300.0, spacing=0.3)
     assert nrmm_roughness(long) < 0.02 * rms_roughness(long.y)
-    mixed = random_profile("m", 500, 0.3048, rms=0.05, corner_wavelength=8.56)
+    mixed = random_profile("m", 500, 0.3048, rms=0.05, corner_wavelength=CORNER_WAVELENGTH)
     assert 0.3 < nrmm_roughness(mixed) / 0.05 < 0.6
 
 
@@ -194,6 +194,10 @@ def test_nrmm_resumes_a_killed_job_and_says_where_limits_leave_the_range(small, 
         assert archive["study"].attrs["cases_total"] == resumed["runs"]
     with pytest.raises(InputError, match="holds another job"):
         run_nrmm(plan_nrmm(slower, rms_in=(1.0,), heights_in=(), seeds=1), out, InProcess())
+    # the same plan, its vehicle file edited since: its recorded runs are of another vehicle
+    Path(slower).write_text(Path(slower).read_text().replace("mass = 1000.0", "mass = 1100.0"))
+    with pytest.raises(InputError, match="its vehicle file or a course changed since"):
+        run_nrmm(plan(), out, InProcess())
 
 
 def test_the_nrmm_command_line(small, tmp_path, capsys):

@@ -313,3 +313,19 @@ def test_a_study_over_two_courses_builds_its_vehicle_once(tmp_path, monkeypatch)
         assert len(runs) == 4
         assert all(json.loads(run.attrs["vehicle_spec"])["name"] == "two-axle"
                    and "parameter_table" in run for run in runs.values())
+
+
+def test_an_edited_vehicle_file_or_course_is_another_study(tmp_path):
+    """A resume keeps the recorded rows only of the same study made of the same inputs: the
+    digest follows the vehicle file's content and the course's points, so an archive is not
+    resumed after either changed (run_study refuses it, "holds another study")."""
+    csv = tmp_path / "bump.csv"
+    csv.write_text("x,y\n0,0\n1,0.05\n2,0\n")
+    path = study_file(tmp_path, STUDY.replace('course = "triangle-bump"', f'course = "{csv}"'))
+    first = load_study(path).digest()
+    assert load_study(path).digest() == first
+    csv.write_text("x,y\n0,0\n1,0.06\n2,0\n")
+    second = load_study(path).digest()
+    assert second != first
+    (tmp_path / "small.toml").write_text(SMALL.replace("mass = 1000.0", "mass = 1100.0"))
+    assert load_study(path).digest() not in (first, second)
