@@ -15,6 +15,7 @@ in-process (a static solution each).
 from __future__ import annotations
 
 import fnmatch
+import logging
 import time
 from pathlib import Path
 
@@ -123,8 +124,15 @@ def run_bands(conditions, samples, seed, executor, workers, folder, model="III",
                       name, runs, [model], {e["pattern"]: "scale" for e in estimates}, "list",
                       metrics=METRICS, traces=False,
                       points=points(estimates, problem, unit))
-        run_study(study, folder / f"{study.name}.h5", executor, workers, progress)
-        recorded = {r["case"]: r for r in read_study(folder / f"{study.name}.h5")["rows"]}
+        archive = folder / f"{study.name}.h5"
+        if archive.exists() and read_study(archive)["digest"] != study.digest():
+            # runs of other samples, a vehicle file edited or a course recalibrated since: of
+            # no use to these bands (a study archive elsewhere would refuse the resume)
+            logging.getLogger("ridsim_sym").warning(
+                "%s holds the runs of other samples or inputs: the bands start afresh", archive)
+            archive.unlink()
+        run_study(study, archive, executor, workers, progress)
+        recorded = {r["case"]: r for r in read_study(archive)["rows"]}
         count = len(study.points)
         for k, condition in enumerate(own):
             cases = [recorded.get(k * count + i) for i in range(count)]

@@ -62,7 +62,8 @@ def test_a_bad_range_gives_one_line(tmp_path, capsys, entry, fragment):
     assert fragment in err and len(err.strip().splitlines()) == 1
 
 
-def test_bands_on_a_small_vehicle_rank_the_estimate_that_matters(tmp_path):
+def test_bands_on_a_small_vehicle_rank_the_estimate_that_matters(tmp_path, caplog,
+                                                                  monkeypatch):
     path = tmp_path / "small.toml"
     path.write_text(SMALL.split("[[estimates]]")[0] + ESTIMATES)
     conditions = [{"vehicle": str(path), "course": "triangle-bump", "speed_kmh": 20.0,
@@ -78,6 +79,12 @@ def test_bands_on_a_small_vehicle_rank_the_estimate_that_matters(tmp_path):
         assert row["ranking"][0][0] == "RATES" and row["ranking"][0][1] > 0.5, row
     again = run_bands(conditions, 32, 0, InProcess(stop_after=0), 1, tmp_path, model="I")
     assert again["rows"] == report["rows"]                  # resumed: nothing ran again
+    # other samples: the archive's runs are of no use, and the bands start afresh, saying so
+    import logging
+    monkeypatch.setattr(logging.getLogger("ridsim_sym"), "propagate", True)  # a CLI test's
+    with caplog.at_level("WARNING", logger="ridsim_sym"):                   # handler aside
+        fewer = run_bands(conditions, 16, 0, InProcess(), 1, tmp_path, model="I")
+    assert "start afresh" in caplog.text and fewer["rows"][0]["failed"] == 0
 
 
 def test_without_salib_the_bands_say_how_to_get_it(monkeypatch, capsys):
