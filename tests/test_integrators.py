@@ -50,6 +50,32 @@ def test_cvode_reuses_its_jacobian_across_steps(obstacle):
     assert cvodes["njevals"] > 4 * cvode["njevals"]
 
 
+def test_a_segment_cvode_gives_up_on_is_run_again_by_cvodes(obstacle, monkeypatch):
+    """simulate.FALLBACK: the third segment fails under CVODE (made to, here); CasADi's CVODES
+    runs it again from its start, the run completes and counts it, and its metrics are the
+    tight reference's as any integrator's are."""
+    from ridsim_sym.errors import SolveError
+    from ridsim_sym.solvers import integrators
+    case, settled, reference = obstacle
+    advance, calls = integrators.CVODE.advance, []
+
+    def failing_third(self, x, t_offset, k, dt):
+        calls.append(t_offset)
+        if len(calls) == 3:
+            raise SolveError("CVODE: made to fail")
+        return advance(self, x, t_offset, k, dt)
+
+    monkeypatch.setattr(integrators.CVODE, "advance", failing_third)
+    rtol = pipeline.RIDE_RTOL
+    result = simulate(case.model, case.p, settled.q, WINDOW_S, max_step=pipeline.max_step(case),
+                      rtol=rtol, atol=rtol / 100, integrator="cvode")
+    assert result.status == "ok" and result.stats["fallback_segments"] == 1
+    assert len(calls) == result.stats["segments"]                # CVODE tried each once
+    ours = ride_metrics(result)
+    for metric in METRICS:
+        assert ours[metric] == pytest.approx(reference[metric], rel=5e-3), metric
+
+
 @pytest.mark.parametrize("system", ["ode", "dae"])
 def test_chain_rule_jacobian_equals_ad_of_the_resolved_equations(obstacle, system):
     """The kernel's Jacobian (each call's own Jacobian chained into the equations) against

@@ -168,7 +168,8 @@ def test_failed_solve_names_time_and_keeps_what_was_computed(integrator):
     with pytest.raises(SolveError) as failure:
         simulate(model, model.p({"g": 0.0}), [1.0], 5.0, segment_s=0.25, integrator=integrator)
     message, partial = str(failure.value), failure.value.partial
-    assert f"{integrator} failed between t =" in message and "x=" in message
+    tried = {"cvode": "cvode then cvodes"}.get(integrator, integrator)      # simulate.FALLBACK
+    assert f"{tried} failed between t =" in message and "x=" in message
     # x'' = x^3 from x = 1 at rest escapes at t* = integral_1^inf dx / sqrt((x^4 - 1) / 2) ~ 1.854 s
     assert 1.0 < partial.t[-1] < 1.86
     assert partial.status == "failed" and partial.q.shape[0] == partial.t.size

@@ -27,6 +27,10 @@ from ..errors import InputError, SolveError
 
 INTEGRATORS = ("cvode", "cvodes", "idas")
 DEFAULT = "cvode"
+# CVODE's steps between two output points (1/150 s apart: a run takes a few each) before it gives
+# up on a segment, and simulate() runs it again with CasADi's CVODES (simulate.FALLBACK): 5000
+# is a stall, not a hard stretch; the stall measured there cost 1.6 s at 5000 and 42 s at 100 000.
+MAX_STEPS_PER_OUTPUT = 5000
 STAT_KEYS = ("nsteps", "netfails", "nfevals", "njevals", "residual_wall_s", "jacobian_wall_s")
 
 
@@ -135,7 +139,8 @@ class CVODE:
         self.stats.update(nsteps=None, netfails=None)
         self._solver = Solver(self.rhs, jacfn=self.jacobian, linsolver="dense",
                               rtol=options["rtol"], atol=options["atol"],
-                              max_step=options.get("max_step") or 0.0, max_num_steps=100000)
+                              max_step=options.get("max_step") or 0.0,
+                              max_num_steps=MAX_STEPS_PER_OUTPUT)
 
     def rhs(self, t, y, yp):
         """yp = the compiled ODE at (t, y), written in place (CVODE's callback signature)."""

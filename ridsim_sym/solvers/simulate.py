@@ -101,6 +101,13 @@ class Result:
         raise KeyError(unknown_name_message("output or coordinate", name, known))
 
 
+# Where the default integrator gives up on a segment, the segment is run again from its start
+# with this one, and the run's stats count such segments (fallback_segments): scikit-sundae's
+# CVODE, which keeps its Jacobian longer, can stall where CasADi's CVODES passes (m113a1-B on
+# random:3.5in:2 at 9.45 km/h, t = 2.44 s; the 3 s run takes 0.19 s on CVODES, 1.8 s so).
+FALLBACK = {"cvode": "cvodes"}
+
+
 def simulate(model, p, q0, t_end, qd0=None, dt_out=1 / 150, max_step=None, rtol=1e-6,
              atol=1e-8, segment_s=0.5, progress=None, integrator=DEFAULT) -> Result:
     """Integrate from (q0, qd0) at t = 0 to t_end; outputs every dt_out (150 Hz as the field data).
@@ -114,22 +121,33 @@ def simulate(model, p, q0, t_end, qd0=None, dt_out=1 / 150, max_step=None, rtol=
     qd0 = np.zeros(n) if qd0 is None else np.asarray(qd0, dtype=float)
     n_total = max(1, int(round(t_end / dt_out)))
     per_segment = max(1, int(round(segment_s / dt_out)))
-    solver = make_integrator(integrator, model, p, {"rtol": rtol, "atol": atol,
-                                                    "max_step": max_step})
+    options = {"rtol": rtol, "atol": atol, "max_step": max_step}
+    chain = [integrator] + ([FALLBACK[integrator]] if integrator in FALLBACK else [])
+    solvers = {integrator: make_integrator(integrator, model, p, options)}
     x = np.concatenate([q0, qd0])
     xs, stats = [x[:, None]], dict.fromkeys(STAT_KEYS, 0)
     start, done, segments, status, message = time.perf_counter(), 0, 0, "ok", ""
+    fallback_segments = 0
     printed = []                                  # what SUNDIALS printed (solver_output)
     while done < n_total:
         k = min(per_segment, n_total - done)
         t_offset = done * dt_out
         try:
-            with solver_output(printed):
-                x_seg, segment_stats = solver.advance(x, t_offset, k, dt_out)
+            for attempt, name in enumerate(chain):
+                if name not in solvers:
+                    solvers[name] = make_integrator(name, model, p, options)
+                try:
+                    with solver_output(printed):
+                        x_seg, segment_stats = solvers[name].advance(x, t_offset, k, dt_out)
+                    break
+                except SolveError:
+                    if attempt == len(chain) - 1:
+                        raise
+            fallback_segments += attempt > 0
         except SolveError as error:
             status = "failed"
             said = [line for line in printed if "WARNING" not in line]
-            message = (f"{integrator} failed between t = {t_offset:.4f} s and "
+            message = (f"{' then '.join(chain)} failed between t = {t_offset:.4f} s and "
                        f"{t_offset + k * dt_out:.4f} s (state at {t_offset:.4f} s: "
                        + ", ".join(f"{name}={value:.4g}" for name, value in
                                    zip(model.coordinate_names, x[:n]))
@@ -150,7 +168,8 @@ def simulate(model, p, q0, t_end, qd0=None, dt_out=1 / 150, max_step=None, rtol=
     Z = accelerations(model, t, X, p)
     stats.update(segments=segments, rtol=rtol, atol=atol, integrator=integrator,
                  max_step_s=max_step, dt_out_s=dt_out,
-                 solver_warnings=sum("WARNING" in line for line in printed))
+                 solver_warnings=sum("WARNING" in line for line in printed),
+                 fallback_segments=fallback_segments)
     result = Result(t, X[:n].T, X[n:].T, Z.T, list(model.coordinate_names),
                     evaluate_outputs(model, t, X[:n], X[n:], Z, p),
                     model.parameters.as_dict(p), stats, wall, status, message,
