@@ -13,17 +13,19 @@ CORNER_WAVELENGTH, is the one value fitted: for a given rms the short waves a tr
 feels scale with 1 / CORNER_WAVELENGTH (a discrete cut of the spectrum would move only in steps
 of length / i).
 
-Target (thesis sec 3.5, the text of Fig 3.12): on LETE48 the ride-limiting speed (6 W absorbed
+Targets (thesis sec 3.5, the text of Fig 3.12): on LETE48 the ride-limiting speed (6 W absorbed
 power at the driver's seat) is about 17.5 km/h unladen (config B) and 14 km/h laden (config A).
-Fit: config B's absorbed power at 17.5 km/h, the mean over the seeds, to 6 W, by secant steps on
-log CORNER_WAVELENGTH; the absorbed power of each run's stationary part (speeds.RunPlan.window:
-from when the vehicle's rear is on the course plus 2 s, to when its front leaves it); MODEL III,
-default wheel and track. Config B only: it is the configuration the vehicle model is
-calibrated on (the disclosed transient run, Tables 3.5 and 5.3). Fitting A as well was tried, on an earlier form of the spectrum (cut off hard at its
-longest wavelength, 17.5 m and 10 m): our laden vehicle absorbed less power at 14 km/h than the
-unladen one at 17.5 km/h (1.3 against 3.1 W, 4.4 against 14.4 W, seeds 0-2), the reverse of the
-thesis's ordering, which one course parameter cannot turn; with the fitted corner it is the same
-(below). That is the vehicle model's, not the course's.
+Fit: both, by least squares: the mean of log(AP / 6 W) of A at 14 km/h and of B at 17.5 km/h
+(each the mean over the seeds) to zero, by secant steps on log CORNER_WAVELENGTH; the absorbed
+power of each run's stationary part (speeds.RunPlan.window: from when the vehicle's rear is on
+the course plus 2 s, to when its front leaves it); MODEL III, default wheel and track.
+
+Both statements, because one course parameter cannot meet them both: our laden vehicle absorbs
+less power than our unladen one at every speed (the vehicle model's ordering; the field's laden
+vehicle rode better only below 8 km/h), so a course that puts B at 17.5 km/h puts A near 18.6
+(+33 %, the B-only fit of 8.56 m to 38fc458), and the least squares fit shares the error out
+between the two. What it cannot do is turn the ordering: that is the vehicle model's, not the
+course's (the reading below).
 
 Checks with the fitted value (predictions, not fitted):
   * the ride-limiting speeds of A and B themselves (`speeds.limiting_speeds`, per seed, mean
@@ -47,42 +49,40 @@ from ridsim_sym import pipeline  # noqa: E402
 from ridsim_sym.components import terrain  # noqa: E402
 from ridsim_sym.speeds import RIDE_LIMIT_W, RunPlan, limiting_speeds  # noqa: E402
 
-READING = """What the tables show (as measured at the fit, 8.56 m, seeds 0-2):
+READING = """What the tables show (as measured at the fit, 6.23 m, seeds 0-2):
 
-- Config B's ride-limiting speed, the fitted statement, is met: 17.3 km/h against 17.5. Before
-  this model (an n^-2 spectrum cut at 10 m, its rms scaled after a 3 m high-pass) the same
-  vehicle absorbed 143 W at 12.9 km/h and was ride-limited below 6 km/h.
-- The absorbed power is that of each run's stationary part (every wheel on the course and 2 s
-  settled, until the front leaves it), as `ridsim limits` and `ridsim nrmm` take it. The fit
-  before that averaged over the whole run, the entry and the exit on level ground included,
-  and found 7.03 m: the whole-run average was 23 % lower at that corner.
-- Config A's is not: 18.6 km/h against 14 (+33 %). Our laden vehicle absorbs less power than
-  the unladen one at 13.5 km/h and reaches 6 W later; the thesis's rides better only below
-  8 km/h (Fig 3.12 text). No course parameter can change that ordering: it is the vehicle
+- The ride-limiting speeds, the fitted statements: B 15.2 km/h against 17.5 (-13 %), A 15.7
+  against 14 (+12 %), both inside the 20 % the issue allows. Before this model (an n^-2
+  spectrum cut at 10 m, its rms scaled after a 3 m high-pass) the same vehicle absorbed 143 W
+  at 12.9 km/h and was ride-limited below 6 km/h.
+- The ordering is not met: our laden vehicle is ride-limited at a higher speed than the
+  unladen one, the field's at a lower one (the thesis: laden rides better below 8 km/h, worse
+  above). B alone fitted (8.56 m) gave B 17.3 (-1 %) and A 18.6 km/h (+33 %). It is the vehicle
   model's, and the thesis itself says its laden parameters "were only roughly estimated"
-  (sec 4.3, of the estimates of sec 3.6.1). Not the bump stops as placed (estimate STOP_READING: both
-  configurations keep 26 deg of jounce travel from their own static arm angle): with the
-  stops fixed to the hull where config B has them, the laden arms keep 0.37-0.43 rad instead
-  of 0.454, and config A's absorbed power moves by 1-6 % (measured on the earlier whole-run
-  average: 2.04 against 1.98 W at 13.5 km/h, 5.29 W at 17.5 km/h), far from the 2.3x at 14
-  km/h the thesis's ordering needs. Candidates left: the laden I_h (fitted to MODEL I's
-  pitch, while the sine course measured the laden pitch at 1.41 Hz, above the unladen 1.28
-  Hz) and the ballast's own compliance.
-- Below 6 W at 13.5 km/h for A-D: met (2.0-2.8 W).
-- The pave below 6 W up to 35 km/h: met (at most 0.8 W), and laden rides better than unladen
-  there, as the thesis says. Falling with speed: not met, it rises (0.19, 0.47, 0.80 W for B at
+  (sec 4.3, of the estimates of sec 3.6.1). Not the bump stops as placed (estimate
+  STOP_READING: both configurations keep 26 deg of jounce travel from their own static arm
+  angle): with the stops fixed to the hull where config B has them, the laden arms keep
+  0.37-0.43 rad instead of 0.454, and config A's absorbed power moved by 1-6 % (measured at
+  7.03 m on the whole-run average: 2.04 against 1.98 W at 13.5 km/h), far from the 2.3x at
+  14 km/h the ordering needs. Candidates left: the laden I_h (fitted to MODEL I's pitch, while
+  the sine course measured the laden pitch at 1.41 Hz, above the unladen 1.28 Hz) and the
+  ballast's own compliance (sand bags in a plywood box, sec 3.6.1).
+- The absorbed power is that of each run's stationary part (every wheel on the course and 2 s
+  settled, until the front leaves it), as `ridsim limits` and `ridsim nrmm` take it.
+- Below 6 W at 13.5 km/h for A-D: met (2.8-3.9 W; seed by seed at most 4.8 W).
+- The pave below 6 W up to 35 km/h: met (at most 1.0 W), and laden rides better than unladen
+  there, as the thesis says. Falling with speed: not met, it rises (0.24, 0.59, 0.95 W for B at
   15, 25, 35 km/h). The pave's waviness is the one spectral parameter that could turn that
   trend (a displacement PSD ~ n^-w puts a temporal PSD ~ V^(w-1) under the vehicle), and the
   last table shows it cannot: lower w raises the power and flattens its rise, it never falls.
   A profile given every 0.3048 m has no wavelengths below 0.61 m, so it cannot carry the
   brick-scale texture (setts of ~0.1-0.2 m) whose excitation passes above the seat's band as
   speed grows; that term is not modelled, and the pave keeps w = 2.
-- Seeds: one sample against another moves a ride-limiting speed by up to +-11 % (B: 15.5 to
-  19.2 km/h), absorbed power at a fixed speed by up to +-18 % on LETE48 and +-5 % on the 243 m
+- Seeds: one sample against another moves a ride-limiting speed by up to +-14 % (A: 14.3 to
+  17.9 km/h), absorbed power at a fixed speed by up to +-24 % on LETE48 and +-4 % on the 243 m
   pave; a single sample of LETE48 is not a measurement of the course.
 """
 TARGETS = {"A": 14.0, "B": 17.5}          # km/h: ride-limiting speeds on LETE48 (sec 3.5)
-FITTED = "B"
 PAVE_WAVINESS = (2.0, 1.5, 1.0, 0.5)
 
 
@@ -101,23 +101,28 @@ def absorbed_power(config, course, speed_kmh, seed):
     return pipeline.run(case, t_end, window=window)[3]["absorbed_power_w"]
 
 
-def misfit(seeds):
-    """log(mean AP / 6 W) of the fitted config at its stated ride-limiting speed."""
-    speed = TARGETS[FITTED]
-    return float(np.log(np.mean([absorbed_power(FITTED, "lete48", speed, seed)
-                                 for seed in seeds]) / RIDE_LIMIT_W))
+def misfits(seeds):
+    """log(mean AP / 6 W) of each config at its stated ride-limiting speed."""
+    return {config: float(np.log(np.mean([absorbed_power(config, "lete48", speed, seed)
+                                          for seed in seeds]) / RIDE_LIMIT_W))
+            for config, speed in TARGETS.items()}
 
 
 def fit(seeds, start, log):
-    """Secant steps on log(wavelength) for the log misfit; the first step takes AP ~
+    """Secant steps on log(wavelength) for the mean of A's and B's log misfits: the least
+    squares fit of the two stated speeds, for each config's absorbed power grows with speed at
+    about the same power (V^3.4 near 6 W), so a log misfit m is a log speed error of about
+    -m / 3.4 and the squares' sum is least where the two cancel. The first step takes AP ~
     wavelength^-2.8 (config B at 17.5 km/h, seeds 0-2: 3.1 W at 20 m, 14.4 W at 11.5 m; steeper
     than a linear vehicle's 1 / wavelength: the wheels lose contact and meet their stops)."""
     x, history = np.log(start), []
     for _ in range(6):
         set_wavelength(float(np.exp(x)))
-        mean = misfit(seeds)
+        each = misfits(seeds)
+        mean = float(np.mean(list(each.values())))
         history.append((float(np.exp(x)), mean))
-        log(f"wavelength {np.exp(x):.3f} m: log(AP/6 W) of config {FITTED} {mean:+.4f}")
+        log(f"wavelength {np.exp(x):.3f} m: log(AP/6 W) "
+            + ", ".join(f"{c} {m:+.4f}" for c, m in each.items()) + f", mean {mean:+.4f}")
         if abs(mean) < 0.02:
             break
         if len(history) == 1:
@@ -142,7 +147,7 @@ def main():
     set_wavelength(wavelength)
 
     lines = [f"Fitted CORNER_WAVELENGTH = {wavelength:.2f} m (seeds 0-{args.seeds - 1}; "
-             f"iterations, log(AP / 6 W) of config {FITTED} at {TARGETS[FITTED]:g} km/h: "
+             "iterations, the mean of log(AP / 6 W) of A at 14 km/h and B at 17.5 km/h: "
              + ", ".join(f"{w:.2f} m -> {m:+.3f}" for w, m in history) + ")",
              "", "Ride-limiting speed on LETE48 (6 W), MODEL III:", "",
              "| config | thesis km/h | mean km/h | per seed km/h | error of the mean % |",

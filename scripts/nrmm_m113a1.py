@@ -23,11 +23,11 @@ CONFIGS = {"A": "laden", "B": "unladen"}
 READING = """How to read them:
 
 - **Roughness.** The ride curve's courses are `random:RMS:SEED` (ridsim_sym/components/terrain.py):
-  the spectral model calibrated on LETE48 (ISO 8608 shape, waviness 2, roll-off below 8.56 m;
+  the spectral model calibrated on LETE48 (ISO 8608 shape, waviness 2, roll-off below 6.23 m;
   docs/calibration_courses.md), 500 m long, with the rms elevation of Table 3.1's definition
   (about the mean). NRMM's rms detrends (the elevations after removing the trend; wavelengths
-  over about 3 m): on these courses it is 0.42 of Table 3.1's, the "NRMM rms" column, which is
-  the one to hand to NRMM. The calibrated LETE48 (2.32 in by Table 3.1, 70 m) is 0.99 in in
+  over about 3 m): on these courses it is 0.49 of Table 3.1's, the "NRMM rms" column, which is
+  the one to hand to NRMM. The calibrated LETE48 (2.32 in by Table 3.1, 70 m) is 1.15 in in
   NRMM's sense.
 - **Stationary window.** Absorbed power (the vertical seat acceleration through the Lee-Pradko
   filter, ride/absorbed_power.py) is averaged from the moment the vehicle's rear is on the
@@ -43,9 +43,9 @@ READING = """How to read them:
   corner forces stay 0 N), so the curves stand as run.
 - **What is not validated.** The thesis reports no NRMM curve for the M113A1. Its statements
   about LETE48 (17.5 km/h unladen, 14 laden) and the pave are the only checks
-  (docs/calibration_courses.md): the unladen one is fitted, the laden one is missed by +33 %
-  (our laden vehicle rides better than the unladen one, the reverse of the field), so the
-  config A curve inherits that.
+  (docs/calibration_courses.md): the course is fitted to both, and meets them at -13 % (B) and
+  +12 % (A), for our laden vehicle rides better than the unladen one, the reverse of the
+  field; both curves inherit that ordering.
 """
 
 

@@ -17,6 +17,7 @@ from ridsim_sym.ride.metrics import trace_metrics
 from ridsim_sym.ride.spectral import spectral_ride
 from ridsim_sym.solvers.linear import linearize
 
+ROOT = Path(__file__).resolve().parents[1]
 CASES = [("lete48", (8.0, 13.5, 20.0)), ("belgian-pave", (15.0, 25.0, 35.0))]
 METRICS = [("rms_g", "seat_rms_g", "seat rms (g, 25 Hz)"),
            ("absorbed_power_w", "absorbed_power_w", "absorbed power (W)"),
@@ -52,7 +53,8 @@ def main(vehicles):
              "itself, once per vehicle, takes about 0.1-0.2 s on CasADi's VM); 'time-domain s' "
              "the integration alone (compiled model, warm).", ""]
     for vehicle in vehicles:
-        lines += [f"## {vehicle} (default MODEL, wheel and track)", "",
+        shown = vehicle.replace(str(ROOT) + "/", "")           # the repository's own file
+        lines += [f"## {shown} (default MODEL, wheel and track)", "",
                   "| course | km/h | window s | " + " | ".join(
                       f"{label}: spectral / time (ratio)" for _, _, label in METRICS)
                   + " | spectral ms | time-domain s |", "|" + "---|" * (5 + len(METRICS))]
@@ -65,7 +67,7 @@ def main(vehicles):
                              + f" | {spectral_s * 1e3:.0f} | {wall:.2f} |")
                 print(lines[-1], flush=True)
         lines.append("")
-    lines += ["## Reading (written with the tables above at 9ca6b0e+)", "",
+    lines += ["## Reading (checked against the tables above with the courses' corner at 6.23 m)", "",
               "- Where the model is nearly linear — the two-axle example (point contacts, linear "
               "suspension) on the pavé — the estimate is within a few per cent of the run; a "
               "test holds it to 10 % there, and to 5 % of the same linear model integrated "
@@ -74,17 +76,16 @@ def main(vehicles):
               "wheels leave the ground and stops engage (the two-axle example's absorbed power "
               "is 2-5x the estimate). A spectral screening there ranks designs, it does not "
               "replace the run.",
-              "- On the M113A1 the estimate is high on the pavé's absorbed power (+24-33 %): the "
+              "- On the M113A1 the estimate is high on the pavé's absorbed power (+25-35 %): the "
               "linearisation moves the ground under each wheel as a whole, so the adaptive "
               "spring's enveloping of short wavelengths (its rays over the contact patch) is "
               "not in it, nor the track's spans between the wheels.",
               "- The estimate itself takes 7-43 ms (the linearisation, once per vehicle and "
               "speed, 0.1-0.2 s); the runs 0.1-2 s.", ""]
-    out = Path(__file__).resolve().parents[1] / "docs" / "spectral_vs_time.md"
+    out = ROOT / "docs" / "spectral_vs_time.md"
     out.write_text("\n".join(lines) + "\n")
     print(f"wrote {out}")
 
 
 if __name__ == "__main__":
-    main(sys.argv[1:] or ["m113a1-B", str(Path(__file__).resolve().parents[1] / "examples" /
-                                          "two-axle.toml")])
+    main(sys.argv[1:] or ["m113a1-B", str(ROOT / "examples" / "two-axle.toml")])

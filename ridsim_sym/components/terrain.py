@@ -368,10 +368,10 @@ def rms_roughness(y) -> float:
 
 # The synthetic random courses: Table 3.1's length, spacing and rms roughness, ISO 8608's
 # waviness 2, and the corner wavelength of the long-wave roll-off (CORNER_WAVELENGTH): the one
-# value calibrated, on the thesis's statement about the unladen M113A1 on LETE48
+# value calibrated, on the thesis's statements about the laden and unladen M113A1 on LETE48
 # (scripts/calibrate_courses.py, docs/calibration_courses.md), and taken for the pave too (LETE
 # reported both courses' roughness the same way). Seed 0 of each is the default.
-CORNER_WAVELENGTH = 8.56    # m (the fit: 8.563 m)
+CORNER_WAVELENGTH = 6.23    # m (the fit: 6.229 m)
 RANDOM_COURSES = {
     "lete48": {"length": 70.0, "spacing": 0.3048, "rms": 0.059, "waviness": 2.0,
                "corner_wavelength": CORNER_WAVELENGTH,
