@@ -208,7 +208,9 @@ def test_every_wheel_model_crosses_the_obstacle_on_the_m113(kind, monkeypatch):
     Point contact follows the profile under the centre and adds the fore-aft force F tan(gamma)
     of eq I.1: on the half-round's near-vertical flank (tan gamma up to 57) the wheel is thrown
     into its jounce stop and the hull pitches violently. The thesis reports point contact's
-    obstacle response "significantly high"; here it is several times that of the other models."""
+    obstacle response "significantly high"; here it is several times that of the other models
+    (2.3 g in this window, against the field's 0.66 g over the whole run; above 5 g while the
+    A1 units' friction damper was read as viscous, whose force grew with that impact's speed)."""
     from ridsim_sym import pipeline
     monkeypatch.setenv("RIDSIM_COMPILE", "0")       # a model per wheel model: the VM, no gcc
     case = pipeline.prepare("m113a1-B", "half-round-6in", model="I", wheel=kind, track="none",
@@ -218,7 +220,7 @@ def test_every_wheel_model_crosses_the_obstacle_on_the_m113(kind, monkeypatch):
     impact = result.t > 0.2
     assert result["wheel1_Fy"][impact].max() > 2 * result["wheel1_Fy"][0]   # it hit the obstacle
     if kind == "point":
-        assert metrics["seat_peak_g"] > 5.0
+        assert metrics["seat_peak_g"] > 3 * 0.660
     else:
         assert 0.1 < metrics["seat_peak_g"] < 5.0
 
