@@ -17,14 +17,14 @@ def test_model_ii_frequencies_by_wheel_model_are_table_4_4s(rows):
     assert worst < 3.0, worst
 
 
-def test_model_ii_frequencies_by_track_model_are_table_4_9s_but_track_4s_rear_wheels(rows):
-    """Tracks 1-3 within 3 %; track 4 (discrete track springs between the wheels, Table 4.8) on
-    its hull modes and front wheels, its rear wheel modes 6-16 % high (the closing note of issue
-    18: not explained yet)."""
+def test_model_ii_frequencies_by_track_model_are_table_4_9s(rows):
+    """Every track model within 3 %, track 4 (discrete springs between the road wheels, Table
+    4.8) included: its springs stay out of the secant matrix as every track load does, for eq
+    2.80 holds suspension and wheel springs only and the track enters eq 2.85's applied forces,
+    so a track model moves the frequencies only through the static state it settles to. With
+    the springs in the matrix the rear wheel modes were 6-16 % high (the coupled chain spread
+    them over 11.8-13.9 Hz where the thesis has 11.92-11.97)."""
     table = [r for r in rows if "Table 4.9" in r["quantity"]]
     assert len(table) == 4 * 7
-    for r in table:
-        rear = "track 4" in r["quantity"] and r["quantity"].split(", ")[2] in (
-            "wheel 3 Hz (Table 4.9)", "wheel 4 Hz (Table 4.9)", "wheel 5 Hz (Table 4.9)")
-        if not rear:
-            assert abs(r["error_pct"]) < 3.0, r["quantity"]
+    worst = max(table, key=lambda r: abs(r["error_pct"]))
+    assert abs(worst["error_pct"]) < 3.0, worst["quantity"]

@@ -555,9 +555,10 @@ class Track:
             gap = self.centers[i][1] - self.centers[i + 1][1]
             forces[i] = forces[i] - ca.vertcat(0, k_w * gap)
             forces[i + 1] = forces[i + 1] + ca.vertcat(0, k_w * gap)
-            # applied with the other track loads; declared for the secant matrix and energy
+            # applied with the other track loads; declared for the energy, and kept out of the
+            # secant matrix as every track load is (eq 2.80 has none: Table 4.9's track 4)
             m.element(f"track_spring{i}", gap, k_w * gap, energy=0.5 * k_w * gap ** 2,
-                      applies_force=False)
+                      applies_force=False, in_secant=False)
         values, _ = self._loop()
         front, rear = values[3:7], values[7:11]
         for (deflection, P, Q, peak), ends in ((front, (1, 0)), (rear, (n - 1, n - 2))):
