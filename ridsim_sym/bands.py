@@ -15,7 +15,6 @@ in-process (a static solution each).
 from __future__ import annotations
 
 import fnmatch
-import logging
 import time
 from pathlib import Path
 
@@ -125,13 +124,7 @@ def run_bands(conditions, samples, seed, executor, workers, folder, model="III",
                       metrics=METRICS, traces=False,
                       points=points(estimates, problem, unit))
         archive = folder / f"{study.name}.h5"
-        if archive.exists() and read_study(archive)["digest"] != study.digest():
-            # runs of other samples, a vehicle file edited or a course recalibrated since: of
-            # no use to these bands (a study archive elsewhere would refuse the resume)
-            logging.getLogger("ridsim_sym").warning(
-                "%s holds the runs of other samples or inputs: the bands start afresh", archive)
-            archive.unlink()
-        run_study(study, archive, executor, workers, progress)
+        run_study(study, archive, executor, workers, progress, replace_other=True)
         recorded = {r["case"]: r for r in read_study(archive)["rows"]}
         count = len(study.points)
         for k, condition in enumerate(own):

@@ -18,7 +18,6 @@ curves go to /nrmm/ride and /nrmm/shock and to a CSV beside the archive.
 """
 from __future__ import annotations
 
-import hashlib
 import json
 import math
 import time
@@ -33,7 +32,7 @@ from .components.terrain import EXTENT, course, nrmm_roughness
 from .errors import InputError
 from .speeds import (STATIONARY_S, SETTLE_S, TOP_SPEED_KMH, RunPlan, drive, run_at,
                      speed_search)
-from .study import inputs_fingerprint
+from .study import inputs_fingerprint, job_digest, recorded_job
 
 RMS_IN = (0.5, 1.0, 1.5, 2.0, 2.5, 3.0, 3.5)       # NRMM's roughness range (thesis sec 1.2)
 HEIGHTS_IN = (6.0, 8.0, 10.0, 12.0, 14.0, 16.0)   # and its obstacle heights
@@ -81,6 +80,7 @@ class NrmmPlan:
     parameters: dict = field(default_factory=dict)
     metrics: tuple = METRICS
     source: str = ""
+    _digest: str | None = field(default=None, init=False, repr=False, compare=False)
 
     @property
     def name(self):
@@ -94,13 +94,14 @@ class NrmmPlan:
                 f" in, speeds {self.bracket[0]:g}-{self.bracket[1]:g} km/h")
 
     def digest(self) -> str:
-        body = {"vehicle": self.vehicle, "model": self.model, "courses": [s.course for s in
-                                                                          self.searches],
-                "bracket": self.bracket, "tol": self.tol_kmh, "settle": SETTLE_S,
-                "stationary": STATIONARY_S,
-                "inputs": inputs_fingerprint(self.vehicle, [s.profile for s in self.searches])}
-        return hashlib.sha256(json.dumps(body, sort_keys=True, default=str).encode()
-                              ).hexdigest()[:16]
+        """What makes two nrmm runs the same job; taken once, as Study.digest."""
+        if self._digest is None:
+            self._digest = job_digest({
+                "vehicle": self.vehicle, "model": self.model,
+                "courses": [s.course for s in self.searches], "bracket": self.bracket,
+                "tol": self.tol_kmh, "settle": SETTLE_S, "stationary": STATIONARY_S,
+                "inputs": inputs_fingerprint(self.vehicle, [s.profile for s in self.searches])})
+        return self._digest
 
     def vehicle_record(self):
         """The vehicle file's text and its resolved spec (what a study archive keeps)."""
@@ -224,15 +225,11 @@ def run_nrmm(plan: NrmmPlan, out, executor, progress=None) -> dict:
     """Every search of `plan` not answered by the runs already in the archive `out`, on
     `executor`; the runs are written after each search, the curves at the end. Returns the
     report: {ride: [...], shock: [...], archive, csv, wall_s, ...}."""
-    from .io.archive import read_study, remove_stale_scratch, write_study_rows
+    from .io.archive import remove_stale_scratch, write_study_rows
     from .solvers.executors import WorkerDied
     out = Path(out)
     remove_stale_scratch(out)
-    recorded = read_study(out) if out.exists() else None
-    if recorded is not None and recorded["digest"] != plan.digest():
-        raise InputError(f"{out} holds another job ({recorded['name']}, {recorded['digest']}: "
-                         "another plan, or its vehicle file or a course changed since); use "
-                         "another --out for this one")
+    recorded = recorded_job(out, plan, "job")
     rows = {row["case"]: row for row in recorded["rows"]} if recorded else {}
     answers = {}
     for search in plan.searches:

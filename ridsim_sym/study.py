@@ -30,6 +30,7 @@ import fnmatch
 import hashlib
 import itertools
 import json
+import logging
 import math
 import re
 import time
@@ -70,6 +71,7 @@ class Study:
     traces: bool = True
     points: list = field(default_factory=list)    # [{pattern: value}], one per parameter point
     source: str = ""
+    _digest: str | None = field(default=None, init=False, repr=False, compare=False)
 
     def cases(self) -> list[dict]:
         """Every case: {case, model, course, speed_kmh, t_end, point}; numbered in order."""
@@ -87,14 +89,23 @@ class Study:
         return Path(path).read_text(), load(path)
 
     def digest(self) -> str:
-        """What makes two study runs the same study (resuming checks it)."""
-        from .components import course
-        profiles = [course(name) for name in sorted({run["course"] for run in self.runs})]
-        body = {"vehicle": self.vehicle, "wheel": self.wheel, "track": self.track,
-                "metrics": list(self.metrics), "traces": self.traces, "cases": self.cases(),
-                "kinds": self.parameters, "inputs": inputs_fingerprint(self.vehicle, profiles)}
-        return hashlib.sha256(json.dumps(body, sort_keys=True, default=str).encode()
-                              ).hexdigest()[:16]
+        """What makes two study runs the same study (resuming checks it). Taken once, when
+        the job starts: the archive is rewritten after every batch, and a vehicle file edited
+        while the study runs does not change what its runs were made of."""
+        if self._digest is None:
+            from .components import course
+            profiles = [course(name) for name in sorted({run["course"] for run in self.runs})]
+            body = {"vehicle": self.vehicle, "wheel": self.wheel, "track": self.track,
+                    "metrics": list(self.metrics), "traces": self.traces,
+                    "cases": self.cases(), "kinds": self.parameters,
+                    "inputs": inputs_fingerprint(self.vehicle, profiles)}
+            self._digest = job_digest(body)
+        return self._digest
+
+
+def job_digest(body: dict) -> str:
+    """A job's digest: the hash of what defines it (a study's or an nrmm job's plan)."""
+    return hashlib.sha256(json.dumps(body, sort_keys=True, default=str).encode()).hexdigest()[:16]
 
 
 def inputs_fingerprint(vehicle_name: str, profiles) -> dict:
@@ -350,21 +361,37 @@ def check_parameters(study: Study):
                 parameters[name].check(value)
 
 
+def recorded_job(out: Path, job, what: str, replace_other=False) -> dict | None:
+    """The job's runs recorded in the archive `out` (io.archive.read_study), None if there are
+    none. An archive of another job (another plan, or its vehicle file or a course changed
+    since: the digests differ) is refused, or with `replace_other` removed with a warning, for
+    its runs are of no use to this one (validate --bands, which has no --out to move to)."""
+    from .io.archive import read_study
+    recorded = read_study(out) if out.exists() else None
+    if recorded is None or recorded["digest"] == job.digest():
+        return recorded
+    if not replace_other:
+        raise InputError(f"{out} holds another {what} ({recorded['name']}, {recorded['digest']}: "
+                         "another plan, or its vehicle file or a course changed since); use "
+                         "another --out for this one")
+    logging.getLogger("ridsim_sym").warning(
+        "%s holds the runs of other samples or inputs: removed, the runs start afresh", out)
+    out.unlink()
+    return None
+
+
 def run_study(study: Study, out, executor, workers: int, progress=None,
-              retry_failed=False) -> dict:
+              retry_failed=False, replace_other=False) -> dict:
     """Run every case of `study` not yet recorded in the archive `out` (with `retry_failed`
-    also those recorded as failed); returns a summary."""
-    from .io.archive import read_study, remove_stale_scratch, write_study_rows
+    also those recorded as failed; an archive of another study: recorded_job); returns a
+    summary."""
+    from .io.archive import remove_stale_scratch, write_study_rows
     from .solvers.executors import WorkerDied
     check_parameters(study)
     out = Path(out)
     remove_stale_scratch(out)
     cases = study.cases()
-    recorded = read_study(out) if out.exists() else None
-    if recorded is not None and recorded["digest"] != study.digest():
-        raise InputError(f"{out} holds another study ({recorded['name']}, {recorded['digest']}: "
-                         f"another plan, or its vehicle file or a course changed since); use "
-                         f"another --out to run {study.name}")
+    recorded = recorded_job(out, study, "study", replace_other)
     done = {row["case"] for row in recorded["rows"]
             if not (retry_failed and row["status"] != "ok")} if recorded else set()
     pending = [case for case in cases if case["case"] not in done]
