@@ -1,12 +1,17 @@
 """Calibrate the M113A1's estimated values against the disclosed targets (data_and_targets.md
-sec 4) and print the table that docs/calibration.md holds. Anyone can rerun it:
+sec 4) and print the table that docs/calibration_m113a1.md holds. Anyone can rerun it:
 
-    .venv/bin/python scripts/calibrate_m113a1.py [--write docs/calibration.md]
+    .venv/bin/python scripts/calibrate_m113a1.py [--write docs/calibration_m113a1.md]
+                                                 [--update-vehicles]
 
 What is fitted (and only this), with the secant stiffness of the thesis's sec 2.6:
-  * K_EQUIVALENT, the equivalent vertical spring of MODEL I (Fig 3.15 is a figure only), and
-    I_h unladen (OCR-damaged) to config B's MODEL I bounce and pitch (Table 3.5);
-  * I_h laden (lost in the OCR) to config A's MODEL I pitch;
+  * SPRING_EQUIVALENT, the scale of Fig 3.15's equivalent vertical A1 spring (a figure only),
+    and I_h unladen (OCR-damaged) to config B's MODEL I bounce and pitch (Table 3.5). The
+    curve's shape is not fitted: it is MODEL III's torsion bar on its road arm seen at the wheel
+    (a1_spring), with its stops where the arm meets them; the scale comes out 1.006;
+  * I_h laden (lost in the OCR) to config A's MODEL I pitch. A refitted I_h within 2 % of the
+    files' leaves the files' value (the pitch moves under 1 %; MODEL III and everything built on
+    it stay as they are);
   * ARM_CG, the road arm + wheel c.g. distance from the torsion bar (not in Table 5.1), to the
     mean of config B's five MODEL III arm frequencies (Table 5.3);
   * SHOCK_INCLINED, the level of the Fig 3.17 shock absorber curve (a figure only), by one scale
@@ -14,33 +19,33 @@ What is fitted (and only this), with the secant stiffness of the thesis's sec 2.
     at 14.3 km/h, 2.5 s, field seat peak 0.660 g, seat rms 0.197 g, pitch rms 1.60 rad/s^2
     (least squares on the log ratios of the three). The misfit is flat and, at the ride
     tolerance, not smooth: over 0.97-1.03 of the files' curve it moves by 5 % and the largest
-    error stays 4.4-5.1 %, so a fitted scale inside that band leaves the files' curve as it is
-    (the files took 0.969 of the previous curve in issue 18, when the fit reported it);
-  * SHOCK_VERTICAL, the level of MODEL I and II's vertical shock absorbers on the inclined
-    unit's vertical equivalent by its geometry (vertical_shock_curve: the unit's stroke per
-    metre of wheel travel at the static position, r = 0.952, so r F(r v)), and
-    FRICTION_EQUIVALENT, the Coulomb level of the A1 units' friction damper (Fig 3.16), together
-    to the same run with MODEL I, as SHOCK_INCLINED's to MODEL III (a grid, at rtol 1e-5).
-    MODEL II (its own contact and track models) and configs A, C and D follow.
+    error stays 4.4-5.1 %, so a fitted scale inside that band leaves the files' curve as it is;
+  * FRICTION_EQUIVALENT, the Coulomb level of the A1 units' friction damper (Fig 3.16), to the
+    same run with MODEL I and MODEL II together (a grid, at rtol 1e-5): the one unit of hardware
+    in both. Their vertical shock absorbers are not fitted: Fig 3.17's dotted curve is the solid
+    one lowered by 25 % (secs 3.6.1 and 5.4.3), SHOCK_VERTICAL = 0.75.
+  --update-vehicles writes the A1 unit (its table, stops, friction and vertical shock
+  absorbers) into m113a1-A.toml and m113a1-B.toml; C and D extend B.
 
-Why MODEL I and II were 23-52 % high (issue 18's findings, in the estimates' sources):
-  * the vertical shock absorbers were read as 0.4 of the inclined slope ("the unit moves about
-    0.6x the wheel"), but the inclined unit's own geometry (Table 5.1: lever 0.278 m/rad on an
-    arm whose wheel travels 0.292 m/rad) makes it stroke 0.95x the wheel: 0.91 of the inclined
-    slope at the wheel, 2.3x what MODEL I and II had. The thesis's text calls the dotted curve
-    of Fig 3.17 both the vertical equivalent (sec 3.6.1) and the inclined curve lowered by 25 %
-    (sec 5.4.3): 0.75, between the two;
-  * the friction damper of Fig 3.16 was read as viscous (MODEL III's 150 N m s/rad over
-    (R_a cos theta_s)^2 = 1759 N s/m). The thesis calls it Coulomb friction that accounts for
-    the suspension's hysteresis (sec 3.6.1, App. II). Viscous, it left MODEL I's seat rms +20 %
-    at every shock absorber level (0.8-1.8) and +12 % at best over 0.5-4x its level: a viscous
-    damper strong enough to damp the hull's slow bounce and pitch passes the first wheel's
-    impact into the hull. Coulomb friction damps the slow motions with a force that stays
-    bounded at impact velocities; its level is fitted (1200 N, 17 % of a station's static load).
-MODEL II keeps a high seat peak (+49 %): on this obstacle its adaptive continuous spring on
-perpendicular units gives the high footprint forces the thesis itself reports for MODEL II
-("relatively high primarily due to the adaptive foot-print formulation", sec 4.3); with the
-idealised spring the same MODEL II is within 7 % (validate's wheel-model comparison).
+MODEL I and II against the disclosed run (issue 18's findings, in the estimates' sources):
+  * the vertical shock absorbers were read first as 0.4 of the inclined slope, then (to
+    35ef85e) as a level fitted on MODEL I over a geometric equivalent, 0.93-1.04 of the inclined
+    curve; the text says 0.75;
+  * the friction damper of Fig 3.16 was read as viscous until 38fc458; the thesis calls it
+    Coulomb friction that accounts for the suspension's hysteresis (sec 3.6.1, App. II);
+  * the A1 spring was linear (125 743 N/m) until 35ef85e; Fig 3.15 is a nonlinear table, and the
+    arm's kinematics make it stiff near zero force and soft in jounce (19.9 kN at MODEL II's
+    0.186 m on the run, against the linear 23.4 kN). Its secant at the static position, which
+    the thesis's frequencies see, is within 2.6 % of the linear fit: the frequencies hardly move.
+  MODEL II keeps a high seat peak (+22 %; +47 % before): its perpendicular slider passes the
+  first wheel's impact into the hull, where the trailing arm swings back ("reducing the severity
+  of the impact considerably", sec 5.3), and its wheel assembly (113.5 kg at the wheel, Table
+  3.4) is lighter than the arm's (153 kg seen at the wheel), so the wheel follows the obstacle
+  faster. MODEL I's seat peak is low (-18 %): its idealised spring under-estimates the obstacle
+  (sec 4.4.1), and its largest peak is not the first impact. No value both models share moves
+  the two peaks towards the field together: more shock absorber damping raises both, MODEL I's
+  towards the field and MODEL II's away from it (0.5-1.0 of the inclined curve: MODEL I -19 to
+  -13 %, MODEL II +13 to +33 %).
 Everything else in the table - the wheel modes, configs C and D, MODEL III bounce and pitch and
 the other configs' arms - is a prediction with those values, shown beside the targets and beside
 the tangent-stiffness frequency of the same mode (paired by shape: the mass-metric MAC).
@@ -48,6 +53,7 @@ the tangent-stiffness frequency of the same mode (paired by shape: the mass-metr
 from __future__ import annotations
 
 import argparse
+import re
 import sys
 from pathlib import Path
 
@@ -76,8 +82,8 @@ def fit(config, overrides, fit_spring):
         if fit_spring:
             scale = (target_bounce / bounce) ** 2
             for i in range(1, 6):
-                overrides[f"susp{i}_k"] = overrides.get(f"susp{i}_k", case.p[names.index(
-                    f"susp{i}_k")]) * scale
+                key = f"susp{i}_spring_scale"
+                overrides[key] = overrides.get(key, case.p[names.index(key)]) * scale
         overrides["I_h"] = overrides.get("I_h", case.p[names.index("I_h")]) * (pitch / target_pitch) ** 2 * (
             (target_bounce / bounce) ** 2 if fit_spring else 1.0)
         if abs(bounce / target_bounce - 1) < 1e-5 and abs(pitch / target_pitch - 1) < 1e-5:
@@ -121,6 +127,9 @@ def obstacle_metrics(overrides):
 
 
 FLAT_BAND = 0.03     # a fitted SHOCK_INCLINED scale this close to 1 leaves the files' curve
+I_H_BAND = 0.02      # refitted I_h this close to the files' moves the pitch under 1 %: kept
+I_H_NOTE = (" (within 2 % of the files' {B:g} and {A:g}: the files keep theirs, and so do the "
+            "table's rows and the MODEL III fits below)")
 KEPT_NOTE = " (inside the flat band: the files keep their curve; the MODEL III rows are the files')"
 
 
@@ -139,89 +148,144 @@ def fit_shock(overrides):
     return float(np.exp(best.x))
 
 
-def unit_motion_ratio(config="B", station=1):
-    """MODEL III's inclined shock absorber at `station`: its stroke per metre of vertical wheel
-    travel at the static position, d(unit length)/d(arm angle) over R_a cos(theta_s), the
-    wheel centre's vertical travel per radian: a_t - a_w, the torsion bar's and the wheel's
-    horizontal distances from the c.g. (Table 5.1; the MODEL I station's a is a_w)."""
+STOP_TORSION = "torsion1"        # the MODEL III bar whose stops and zero-force angle Fig 3.15 sees
+SHOCK_VERTICAL = 0.75            # Fig 3.17: the dotted curve is the solid one lowered by 25 %
+
+
+def a1_spring(config, scale=1.0, step=0.025):
+    """Fig 3.15, the A1 torsion bar seen at the wheel as one vertical spring (sec 3.6.1: look-up
+    tables for the suspension's nonlinear characteristics). MODEL III's bar (K_T, Table 5.2) on
+    its arm (R_a, Table 5.1), from the arm's zero-force angle theta_0 below the hull (the MODEL
+    III layout's, from config `config`'s static geometry): rotated by phi the wheel rises
+    d = R_a (sin theta_0 - sin(theta_0 - phi)) and, by virtual work, the bar's moment K_T phi
+    pushes it with F = K_T phi / (R_a cos(theta_0 - phi)); tabulated every `step` rad, times
+    `scale`. The bar's stops (K_S, Table 5.2) seen the same way where they engage: the jounce
+    stop at the arm angle MODEL III places it (STOP_READING), the rebound stop at theta_0.
+    Returns the table (x, y), the stops' rates (upper_rate, lower_rate), theta_0, the travel
+    from zero force to the jounce stop, the stop's clearance above MODEL III's static position
+    and the table's secant rate there."""
     case = pipeline.prepare(f"m113a1-{config}", "flat", model="III", compile_c=False)
     settled = pipeline.equilibrium(case)
-    names, outputs = case.model.coordinate_names, case.model.output_names
-    a_t = case.vehicle.spec["stations"][station - 1]["a_t"]
-    a_w = load(vehicle_path(f"m113a1-{config}"))["models"]["I"]["stations"][station - 1]["a"]
-    k, step = names.index(f"theta_w{station}"), 1e-6
-    zeros = np.zeros(len(names))
+    names = case.model.parameters.names
 
-    def length(q):
-        values = case.model.functions["outputs"](0.0, q, zeros, zeros, case.p)
-        return float(values[outputs.index(f"shock{station}_length")])
+    def value(name):
+        return float(case.p[names.index(name)])
 
-    moved = settled.q.copy()
-    moved[k] += step
-    lever = (length(moved) - length(settled.q)) / step
-    return lever / (a_t - a_w)
+    station = case.vehicle.spec["stations"][0]
+    R_a, K_T = station["arm_length"], value(f"{STOP_TORSION}_k")
+    radius = station.get("radius", case.vehicle.spec["contact"]["radius"])
+    theta_0 = float(np.arcsin((value("Y_cg0") + station["b_t"] - radius) / R_a))   # eq 5.7
+    phi_upper = value(f"{STOP_TORSION}_upper_limit")      # jounce rotation from zero force
+    phi = np.arange(-4 * step, phi_upper + 8 * step + 1e-12, step)
+    d = R_a * (np.sin(theta_0) - np.sin(theta_0 - phi))
+    force = scale * K_T * phi / (R_a * np.cos(theta_0 - phi))
+
+    def seen_at_wheel(rate, angle):
+        return rate / (R_a * np.cos(angle)) ** 2
+
+    upper = seen_at_wheel(value(f"{STOP_TORSION}_upper_rate"), theta_0 - phi_upper)
+    lower = seen_at_wheel(value(f"{STOP_TORSION}_lower_rate"), theta_0)
+    jounce = R_a * (np.sin(theta_0) - np.sin(theta_0 - phi_upper))
+    static = -settled.q[case.model.coordinate_names.index("theta_w1")]
+    static_d = R_a * (np.sin(theta_0) - np.sin(theta_0 - static))
+    return {"x": d, "y": force, "upper_rate": upper, "lower_rate": lower, "theta_0": theta_0,
+            "travel": jounce, "upper_clearance": jounce - static_d,
+            "static_secant": float(np.interp(static_d, d, force)) / static_d}
 
 
-def vertical_shock_curve(inclined_x, inclined_y, ratio, level=1.0):
-    """Fig 3.17's dotted curve, the vertical equivalent of the inclined unit: at wheel velocity v
-    the unit strokes at r v and its force F(r v) acts on the wheel as r F(r v) (virtual work);
-    the break velocity moves to v_b / r. `level` scales the forces."""
-    x = np.asarray(inclined_x, dtype=float)
-    wheel_x = np.where(np.abs(x) < np.max(np.abs(x)), x / ratio, x)       # the break moves
-    return wheel_x, level * ratio * np.interp(ratio * wheel_x, x, np.asarray(inclined_y))
-
-
-def vertical_metrics(model, level_scale, friction, viscous=0.0, rtol=pipeline.RIDE_RTOL):
-    """MODEL I or II on the disclosed run: the vertical shock absorbers' curves scaled by
-    `level_scale`, the A1 units' friction damper (Fig 3.16) at `friction` N, and `viscous`
-    N s/m of linear damping beside it (the former reading of Fig 3.16)."""
-    overrides = {"susp1_damper_scale": level_scale, "susp5_damper_scale": level_scale}
-    for i in range(1, 6):
-        overrides.update({f"susp{i}_friction": friction, f"susp{i}_c": viscous})
+def vertical_metrics(model, friction, spring, rtol=pipeline.RIDE_RTOL):
+    """MODEL I or II on the disclosed run, the A1 units' friction damper (Fig 3.16) at
+    `friction` N, their springs' scales `spring`."""
+    overrides = dict(spring, **{f"susp{i}_friction": friction for i in range(1, 6)})
     case = pipeline.prepare("m113a1-B", "half-round-6in", model=model, speed_kmh=14.3,
                             overrides=overrides)
     return pipeline.run(case, 2.5, rtol=rtol)[3]
 
 
-FORMER_LEVEL, FORMER_VISCOUS = 1.25, 1759.0   # Fig 3.16 read as viscous (to 38fc458), its fit
-
-# The grids of the vertical shock absorbers' level (on the geometric curve) and of the friction
-# damper's level, N: the misfit is flat near its minimum, so a grid it is, run at FIT_RTOL: at
-# the ride tolerance (1e-3) the stick-slip of a friction damper puts the odd run several per
-# cent off (friction 1700 N, level 1.0: seat peak +5.7 % against -4.3 % converged, while its
-# neighbours agree within 1 %), and a search over the grid finds such outliers.
-LEVELS = np.round(np.arange(0.9, 1.41, 0.05), 2)
-FRICTIONS = np.arange(800.0, 2001.0, 100.0)
+# The friction damper's grid, N: the misfit is flat near its minimum, so a grid it is, run at
+# FIT_RTOL: at the ride tolerance (1e-3) the stick-slip of a friction damper puts the odd run
+# several per cent off, and a search finds such outliers.
+FRICTIONS = np.arange(400.0, 1601.0, 100.0)
 FIT_RTOL = 1e-5
 
 
-def in_files_friction():
-    """The friction damper's level the file holds (its A1 units, every MODEL I station)."""
-    return load(vehicle_path("m113a1-B"))["models"]["I"]["stations"][0]["law"]["friction"]
+def fit_friction(spring):
+    """FRICTION_EQUIVALENT, the one free value of the A1 unit's damping (SHOCK_VERTICAL is the
+    text's 0.75), fitted to the disclosed run with MODEL I and MODEL II together, as
+    SHOCK_INCLINED to MODEL III: least squares on the six log ratios, over the grid."""
+    def misfit(friction):
+        return sum(np.log(vertical_metrics(model, friction, spring, FIT_RTOL)[k] / v) ** 2
+                   for model in ("I", "II") for k, v in FIELD_6IN.items())
+
+    return float(min(FRICTIONS, key=misfit))
 
 
-def fit_vertical_damping(in_files):
-    """SHOCK_VERTICAL's level and FRICTION_EQUIVALENT fitted together to the disclosed run with
-    MODEL I, as SHOCK_INCLINED to MODEL III: least squares on the three log ratios, over the
-    grid. MODEL II's contact and track models are its own: a prediction with these values."""
-    def misfit(point):
-        metrics = vertical_metrics("I", point[0] / in_files, point[1], rtol=FIT_RTOL)
-        return sum(np.log(metrics[k] / v) ** 2 for k, v in FIELD_6IN.items())
+def estimate(config, name):
+    return next(e["value"] for e in load(vehicle_path(f"m113a1-{config}"))["estimates"]
+                if e["name"] == name)
 
-    level, friction = min(((lv, f) for lv in LEVELS for f in FRICTIONS), key=misfit)
-    return float(level), float(friction)
+
+def numbers(values, digits):
+    return ", ".join(f"{round(v, digits) + 0.0:.{digits}f}" for v in values)   # no "-0.0"
+
+
+def a1_unit(config, scale, friction):
+    """The [units] a1-unit line of config's vehicle file: Fig 3.15 (a1_spring) times `scale`,
+    its stops, the friction damper at `friction` N."""
+    spring = a1_spring(config, scale)
+    return (f'a1-unit = {{ wheel_mass = 113.5, law = {{ spring = {{ x = [{numbers(spring["x"], 5)}]'
+            f', y = [{numbers(spring["y"], 1)}], source = "estimate SPRING_EQUIVALENT" }}, '
+            f'friction = {friction:.1f}, friction_vs = 0.05, '
+            f'upper_limit = {spring["upper_clearance"]:.4f}, upper_from_static = true, '
+            f'upper_rate = {spring["upper_rate"]:.0f}.0, lower_limit = 0.0, '
+            f'lower_rate = {spring["lower_rate"]:.0f}.0 }} }}')
+
+
+SHOCK_TABLE = re.compile(r'damper = \{ x = \[([^\]]*)\], y = \[([^\]]*)\], '
+                         r'source = "estimate (SHOCK_INCLINED|SHOCK_VERTICAL)" \}')
+
+
+def update_vehicle_file(config, scale, friction):
+    """Write the fitted A1 unit (MODEL I and II) into m113a1-<config>.toml: its a1-unit line,
+    its vertical shock absorbers (SHOCK_VERTICAL x the file's inclined curve) and the values of
+    SPRING_EQUIVALENT and FRICTION_EQUIVALENT."""
+    path = vehicle_path(f"m113a1-{config}")
+    text = path.read_text()
+    text, count = re.subn(r"^a1-unit = .*$", lambda _: a1_unit(config, scale, friction), text,
+                          flags=re.M)
+    inclined = next(m for m in SHOCK_TABLE.finditer(text) if m.group(3) == "SHOCK_INCLINED")
+    y = [SHOCK_VERTICAL * float(v) for v in inclined.group(2).split(",")]
+    vertical = (f'damper = {{ x = [{inclined.group(1)}], y = [{numbers(y, 1)}], '
+                f'source = "estimate SHOCK_VERTICAL" }}')
+    text, shocks = SHOCK_TABLE.subn(
+        lambda m: vertical if m.group(3) == "SHOCK_VERTICAL" else m.group(0), text)
+    for name, value in (("SPRING_EQUIVALENT", f"{scale:.4f}"), ("FRICTION_EQUIVALENT",
+                                                                f"{friction:.1f}")):
+        text, n = re.subn(rf'(name = "{name}"\nvalue = )[^\n]*', rf"\g<1>{value}", text)
+        count += n
+    if count != 3:
+        raise SystemExit(f"{path}: expected one a1-unit line and two estimates")
+    path.write_text(text)
 
 
 def main():
     parser = argparse.ArgumentParser()
     parser.add_argument("--write", default=None, help="markdown file for the result")
+    parser.add_argument("--update-vehicles", action="store_true",
+                        help="write the fitted A1 unit into m113a1-A.toml and m113a1-B.toml")
     args = parser.parse_args()
     unladen = fit("B", {}, fit_spring=True)
     spring = {k: v for k, v in unladen.items() if k.startswith("susp")}
+    scale = estimate("B", "SPRING_EQUIVALENT") * spring["susp1_spring_scale"]
     laden = fit("A", dict(spring), fit_spring=False)
-    arm = fit_arm_cg({"I_h": unladen["I_h"]})
+    refit = {"A": laden["I_h"], "B": unladen["I_h"]}
+    in_files = {c: estimate(c, "I_h") for c in "AB"}
+    kept_I_h = all(abs(refit[c] / in_files[c] - 1) <= I_H_BAND for c in "AB")
+    I_h = in_files if kept_I_h else refit
+    arm = fit_arm_cg({"I_h": I_h["B"]})
     arm = {k: v for k, v in arm.items() if k.startswith("l_c")}
-    fitted = {"A": laden, "B": unladen, "C": unladen, "D": unladen}
+    fitted = {"A": {"I_h": I_h["A"]}, "B": {"I_h": I_h["B"]}, "C": {"I_h": I_h["B"]},
+              "D": {"I_h": I_h["B"]}}
     rows = []
     for model in ("I", "III"):
         for config in "ABCD":
@@ -231,39 +295,46 @@ def main():
             secant, tangent = secant_and_tangent(case)
             for name, target, s, t in zip(NAMES, TARGETS[(model, config)], secant, tangent):
                 rows.append((model, config, name, target, s, t))
-    in_files = next(e["value"] for e in load(vehicle_path("m113a1-B"))["estimates"]
-                    if e["name"] == "SHOCK_VERTICAL")       # the level the files' curves hold
-    level, friction = fit_vertical_damping(in_files)
-    vertical = {model: {"fit": vertical_metrics(model, level / in_files, friction),
-                        "former": vertical_metrics(model, FORMER_LEVEL / in_files, 0.0,
-                                                   viscous=FORMER_VISCOUS)}
-                for model in ("I", "II")}
-    shock_scale = fit_shock({"I_h": unladen["I_h"], **arm})
+    friction = fit_friction(spring)
+    vertical = {model: vertical_metrics(model, friction, spring) for model in ("I", "II")}
+    shock_scale = fit_shock({"I_h": I_h["B"], **arm})
     kept = abs(shock_scale - 1) <= FLAT_BAND            # the files' curve stands (docstring)
-    metrics = obstacle_metrics({} if kept else {"I_h": unladen["I_h"], **arm,
+    metrics = obstacle_metrics({} if kept else {"I_h": I_h["B"], **arm,
                                                 "shock1_damper_scale": shock_scale,
                                                 "shock5_damper_scale": shock_scale})
     transient = ["| model | quantity | field | thesis | ours | error vs field % |",
                  "|---|---|---|---|---|---|"]
     transient += [f"| III | {k} | {v:.3f} | {THESIS_6IN[k]:.3f} | {metrics[k]:.3f} | "
                   f"{100 * (metrics[k] / v - 1):+.1f} |" for k, v in FIELD_6IN.items()]
-    for model in ("I", "II"):
-        fitted_run, former = vertical[model]["fit"], vertical[model]["former"]
-        transient += [f"| {model} | {k} | {v:.3f} | | {fitted_run[k]:.3f} (viscous reading: "
-                      f"{former[k]:.3f}) | {100 * (fitted_run[k] / v - 1):+.1f} "
-                      f"({100 * (former[k] / v - 1):+.1f}) |" for k, v in FIELD_6IN.items()]
-    summary = (f"Fitted: K_EQUIVALENT = {spring['susp1_k']:.0f} N/m (all MODEL I/II stations), "
-               f"I_h unladen = {unladen['I_h']:.0f} kg m^2, I_h laden = {laden['I_h']:.0f} kg m^2, "
+    transient += [f"| {model} | {k} | {v:.3f} | | {vertical[model][k]:.3f} | "
+                  f"{100 * (vertical[model][k] / v - 1):+.1f} |"
+                  for model in ("I", "II") for k, v in FIELD_6IN.items()]
+    curves = {config: a1_spring(config, scale) for config in "AB"}
+    summary = (f"Fitted: SPRING_EQUIVALENT = {scale:.4f} x Fig 3.15's kinematic curve (all "
+               f"MODEL I/II stations; the files hold {estimate('B', 'SPRING_EQUIVALENT'):g}), "
+               f"I_h unladen = {refit['B']:.0f} kg m^2, I_h laden = {refit['A']:.0f} kg m^2"
+               f"{I_H_NOTE.format(**in_files) if kept_I_h else ''}, "
                f"ARM_CG l_c = {arm['l_c1']:.4f} m (all MODEL III stations).")
     worst = max(abs(r[4] / r[3] - 1) for r in rows) * 100
     text = (f"{summary} Largest error {worst:.1f} %. SHOCK_INCLINED scale on the file's curve: "
             f"{shock_scale:.3f}{KEPT_NOTE if kept else ''}. "
-            f"SHOCK_VERTICAL level on the geometric vertical equivalent "
-            f"(MODEL I): {level:.3f}, FRICTION_EQUIVALENT {friction:.0f} N (the files hold "
-            f"{in_files:g} and {in_files_friction():g} N).\n\n{table(rows)}\n\nTransient "
-            f"(m113a1-B, 6\" at 14.3 km/h, 2.5 s, 25 Hz low-pass; the thesis's MODEL I and II "
-            f"figures are not disclosed):\n\n" + "\n".join(transient) + "\n")
+            f"SHOCK_VERTICAL {SHOCK_VERTICAL:g} of the inclined curve (the text); "
+            f"FRICTION_EQUIVALENT {friction:.0f} N on MODEL I and II together (the files hold "
+            f"{estimate('B', 'FRICTION_EQUIVALENT'):g} N).\n\n"
+            + "\n".join(f"Fig 3.15, config {c}: zero-force arm angle "
+                        f"{np.degrees(v['theta_0']):.2f} deg; the jounce stop "
+                        f"{v['upper_clearance']:.4f} m above static at "
+                        f"{v['upper_rate']:.0f} N/m, the rebound stop at zero force at "
+                        f"{v['lower_rate']:.0f} N/m; travel {v['travel']:.3f} m (the text: "
+                        f"0.216 m); secant rate at MODEL III's static arm angle "
+                        f"{v['static_secant']:.0f} N/m." for c, v in curves.items())
+            + f"\n\n{table(rows)}\n\nTransient (m113a1-B, 6\" at 14.3 km/h, 2.5 s, 25 Hz "
+            f"low-pass; the thesis's MODEL I and II figures are not disclosed):\n\n"
+            + "\n".join(transient) + "\n")
     print(text)
+    if args.update_vehicles:
+        for config in "AB":
+            update_vehicle_file(config, round(scale, 4), friction)
     if args.write:
         Path(args.write).write_text(
             "# M113A1 calibration (scripts/calibrate_m113a1.py)\n\n" + (__doc__ or "") + "\n"

@@ -7,6 +7,7 @@ over a short window of the 6" obstacle. RIDSIM_FULL_MATRIX=1 runs the whole matr
 runs it with RIDSIM_COMPILE=0, on CasADi's virtual machine, in about 16 minutes on two cores)."""
 import itertools
 import os
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -19,6 +20,7 @@ from ridsim_sym.vehicles import bundled
 from ridsim_sym.vehicles.files import load
 
 EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
+sys.path.insert(0, str(EXAMPLES.parent / "scripts"))
 
 
 @pytest.fixture(autouse=True)
@@ -111,36 +113,43 @@ def test_outline_puts_the_wheels_on_the_ground_at_rest():
 
 
 @pytest.mark.parametrize("config", ["A", "B"])
-def test_model_i_and_ii_shocks_are_the_inclined_units_seen_at_the_wheel(config):
-    """SHOCK_VERTICAL (issue: MODEL I/II 23-52 % high): the vertical shock absorbers of MODEL I
-    and II at stations 1 and 5 are MODEL III's inclined unit seen at the wheel, level x r F(r v),
-    r the unit's stroke per metre of vertical wheel travel. Here r is derived independently of
-    the model, from Table 5.1's geometry at the static arm angle (cos theta_s = (a_t - a_w) /
-    R_a), to 1.5 % (the files' curves take r at the model's settled position, the hull pitched
-    and the arms where the bars hold them: r differs by about 0.5 %, the force by r^2); the
-    calibrated level is pinned."""
+def test_model_i_and_ii_units_are_the_torsion_bar_on_its_arm_and_the_dotted_shock_curve(config):
+    """Fig 3.15 (issue 18): MODEL I and II's A1 spring is MODEL III's torsion bar on its road arm
+    seen at the wheel. The files hold what scripts/calibrate_m113a1.py derives from each config's
+    MODEL III layout (so an edit of either shows here); the table does the bar's work, i.e. the
+    area under it from zero force is s K_T phi^2 / 2 at each point (phi recovered from the wheel's
+    rise on the arm), with one scale s = SPRING_EQUIVALENT (pinned); its jounce stop is the
+    softer (the Fig 3.15 text) and the travel from zero force to it the text's 0.216 m within
+    4 %. Fig 3.17: the vertical shock absorbers are the inclined curve lowered by 25 %."""
+    from calibrate_m113a1 import SHOCK_VERTICAL, a1_spring, estimate
     spec = load(Path(bundled()[f"m113a1-{config}"]))
-    level = next(e["value"] for e in spec["estimates"] if e["name"] == "SHOCK_VERTICAL")
-    assert level == 1.15
-    for number in (1, 5):
-        arm = spec["models"]["III"]["stations"][number - 1]
-        unit = arm["shock"]
-        pivot, hull_point = np.array([arm["a_t"], arm["b_t"]]), np.array([unit["a_s"], unit["b_s"]])
-        a_w = spec["models"]["I"]["stations"][number - 1]["a"]
-        angle = np.arccos((arm["a_t"] - a_w) / arm["arm_length"])
-        xi = np.radians(unit["xi_deg"])
-
-        ends = [pivot - unit["S_a"] * np.array([np.cos(phi + xi), np.sin(phi + xi)])
-                for phi in (angle + 1e-7, angle - 1e-7)]
-        lever = (np.linalg.norm(hull_point - ends[0]) - np.linalg.norm(hull_point - ends[1])) / 2e-7
-        r = lever / (arm["arm_length"] * np.cos(angle))
-        inclined = unit["law"]["damper"]
-        for model in ("I", "II"):
-            vertical = spec["models"][model]["stations"][number - 1]["law"]["damper"]
-            v = np.array(vertical["x"])
-            expected = level * r * np.interp(r * v, inclined["x"], inclined["y"])
-            np.testing.assert_allclose(vertical["y"], expected, rtol=0.015)
-            assert abs(v[3] * r / inclined["x"][3] - 1) < 0.01          # the break moved to v_b / r
+    scale = estimate(config, "SPRING_EQUIVALENT")
+    assert scale == 1.006 and SHOCK_VERTICAL == 0.75
+    derived = a1_spring(config, scale)
+    arm = spec["models"]["III"]["stations"][0]
+    R_a, K_T = arm["arm_length"], arm["torsion"]["k"]
+    for model in ("I", "II"):
+        for number, station in enumerate(spec["models"][model]["stations"], start=1):
+            law = station["law"]
+            d, force = np.array(law["spring"]["x"]), np.array(law["spring"]["y"])
+            np.testing.assert_allclose(d, derived["x"], atol=1e-5)
+            np.testing.assert_allclose(force, derived["y"], atol=0.1)
+            assert law["upper_rate"] == round(derived["upper_rate"])
+            assert law["lower_rate"] == round(derived["lower_rate"])
+            if number in (1, 5):
+                inclined = spec["models"]["III"]["stations"][number - 1]["shock"]["law"]["damper"]
+                np.testing.assert_allclose(law["damper"]["x"], inclined["x"])
+                np.testing.assert_allclose(law["damper"]["y"], 0.75 * np.array(inclined["y"]),
+                                           atol=0.1)
+    theta_0 = derived["theta_0"]
+    phi = theta_0 - np.arcsin(np.sin(theta_0) - d / R_a)
+    work = np.concatenate([[0.0], np.cumsum(np.diff(d) * (force[1:] + force[:-1]) / 2)])
+    work -= np.interp(0.0, d, work)                              # from the zero-force position
+    energy = scale * K_T * phi ** 2 / 2
+    loaded = d > 0.02
+    np.testing.assert_allclose(work[loaded], energy[loaded], rtol=3e-3)   # trapezoids
+    assert derived["upper_rate"] < 0.7 * derived["lower_rate"]
+    assert abs(derived["travel"] / 0.216 - 1) < 0.04        # B 0.220 m, A 0.223 m (laden)
 
 
 @pytest.mark.parametrize("name, jounce", [("sfav", 0.15), ("m923", 0.10)])
@@ -184,22 +193,32 @@ def test_wheel_lift_off_is_an_output_and_the_animation_draws_it_red():
     plt.close(fig)
 
 
-@pytest.mark.parametrize("model, tolerance", [("I", 0.10), ("III", 0.05)])
-def test_models_i_and_iii_reproduce_the_disclosed_run(model, tolerance):
+# MODEL I and II on the disclosed run (seat peak g, seat rms g, pitch rms rad/s^2; ride
+# tolerance) as issue 18 left them: seat peaks -18 % and +22 % of the field, which no damping
+# value both models share brings towards it together (its closing note)
+RECORDED = {"I": (0.543, 0.195, 1.432), "II": (0.808, 0.206, 1.575)}
+
+
+@pytest.mark.parametrize("model", ["I", "II", "III"])
+def test_models_reproduce_the_disclosed_run(model):
     """The one disclosed transient (m113a1-B over the 6" half-round at 14.3 km/h, 2.5 s; field
-    seat peak 0.660 g, seat rms 0.197 g, pitch rms 1.60 rad/s^2): MODEL III within 5 % on each
-    (SHOCK_INCLINED's fit), MODEL I within 10 % (SHOCK_VERTICAL's and FRICTION_EQUIVALENT's,
-    issue 18), with the fitted values pinned, so a change that moves them fails here. MODEL II
-    follows with the same units and is not held to it (seat peak +49 %: the closing note of
-    issue 18)."""
+    seat peak 0.660 g, seat rms 0.197 g, pitch rms 1.60 rad/s^2). MODEL III within 5 % on each
+    (SHOCK_INCLINED's fit). MODEL I and II, with FRICTION_EQUIVALENT fitted to both (pinned):
+    seat rms within 10 % of the field, and all three within 3 % of RECORDED, so a change that
+    moves any of them fails here."""
     from ridsim_sym.validate import FIELD_6IN
     for config in ("A", "B"):
         spec = load(Path(bundled()[f"m113a1-{config}"]))
         friction = next(e["value"] for e in spec["estimates"] if e["name"] == "FRICTION_EQUIVALENT")
-        assert friction == 1200.0
+        assert friction == 900.0
         for station in spec["models"]["I"]["stations"] + spec["models"]["II"]["stations"]:
             assert station["law"]["friction"] == friction and "c" not in station["law"]
     case = pipeline.prepare("m113a1-B", "half-round-6in", model=model, speed_kmh=14.3)
     metrics = pipeline.run(case, 2.5)[3]
-    for key, field in FIELD_6IN.items():
-        assert abs(metrics[key] / field - 1) < tolerance, (key, metrics[key])
+    if model == "III":
+        for key, field in FIELD_6IN.items():
+            assert abs(metrics[key] / field - 1) < 0.05, (key, metrics[key])
+        return
+    assert abs(metrics["seat_rms_g"] / FIELD_6IN["seat_rms_g"] - 1) < 0.10
+    for key, recorded in zip(FIELD_6IN, RECORDED[model]):
+        assert abs(metrics[key] / recorded - 1) < 0.03, (key, metrics[key])
