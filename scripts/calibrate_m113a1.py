@@ -55,6 +55,7 @@ from __future__ import annotations
 import argparse
 import re
 import sys
+import tomllib
 from pathlib import Path
 
 import numpy as np
@@ -229,13 +230,15 @@ def numbers(values, digits):
     return ", ".join(f"{round(v, digits) + 0.0:.{digits}f}" for v in values)   # no "-0.0"
 
 
-def a1_unit(config, scale, friction):
+def a1_unit(config, scale, friction, unit):
     """The [units] a1-unit line of config's vehicle file: Fig 3.15 (a1_spring) times `scale`,
-    its stops, the friction damper at `friction` N."""
+    its stops, the friction damper at `friction` N; the wheel mass and the friction's smoothing
+    kept from `unit`, the line it replaces."""
     spring = a1_spring(config, scale)
-    return (f'a1-unit = {{ wheel_mass = 113.5, law = {{ spring = {{ x = [{numbers(spring["x"], 5)}]'
-            f', y = [{numbers(spring["y"], 1)}], source = "estimate SPRING_EQUIVALENT" }}, '
-            f'friction = {friction:.1f}, friction_vs = 0.05, '
+    return (f'a1-unit = {{ wheel_mass = {unit["wheel_mass"]!r}, law = {{ spring = {{ x = '
+            f'[{numbers(spring["x"], 5)}], y = [{numbers(spring["y"], 1)}], '
+            f'source = "estimate SPRING_EQUIVALENT" }}, '
+            f'friction = {friction:.1f}, friction_vs = {unit["law"]["friction_vs"]!r}, '
             f'upper_limit = {spring["upper_clearance"]:.4f}, upper_from_static = true, '
             f'upper_rate = {spring["upper_rate"]:.0f}.0, lower_limit = 0.0, '
             f'lower_rate = {spring["lower_rate"]:.0f}.0 }} }}')
@@ -251,8 +254,9 @@ def update_vehicle_file(config, scale, friction):
     SPRING_EQUIVALENT and FRICTION_EQUIVALENT."""
     path = vehicle_path(f"m113a1-{config}")
     text = path.read_text()
-    text, count = re.subn(r"^a1-unit = .*$", lambda _: a1_unit(config, scale, friction), text,
-                          flags=re.M)
+    unit = tomllib.loads(text)["units"]["a1-unit"]
+    text, count = re.subn(r"^a1-unit = .*$", lambda _: a1_unit(config, scale, friction, unit),
+                          text, flags=re.M)
     inclined = next(m for m in SHOCK_TABLE.finditer(text) if m.group(3) == "SHOCK_INCLINED")
     y = [SHOCK_VERTICAL * float(v) for v in inclined.group(2).split(",")]
     vertical = (f'damper = {{ x = [{inclined.group(1)}], y = [{numbers(y, 1)}], '
