@@ -175,6 +175,8 @@ def _parser():
                            "beside it); an interrupted job resumes from it")
     nrmm.add_argument("--plot", default=None,
                       help="PNG of the two curves (default: beside the archive)")
+    nrmm.add_argument("--retry-failed", action="store_true",
+                      help="search again the limits whose recorded runs failed")
     nrmm.add_argument("--json", action="store_true", help="print one JSON object")
 
     bench = sub.add_parser("bench", help="timings, side by side with solve_ivp, the MicroVAX "
@@ -677,7 +679,7 @@ def cmd_nrmm(args):
             bar.update(done - bar.n)
 
     try:
-        report = run_nrmm(plan, out, executor, told)
+        report = run_nrmm(plan, out, executor, told, args.retry_failed)
     finally:
         if bar is not None:
             bar.close()
@@ -688,8 +690,9 @@ def cmd_nrmm(args):
         print(json.dumps(report))
         return
     top = report["bracket_kmh"][1]
+    retried = f", {report['retried']} of them again" if report["retried"] else ""
     print(f"{args.vehicle}: {report['searches']} limits ({report['kept']} from the archive, "
-          f"{report['ran']} searched now on {report['executor']}, {report['runs']} runs, "
+          f"{report['ran']} searched now{retried} on {report['executor']}, {report['runs']} runs, "
           f"{report['wall_s']:.0f} s); speeds {report['bracket_kmh'][0]:g}-{top:g} km/h")
     if report["ride"]:
         print(f"ride-limiting speed (6 W at the {report['ride'][0]['measured_at']}), "

@@ -221,16 +221,21 @@ class _Missing(Exception):
     """A run the replayed search needs is not in the archive."""
 
 
-def run_nrmm(plan: NrmmPlan, out, executor, progress=None) -> dict:
+def run_nrmm(plan: NrmmPlan, out, executor, progress=None, retry_failed=False) -> dict:
     """Every search of `plan` not answered by the runs already in the archive `out`, on
-    `executor`; the runs are written after each search, the curves at the end. Returns the
-    report: {ride: [...], shock: [...], archive, csv, wall_s, ...}."""
+    `executor` (with `retry_failed` also those whose recorded runs failed: searched again from
+    the start, their old runs replaced); the runs are written after each search, the curves at
+    the end. Returns the report: {ride: [...], shock: [...], archive, csv, wall_s, ...}."""
     from .io.archive import remove_stale_scratch, write_study_rows
     from .solvers.executors import WorkerDied
     out = Path(out)
     remove_stale_scratch(out)
     recorded = recorded_job(out, plan, "job")
     rows = {row["case"]: row for row in recorded["rows"]} if recorded else {}
+    retried = {case // ROWS_PER_SEARCH for case, row in rows.items()
+               if row["status"] != "ok"} if retry_failed else set()
+    stale = {case for case in rows if case // ROWS_PER_SEARCH in retried}
+    rows = {case: row for case, row in rows.items() if case not in stale}
     answers = {}
     for search in plan.searches:
         answer = replay(search, plan, rows)
@@ -255,13 +260,15 @@ def run_nrmm(plan: NrmmPlan, out, executor, progress=None) -> dict:
             new.append({"case": case, "status": run["status"], "error": run["error"],
                         "wall_s": run["wall_s"], "applied": {}, "metrics": run["metrics"],
                         "result": None})
-        if new:
-            write_study_rows(out, plan, sorted(cases.values(), key=lambda c: c["case"]), new)
+        dropped = {case for case in stale if case // ROWS_PER_SEARCH == search.index}
+        if new or dropped:
+            write_study_rows(out, plan, sorted(cases.values(), key=lambda c: c["case"]), new,
+                             dropped - {row["case"] for row in new})
         if progress:
             progress(len(answers), len(plan.searches))
     report = curves(plan, answers)
     report.update(vehicle=plan.vehicle, model=plan.model, archive=str(out),
-                  searches=len(plan.searches), kept=kept, ran=len(pending),
+                  searches=len(plan.searches), kept=kept, ran=len(pending), retried=len(retried),
                   runs=sum(len(a["runs"]) for a in answers.values()),
                   executor=executor.name, wall_s=time.perf_counter() - start)
     report["csv"] = str(write_curves(out, plan, report))

@@ -11,7 +11,9 @@ import pytest
 from ridsim_sym import pipeline
 from ridsim_sym.components.terrain import (CORNER_WAVELENGTH, course, nrmm_roughness,
                                            random_profile, rms_roughness, sine)
-from ridsim_sym.errors import InputError
+from ridsim_sym.errors import InputError, SolveError
+from ridsim_sym.io.archive import read_study
+from ridsim_sym.solvers.executors import WorkerDied
 from ridsim_sym.nrmm import plan_nrmm, run_nrmm
 from ridsim_sym.speeds import (RIDE_LIMIT_W, SETTLE_S, SHOCK_LIMIT_G, RunPlan, drive,
                                limiting_speed, scan_speeds, speed_search)
@@ -33,6 +35,14 @@ class InProcess:
             if index == self.stop_after:
                 raise KeyboardInterrupt
             yield index, function(job)
+
+
+class Dying(InProcess):
+    """An executor whose every job's worker dies."""
+
+    def map_unordered(self, function, jobs):
+        for index, _ in enumerate(jobs):
+            yield index, WorkerDied("killed")
 
 
 @pytest.fixture()
@@ -198,6 +208,47 @@ def test_nrmm_resumes_a_killed_job_and_says_where_limits_leave_the_range(small, 
     Path(slower).write_text(Path(slower).read_text().replace("mass = 1000.0", "mass = 1100.0"))
     with pytest.raises(InputError, match="its vehicle file or a course changed since"):
         run_nrmm(plan(), out, InProcess())
+
+
+def test_a_failed_search_is_replayed_unless_retried(small, tmp_path, monkeypatch):
+    """A run that failed (here: made to fail) is recorded and ends its search; a resume replays
+    that answer as it was, `retry_failed` searches again from the start, replaces the old runs
+    (none left over in the case table) and answers as a run that never failed. A retry whose
+    worker dies leaves nothing of the search recorded, so the next resume searches it again."""
+    import ridsim_sym.nrmm as nrmm
+    slower = small.replace(".toml", "-60.toml")                  # fewer runs per search
+    Path(slower).write_text(Path(small).read_text().replace("max_speed_kmh = 120.0",
+                                                            "max_speed_kmh = 60.0"))
+    plan = lambda: plan_nrmm(slower, rms_in=(1.5,), heights_in=(), seeds=1)
+    real, calls = nrmm.run_at, []
+
+    def second_run_fails(prepared, run_plan, v_kmh):
+        calls.append(v_kmh)
+        if len(calls) == 2:
+            raise SolveError("made to fail")
+        return real(prepared, run_plan, v_kmh)
+
+    monkeypatch.setattr(nrmm, "run_at", second_run_fails)
+    out = tmp_path / "failed.h5"
+    first = run_nrmm(plan(), out, InProcess())
+    assert first["ride"][0]["speed_kmh"] is None and len(calls) == 2
+    monkeypatch.setattr(nrmm, "run_at", real)
+    replayed = run_nrmm(plan(), out, InProcess())
+    assert replayed["kept"] == 1 and replayed["ran"] == 0 and replayed["retried"] == 0
+    assert json.dumps(replayed["ride"]) == json.dumps(first["ride"])
+    dying = tmp_path / "dying.h5"                       # the same, its retry's worker killed
+    Path(dying).write_bytes(out.read_bytes())
+    died = run_nrmm(plan(), dying, Dying(), retry_failed=True)
+    assert died["ride"][0]["speed_kmh"] is None and read_study(dying)["rows"] == []
+    assert run_nrmm(plan(), dying, InProcess())["ran"] == 1  # nothing recorded: searched again
+    retried = run_nrmm(plan(), out, InProcess(), retry_failed=True)
+    assert retried["kept"] == 0 and retried["ran"] == 1 and retried["retried"] == 1
+    straight = run_nrmm(plan(), tmp_path / "straight.h5", InProcess())
+    assert straight["ride"][0]["speed_kmh"] is not None
+    assert json.dumps(retried["ride"]) == json.dumps(straight["ride"])
+    table = read_study(out)
+    assert [row["status"] for row in table["rows"]] == ["ok"] * straight["runs"]
+    assert table["cases_total"] == straight["runs"]
 
 
 def test_the_nrmm_command_line(small, tmp_path, capsys):

@@ -452,9 +452,10 @@ def _decode(value):
 
 # -- study archives: /study holds the case table, /runs/case-NNNN each case's run ------------
 
-def write_study_rows(path, study, cases, rows):
+def write_study_rows(path, study, cases, rows, dropped=()):
     """Record finished cases (rows from study.run_batch) in the study archive at `path`: the
-    case table under /study is rewritten with them merged in, their runs go under /runs."""
+    case table under /study is rewritten with them merged in, their runs go under /runs; the
+    cases `dropped` (a retried NRMM search's runs that its new search did not repeat) go."""
     by_case = {case["case"]: case for case in cases}
     with _atomic(path) as archive:
         try:
@@ -477,7 +478,9 @@ def write_study_rows(path, study, cases, rows):
         group.attrs["cases_total"] = len(cases)
         runs = archive.require_group("runs")
         rerun = {row["case"] for row in rows}            # a retried case replaces its row
-        table = [r for r in table if r["case"] not in rerun]
+        table = [r for r in table if r["case"] not in rerun | set(dropped)]
+        for case in dropped:
+            runs.pop(f"case-{case:04d}", None)
         for row in rows:
             case = by_case[row["case"]]
             table.append({"case": row["case"], "model": case["model"] or "",
