@@ -44,8 +44,8 @@ MODEL I and II against the disclosed run (issue 18's findings, in the estimates'
   faster. MODEL I's seat peak is low (-18 %): its idealised spring under-estimates the obstacle
   (sec 4.4.1), and its largest peak is not the first impact. No value both models share moves
   the two peaks towards the field together: more shock absorber damping raises both, MODEL I's
-  towards the field and MODEL II's away from it (0.5-1.0 of the inclined curve: MODEL I -19 to
-  -13 %, MODEL II +13 to +33 %).
+  towards the field and MODEL II's away from it (0.5-1.0 of the inclined curve, at 900 N of
+  friction: MODEL I -18 to -16 %, MODEL II +12 to +32 %).
 Everything else in the table - the wheel modes, configs C and D, MODEL III bounce and pitch and
 the other configs' arms - is a prediction with those values, shown beside the targets and beside
 the tangent-stiffness frequency of the same mode (paired by shape: the mass-metric MAC).
