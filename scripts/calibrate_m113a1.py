@@ -29,8 +29,8 @@ What is fitted (and only this), with the secant stiffness of the thesis's sec 2.
 
 MODEL I and II against the disclosed run (issue 18's findings, in the estimates' sources):
   * the vertical shock absorbers were read first as 0.4 of the inclined slope, then (to
-    35ef85e) as a level fitted on MODEL I over a geometric equivalent, 0.93-1.04 of the inclined
-    curve; the text says 0.75;
+    35ef85e) as a level fitted on MODEL I (1.15) over a geometric equivalent, 1.04-1.07 of the
+    inclined curve; the text says 0.75;
   * the friction damper of Fig 3.16 was read as viscous until 38fc458; the thesis calls it
     Coulomb friction that accounts for the suspension's hysteresis (sec 3.6.1, App. II);
   * the A1 spring was linear (125 743 N/m) until 35ef85e; Fig 3.15 is a nonlinear table, and the
