@@ -257,18 +257,21 @@ def update_vehicle_file(config, scale, friction):
     unit = tomllib.loads(text)["units"]["a1-unit"]
     text, count = re.subn(r"^a1-unit = .*$", lambda _: a1_unit(config, scale, friction, unit),
                           text, flags=re.M)
-    inclined = next(m for m in SHOCK_TABLE.finditer(text) if m.group(3) == "SHOCK_INCLINED")
+    tables = {kind: [m for m in SHOCK_TABLE.finditer(text) if m.group(3) == kind]
+              for kind in ("SHOCK_INCLINED", "SHOCK_VERTICAL")}
+    inclined = tables["SHOCK_INCLINED"][0]
     y = [SHOCK_VERTICAL * float(v) for v in inclined.group(2).split(",")]
     vertical = (f'damper = {{ x = [{inclined.group(1)}], y = [{numbers(y, 1)}], '
                 f'source = "estimate SHOCK_VERTICAL" }}')
-    text, shocks = SHOCK_TABLE.subn(
+    text = SHOCK_TABLE.sub(
         lambda m: vertical if m.group(3) == "SHOCK_VERTICAL" else m.group(0), text)
     for name, value in (("SPRING_EQUIVALENT", f"{scale:.4f}"), ("FRICTION_EQUIVALENT",
                                                                 f"{friction:.1f}")):
         text, n = re.subn(rf'(name = "{name}"\nvalue = )[^\n]*', rf"\g<1>{value}", text)
         count += n
-    if count != 3:
-        raise SystemExit(f"{path}: expected one a1-unit line and two estimates")
+    if count != 3 or len(tables["SHOCK_VERTICAL"]) != 4:     # MODEL I and II, stations 1, 5
+        raise SystemExit(f"{path}: expected one a1-unit line, two estimates and four vertical "
+                         "shock absorbers")
     path.write_text(text)
 
 
