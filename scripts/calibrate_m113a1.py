@@ -230,11 +230,10 @@ def numbers(values, digits):
     return ", ".join(f"{round(v, digits) + 0.0:.{digits}f}" for v in values)   # no "-0.0"
 
 
-def a1_unit(config, scale, friction, unit):
-    """The [units] a1-unit line of config's vehicle file: Fig 3.15 (a1_spring) times `scale`,
-    its stops, the friction damper at `friction` N; the wheel mass and the friction's smoothing
+def a1_unit(spring, friction, unit):
+    """The [units] a1-unit line of a vehicle file: Fig 3.15 (`spring`, from a1_spring) with its
+    stops, the friction damper at `friction` N; the wheel mass and the friction's smoothing
     kept from `unit`, the line it replaces."""
-    spring = a1_spring(config, scale)
     return (f'a1-unit = {{ wheel_mass = {unit["wheel_mass"]!r}, law = {{ spring = {{ x = '
             f'[{numbers(spring["x"], 5)}], y = [{numbers(spring["y"], 1)}], '
             f'source = "estimate SPRING_EQUIVALENT" }}, '
@@ -248,14 +247,14 @@ SHOCK_TABLE = re.compile(r'damper = \{ x = \[([^\]]*)\], y = \[([^\]]*)\], '
                          r'source = "estimate (SHOCK_INCLINED|SHOCK_VERTICAL)" \}')
 
 
-def update_vehicle_file(config, scale, friction):
-    """Write the fitted A1 unit (MODEL I and II) into m113a1-<config>.toml: its a1-unit line,
-    its vertical shock absorbers (SHOCK_VERTICAL x the file's inclined curve) and the values of
-    SPRING_EQUIVALENT and FRICTION_EQUIVALENT."""
+def update_vehicle_file(config, spring, scale, friction):
+    """Write the fitted A1 unit (MODEL I and II) into m113a1-<config>.toml: its a1-unit line
+    (`spring`: a1_spring of the config at `scale`), its vertical shock absorbers (SHOCK_VERTICAL
+    x the file's inclined curve) and the values of SPRING_EQUIVALENT and FRICTION_EQUIVALENT."""
     path = vehicle_path(f"m113a1-{config}")
     text = path.read_text()
     unit = tomllib.loads(text)["units"]["a1-unit"]
-    text, count = re.subn(r"^a1-unit = .*$", lambda _: a1_unit(config, scale, friction, unit),
+    text, count = re.subn(r"^a1-unit = .*$", lambda _: a1_unit(spring, friction, unit),
                           text, flags=re.M)
     tables = {kind: [m for m in SHOCK_TABLE.finditer(text) if m.group(3) == kind]
               for kind in ("SHOCK_INCLINED", "SHOCK_VERTICAL")}
@@ -283,7 +282,7 @@ def main():
     args = parser.parse_args()
     unladen = fit("B", {}, fit_spring=True)
     spring = {k: v for k, v in unladen.items() if k.startswith("susp")}
-    scale = estimate("B", "SPRING_EQUIVALENT") * spring["susp1_spring_scale"]
+    scale = round(estimate("B", "SPRING_EQUIVALENT") * spring["susp1_spring_scale"], 4)
     laden = fit("A", dict(spring), fit_spring=False)
     refit = {"A": laden["I_h"], "B": unladen["I_h"]}
     in_files = {c: estimate(c, "I_h") for c in "AB"}
@@ -341,7 +340,7 @@ def main():
     print(text)
     if args.update_vehicles:
         for config in "AB":
-            update_vehicle_file(config, round(scale, 4), friction)
+            update_vehicle_file(config, curves[config], scale, friction)
     if args.write:
         Path(args.write).write_text(
             "# M113A1 calibration (scripts/calibrate_m113a1.py)\n\n" + (__doc__ or "") + "\n"
