@@ -23,6 +23,8 @@ from .components.terrain import COURSES, PARAMETRIC_HELP
 from .components.track import TRACK_MODELS
 from .components.wheels import MODELS as WHEEL_MODELS
 from .errors import InputError, RidsimError, SolveError
+from .ride.absorbed_power import DEFAULT_FORM as ABSORBED_POWER, FORMS as ABSORBED_POWER_FORMS
+from .ride.iso2631 import CREST_FACTOR_LIMIT
 from .solvers.integrators import DEFAULT as INTEGRATOR, INTEGRATORS
 
 
@@ -35,6 +37,13 @@ VEHICLE_HELP = ("a bundled vehicle's name (`ridsim vehicles`) or the path of a v
                 "(`ridsim schema`)")
 COURSE_HELP = (f"a built-in course ({', '.join(COURSES)}; `ridsim courses`), a parametric one "
                f"({PARAMETRIC_HELP}) or a CSV file of x, y in metres")
+
+
+def _absorbed_power_option(parser):
+    parser.add_argument("--absorbed-power", default=ABSORBED_POWER, choices=ABSORBED_POWER_FORMS,
+                        help="absorbed-power form: lee-pradko, the thesis's eq 1.7 on the "
+                             "spectrum (default), or filter, the NRMM-style time-domain filter "
+                             "(docs/ride_metrics.md); both are always in the metrics")
 
 
 def _parser():
@@ -134,6 +143,7 @@ def _parser():
     validate.add_argument("--dask", action="store_true",
                           help="run the bands on a local Dask cluster of --workers processes")
     validate.add_argument("--scheduler", default=None, help="address of a Dask scheduler")
+    _absorbed_power_option(validate)
 
     limits = sub.add_parser("limits", help="ride- (6 W) or shock- (2.5 g) limiting speed")
     limits.add_argument("vehicle", help=VEHICLE_HELP)
@@ -153,6 +163,7 @@ def _parser():
     limits.add_argument("--plot", default=None, help="PNG of the metric against speed, with "
                                                      "the limit")
     limits.add_argument("--json", action="store_true")
+    _absorbed_power_option(limits)
 
     nrmm = sub.add_parser("nrmm", help="NRMM's ride (6 W against rms roughness) and shock "
                                        "(2.5 g against half-round height) curves")
@@ -178,6 +189,7 @@ def _parser():
     nrmm.add_argument("--retry-failed", action="store_true",
                       help="search again the limits whose recorded runs failed")
     nrmm.add_argument("--json", action="store_true", help="print one JSON object")
+    _absorbed_power_option(nrmm)
 
     bench = sub.add_parser("bench", help="timings, side by side with solve_ivp, the MicroVAX "
                                          "and sympy")
@@ -232,6 +244,7 @@ def _parser():
                      "(and FILE_components.png: road arms, track tension and sag; "
                      "FILE_psd.png: spectra with the ISO 2631 1 h FDP boundary)")
     sim.add_argument("--animate", default=None, help="GIF animation of the run")
+    _absorbed_power_option(sim)
     return parser
 
 
@@ -539,7 +552,8 @@ def cmd_validate(args):
         executor = _executor(args)
     try:
         report = validate.run(args.out, str(Path(args.out).with_suffix(".md")),
-                              predictions=not args.no_predictions, progress=told)
+                              predictions=not args.no_predictions, progress=told,
+                              absorbed_power=args.absorbed_power)
     finally:
         if bar is not None:
             bar.close()
@@ -604,7 +618,8 @@ def cmd_limits(args):
     # a parametric random course is long (nrmm's): its ride runs take the stationary window
     options = {"kind": args.kind, "bracket": (low, high), "t_end": args.t_end,
                "model": args.model, "progress": told,
-               "stationary_s": STATIONARY_S if parametric and args.kind == "ride" else None}
+               "stationary_s": STATIONARY_S if parametric and args.kind == "ride" else None,
+               "absorbed_power": args.absorbed_power}
     try:
         if random:
             over_seeds = limiting_speeds(args.vehicle, course, range(args.seeds or 3),
@@ -666,7 +681,8 @@ def cmd_nrmm(args):
     from .nrmm import HEIGHTS_IN, RMS_IN, plan_nrmm, run_nrmm
     from .plot import nrmm_curves
     plan = plan_nrmm(args.vehicle, args.model, RMS_IN if args.rms is None else args.rms,
-                     HEIGHTS_IN if args.heights is None else args.heights, args.seeds)
+                     HEIGHTS_IN if args.heights is None else args.heights, args.seeds,
+                     absorbed_power=args.absorbed_power)
     out = Path(args.out or f"results/{plan.name}.h5")
     check_target(out)
     figure = Path(args.plot or out.with_suffix(".png"))
@@ -902,7 +918,8 @@ def cmd_simulate(args):
             result, settled, modes, metrics = pipeline.run(case, args.t_end,
                                                            rtol=args.rtol or pipeline.RIDE_RTOL,
                                                            progress=bar,
-                                                           integrator=args.integrator)
+                                                           integrator=args.integrator,
+                                                           absorbed_power=args.absorbed_power)
         finally:
             bar.close()
     except SolveError as error:
@@ -947,6 +964,11 @@ def cmd_simulate(args):
           f"{args.t_end:g} s simulated in {result.wall_s:.3f} s ({wall:.2f} s with set-up)")
     for key, value in metrics.items():
         print(f"  {key:22s} " + ("n/a (no seat)" if value is None else f"{value:.4g}"))
+    print(f"  absorbed_power_w is by {args.absorbed_power} (--absorbed-power)")
+    if (metrics.get("seat_crest_factor") or 0) > CREST_FACTOR_LIMIT:
+        print(f"  crest factor {metrics['seat_crest_factor']:.1f} > {CREST_FACTOR_LIMIT:g}: the "
+              "weighted rms under-states shocks; judge by seat_vdv_m_s175 and seat_mtvv_m_s2 "
+              "(ISO 2631-1 sec 6.3)")
     stats = result.stats
     steps = "" if stats["nsteps"] is None else f"{stats['nsteps']} steps, "
     print(f"  {args.integrator}: {steps}{stats['nfevals']} right-hand sides, "

@@ -30,6 +30,8 @@ import numpy as np
 from . import pipeline
 from .components.terrain import EXTENT, course, nrmm_roughness
 from .errors import InputError
+from .ride.absorbed_power import DEFAULT_FORM, FORMS, response
+from .ride.metrics import power_key
 from .speeds import (STATIONARY_S, SETTLE_S, TOP_SPEED_KMH, RunPlan, drive, run_at,
                      speed_search)
 from .study import inputs_fingerprint, job_digest, recorded_job
@@ -39,7 +41,9 @@ HEIGHTS_IN = (6.0, 8.0, 10.0, 12.0, 14.0, 16.0)   # and its obstacle heights
 LOWEST_KMH = 3.0             # the slowest speed tried: below it no vehicle is "limited"
 TOL_KMH = 0.2
 ROWS_PER_SEARCH = 1000       # case numbers: search index x this + run index within the search
-METRICS = ("absorbed_power_w", "hull_absorbed_power_w", "seat_peak_g", "hull_peak_g")
+METRICS = ("absorbed_power_w", "hull_absorbed_power_w",
+           *(power_key(form, hull) for form in FORMS for hull in (False, True)),
+           "seat_peak_g", "hull_peak_g")
 
 
 @dataclass
@@ -59,7 +63,8 @@ class Search:
     def as_job(self, plan: "NrmmPlan") -> dict:
         return {"vehicle": plan.vehicle, "model": plan.model, "kind": self.kind,
                 "course": self.course, "bracket": plan.bracket, "tol_kmh": plan.tol_kmh,
-                "stationary_s": STATIONARY_S if self.kind == "ride" else None}
+                "stationary_s": STATIONARY_S if self.kind == "ride" else None,
+                "absorbed_power": plan.absorbed_power}
 
 
 @dataclass
@@ -80,6 +85,7 @@ class NrmmPlan:
     parameters: dict = field(default_factory=dict)
     metrics: tuple = METRICS
     source: str = ""
+    absorbed_power: str = DEFAULT_FORM         # the form of the ride limit's absorbed power
     _digest: str | None = field(default=None, init=False, repr=False, compare=False)
 
     @property
@@ -100,6 +106,8 @@ class NrmmPlan:
                 "vehicle": self.vehicle, "model": self.model,
                 "courses": [s.course for s in self.searches], "bracket": self.bracket,
                 "tol": self.tol_kmh, "settle": SETTLE_S, "stationary": STATIONARY_S,
+                **({} if self.absorbed_power == DEFAULT_FORM
+                   else {"absorbed_power": self.absorbed_power}),
                 "inputs": inputs_fingerprint(self.vehicle, [s.profile for s in self.searches])})
         return self._digest
 
@@ -110,10 +118,11 @@ class NrmmPlan:
 
 
 def plan_nrmm(vehicle, model=None, rms_in=RMS_IN, heights_in=HEIGHTS_IN, seeds=3,
-              tol_kmh=TOL_KMH) -> NrmmPlan:
+              tol_kmh=TOL_KMH, absorbed_power=DEFAULT_FORM) -> NrmmPlan:
     """The searches for `vehicle`: every roughness x seed (ride) and every height (shock), over
     the vehicle's speed range; the random courses long enough for a stationary run at its top
-    speed."""
+    speed. `absorbed_power`: the form the ride limits take (ride.absorbed_power.FORMS)."""
+    response(absorbed_power)                               # an unknown form: one line
     from .vehicles import vehicle_path
     from .vehicles.files import load
     for label, values in (("--rms", rms_in), ("--heights", heights_in)):
@@ -135,7 +144,7 @@ def plan_nrmm(vehicle, model=None, rms_in=RMS_IN, heights_in=HEIGHTS_IN, seeds=3
                          f"({EXTENT - 10.0:g} m): give the vehicle file max_speed_kmh")
     plan = NrmmPlan(str(vehicle), model, tuple(map(float, rms_in)),
                     tuple(map(float, heights_in)), seeds, (LOWEST_KMH, top), length, spec,
-                    tol_kmh)
+                    tol_kmh, absorbed_power=absorbed_power)
     for rms in plan.rms_in:
         for seed in range(seeds):
             plan.searches.append(Search(len(plan.searches), "ride", rms, seed,
@@ -156,7 +165,8 @@ def run_search(job) -> dict:
         prepared = pipeline.prepare(job["vehicle"], job["course"], model=job["model"],
                                     speed_kmh=job["bracket"][0])
         plan = RunPlan.make(prepared.vehicle.spec, prepared.course, job["kind"],
-                            job["bracket"], stationary_s=job["stationary_s"])
+                            job["bracket"], stationary_s=job["stationary_s"],
+                            absorbed_power=job["absorbed_power"])
     except Exception as error:                   # every run of the search would fail alike
         return {"metric": None, "limit": None, "speed_kmh": None, "runs": [],
                 "note": f"failed before its first run: {_first_line(error)}",
@@ -196,7 +206,8 @@ def replay(search: Search, plan: NrmmPlan, recorded: dict) -> dict | None:
     if not by_speed:
         return None
     limit_plan = RunPlan.make(plan.spec, search.profile, search.kind, plan.bracket,
-                              stationary_s=STATIONARY_S if search.kind == "ride" else None)
+                              stationary_s=STATIONARY_S if search.kind == "ride" else None,
+                              absorbed_power=plan.absorbed_power)
     runs = []
 
     def evaluate(v_kmh):

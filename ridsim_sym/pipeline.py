@@ -13,6 +13,7 @@ from .components.terrain import terrain_key
 from .core.compile import cache_dir, compiler
 from .errors import InputError, SolveError
 from .ride import ride_metrics
+from .ride.absorbed_power import DEFAULT_FORM
 from .solvers import CompiledModel, build, natural_modes, simulate, static_equilibrium
 from .solvers.compiled import CourseFunctions
 from .solvers.integrators import DEFAULT as INTEGRATOR
@@ -202,12 +203,13 @@ def max_step(case: Case):
 
 
 def run(case: Case, t_end: float, dt_out=1 / 150, rtol=RIDE_RTOL, atol=None, progress=None,
-        integrator=INTEGRATOR, window=None):
+        integrator=INTEGRATOR, window=None, absorbed_power=DEFAULT_FORM):
     """Settle on flat ground, then cross the course; returns (result, equilibrium, modes, metrics).
     atol defaults to rtol / 100 (m, rad and their rates); `window` (start, stop) s: the metrics
-    of that part of the run (ride.trace_metrics)."""
+    of that part of the run (ride.trace_metrics); `absorbed_power`: the form absorbed_power_w
+    is taken by (both are in the metrics)."""
     atol = rtol / 100 if atol is None else atol
     settled, linear = modes(case)
     result = simulate(case.model, case.p, settled.q, t_end, dt_out=dt_out, max_step=max_step(case),
                       rtol=rtol, atol=atol, progress=progress, integrator=integrator)
-    return result, settled, linear, ride_metrics(result, window=window)
+    return result, settled, linear, ride_metrics(result, window=window, form=absorbed_power)

@@ -26,6 +26,8 @@ import numpy as np
 
 from . import pipeline
 from .errors import InputError
+from .ride.absorbed_power import DEFAULT_FORM, response
+from .ride.metrics import power_key
 
 RIDE_LIMIT_W = 6.0
 SHOCK_LIMIT_G = 2.5
@@ -130,14 +132,21 @@ class RunPlan:
     stationary_s: float | None = None
 
     @classmethod
-    def make(cls, spec, profile, kind, bracket, t_end=None, distance_m=None, stationary_s=None):
+    def make(cls, spec, profile, kind, bracket, t_end=None, distance_m=None, stationary_s=None,
+             absorbed_power=DEFAULT_FORM):
+        """`absorbed_power`: the form a ride limit's absorbed power is taken by
+        (ride.absorbed_power.FORMS); absorbed_power_w is the default form's."""
         if kind not in KINDS:
             raise InputError(f"kind must be one of {', '.join(KINDS)}, got {kind!r}")
+        response(absorbed_power)                           # an unknown form: one line
         metric, limit = KINDS[kind]
         notes = []
-        if spec["seat"]["type"] == "none":
+        seatless = spec["seat"]["type"] == "none"
+        if seatless:
             metric = HULL_METRICS[kind]
             notes.append(f"no seat: {metric} at the hull c.g.")
+        if kind == "ride" and absorbed_power != DEFAULT_FORM:
+            metric = power_key(absorbed_power, hull=seatless)
         top = float(spec.get("max_speed_kmh", TOP_SPEED_KMH))
         if bracket[0] >= top:
             raise InputError(f"--bracket {bracket[0]:g} km/h is at or beyond the vehicle's speed "
@@ -184,7 +193,7 @@ class RunPlan:
 
 def limiting_speed(vehicle, course, kind="shock", bracket=(5.0, 60.0), t_end=None,
                    distance_m=None, tol_kmh=0.2, model=None, wheel=None, track=None, seed=None,
-                   progress=None, stationary_s=None):
+                   progress=None, stationary_s=None, absorbed_power=DEFAULT_FORM):
     """The first speed in `bracket` (km/h) at which the metric of `kind` reaches its limit.
 
     A shock run covers the whole crossing at the speed being tried (the course's length plus
@@ -193,11 +202,12 @@ def limiting_speed(vehicle, course, kind="shock", bracket=(5.0, 60.0), t_end=Non
     stationary part (RunPlan.window). The bracket is clipped to the vehicle's speed range
     (max_speed_kmh). A vehicle without a seat is judged at the hull c.g. (hull_peak_g,
     hull_absorbed_power_w), and the note says so. `seed`: the sample of a synthetic random
-    course. `progress(speed_kmh, value)` is told of every run."""
+    course. `progress(speed_kmh, value)` is told of every run. `absorbed_power`: the form of
+    a ride limit's absorbed power (RunPlan.make)."""
     prepared = pipeline.prepare(vehicle, course, model=model, wheel=wheel, track=track,
                                 speed_kmh=bracket[0], seed=seed)
     plan = RunPlan.make(prepared.vehicle.spec, prepared.course, kind, bracket, t_end,
-                        distance_m, stationary_s)
+                        distance_m, stationary_s, absorbed_power)
     curve = []
 
     def evaluate(v_kmh):

@@ -15,6 +15,8 @@ from __future__ import annotations
 import numpy as np
 
 from . import pipeline
+from .ride.absorbed_power import DEFAULT_FORM, FORMS
+from .ride.metrics import power_key
 
 FREQUENCY_TARGETS = {  # bounce, pitch, wheel/arm 1..5 (Tables 3.5 and 5.3)
     ("I", "A"): [1.654, 1.239, 11.39, 12.20, 12.26, 12.34, 11.97],
@@ -161,9 +163,10 @@ def calibration_rows(progress=None):
 RANDOM_COURSE_SEEDS = 3      # samples of a synthetic random course per prediction
 
 
-def prediction_rows(archive=None, progress=None):
+def prediction_rows(archive=None, progress=None, absorbed_power=DEFAULT_FORM):
     """One row per field-test condition; on a synthetic random course the metrics are the mean
-    over RANDOM_COURSE_SEEDS samples, with their range ("spread": metric -> [min, max])."""
+    over RANDOM_COURSE_SEEDS samples, with their range ("spread": metric -> [min, max]);
+    absorbed_power_w by the form `absorbed_power` (both forms are in every row)."""
     from .components.terrain import RANDOM_COURSES
     from .io import write_run
     rows = []
@@ -176,7 +179,7 @@ def prediction_rows(archive=None, progress=None):
                             + ("" if seed is None else f", seed {seed}"))
             case = pipeline.prepare(f"m113a1-{config}", course, model="III", speed_kmh=speed,
                                     seed=seed)
-            result, _, modes, metrics = pipeline.run(case, window)
+            result, _, modes, metrics = pipeline.run(case, window, absorbed_power=absorbed_power)
             samples.append(metrics)
             if archive:
                 suffix = "" if seed is None else f"_seed{seed}"
@@ -229,17 +232,21 @@ def model_ii_comparison(progress=None):
     return rows
 
 
-def markdown(rows, predictions, comparison=()):
+def markdown(rows, predictions, comparison=(), absorbed_power=DEFAULT_FORM):
     lines = ["# ridsim validate", "", "| quantity | target | thesis | ours | error % |",
              "|---|---|---|---|---|"]
     lines += [f"| {r['quantity']} | {r['target']:.4g} | "
               f"{'—' if r['thesis'] is None else format(r['thesis'], '.4g')} | {r['ours']:.4g} | "
               f"{r['error_pct']:+.1f} |" for r in rows]
+    other = next(form for form in FORMS if form != absorbed_power)
     if predictions:
         lines += ["", "Predictions (no disclosed target; LETE48 and Belgian pave are synthetic):",
-                  "", "| condition | seat peak g | seat rms g | pitch rms rad/s² | absorbed power W |",
-                  "|---|---|---|---|---|"]
+                  "", "| condition | seat peak g | seat rms g | pitch rms rad/s² | absorbed power W "
+                  f"({absorbed_power}) | {other} W |",
+                  "|---|---|---|---|---|---|"]
         def cell(p, key, form):
+            if key not in p:
+                return "—"
             text = format(p[key], form)
             if "spread" in p:                        # the range over the course's samples
                 low, high = p["spread"][key]
@@ -247,7 +254,8 @@ def markdown(rows, predictions, comparison=()):
             return text
         lines += [f"| {p['condition']} | {cell(p, 'seat_peak_g', '.3f')} | "
                   f"{cell(p, 'seat_rms_g', '.3f')} | {cell(p, 'pitch_rms_rad_s2', '.3f')} | "
-                  f"{cell(p, 'absorbed_power_w', '.2f')} |" for p in predictions]
+                  f"{cell(p, 'absorbed_power_w', '.2f')} | "
+                  f"{cell(p, power_key(other), '.2f')} |" for p in predictions]
     if comparison:
         field = FIELD_6IN
         lines += ["", 'MODEL II by wheel model (track 2) and by track model (adaptive spring), '
@@ -263,15 +271,18 @@ def markdown(rows, predictions, comparison=()):
 
 
 def run(archive="results/validate.h5", report="results/validate.md", predictions=True,
-        progress=None):
+        progress=None, absorbed_power=DEFAULT_FORM):
     from pathlib import Path
     from .io import write_report, write_run
     rows, (case, result, metrics) = calibration_rows(progress)
     write_run(archive, "validate_B_half-round-6in_14.3kmh", result, case.vehicle.spec, metrics,
               attrs={"course": case.course.spec(), "speed_kmh": 14.3})
-    predicted = prediction_rows(archive, progress) if predictions else []
+    predicted = prediction_rows(archive, progress, absorbed_power) if predictions else []
     comparison = model_ii_comparison(progress) if predictions else []
-    text = markdown(rows, predicted, comparison)
+    text = markdown(rows, predicted, comparison, absorbed_power) + (
+        f'\nAbsorbed power of the calibration run (6" at 14.3 km/h, 2.5 s): eq 1.7 '
+        f"{metrics[power_key('lee-pradko')]:.3f} W, filter {metrics[power_key('filter')]:.3f} W"
+        f" (docs/ride_metrics.md).\n")
     write_report(archive, "validation", {"rows": rows, "predictions": predicted,
                                          "model_ii_comparison": comparison}, text)
     Path(report).parent.mkdir(parents=True, exist_ok=True)

@@ -40,7 +40,11 @@ def test_simulate_json_has_the_contract_keys_and_writes_archive_and_figure(capsy
     summary = json.loads(stdout)
     for key in ("vehicle", "course", "speed_kmh", "t_end_s", "wall_s", "metrics"):
         assert key in summary
-    assert set(summary["metrics"]) == METRIC_KEYS | {"hull_absorbed_power_w"}   # "at least"
+    # "at least" the contract's; the rest are the both absorbed-power forms and ISO 2631-1's set
+    assert set(summary["metrics"]) == METRIC_KEYS | {
+        "hull_absorbed_power_w", "absorbed_power_lee_pradko_w", "absorbed_power_filter_w",
+        "hull_absorbed_power_lee_pradko_w", "hull_absorbed_power_filter_w", "seat_mtvv_m_s2",
+        "seat_crest_factor", "seat_fore_aft_wd_rms_m_s2", "seat_vtv_m_s2"}
     metrics = summary["metrics"]
     # The course is felt: the seat sees several tenths of a g, the 25 Hz filter bounds the peak.
     assert 0.2 < metrics["seat_peak_g"] < 5.0 and 0 < metrics["seat_rms_g"] < metrics["seat_peak_g"]

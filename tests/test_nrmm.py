@@ -277,3 +277,21 @@ def test_scan_speeds_are_geometric_and_close_enough():
     speeds = scan_speeds(3.0, 64.0)
     assert speeds[0] == 3.0 and speeds[-1] == pytest.approx(64.0)
     assert max(b / a for a, b in zip(speeds, speeds[1:])) <= 1.5
+
+
+def test_the_ride_limit_takes_the_absorbed_power_form_asked_for(small):
+    """--absorbed-power: the filter form's limit is searched on absorbed_power_filter_w (eq 1.7
+    on absorbed_power_w), an nrmm job of the other form is another job (digest), an unknown
+    form is one line."""
+    prepared = pipeline.prepare(small, "random:1.5in:0:length=300m")
+    make = lambda **form: RunPlan.make(prepared.vehicle.spec, prepared.course, "ride",
+                                       (3.0, 60.0), stationary_s=10.0, **form)
+    assert make().metric == "absorbed_power_w"
+    assert make(absorbed_power="filter").metric == "absorbed_power_filter_w"
+    with pytest.raises(InputError, match="lee-pradko"):
+        make(absorbed_power="pradko")
+    from ridsim_sym.nrmm import plan_nrmm
+    plans = [plan_nrmm(small, rms_in=(1.0,), heights_in=(), seeds=1, absorbed_power=form)
+             for form in ("lee-pradko", "filter")]
+    assert plans[0].digest() != plans[1].digest()
+    assert plans[1].searches[0].as_job(plans[1])["absorbed_power"] == "filter"

@@ -2,9 +2,11 @@
 import numpy as np
 import pytest
 
-from ridsim_sym.ride.absorbed_power import FT, absorbed_power, absorbed_power_response
-from ridsim_sym.ride.iso2631 import crest_factor, mtvv, rms, running_rms, vdv, weighted, weighting
-from ridsim_sym.ride.metrics import lowpass, peak
+from ridsim_sym.ride.absorbed_power import (FT, absorbed_power, filter_response, lee_pradko_K,
+                                            power_weight)
+from ridsim_sym.ride.iso2631 import (crest_factor, mtvv, rms, running_rms, vdv,
+                                     vibration_total_value, weighted, weighting)
+from ridsim_sym.ride.metrics import lowpass, lowpass_power_gain, peak, trace_metrics
 
 FS = 150.0
 
@@ -36,13 +38,134 @@ def test_vdv_mtvv_and_crest_factor_of_a_pure_sine():
     np.testing.assert_allclose(running_rms(a, FS)[200:], 1.5 / np.sqrt(2), rtol=5e-3)
 
 
-@pytest.mark.parametrize("f, k", [(1.0, 0.0078), (2.0, 0.038), (4.0, 0.196), (8.0, 0.079)])
-def test_absorbed_power_of_sinusoids(f, k):
-    assert abs(absorbed_power_response(f)) ** 2 == pytest.approx(k, rel=0.03)
-    amplitude = 3.0 * FT                                      # 3 ft/s^2
-    _, a = sine(f, amplitude, seconds=40.0)
-    expected = abs(absorbed_power_response(f)) ** 2 * 3.0 ** 2 / 2
-    assert absorbed_power(a, FS) == pytest.approx(expected, rel=0.02)
+def eq_1_7_by_complex_arithmetic(f):
+    """Eq 1.7 as data_and_targets.md writes it, K = -1.356 k1 Im[N(jw)/D(jw)] / w, built from
+    the polynomials' coefficients as complex numbers (not the module's real-part algebra)."""
+    # F1, F3 even and F2, F4 odd in w: N(jw) = F1 + j F2 and D(jw) = F3 + j F4
+    w = 2 * np.pi * f
+    F1 = np.polynomial.Polynomial([1.0, 0, -0.44600722e-2, 0, 0.17583343e-5, 0, -0.10245296e-9])
+    F2 = np.polynomial.Polynomial([0, 0.10543059, 0, -0.93394367e-4, 0, 0.12881887e-7])
+    F3 = np.polynomial.Polynomial([1.0, 0, -0.56104406e-2, 0, 0.37667129e-5, 0, -0.45416156e-9])
+    F4 = np.polynomial.Polynomial([0, 0.10543059, 0, -0.17946748e-3, 0, 0.5172811e-7, 0,
+                                   -0.21179193e-11])
+    ratio = complex(F1(w), F2(w)) / complex(F3(w), F4(w))
+    return -1.356 * 4.35373 * ratio.imag / w
+
+
+@pytest.mark.parametrize("f, k", [(1.0, 0.0091), (2.0, 0.0456), (4.0, 0.189), (8.0, 0.0632),
+                                  (16.0, 0.0163)])
+def test_eq_1_7_K_at_the_check_frequencies(f, k):
+    """Eq 1.7's K against an independent evaluation (complex arithmetic on the polynomials) and
+    the values data_and_targets.md quotes for the reading argued in ride/absorbed_power.py."""
+    assert lee_pradko_K(f) == pytest.approx(eq_1_7_by_complex_arithmetic(f), rel=1e-12)
+    assert lee_pradko_K(f) == pytest.approx(k, rel=0.01)
+
+
+def test_eq_1_7_reading_is_positive_with_one_peak_near_the_filters():
+    """The reading's structure: K > 0 over 0.1-100 Hz, one maximum of about 0.204 W/(ft/s^2)^2
+    near 4.6 Hz (the NRMM filter's, fitted to the same curve, 0.208 at 4.46 Hz), and the roll-off
+    of a damped body, K f^2 rising towards a limit (K ~ 1/w^2)."""
+    f = np.geomspace(0.1, 100.0, 4000)
+    K = lee_pradko_K(f)
+    assert np.all(K > 0)
+    top = int(np.argmax(K))
+    assert K[top] == pytest.approx(0.204, abs=0.002) and f[top] == pytest.approx(4.62, abs=0.05)
+    assert np.sum(np.diff(np.sign(np.diff(K))) != 0) == 1           # a single extremum
+    h = power_weight(f, "filter")
+    assert h.max() == pytest.approx(K.max(), rel=0.03)
+    tail = K[f > 40] * f[f > 40] ** 2
+    assert np.all(np.diff(tail) > 0) and tail[-1] / tail[0] < 1.2
+
+
+@pytest.mark.parametrize("form", ["lee-pradko", "filter"])
+@pytest.mark.parametrize("f", [1.0, 2.0, 4.0, 8.0, 16.0])
+def test_absorbed_power_of_sinusoids_is_the_weight_times_the_mean_square(form, f):
+    """A sine of 3 ft/s^2 amplitude absorbs weight(f) x 4.5 (ft/s^2)^2, by either form."""
+    _, a = sine(f, 3.0 * FT, seconds=40.0)
+    assert absorbed_power(a, FS, form=form) == pytest.approx(power_weight(f, form) * 4.5,
+                                                             rel=0.02)
+
+
+@pytest.mark.parametrize("f, k", [(1.0, 0.0078), (2.0, 0.038), (4.0, 0.196), (8.0, 0.079),
+                                  (16.0, 0.0195)])
+def test_filter_form_matches_the_nrmm_filter(f, k):
+    assert abs(filter_response(f)) ** 2 == pytest.approx(k, rel=0.03)
+    assert power_weight(f, "filter") == pytest.approx(abs(filter_response(f)) ** 2, rel=1e-12)
+
+
+def test_the_two_forms_differ_as_the_curves_do():
+    """At 1-2 Hz the filter is 14-16 % under eq 1.7, at 8 Hz 25 % over it (data_and_targets.md)."""
+    ratio = lambda f: power_weight(f, "filter") / power_weight(f, "lee-pradko")
+    assert 0.83 < ratio(1.0) < 0.86 and 0.83 < ratio(2.0) < 0.86
+    assert ratio(8.0) == pytest.approx(1.25, abs=0.01)
+
+
+def test_an_unknown_absorbed_power_form_is_refused():
+    from ridsim_sym.errors import InputError
+    with pytest.raises(InputError, match="lee-pradko"):
+        absorbed_power(np.zeros(10), FS, form="pradko")
+
+
+def test_time_and_spectral_low_pass_agree_on_a_broadband_signal():
+    """One low-pass: the mean square the time route keeps (lowpass, forward and backward) is
+    what the spectral route's weight (lowpass_power_gain) keeps, here on white noise at 150 Hz
+    whose power lies largely above 25 Hz (the spectral route used the one-pass analog
+    1 / (1 + (f/25)^8), 2x the time route's weight at 25 Hz)."""
+    rng = np.random.default_rng(25)
+    x = rng.normal(size=int(600 * FS))
+    kept = np.mean(lowpass(x, FS) ** 2)
+    f = np.linspace(0, FS / 2, 20001)
+    expected = np.mean(x ** 2) * np.trapezoid(lowpass_power_gain(f), f) / (FS / 2)
+    assert kept == pytest.approx(expected, rel=0.01)
+    assert lowpass_power_gain(25.0) == pytest.approx(0.25)
+
+
+# ISO 2631-1 Table A.1's factors (x 1000) of the additional weightings, 0.1-80 Hz by third
+# octaves, as transcribed in the public ISO2631Analyzer code (a Python ride-vibration tool's
+# frequency_weightings table); its Wj at 4 Hz reads 528 where the standard's transfer function
+# gives 627.6 (+1.5 dB: a transcription slip, 628 in the standard), replaced here.
+THIRD_OCTAVES = [0.1, 0.125, 0.16, 0.2, 0.25, 0.315, 0.4, 0.5, 0.63, 0.8, 1, 1.25, 1.6, 2, 2.5,
+                 3.15, 4, 5, 6.3, 8, 10, 12.5, 16, 20, 25, 31.5, 40, 50, 63, 80]
+TABLE_A1 = {
+    "Wc": [62.4, 97.2, 158, 243, 364, 527, 708, 843, 929, 972, 991, 1000, 1007, 1012, 1017, 1022,
+           1024, 1013, 974, 891, 776, 647, 512, 409, 325, 256, 199, 156, 118, 84.4],
+    "We": [62.5, 97.5, 159, 245, 368, 536, 723, 862, 939, 941, 880, 772, 632, 512, 409, 323, 253,
+           202, 160, 125, 100, 80.1, 62.5, 50.0, 39.9, 31.6, 24.7, 19.4, 14.8, 10.5],
+    "Wj": [31.0, 48.3, 78.5, 120, 181, 262, 351, 417, 458, 478, 484, 485, 483, 482, 489, 524, 628,
+           793, 946, 1017, 1030, 1026, 1018, 1012, 1007, 1001, 991, 972, 931, 843],
+}
+
+
+@pytest.mark.parametrize("name", sorted(TABLE_A1))
+def test_additional_weightings_agree_with_the_standards_table_within_0_1_db(name):
+    gain = np.abs(weighting(np.array(THIRD_OCTAVES), name)) * 1000
+    np.testing.assert_array_less(np.abs(20 * np.log10(gain / np.array(TABLE_A1[name]))), 0.1)
+
+
+def test_vibration_total_value_weights_fore_aft_by_1_4():
+    assert vibration_total_value({"x": 1.0, "z": 2.0}) == pytest.approx(np.sqrt(1.96 + 4.0))
+    assert vibration_total_value({"z": 0.7}) == pytest.approx(0.7)
+
+
+def test_trace_metrics_carry_both_forms_the_fore_aft_seat_and_the_vtv():
+    """A 2 Hz vertical and a 1 Hz fore-aft sine at the seat: every key the issue names, the
+    default form in absorbed_power_w, the fore-aft rms weighted Wd, a_v = sqrt((1.4 a_x)^2 +
+    a_z^2) and a crest factor of sqrt 2."""
+    t = np.arange(0, 30.0, 1 / FS)
+    z, x = 2.0 * np.sin(2 * np.pi * 2.0 * t), 1.0 * np.sin(2 * np.pi * 1.0 * t)
+    outputs = {"seat_acc_y": z, "seat_acc_x": x, "hull_acc_y": z, "pitch_acc": x}
+    m = trace_metrics(t, outputs, window=(5.0, 25.0))
+    assert m["absorbed_power_w"] == m["absorbed_power_lee_pradko_w"]
+    assert m["absorbed_power_filter_w"] / m["absorbed_power_w"] == pytest.approx(
+        power_weight(2.0, "filter") / power_weight(2.0, "lee-pradko"), rel=0.01)
+    assert m["seat_fore_aft_wd_rms_m_s2"] == pytest.approx(abs(weighting(1.0, "Wd")) / np.sqrt(2),
+                                                           rel=0.01)
+    assert m["seat_vtv_m_s2"] == pytest.approx(np.hypot(1.4 * m["seat_fore_aft_wd_rms_m_s2"],
+                                                        m["seat_wk_rms_m_s2"]), rel=1e-12)
+    assert m["seat_crest_factor"] == pytest.approx(np.sqrt(2), rel=0.01)
+    assert m["seat_mtvv_m_s2"] == pytest.approx(m["seat_wk_rms_m_s2"], rel=0.01)
+    by_filter = trace_metrics(t, outputs, window=(5.0, 25.0), form="filter")
+    assert by_filter["absorbed_power_w"] == m["absorbed_power_filter_w"]
 
 
 def test_parseval_between_time_and_psd_rms():
@@ -219,3 +342,23 @@ def test_every_figure_draws_into_the_callers_figure_or_axes(tmp_path):
     assert band_spectrum(result, path, ax=grid[1, 2].subplots()) == path
     assert plt.fignum_exists(figure.number) and path.stat().st_size > 50_000
     plt.close(figure)
+
+
+def test_the_seats_fore_aft_acceleration_is_the_pitch_seen_at_the_seat():
+    """seat_acc_x of a rigid seat at (a0, b0) on a hull at constant forward speed:
+    d2/dt2 (a0 cos th - b0 sin th) = -a0 (th'' sin th + th'^2 cos th) - b0 (th'' cos th -
+    th'^2 sin th), at a pitched, pitching state (the model's output against the closed form)."""
+    from ridsim_sym import pipeline
+    case = pipeline.prepare("examples/two-axle.toml", "flat", compile_c=False)
+    names = case.model.coordinate_names
+    q, qd, qdd = (np.zeros(len(names)) for _ in range(3))
+    k = names.index("theta_h")
+    q[k], qd[k], qdd[k] = 0.05, 0.3, -2.0
+    values = case.model.functions["outputs"](0.0, q, qd, qdd, case.p)
+    out = float(values[case.model.output_names.index("seat_acc_x")])
+    seat = case.vehicle.spec["seat"]
+    a0, b0 = seat["a"], seat["b"]
+    th, w, dw = 0.05, 0.3, -2.0
+    expected = -a0 * (dw * np.sin(th) + w ** 2 * np.cos(th)) - b0 * (dw * np.cos(th)
+                                                                    - w ** 2 * np.sin(th))
+    assert out == pytest.approx(expected, rel=1e-10)

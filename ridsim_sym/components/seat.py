@@ -4,7 +4,9 @@
       field-tested vehicle's measured channel, the driver-seat interface;
   (c) SuspendedSeat: driver + seat mass m_0 on its own unit perpendicular to the hull at a_0
       (eqs 2.4, 2.9-2.10, 4.31, 4.35, II.66-II.70), with a vertical coordinate y_0.
-Both (b) and (c) provide the output seat_acc_y (vertical acceleration of the seat)."""
+Both (b) and (c) provide the outputs seat_acc_y and seat_acc_x, the seat's vertical and fore-aft
+accelerations: with the forward speed constant, the fore-aft one is the hull's pitch seen at the
+seat (about -b_0 times the pitch acceleration), which ISO 2631-1 weights Wd (ride/metrics.py)."""
 from __future__ import annotations
 
 from ..core import Frame
@@ -12,12 +14,18 @@ from .hull import Hull
 from .stations import UnitLaw, perpendicular_slider
 
 
+def _accelerations(model, point):
+    model.output("seat_acc_y", model.acceleration(point[1]), "m/s^2",
+                 "driver's seat vertical acceleration")
+    model.output("seat_acc_x", model.acceleration(point[0]), "m/s^2",
+                 "driver's seat fore-aft acceleration (forward positive)")
+
+
 class RigidSeat:
     def __init__(self, hull: Hull, a0: float, b0: float):
         model = hull.model
         point = hull.point(a0, b0)
-        model.output("seat_acc_y", model.acceleration(point[1]), "m/s^2",
-                     "driver's seat vertical acceleration")
+        _accelerations(model, point)
         model.output("seat_y", point[1] - hull.y_cg0 - b0, "m",
                      "driver's seat vertical displacement from the zero-force configuration")
 
@@ -34,7 +42,6 @@ class SuspendedSeat:
         m_0 = model.parameter("m_0", mass, "kg", 0.0, 1e4, "driver + seat suspended mass")
         model.body("seat", m_0, 0.0, Frame(point, 0), fore_aft_inertia=False)
         law.declare(model, "seat", rest - s, "m", "seat suspension")
-        model.output("seat_acc_y", model.acceleration(point[1]), "m/s^2",
-                     "driver's seat vertical acceleration")
+        _accelerations(model, point)
         model.output("seat_y", self.coordinate.q, "m", "driver's seat vertical displacement")
         self.point = point

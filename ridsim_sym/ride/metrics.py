@@ -1,24 +1,42 @@
 """Ride metrics as the field data were reduced (thesis sec 3.5): 25 Hz low-pass, peak and rms;
-ISO 2631-1 weighted rms and VDV; absorbed power."""
+ISO 2631-1 weighted rms, VDV, MTVV, crest factor and the vibration total value; absorbed power
+in both forms (ride/absorbed_power.py). docs/ride_metrics.md lists each with its source."""
 from __future__ import annotations
 
 import numpy as np
 import scipy.signal
 
-from .absorbed_power import absorbed_power
-from .iso2631 import vdv, weighted
+from .absorbed_power import DEFAULT_FORM, FORMS, absorbed_power, response
+from .iso2631 import crest_factor, mtvv, vdv, vibration_total_value, weighted
 
 G = 9.81  # m/s^2 per g, as the thesis reports accelerations
 
 
 def lowpass(signal, fs, cutoff=25.0, order=4):
-    """Zero-phase Butterworth low-pass (filtfilt), as applied to the field traces before peak/rms."""
+    """Zero-phase Butterworth low-pass (filtfilt), as applied to the field traces before peak/rms.
+    Forward and backward, its magnitude is |B(f)|^2, 0.5 at the cutoff (lowpass_power_gain gives
+    the spectral route the same weight)."""
     signal = np.asarray(signal, dtype=float)
     if cutoff >= 0.5 * fs:
         return signal.copy()
     sos = scipy.signal.butter(order, cutoff, fs=fs, output="sos")
     padlen = min(3 * (2 * len(sos) + 1), signal.size - 1)
     return scipy.signal.sosfiltfilt(sos, signal, padlen=max(padlen, 0))
+
+
+OUTPUT_RATE = 150.0   # Hz: the field data's sampling (sec 3.5) and the runs' output grid
+
+
+def lowpass_power_gain(f_hz, cutoff=25.0, order=4, fs=OUTPUT_RATE):
+    """What lowpass does to a mean square at f_hz on a record sampled at fs: |B|^4, B the
+    digital Butterworth (bilinear, so its analog prototype's frequency is warped:
+    |B|^2 = 1 / (1 + (tan(pi f / fs) / tan(pi cutoff / fs))^(2 order))), 0 above fs / 2."""
+    f = np.asarray(f_hz, dtype=float)
+    if cutoff >= 0.5 * fs:
+        return np.where(f <= fs / 2, 1.0, 0.0)
+    below = f < fs / 2
+    ratio = np.tan(np.pi * np.where(below, f, 0.0) / fs) / np.tan(np.pi * cutoff / fs)
+    return np.where(below, 1.0 / (1.0 + ratio ** (2 * order)) ** 2, 0.0)
 
 
 def peak(signal) -> float:
@@ -29,38 +47,59 @@ def rms(signal) -> float:
     return float(np.sqrt(np.mean(np.square(signal))))
 
 
-def ride_metrics(result, cutoff=25.0, window=None) -> dict:
+def ride_metrics(result, cutoff=25.0, window=None, form=DEFAULT_FORM) -> dict:
     """The metric set of the CLI contract for a simulation result (see trace_metrics)."""
-    return trace_metrics(result.t, result.outputs, cutoff, window)
+    return trace_metrics(result.t, result.outputs, cutoff, window, form)
 
 
-def trace_metrics(t, outputs, cutoff=25.0, window=None) -> dict:
+def power_key(form: str, hull=False) -> str:
+    """The metric key of the absorbed power by `form` ("absorbed_power_lee_pradko_w", ...)."""
+    return f"{'hull_' if hull else ''}absorbed_power_{form.replace('-', '_')}_w"
+
+
+def trace_metrics(t, outputs, cutoff=25.0, window=None, form=DEFAULT_FORM) -> dict:
     """The metric set of the CLI contract from the output traces on the grid t: peak and rms
     after the 25 Hz low-pass (as the field data); ISO 2631 weighting and absorbed power act on
     the unfiltered seat acceleration (they weight frequencies themselves). With `window`
     (start, stop) in seconds every metric is of that part of the record (a ride run's
     stationary part): the filters run over the whole record first, so the part carries no
-    filter start-up. Without a seat the seat metrics are None."""
+    filter start-up. Without a seat the seat metrics are None. The absorbed power is given by
+    both forms (power_key) and, as absorbed_power_w / hull_absorbed_power_w, by `form`. The
+    seat's fore-aft acceleration (Wd) and the vibration total value (k = 1.4 for x) where the
+    seat has a fore-aft output; crest factor and MTVV of the Wk-weighted seat trace (ISO 2631-1
+    sec 6.3: above a crest factor of 9 assess by MTVV and VDV, which are always given)."""
     t = np.asarray(t, dtype=float)
     fs = 1.0 / (t[1] - t[0])
     part = slice(None) if window is None else (t >= window[0]) & (t <= window[1])
     cut = lambda signal: np.asarray(signal)[part]
     hull = cut(lowpass(outputs["hull_acc_y"], fs, cutoff))
     pitch = cut(lowpass(outputs["pitch_acc"], fs, cutoff))
+    response(form)                                 # an unknown form: the one line naming them
+    powers = lambda signal, hull: {power_key(f, hull): absorbed_power(signal, fs, part, f)
+                                   for f in FORMS}
+    hull_powers = powers(outputs["hull_acc_y"], True)
     metrics = {"pitch_rms_rad_s2": rms(pitch), "hull_peak_g": peak(hull) / G,
-               "hull_absorbed_power_w": absorbed_power(outputs["hull_acc_y"], fs, part)}
+               "hull_absorbed_power_w": hull_powers[power_key(form, True)], **hull_powers}
     if "seat_acc_y" not in outputs:               # a vehicle without a seat (the M923's data)
         return {**dict.fromkeys(SEAT_KEYS), **metrics}
     raw = outputs["seat_acc_y"]
     seat = cut(lowpass(raw, fs, cutoff))
     seat_wk = cut(weighted(raw, fs, "Wk"))
-    return {"seat_peak_g": peak(seat) / G, "seat_rms_g": rms(seat) / G, **metrics,
-            "absorbed_power_w": absorbed_power(raw, fs, part),
-            "seat_wk_rms_m_s2": rms(seat_wk), "seat_vdv_m_s175": vdv(seat_wk, fs)}
+    seat_powers = powers(raw, False)
+    seat_metrics = {"seat_peak_g": peak(seat) / G, "seat_rms_g": rms(seat) / G,
+                    "absorbed_power_w": seat_powers[power_key(form)], **seat_powers,
+                    "seat_wk_rms_m_s2": rms(seat_wk), "seat_vdv_m_s175": vdv(seat_wk, fs),
+                    "seat_mtvv_m_s2": mtvv(seat_wk, fs), "seat_crest_factor": crest_factor(seat_wk)}
+    if "seat_acc_x" in outputs:
+        fore_aft = rms(cut(weighted(outputs["seat_acc_x"], fs, "Wd")))
+        total = vibration_total_value({"x": fore_aft, "z": seat_metrics["seat_wk_rms_m_s2"]})
+        seat_metrics |= {"seat_fore_aft_wd_rms_m_s2": fore_aft, "seat_vtv_m_s2": total}
+    return {**seat_metrics, **metrics}
 
 
-SEAT_KEYS = ("seat_peak_g", "seat_rms_g", "absorbed_power_w", "seat_wk_rms_m_s2",
-             "seat_vdv_m_s175")
+SEAT_KEYS = ("seat_peak_g", "seat_rms_g", "absorbed_power_w",
+             *(power_key(f) for f in FORMS), "seat_wk_rms_m_s2", "seat_vdv_m_s175",
+             "seat_mtvv_m_s2", "seat_crest_factor")
 
 
 def metric_derivatives(t, signals, derivatives, cutoff=25.0) -> dict:
@@ -85,9 +124,9 @@ def metric_derivatives(t, signals, derivatives, cutoff=25.0) -> dict:
         out["hull_peak_g"] = rms_and_peak("hull_acc_y", G)[1]
     if "seat_acc_y" in signals:
         out["seat_rms_g"], out["seat_peak_g"] = rms_and_peak("seat_acc_y", G)
-        from .absorbed_power import FT, absorbed_power_response
+        from .absorbed_power import FT
         from .iso2631 import frequency_filter
-        power = lambda x: frequency_filter(x / FT, fs, absorbed_power_response)
+        power = lambda x: frequency_filter(x / FT, fs, response(DEFAULT_FORM))
         w, dw = power(signals["seat_acc_y"]), columns("seat_acc_y", power)
         out["absorbed_power_w"] = 2 * w @ dw / w.size
         wk = lambda x: weighted(x, fs, "Wk")

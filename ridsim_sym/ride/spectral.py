@@ -5,9 +5,11 @@ PSD, and from it the metrics the time-domain route computes from a run (ride/met
     Gd(n)   spatial displacement PSD of the profile (one-sided, Welch, m^2 per cycle/m)
     Gz(f) = Gd(f / V) / V                      the elevation PSD met at speed V
     Ga(f) = |T(2 pi f)|^2 Gz(f)                T: StateSpace.profile_response of the output
-    rms (25 Hz low-pass)   = sqrt(int |LP|^2 Ga df),  LP the 4th-order Butterworth of the field
-                             data (|LP|^2 = 1 / (1 + (f/25)^8))
-    absorbed power         = int |H_ap|^2 Ga df / ft^2   (ride/absorbed_power.py's filter)
+    rms (25 Hz low-pass)   = sqrt(int |LP|^4 Ga df),  LP the 4th-order Butterworth of the field
+                             data run forward and backward as the time route runs it
+                             on the 150 Hz output grid (ride.metrics.lowpass_power_gain)
+    absorbed power         = int W_ap Ga df / ft^2   (ride/absorbed_power.py's power_weight,
+                             eq 1.7's K by default)
     Wk-weighted rms        = sqrt(int |Wk|^2 Ga df)     (ISO 2631-1)
 
 It assumes what a linear, stationary estimate assumes: small motions about the static
@@ -20,11 +22,9 @@ from __future__ import annotations
 import numpy as np
 import scipy.signal
 
-from .absorbed_power import FT, absorbed_power_response
+from .absorbed_power import DEFAULT_FORM, FT, power_weight
 from .iso2631 import weighting
-from .metrics import G
-
-CUTOFF_HZ = 25.0
+from .metrics import G, lowpass_power_gain
 
 
 IMAGES = 4        # the profile's spectrum is carried to IMAGES / spacing (see profile_psd)
@@ -65,18 +65,18 @@ def iso_8608_psd(iso_class: str, points=400):
     return n, ISO_8608_CLASSES[iso_class] * (n / ISO_8608_N0) ** -2
 
 
-def spectral_ride(linear, profile, speed, output="seat_acc_y", psd=None) -> dict:
+def spectral_ride(linear, profile, speed, output="seat_acc_y", psd=None,
+                  form=DEFAULT_FORM) -> dict:
     """The spectral estimate of `output` (an acceleration, m/s^2) of StateSpace `linear` over
     `profile` at `speed` (m/s), or over a given displacement PSD `psd` = (n, Gd) (an ISO 8608
-    class: iso_8608_psd): {rms_g, absorbed_power_w, wk_rms_m_s2, f_hz, psd}."""
+    class: iso_8608_psd): {rms_g, absorbed_power_w (by `form`), wk_rms_m_s2, f_hz, psd}."""
     n, Gd = profile_psd(profile) if psd is None else psd
     f = n * speed
     Gz = Gd / speed
     response = linear.profile_response(2 * np.pi * f, speed)[linear.outputs.index(output)]
     Ga = np.abs(response) ** 2 * Gz
     integral = lambda weight: float(np.trapezoid(weight * Ga, f))
-    lowpass = 1.0 / (1.0 + (f / CUTOFF_HZ) ** 8)
-    return {"rms_g": np.sqrt(integral(lowpass)) / G,
-            "absorbed_power_w": integral(np.abs(absorbed_power_response(f)) ** 2) / FT ** 2,
+    return {"rms_g": np.sqrt(integral(lowpass_power_gain(f))) / G,
+            "absorbed_power_w": integral(power_weight(f, form)) / FT ** 2,
             "wk_rms_m_s2": np.sqrt(integral(np.abs(weighting(f, "Wk")) ** 2)),
             "f_hz": f, "psd": Ga}
