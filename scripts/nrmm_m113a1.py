@@ -23,15 +23,15 @@ CONFIGS = {"A": "laden", "B": "unladen"}
 READING = """How to read them:
 
 - **Roughness.** The ride curve's courses are `random:RMS:SEED` (ridsim_sym/components/terrain.py):
-  the spectral model calibrated on LETE48 (ISO 8608 shape, waviness 2, roll-off below 6.23 m;
+  the spectral model calibrated on LETE48 (ISO 8608 shape, waviness 2, roll-off below 6.55 m;
   docs/calibration_courses.md), 500 m long, with the rms elevation of Table 3.1's definition
   (about the mean). NRMM's rms detrends (the elevations after removing the trend; wavelengths
-  over about 3 m): on these courses it is 0.49 of Table 3.1's, the "NRMM rms" column, which is
-  the one to hand to NRMM. The calibrated LETE48 (2.32 in by Table 3.1, 70 m) is 1.15 in in
+  over about 3 m): on these courses it is 0.48 of Table 3.1's, the "NRMM rms" column, which is
+  the one to hand to NRMM. The calibrated LETE48 (2.32 in by Table 3.1, 70 m) is 1.12 in in
   NRMM's sense.
-- **Stationary window.** Absorbed power (the vertical seat acceleration through the Lee-Pradko
-  filter, ride/absorbed_power.py) is averaged from the moment the vehicle's rear is on the
-  course plus 2 s (the bounce and pitch modes' time constants are below 0.5 s) for 25 s, the
+- **Stationary window.** Absorbed power (the vertical seat acceleration weighted by the
+  thesis's eq 1.7, ride/absorbed_power.py; docs/ride_metrics.md) is averaged from the moment
+  the vehicle's rear is on the course plus 2 s (the bounce and pitch modes' time constants are below 0.5 s) for 25 s, the
   time for a ~10 % statistical error on a response of ~4 Hz bandwidth (speeds.py). The courses
   are long enough for that window at 64 km/h, the M113A1's top speed.
 - **Seeds.** Each roughness is searched on every course sample; the table gives the mean, the
