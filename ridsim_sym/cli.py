@@ -244,6 +244,11 @@ def _parser():
                      "(and FILE_components.png: road arms, track tension and sag; "
                      "FILE_psd.png: spectra with the ISO 2631 1 h FDP boundary)")
     sim.add_argument("--animate", default=None, help="GIF animation of the run")
+    sim.add_argument("--forces", action="store_true",
+                     help="the force path: each force's part of the hull's and the seat's "
+                          "accelerations, kept in the archive (/runs/ID/forces), its shares of "
+                          "the seat peak and rms in the summary, and with --plot "
+                          "FILE_forces.png")
     _absorbed_power_option(sim)
     return parser
 
@@ -926,9 +931,11 @@ def cmd_simulate(args):
         if isinstance(error.partial, Result):        # the solve failed part-way: keep it
             write_run(args.out, run_id, error.partial, case.vehicle.spec, attrs=attrs)
         raise
+    forces = pipeline.seat_force_path(case, result) if args.forces else None
     wall = time.perf_counter() - start
     run_id = write_run(args.out, run_id, result, case.vehicle.spec, metrics, modes,
-                       dict(attrs, equilibrium_residual=settled.residual), q_static=settled.q)
+                       dict(attrs, equilibrium_residual=settled.residual), q_static=settled.q,
+                       forces=None if forces is None else forces.record())
     figures = []
     if args.plot:
         from .plot import band_spectrum, component_traces, ride_traces, spectra
@@ -943,6 +950,11 @@ def cmd_simulate(args):
         if "seat_acc_y" in result.outputs:
             figures.append(band_spectrum(result, stem.with_name(stem.stem + "_bands.png"),
                                          title))
+        if forces is not None:
+            from .plot import force_path_chart
+            figures.append(force_path_chart(result.t, forces.path.names, forces.parts,
+                                            forces.shares,
+                                            stem.with_name(stem.stem + "_forces.png"), title))
     if args.animate:
         from .plot import animate
         Path(args.animate).parent.mkdir(parents=True, exist_ok=True)
@@ -957,6 +969,8 @@ def cmd_simulate(args):
                "metrics": metrics, "solver": result.stats, "build": case.model.build_info,
                "equilibrium_residual": settled.residual, "archive": str(args.out),
                "run_id": run_id, "figures": figures}
+    if forces is not None:
+        summary["force_path"] = forces.top()
     if args.json:
         print(json.dumps(summary))
         return
@@ -965,6 +979,11 @@ def cmd_simulate(args):
     for key, value in metrics.items():
         print(f"  {key:22s} " + ("n/a (no seat)" if value is None else f"{value:.4g}"))
     print(f"  absorbed_power_w is by {args.absorbed_power} (--absorbed-power)")
+    if forces is not None:
+        print("  force path, share of the seat peak / rms:")
+        for row in forces.top():
+            print(f"    {row['name']:28s} {row['seat_peak_share']:+.2f} / "
+                  f"{row['seat_rms_share']:+.2f}")
     if (metrics.get("seat_crest_factor") or 0) > CREST_FACTOR_LIMIT:
         print(f"  crest factor {metrics['seat_crest_factor']:.1f} > {CREST_FACTOR_LIMIT:g}: the "
               "weighted rms under-states shocks; judge by seat_vdv_m_s175 and seat_mtvv_m_s2 "

@@ -213,3 +213,47 @@ def run(case: Case, t_end: float, dt_out=1 / 150, rtol=RIDE_RTOL, atol=None, pro
     result = simulate(case.model, case.p, settled.q, t_end, dt_out=dt_out, max_step=max_step(case),
                       rtol=rtol, atol=atol, progress=progress, integrator=integrator)
     return result, settled, linear, ride_metrics(result, window=window, form=absorbed_power)
+
+
+@dataclass
+class SeatForcePath:
+    """A run's force path at the seat, as `simulate --forces` reports it: the exact parts
+    (solvers.force_path.ForcePath), the seat parts from rest after the 25 Hz low-pass (`parts`,
+    (n_t, n_c), m/s^2) and each contribution's share of the seat peak and rms (`shares`)."""
+    path: object
+    parts: np.ndarray
+    shares: dict
+
+    def record(self) -> dict:
+        """What the archive keeps (io.write_run's forces)."""
+        p = self.path
+        return {"names": p.names, "series": {
+            "hull_force": (p.hull_force, "N", "hull mass times each force's part of the hull "
+                           "c.g.'s vertical acceleration (sums to m_h y_h'')"),
+            "pitch_moment": (p.pitch_moment, "N m", "pitch inertia times each force's part of "
+                             "the hull's pitch acceleration (sums to I_h theta_h'')"),
+            "seat_acc_y": (p.output, "m/s^2", "each force's part of the seat's vertical "
+                           "acceleration (sums to it)")}}
+
+    def top(self, count=8) -> list[dict]:
+        """The `count` contributions with the largest share of the seat peak."""
+        ranked = sorted(self.shares.items(), key=lambda kv: -abs(kv[1][0]))[:count]
+        return [{"name": name, "seat_peak_share": peak_share, "seat_rms_share": rms_share}
+                for name, (peak_share, rms_share) in ranked]
+
+
+def seat_force_path(case: Case, result, window=None, cutoff=25.0) -> SeatForcePath:
+    """The force path of a finished run of `case` (solvers.force_path), with the seat's shares
+    over `window` (start, stop) s or the whole run; needs a seat."""
+    from .ride.metrics import lowpass
+    from .solvers.force_path import force_path
+    if "seat_acc_y" not in result.outputs:
+        raise InputError(f"{case.vehicle.name} has no seat: --forces reports the seat's "
+                         "force path")
+    path = force_path(case.model.equations, result, case.p)
+    rest = path.from_rest()
+    fs = 1.0 / (result.t[1] - result.t[0])
+    parts = np.column_stack([lowpass(rest.output[:, c], fs, cutoff)
+                             for c in range(len(rest.names))])
+    mask = None if window is None else (result.t >= window[0]) & (result.t <= window[1])
+    return SeatForcePath(path, parts, rest.shares(parts, mask))

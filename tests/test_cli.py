@@ -304,3 +304,26 @@ def test_progress_shows_on_a_terminal_only_and_never_with_json(monkeypatch, tmp_
         assert main([*argv, *extra]) == 0
         text = stream.getvalue()
         assert ("shock limit" in text and "run" in text) == shown, text
+
+
+def test_simulate_forces_keeps_the_force_path_and_ranks_it(capsys, tmp_path):
+    """--forces: the archive holds each force's part of the hull's and the seat's accelerations
+    (units, the contribution axis), whose sum is the seat's own trace; the summary ranks them
+    by their share of the seat peak; the figure is drawn."""
+    from ridsim_sym.io.archive import read_run
+    out, plot = tmp_path / "f.h5", tmp_path / "f.png"
+    code, stdout, _ = run_cli(capsys, "simulate", "m113a1-B", *LIGHT, "--speed", "14.3",
+                              "--t-end", "1.0", "--forces", "--out", str(out), "--plot",
+                              str(plot), "--json")
+    assert code == 0
+    summary = json.loads(stdout)
+    top = summary["force_path"]
+    assert len(top) == 8 and {"name", "seat_peak_share", "seat_rms_share"} <= set(top[0])
+    assert abs(top[0]["seat_peak_share"]) >= abs(top[-1]["seat_peak_share"])
+    run = read_run(out, summary["run_id"])
+    forces = run["forces"]
+    assert forces["units"] == {"hull_force": "N", "pitch_moment": "N m", "seat_acc_y": "m/s^2"}
+    assert forces["seat_acc_y"].shape == (run["t"].size, len(forces["names"]))
+    np.testing.assert_allclose(forces["seat_acc_y"].sum(axis=1), run["outputs"]["seat_acc_y"],
+                               atol=1e-8)
+    assert (tmp_path / "f_forces.png").stat().st_size > 0

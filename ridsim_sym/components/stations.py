@@ -69,12 +69,14 @@ class UnitLaw:
             scale = model.parameter(f"{prefix}_damper_scale", 1.0, "-", 0.0, 100.0,
                                     f"{doc}: scale of damper table {self.damper.name}")
             damping = damping + scale * self.damper(rate)
+        parts = {"spring": elastic, "damper": damping, "stops": ca.SX(0), "friction": ca.SX(0)}
         if self.friction:
             level = model.parameter(f"{prefix}_friction", self.friction, force_unit, 0.0, 1e8,
                                     f"{doc}: Coulomb friction level")
             smoothing = model.parameter(f"{prefix}_friction_vs", self.friction_vs, rate_unit,
                                         1e-6, 10.0, f"{doc}: friction smoothing rate")
-            damping = damping + smooth_friction(rate, level, smoothing)
+            parts["friction"] = smooth_friction(rate, level, smoothing)
+            damping = damping + parts["friction"]
         for side, limit_value, rate_value, sign, where in (
                 ("upper", self.upper_limit, self.upper_rate, 1, "upper (jounce) stop engages beyond"),
                 ("lower", self.lower_limit, self.lower_rate, -1, "lower (rebound) stop engages below")):
@@ -84,10 +86,14 @@ class UnitLaw:
                                     f"{doc}: {where} this deflection")
             stop_rate = model.parameter(f"{prefix}_{side}_rate", rate_value, stiffness_unit,
                                         0.0, 1e11, f"{doc}: {side} stop rate")
-            elastic = elastic + sign * bump_stop(sign * deflection, sign * limit, stop_rate)
+            stop = sign * bump_stop(sign * deflection, sign * limit, stop_rate)
+            elastic = elastic + stop
+            parts["stops"] = parts["stops"] + stop
         linear_only = self.spring is None and self.upper_limit is None and self.lower_limit is None
         model.element(prefix, deflection, gain * elastic, gain * damping,
-                      energy=gain * 0.5 * k * deflection ** 2 if linear_only else None)
+                      energy=gain * 0.5 * k * deflection ** 2 if linear_only else None,
+                      parts={label: gain * part for label, part in parts.items()
+                             if not _zero(part)})
         model.output(f"{prefix}_deflection", deflection, unit, f"{doc}: deflection")
         model.output(f"{prefix}_force", gain * (elastic + damping), force_unit,
                      f"{doc}: force (compression/jounce positive)")
@@ -351,6 +357,12 @@ class BogieStation(_Station):
         for n, (shock, center) in enumerate(zip(shocks, centers), start=1):
             _rectilinear_unit(m, f"shock{i}_{n}", hull.point(shock.a, shock.b), center,
                               shock.law, f"bogie {i} outboard shock {n}")
+
+
+def _zero(expr) -> bool:
+    """A part that is structurally nothing (a rate or level never declared, k = 0 stays)."""
+    expr = ca.SX(expr)
+    return expr.is_constant() and float(expr) == 0.0
 
 
 def _switch(model, name, doc):

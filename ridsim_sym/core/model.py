@@ -65,6 +65,9 @@ class ForceElement:
     directly (a thesis force formula, not a potential) declares the spring RIDSIM's secant
     matrix sees, e.g. the wheel's force over its centre's vertical deflection (eqs 2.83, I.21).
     in_secant=False keeps an element out of that matrix (the thesis's eq 2.80 has no track).
+    `parts` ({label: force}, summing to the force) names what the force is made of (a unit's
+    spring, stops, damper, friction) for the force-path diagnostic (solvers/force_path.py);
+    the equations use the force alone.
     """
 
     name: str
@@ -74,6 +77,7 @@ class ForceElement:
     energy: ca.SX | None = None
     applies_force: bool = True
     in_secant: bool = True
+    parts: dict | None = None
 
 
 _INLINABLE: dict[str, ca.Function] = {}
@@ -208,10 +212,12 @@ class Model:
         self.add_potential_energy(mass * self.gravity * frame.origin[1])
 
     def element(self, name, deflection, elastic_force, damping_force=0, energy=None,
-                applies_force=True, in_secant=True) -> ForceElement:
-        """A compliant element (spring, damper, contact): force = elastic + damping, reducing delta."""
+                applies_force=True, in_secant=True, parts=None) -> ForceElement:
+        """A compliant element (spring, damper, contact): force = elastic + damping, reducing
+        delta; `parts`: what the force is made of, by label (ForceElement)."""
         element = ForceElement(name, deflection, elastic_force + damping_force, elastic_force,
-                               energy, applies_force, in_secant)
+                               energy, applies_force, in_secant,
+                               None if parts is None else {k: ca.SX(v) for k, v in parts.items()})
         self.force_elements.append(element)
         return element
 

@@ -101,15 +101,19 @@ def _kept(path, fill):
 
 
 def write_run(path, run_id: str, result, spec: dict | None = None, metrics: dict | None = None,
-              modes=None, attrs: dict | None = None, q_static=None) -> str:
+              modes=None, attrs: dict | None = None, q_static=None, forces=None) -> str:
     """Add one run to the archive at `path` (created if missing); returns the run id used (made
     safe: letters, digits, '-', '_', '.', '+'; never a path). `q_static`: the static
-    equilibrium the run started from."""
+    equilibrium the run started from. `forces`: the run's force path, {"names": [contribution
+    labels], "series": {name: (array (n_t, n_c), unit, description)}}, written as
+    /runs/<id>/forces/<name> over the dimensions t and contribution."""
     def fill(archive):
         runs = archive.require_group("runs")
         unique = _unique(runs, safe_id(run_id))
         group = runs.create_group(unique)
         _write_run_group(group, result, spec, metrics, modes, attrs)
+        if forces is not None:
+            _write_forces(group, forces)
         if q_static is not None:
             _dataset(group, "q_static", np.asarray(q_static, dtype=float))
             _describe(group["q_static"], _coordinate_units(result),
@@ -117,6 +121,19 @@ def write_run(path, run_id: str, result, spec: dict | None = None, metrics: dict
             group["q_static"].dims[0].attach_scale(group["coordinate_names"])
         return unique
     return _kept(path, fill)
+
+
+def _write_forces(group, forces):
+    table = group.create_group("forces")
+    _dataset(table, "contribution", np.array(forces["names"], dtype="S"))
+    _describe(table["contribution"], "-", "the forces of the run, by label (element and part, "
+              "point force, gravity, the velocity terms)")
+    table["contribution"].make_scale("contribution")
+    for name, (values, unit, description) in forces["series"].items():
+        _dataset(table, name, np.asarray(values, dtype=float), compress=True)
+        _describe(table[name], unit, description)
+        table[name].dims[0].attach_scale(group["t"])
+        table[name].dims[1].attach_scale(table["contribution"])
 
 
 def safe_id(text: str) -> str:
@@ -221,6 +238,13 @@ def read_run(path, run_id: str) -> dict:
             run["modes"]["coordinate_names"] = [s.decode()
                                                 for s in run["modes"]["coordinate_names"]]
             run["modes"]["stiffness"] = modes.attrs["stiffness"]
+        if "forces" in group:
+            forces = group["forces"]
+            run["forces"] = {"names": [s.decode() for s in forces["contribution"][()]],
+                             **{name: ds[()] for name, ds in forces.items()
+                                if name != "contribution"},
+                             "units": {name: str(ds.attrs.get("units", "-"))
+                                       for name, ds in forces.items() if name != "contribution"}}
     return run
 
 

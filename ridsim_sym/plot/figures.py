@@ -319,3 +319,29 @@ def _save(fig, bottom_axis, path, title, xlabel="time (s)", own=True):
     if own:
         plt.close(fig)
     return path
+
+
+def force_path_chart(t, names, parts, shares, path=None, title="", top=8, fig=None):
+    """The force path (solvers/force_path.py) of a run at the seat: the low-passed parts of the
+    seat's vertical acceleration from rest (g) of the `top` contributions by their share of the
+    peak, with their sum, against time; beside it each one's share of the peak and of the rms.
+    `parts` (n_t, n_c), `shares` {name: (peak share, rms share)}."""
+    order = sorted(range(len(names)), key=lambda c: -abs(shares[names[c]][0]))[:top]
+    fig, axes, own = _panels(fig, None, 1, 2, (12, 4.5), gridspec_kw={"width_ratios": [2, 1]})
+    traces, bars = axes
+    traces.plot(t, parts.sum(axis=1) / G, color="k", lw=1.6, label="seat (sum)")
+    for c in order:
+        traces.plot(t, parts[:, c] / G, lw=1.0, label=names[c])
+    traces.set_xlabel("time (s)")
+    traces.set_ylabel("part of the seat's vertical acceleration (g)")
+    traces.grid(alpha=0.3)
+    traces.legend(fontsize=7, loc="upper right")
+    y = np.arange(len(order))
+    bars.barh(y - 0.2, [shares[names[c]][0] for c in order], 0.4, label="share of the peak")
+    bars.barh(y + 0.2, [shares[names[c]][1] for c in order], 0.4, label="share of the rms")
+    bars.set_yticks(y, [names[c] for c in order], fontsize=7)
+    bars.invert_yaxis()
+    bars.axvline(0, color="k", lw=0.6)
+    bars.grid(alpha=0.3, axis="x")
+    bars.legend(fontsize=7)
+    return _save(fig, traces, path, title, own=own)
