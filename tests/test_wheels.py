@@ -1,4 +1,6 @@
 """The six wheel models and the shared rim-sampling kernel against closed forms and exact geometry."""
+from pathlib import Path
+
 import casadi as ca
 import numpy as np
 import pytest
@@ -256,3 +258,34 @@ def test_the_corner_rolls_the_spectrum_off_below_it():
     # Gd = C / (n^2 + n_c^2): flat well below n_c = 0.1, n^-2 well above
     assert np.polyfit(np.log(n[below]), np.log(G[below]), 1)[0] == pytest.approx(0.0, abs=0.5)
     assert np.polyfit(np.log(n[above]), np.log(G[above]), 1)[0] == pytest.approx(-2.0, abs=0.3)
+
+
+def test_a_wheel_override_converts_the_files_contact_constant_to_the_same_static_deflection(
+        tmp_path):
+    """The trap of a --wheel override: a file's contact_stiffness (in its own model's unit) was
+    replaced by the M113A1's Table 4.3 constant. Now it is converted: tread band keeps the
+    point model's N/m; the radial spring and the footprints take the constant that gives the
+    same static deflection, so the vehicle stands at the same height on every model."""
+    from ridsim_sym import pipeline
+    from ridsim_sym.components.wheels import equivalent_contact, static_deflection
+    path = tmp_path / "truck.toml"
+    path.write_text('extends = "' + str(Path("examples/two-axle.toml").resolve()) + '"\n'
+                    'name = "truck"\n[[models.I.stations]]\ntype = "vertical"\na = 1.2\n'
+                    'b = -0.4\nwheel_mass = 60.0\ncontact_stiffness = 9.0e5\n'
+                    'law = { k = 60000.0, c = 4000.0 }\n[[models.I.stations]]\n'
+                    'type = "vertical"\na = -1.3\nb = -0.4\nwheel_mass = 60.0\n'
+                    'contact_stiffness = 9.0e5\nlaw = { k = 60000.0, c = 4000.0 }\n')
+    heights = {}
+    for wheel in ("point", "tread-band", "adaptive-spring", "adaptive-footprint"):
+        case = pipeline.prepare(str(path), "flat", wheel=wheel, compile_c=False)
+        K = case.p[case.model.parameters.names.index("K_wheel1")]
+        if wheel in ("point", "tread-band"):
+            assert K == pytest.approx(9.0e5)                     # N/m stays N/m
+        else:
+            assert K != pytest.approx(9.0e5, rel=0.05)            # another unit: converted
+        heights[wheel] = float(pipeline.equilibrium(case).q[0])
+    assert max(heights.values()) - min(heights.values()) < 1e-3, heights
+    # the conversion itself: the same deflection under the same load
+    K, C = equivalent_contact("point", 9.0e5, 4.0e3, "adaptive-spring", 0.5, 2.0e4)
+    assert static_deflection("adaptive-spring", K, 0.5, 2.0e4) == pytest.approx(2.0e4 / 9.0e5)
+    assert C == pytest.approx(4.0e3)

@@ -68,6 +68,64 @@ UNITS = {"point": "N/m", "tread-band": "N/m", "fixed-footprint": "N/m per segmen
          "adaptive-spring": "N/m/rad"}
 
 
+def flat_ground_force(kind, R, delta, segment_deg=2.0):
+    """Vertical force per unit of the model's constant K (Table 4.3's units, UNITS) of a wheel
+    pressed `delta` into flat ground (numpy; the static patch of Appendix I): point and tread
+    band delta (eq I.2); the continuous radial springs 2 R (sin a - a cos a), cos a = 1 -
+    delta / R (eq 2.24); the footprints the sum over their rays of the rim's vertical
+    penetration delta - R (1 - cos psi) (eqs I.9, I.15: a radial spring's force K y / cos psi
+    seen vertically is K y), within +-30 deg (fixed, L = R) or +-88 deg (adaptive)."""
+    delta = float(delta)
+    if kind in ("point", "tread-band"):
+        return delta
+    if kind in ("ideal-spring", "adaptive-spring"):
+        a = float(np.arccos(np.clip(1.0 - delta / R, -1.0, 1.0)))
+        return 2.0 * R * (np.sin(a) - a * np.cos(a))
+    psi = ray_angles(segment_deg, ray_reach_deg(kind, segment_deg))
+    return float(np.sum(np.maximum(delta - R * (1.0 - np.cos(psi)), 0.0)))
+
+
+def static_deflection(kind, K, R, load, segment_deg=2.0) -> float:
+    """The wheel's deflection on flat ground under `load` (N) with constant K of `kind`."""
+    import scipy.optimize
+    weight = lambda delta: K * flat_ground_force(kind, R, delta, segment_deg) - load
+    if weight(R) < 0:
+        raise InputError(f"a {kind} wheel of constant {K:g} {UNITS[kind]} and radius {R:g} m "
+                         f"sinks more than its radius under {load:.0f} N: the constant is "
+                         "far too small for its unit")
+    return float(scipy.optimize.brentq(weight, 1e-12, R))
+
+
+def equivalent_contact(kind_from, K_from, C_from, kind_to, R, load, segment_deg=2.0):
+    """(K, C) of wheel model `kind_to` equivalent to (K_from, C_from) of `kind_from` (either C
+    may be None: it stays None): the same static deflection under `load` on flat ground (the way
+    Table 4.3's constants were made, each from one static load and deflection, eqs I.3, I.10,
+    I.18, 2.26), and the same damping of the centre's vertical motion there (a footprint's
+    per-segment rate times the segments in the static patch, eqs I.13, I.20; the point and the
+    radial springs damp the centre's deflection rate itself). With the model's own force laws:
+    from the point model's Table 4.3 rate, 1 121 257 N/m/rad for the radial springs (the table:
+    1 121 256) and 39 137 N/m per segment for both footprints (the table: 46 673 for the fixed
+    one, whose static patch the thesis counts differently, and 38 469 for the adaptive one,
+    which eq I.18 sizes on the radial deflections while its force acts on the vertical ones)."""
+    if kind_from == kind_to:
+        return float(K_from), C_from
+    delta = static_deflection(kind_from, K_from, R, load, segment_deg)
+    K_to = load / flat_ground_force(kind_to, R, delta, segment_deg)
+    if C_from is None:
+        return float(K_to), None
+    return float(K_to), float(C_from * _damped_rays(kind_from, R, delta, segment_deg)
+                              / _damped_rays(kind_to, R, delta, segment_deg))
+
+
+def _damped_rays(kind, R, delta, segment_deg):
+    """How many of the model's dampers the centre's vertical rate works on at deflection delta
+    (1 for the point and the radial springs)."""
+    if kind not in ("fixed-footprint", "adaptive-footprint"):
+        return 1.0
+    psi = ray_angles(segment_deg, ray_reach_deg(kind, segment_deg))
+    return float(np.count_nonzero(delta - R * (1.0 - np.cos(psi)) > 0))
+
+
 def ray_reach_deg(kind, segment_deg=2.0) -> float:
     """How far the rays reach from the downward vertical: +-30 degrees for the fixed footprint
     (eq I.7, L = R), one segment short of +-90 for the adaptive footprint (its ray springs divide

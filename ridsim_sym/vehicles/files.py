@@ -84,8 +84,14 @@ STATION_COMMON = {
                      "bogie"), True, "suspension template"),
     "wheel_mass": (NUM, POS, True, "wheel (or arm + wheel) mass, kg; a beam's: both wheels"),
     "radius": (NUM, POS, False, "wheel radius (default: [contact] radius), m"),
-    "contact_stiffness": (NUM, POS, False, "wheel contact constant (default: Table 4.3)"),
-    "contact_damping": (NUM, NONNEG, False, "wheel contact damping (default: Table 4.3)"),
+    "contact_stiffness": (NUM, POS, False, "wheel contact constant in the unit of the file's "
+                          "[contact] model: N/m (point, tread-band), N/m per segment (fixed-, "
+                          "adaptive-footprint), N/m/rad (ideal-, adaptive-spring); another "
+                          "--wheel takes its equivalent (the same static deflection under the "
+                          "wheel's static load); default: Table 4.3"),
+    "contact_damping": (NUM, NONNEG, False, "wheel contact damping, N s/m (N s/m per segment "
+                        "for the footprints), converted with contact_stiffness for another "
+                        "--wheel; default: Table 4.3"),
     "source": ("str", None, False, "data source"),
 }
 BEAM = {

@@ -15,7 +15,7 @@ from ..components import (BogieStation, Hull, HydrogasLaw, InclinedUnit, Outboar
                           RigidSeat, SuspendedSeat, Table, TrailingArmStation, UnitLaw,
                           UnsprungStation, VerticalStation, WalkingBeamStation, wheel_contact)
 from ..components.track import Track, TrackData, touches_terrain
-from ..components.wheels import IDLER, SPROCKET
+from ..components.wheels import IDLER, SPROCKET, equivalent_contact
 from ..core import Model
 from ..core.parameters import unknown_name_message
 from ..errors import InputError
@@ -33,7 +33,8 @@ def build_vehicle(spec: dict, course, model=None, wheel=None, track=None) -> Veh
         raise InputError(f"{spec['name']}: " + unknown_name_message("model", model_name,
                                                                       spec["models"]))
     variant = spec["models"][model_name]
-    wheel = wheel or variant.get("contact", spec["contact"]["model"])
+    file_wheel = variant.get("contact", spec["contact"]["model"])
+    wheel = wheel or file_wheel
     track = track or variant.get("track", spec.get("track", {}).get("model", "none"))
     if track != "none" and "track" not in spec:
         raise InputError(f"{spec['name']}: has no track ([track] section) for track model {track}")
@@ -63,15 +64,22 @@ def build_vehicle(spec: dict, course, model=None, wheel=None, track=None) -> Veh
     number = 0
     for i, station in enumerate(stations, start=1):
         radius = station.get("radius", spec["contact"]["radius"])
-        # a station's contact constants belong to the file's wheel model; another model
-        # takes its Table 4.3 defaults
-        own = wheel == variant.get("contact", spec["contact"]["model"])
+        # a station's contact constants are in the file's wheel model's units (wheels.UNITS);
+        # another model (--wheel) takes their equivalent: the same static deflection and
+        # vertical damping under the station's static wheel load
+        stiffness, damping = station.get("contact_stiffness"), station.get("contact_damping")
+        if stiffness is not None and wheel != file_wheel:
+            wheels = 2 if station["type"] in ("walking-beam", "bogie") else 1
+            stiffness, damping = equivalent_contact(
+                file_wheel, stiffness, damping, wheel, radius,
+                (sprung + station.get("wheel_mass", 0.0) * G) / wheels)
+        elif wheel != file_wheel:
+            damping = None          # a damping alone has no model to convert it by: defaults
         for center in _station(hull, i, station, radius, y_cg0, guess, references, sprung,
                                number + 1):
             number += 1
             wheel_contact(m, f"wheel{number}", wheel, center, radius, course,
-                          stiffness=station.get("contact_stiffness") if own else None,
-                          damping=station.get("contact_damping") if own else None)
+                          stiffness=stiffness, damping=damping)
             road_wheels.append((center, m.parameters[f"R_wheel{number}"].symbol))
     if track != "none":
         t = spec["track"]
