@@ -1,6 +1,6 @@
-"""Why the drive sprocket never meets the ground after the 8" half-round, and what would have to
-differ for it to (issue: "What the field saw and the model misses"). Writes
-docs/sprocket_ground.md and its figure:
+"""The drive sprocket and the ground after the 8" half-round: when it strikes, and what each
+estimate does to it (issue: the sprocket strike at 8"). Writes docs/sprocket_ground.md and its
+figure:
 
     .venv/bin/python scripts/sprocket_ground.py [--write docs/sprocket_ground.md]
 
@@ -11,10 +11,10 @@ peak, the drive sprocket striking the ground just after the vehicle crossed, whi
 did not reproduce.
 
 Measured here on m113a1-B MODEL III (adaptive spring, track 2): the smallest vertical gap
-between each hull wheel's circle (sprocket R 0.2438 m, idler R 0.2222 m: the radii the
-contact model takes, the track wrapped at them as on the road wheels) and the terrain under
-it, and the hull bottom corners' height over the terrain, through each crossing; then the
-same gap with one estimate changed at a time.
+between each hull wheel's contact circle (the radius the belt wraps it at, sprocket 0.2438 m
+and idler 0.2222 m, plus the track's ground face outside it, TRACK_FACE_DEPTH 35 mm) and the
+terrain under it, and the hull bottom corners' height over the terrain, through each
+crossing; then the same with one estimate changed at a time.
 """
 from __future__ import annotations
 
@@ -51,12 +51,17 @@ def crossing(vehicle, speed, overrides=None):
     result = pipeline.run(case, (case.course.length + hull["front"] - hull["rear"])
                           / (speed * pipeline.KMH) + 1.0)[0]
     gaps = {"sprocket": [], "idler": [], "hull front": [], "hull rear": []}
+    names = case.model.parameters.names
+    # the contact circle: the radius the belt wraps it at plus the track's face depth
+    depth = {key: case.p[names.index(f"{key}_face_depth")] if f"{key}_face_depth" in names
+             else 0.0 for key in ("sprocket", "idler")}
     for i in range(len(result.t)):
         corners, centres, radii = (np.array(a) for a in case.vehicle.outline(
             result.t[i], result.q[i], case.p))
         radii, n = radii.ravel(), centres.shape[1]
         for key, k in (("sprocket", n - 2), ("idler", n - 1)):
-            gaps[key].append(gap_to_terrain(case.course, centres[0, k], centres[1, k], radii[k]))
+            gaps[key].append(gap_to_terrain(case.course, centres[0, k], centres[1, k],
+                                            radii[k] + depth[key]))
         bottom = corners[:, np.argsort(corners[1])[:2]]
         for key, point in (("hull front", bottom[:, np.argmax(bottom[0])]),
                            ("hull rear", bottom[:, np.argmin(bottom[0])])):
@@ -140,6 +145,10 @@ def main():
     changes = [(f"jounce stops {deg} deg from static" + (" (STOP_READING, as calibrated)"
                                                           if deg == 26 else ""),
                 jounce_variant(deg, folder), None) for deg in (26, 22, 19, 17, 15)]
+    changes += [(f"track face depth {1000 * depth:.0f} mm" + (" (before it was kept)"
+                                                             if depth == 0 else ""),
+                 VEHICLE, {"sprocket_face_depth": depth, "idler_face_depth": depth})
+                for depth in (0.0, 0.025, 0.045)]
     changes += [("I_h x0.7", VEHICLE, {"I_h": 0.7 * 6450.0}),
                 ("I_h x1.3", VEHICLE, {"I_h": 1.3 * 6450.0}),
                 ("shock absorbers x0.5", VEHICLE, {"shock1_damper_scale": 0.5,
@@ -172,26 +181,28 @@ READING = """## Reading
 - **The idler at 7.8 km/h: reproduced.** As the rear crosses the obstacle the idler strikes it
   (tens of kN through its radial spring), the downward pitch peak the thesis measured and
   predicted. At 12.8 and 18.9 km/h the rear crosses faster and the idler clears it.
-- **The sprocket at 12.8 and 18.9 km/h: not reproduced, and the gap is small.** After the front
-  road wheel comes off the obstacle the hull pitches nose-down and the sprocket comes within
-  about 27 mm (12.8 km/h) and 15 mm (18.9 km/h) of the ground, without touching. The hull's
-  bottom corners stay more than 0.3 m clear: a hull-terrain contact would not change these
-  runs, so none is added. The track is wrapped around the sprocket at the same radius the
-  road wheels roll on, so a track thickness would move both alike and not close the gap.
-- **What closes it: less jounce travel at the front arms.** With the jounce stops 19 deg from
-  the static arm angle instead of 26 the sprocket strikes at 12.8 and 18.9 km/h and not at
-  7.8, as in the field; at 22 deg it misses by 7-9 mm. The stops' reference is the one open
-  reading of Table 5.2 (data_and_targets.md: "the text does not pin down from which reference
-  the clearances are measured"); 26 deg from static is the reading that gives Fig 3.15's total
-  wheel travel of 0.216 m, and 19 deg would give about 0.18 m. The price is the calibration run:
-  the 6" errors grow from -4/-2/-4 % to about +12/+12/+12 % (the same stops, closer, over the
-  6" obstacle). Halving the shock absorbers brings the sprocket to touch
-  at 12.8 km/h (2 kN) and to graze it at 18.9 (0.1 kN); the pitch inertia moves the gap the
-  wrong way at one speed or the other.
-- **Not tuned.** STOP_READING stays at 26 deg: the two disclosed statements it would trade
-  between (Fig 3.15's travel and the 6" run against the sprocket impact seen in the field)
-  cannot both be met by it, and the 8" runs are not a calibration target. The figures above
-  say how far the model is from the impact, and what the impact costs elsewhere.
+- **The sprocket at 12.8 and 18.9 km/h: reproduced, by the track's face depth.** After the
+  front road wheel comes off the obstacle the hull pitches nose-down and the sprocket's pitch
+  circle comes within about 28 mm (12.8 km/h) and 20 mm (18.9 km/h) of the ground; the track's
+  ground face stands 35 mm outside that circle (TRACK_FACE_DEPTH), so the sprocket strikes
+  the ground there, and not at 7.8 km/h, where the pitch circle stays 64 mm up: the field's
+  pattern. Until this estimate the contact took the pitch circle itself for the ground face
+  and the sprocket passed above the ground at every speed. The argument that "a track
+  thickness would move the road wheels and the sprocket alike" (this note's earlier reading)
+  does not hold: the hull's height over the ground is the measured c.g. height (the static
+  target), whatever the road wheels' radius, so the face depth at the sprocket closes its gap
+  by its whole amount. The strike needs a depth between about 28 mm (below it 12.8 km/h
+  misses) and 64 mm (above it 7.8 km/h strikes too); a 6 in pitch double-pin shoe's pin line
+  to pad face is in that range. The disclosed 6" run does not change: the sprocket does not
+  reach the ground there.
+- **What it does not bring: the level.** The strike raises the seat peak at 12.8 km/h from 0.67
+  to 0.76 g and at 18.9 km/h from 1.25 to 1.64 g (docs/speed_trends.md); the field exceeded
+  2.5 g at 12.8 km/h. A stiffer or deeper face (45 mm: 1.03 g at 12.8 km/h) moves it further,
+  but the depth is a geometric estimate, not a value to fit to a withheld level.
+- **Other estimates, for comparison.** Jounce stops 19 deg from the static arm angle instead of
+  26 also bring the strike, at the price of the calibration run (+12/+12/+12 %): STOP_READING
+  stays at 26 deg. Halving the shock absorbers grazes it; the pitch inertia moves the gap the
+  wrong way at one speed or the other. The hull's bottom corners stay more than 0.3 m clear.
 """
 
 

@@ -338,7 +338,12 @@ def test_shared_units_assemble_the_model_the_written_out_stations_do(name, tmp_p
     for key in ("file", "estimates"):
         spec.pop(key, None), again.pop(key, None)
     assert json.dumps(spec, sort_keys=True) == json.dumps(again, sort_keys=True)
-    assert len(path.read_text().splitlines()) <= 489 // 2      # the written-out file's half
+    # the units' economy: the file's stations and units (its [[estimates]] and comments left
+    # out, as the written-out file has none) are at most half the stations written out
+    text = path.read_text()
+    stated = [line for line in text[:text.index("\n[[estimates]]")].splitlines()
+              if line.strip() and not line.lstrip().startswith("#")]
+    assert len("\n".join(stated)) <= len(written.read_text()) / 2
     for model in raw["models"]:
         ours, theirs = (assemble(vehicle(str(f), course("flat"), model=model).model)
                         for f in (path, written))

@@ -289,3 +289,21 @@ def test_a_wheel_override_converts_the_files_contact_constant_to_the_same_static
     K, C = equivalent_contact("point", 9.0e5, 4.0e3, "adaptive-spring", 0.5, 2.0e4)
     assert static_deflection("adaptive-spring", K, 0.5, 2.0e4) == pytest.approx(2.0e4 / 9.0e5)
     assert C == pytest.approx(4.0e3)
+
+
+def test_a_hull_wheels_contact_circle_is_its_wrap_radius_plus_the_tracks_face_depth():
+    """face_depth: a sprocket whose pitch circle stands d/2 above flat ground, with the track's
+    face d outside it, carries the contact model's force of a d/2 deflection; without the
+    depth it carries nothing. R_sprocket stays the wrap radius."""
+    R, depth = 0.2438, 0.035
+    forces = {}
+    for face in (None, depth):
+        m = Model("sprocket")
+        X, Y = ca.SX.sym("X"), ca.SX.sym("Y")
+        c = wheel_contact(m, "sprocket", "point", ca.vertcat(X, Y), R, course("flat"),
+                          stiffness=1.0e6, damping=0.0, face_depth=face)
+        f = ca.Function("f", [X, Y, m.parameters.symbols], m.resolve(c.force_y))
+        forces[face] = float(f(0.0, R + depth / 2, m.parameters.values()))
+        assert m.parameters["R_sprocket"].default == R
+    assert forces[None] == 0.0
+    assert forces[depth] == pytest.approx(1.0e6 * depth / 2, rel=1e-9)

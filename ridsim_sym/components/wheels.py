@@ -308,8 +308,12 @@ class Contact:
 def wheel_contact(model: Model, name: str, kind: str, center, radius: float, terrain: Profile,
                   stiffness: float | None = None, damping: float | None = None,
                   segment_deg: float = 2.0, constants=ROAD_WHEEL,
-                  linear_input: bool = True) -> Contact:
+                  linear_input: bool = True, face_depth: float | None = None) -> Contact:
     """Declare the contact of one wheel with the terrain by the model `kind` (CLI names).
+
+    `face_depth`: a hull wheel the track wraps (sprocket, idler) meets the ground with the
+    track's outer face, this far outside its radius R (the radius the belt wraps it at): the
+    contact circle is R + {name}_face_depth (a parameter), R_{name} stays the wrap radius.
 
     The model's arithmetic (up to 91 rays) lives in one CasADi Function per (model, terrain,
     segmentation), called once per wheel and never inlined: its derivatives are generated once
@@ -324,6 +328,9 @@ def wheel_contact(model: Model, name: str, kind: str, center, radius: float, ter
     C = model.parameter(f"C_{name}", C_default if damping is None else damping, "N s/m", 0.0,
                         1e8, f"{name}: {kind} contact damping (Table 4.3)")
     R = model.parameter(f"R_{name}", radius, "m", 0.01, 5.0, f"{name}: wheel radius")
+    if face_depth is not None:
+        R = R + model.parameter(f"{name}_face_depth", face_depth, "m", 0.0, 0.5,
+                                f"{name}: the track's ground face outside R_{name}")
     function = contact_function(kind, terrain, segment_deg)
     force_x, force_y, elastic, rear, front, in_contact = model.call(
         function, center, model.velocity(center), K, C, R)

@@ -41,6 +41,7 @@ RANGES = {
     "lower_rate": (0.0, 1e11), "free_length": (0.01, 5.0), "rate_ratio": (0.01, 100.0),
     "jounce_stroke": (1e-3, 2.0), "rebound_limit": (-2.0, 2.0), "stop_rate": (0.0, 1e11),
     "weight": (0.1, 1e5), "stiffness": (1e3, 1e10), "pretension": (1.0, 1e7),
+    "face_depth": (0.0, 0.5),
 }
 CURVE_X, CURVE_Y = 1e4, 1e9      # |x| (m, rad, m/s) and |y| (N, N m) of a force table
 
@@ -154,6 +155,9 @@ SECTIONS = {
         "idler": ("point", None, True, "[a, b, radius], m"),
         "weight": (NUM, POS, False, "N/m"), "stiffness": (NUM, POS, False, "K_tr, N/m"),
         "pretension": (NUM, POS, False, "T0, N"),
+        "face_depth": (NUM, NONNEG, False, "how far the track's ground face lies outside the "
+                       "radius the belt wraps the sprocket and idler at (their contact circle "
+                       "is radius + face_depth), m; default 0"),
     }, False, ""),
     "models": ("any", None, True, "MODEL variants: name -> {stations, contact, track}"),
     "default_model": ("str", None, True, "the MODEL used when none is asked for"),

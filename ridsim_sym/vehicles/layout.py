@@ -88,7 +88,8 @@ def build_vehicle(spec: dict, course, model=None, wheel=None, track=None) -> Veh
             a, b, radius = t[name]
             center = hull.point(a, b)
             if touches_terrain(a, [s.get("a", s.get("a_t")) for s in stations]):
-                wheel_contact(m, name, wheel, center, radius, course, constants=constants)
+                wheel_contact(m, name, wheel, center, radius, course, constants=constants,
+                              face_depth=t.get("face_depth"))
             else:
                 m.parameter(f"R_{name}", radius, "m", 0.01, 5.0, f"{name}: wheel radius")
             hull_wheels.append((center, m.parameters[f"R_{name}"].symbol))

@@ -1,0 +1,352 @@
+"""The M113A1's ride over the 6" and 8" half-rounds against speed, and the mechanisms that act
+only at speed, one at a time (issue: too harsh at speed, and the sprocket strike at 8").
+Writes docs/speed_trends.md and its figure:
+
+    .venv/bin/python scripts/speed_trends.py [--write docs/speed_trends.md]
+
+The field's pattern (the issue; the levels are withheld): on the 6" obstacle the seat peak at
+28-29 km/h is about what it is at 20-22 km/h and the pitch rms does not rise; MODEL III's seat
+peak at 29 km/h lies above MODEL II's (sec 5.3); at 8" the drive sprocket strikes the ground
+just after the vehicle crossed at 12.8 and 18.9 km/h, not at 7.7 (secs 3.6, 4.3).
+
+What is measured:
+  * Table 3.3's runs (configs B, C, D at their actual speeds and record windows): seat peak,
+    seat rms, pitch rms, and the ratios peak(28-29) / peak(20-22), pitch(28-29) / pitch(20-22)
+    that the done-when states (within 10 %, at most +5 %);
+  * the force path (solvers/force_path.py, `simulate --forces`) of config B at 14.3, 20.1 and
+    29.4 km/h: which forces' parts of the seat acceleration grow with speed;
+  * every mechanism the issue names that a parameter or an overlay vehicle file can express,
+    on its own: its trend ratios, the disclosed run's errors, and the 8" sprocket gap and force
+    (scripts/sprocket_ground.py's crossing);
+  * seat peak, seat rms and pitch rms against speed, 10-35 km/h, both obstacles, configs B, C
+    and D, MODEL II and III (the figure), and the sine course's pitch rms.
+"""
+from __future__ import annotations
+
+import argparse
+import fnmatch
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+sys.path.insert(0, str(ROOT / "scripts"))
+
+from ridsim_sym import pipeline  # noqa: E402
+from ridsim_sym.ride.metrics import lowpass  # noqa: E402
+from ridsim_sym.solvers.force_path import force_path, grouped  # noqa: E402
+from ridsim_sym.validate import FIELD_6IN, run_window  # noqa: E402
+from sprocket_ground import crossing  # noqa: E402
+
+DATA = ROOT / "ridsim_sym" / "vehicles" / "data"
+TABLE_3_3 = {"B": [(14.3, 3.0), (20.1, 2.5), (29.4, 1.8)],
+             "C": [(14.9, 2.5), (22.3, 2.0), (28.2, 1.6)],
+             "D": [(15.4, 2.5), (22.3, 2.0), (28.5, 1.6)]}
+SPROCKET_SPEEDS = (7.7, 12.8, 18.9)
+SWEEP_KMH = (10.0, 14.0, 18.0, 22.0, 26.0, 30.0, 35.0)
+KEYS = ("seat_peak_g", "seat_rms_g", "pitch_rms_rad_s2")
+# the M113A1's A1 unit friction (FRICTION_EQUIVALENT, 900 N at the wheel) seen at the bar
+# through the static lever R_a cos(theta_s) = 0.295 m: the same hardware's friction torque
+A1_FRICTION_TORQUE = 900.0 * 0.295
+
+# Each mechanism: (label, what the thesis says of it, overlay TOML text for [units] or None,
+# parameter changes {pattern: ("scale" | "set", value)}).
+BEFORE = {"*_face_depth": ("set", 0.0)}     # the model as it stood at 6c37e63
+MECHANISMS = [
+    ("as now (TRACK_FACE_DEPTH 35 mm kept)", "the one mechanism kept: the sprocket's pitch "
+     "circle is not the track's ground face", None, {}),
+    ("before: no track face depth (6c37e63)", "", None, BEFORE),
+    ("C_rw = 0 on every contact",
+     "secs 4.3, 5.3: C_rw = 5 kN s/m was introduced because it 'smoothened the ride'; 0 is "
+     "MODEL I as first published", None, {"C_wheel?": ("set", 0.0)}),
+    ("C_rw halved", "the caption OCR '5.0 N.s/m' against the text's '5 kN.s/m'", None,
+     {"C_wheel?": ("scale", 0.5)}),
+    ("shock absorbers held at their 2 m/s force beyond it",
+     "Fig 3.17 is read to 2 m/s; beyond it the table extrapolates its upper slope; a "
+     "blow-off valve holds the force instead",
+     '[units.arm-shock.shock.law.damper]\nx = [-2.0, -0.4064, 0.0, 0.4064, 2.0]\n'
+     'y = [-7875.0, -4007.0, 0.0, 4007.0, 7875.0]\nbeyond = "clamp"\n', {}),
+    ("shock absorbers held at their 1 m/s force beyond it",
+     "as above, blowing off at half the velocity",
+     '[units.arm-shock.shock.law.damper]\nx = [-1.0, -0.4064, 0.0, 0.4064, 1.0]\n'
+     'y = [-5448.0, -4007.0, 0.0, 4007.0, 5448.0]\nbeyond = "clamp"\n', {}),
+    ("shock absorbers halved", "Fig 3.17's level is the fitted SHOCK_INCLINED", None,
+     {"shock?_damper_scale": ("scale", 0.5)}),
+    ("torsional damping as friction (150 N m s/rad to 266 N m)",
+     "sec 5.3: 'a frictional damping torque of magnitude of 150 (N.m.s/rad)'; eq 5.32's text: "
+     "'a torsional damper, which may have highly non-linear characteristics such as Coulomb "
+     "friction'; capped at the A1 unit's friction seen at the bar",
+     f"[units.arm.torsion]\nc = 0.0\nfriction = {A1_FRICTION_TORQUE:.1f}\n"
+     f"friction_vs = {A1_FRICTION_TORQUE / 150.0:.4f}\n", {}),
+    ("torsional damping doubled", "150 N m s/rad is one number of Table 5.2's text", None,
+     {"torsion?_c": ("scale", 2.0)}),
+    ("jounce stops 4x softer", "Table 5.2's stop rate read as a rubber stop's, not steel's",
+     None, {"torsion?_upper_rate": ("scale", 0.25)}),
+    ("no jounce stops", "how much of the trend the stops make", None,
+     {"torsion?_upper_rate": ("set", 0.0)}),
+    ("track face depth 25 mm", "TRACK_FACE_DEPTH's range, low end", None,
+     {"*_face_depth": ("set", 0.025)}),
+    ("track face depth 45 mm", "TRACK_FACE_DEPTH's range, high end", None,
+     {"*_face_depth": ("set", 0.045)}),
+]
+
+
+def variant(config, overlay, folder) -> Path:
+    """The bundled configuration, or an overlay that extends it with `overlay`."""
+    base = DATA / f"m113a1-{config}.toml"
+    if overlay is None:
+        return base
+    path = folder / f"m113a1-{config}-{abs(hash(overlay)) % 10 ** 8}.toml"
+    path.write_text(f'extends = "{base}"\nname = "{path.stem}"\n{overlay}')
+    return path
+
+
+def prepared(vehicle, course, speed, changes, model="III"):
+    case = pipeline.prepare(str(vehicle), course, model=model, speed_kmh=speed)
+    names = case.model.parameters.names
+    for pattern, (how, value) in changes.items():
+        matched = [n for n in names if fnmatch.fnmatchcase(n, pattern)]
+        assert matched, pattern
+        for name in matched:
+            k = names.index(name)
+            case.p[k] = case.p[k] * value if how == "scale" else value
+    return case
+
+
+def metrics(vehicle, course, speed, window, changes, model="III"):
+    case = prepared(vehicle, course, speed, changes, model)
+    result, _, _, m = pipeline.run(case, window)
+    return case, result, m
+
+
+def trend(vehicles, changes, model="III"):
+    """Table 3.3's runs: {config: [(peak, rms, pitch) per speed]}, and the two ratios."""
+    rows = {}
+    for config, runs in TABLE_3_3.items():
+        rows[config] = [tuple(metrics(vehicles[config], "half-round-6in", v, w, changes,
+                                      model)[2][k] for k in KEYS) for v, w in runs]
+    ratios = {c: (r[2][0] / r[1][0], r[2][2] / r[1][2]) for c, r in rows.items()}
+    return rows, ratios
+
+
+def disclosed(vehicle, changes, model="III"):
+    m = metrics(vehicle, "half-round-6in", 14.3, 2.5, changes, model)[2]
+    return [100 * (m[k] / FIELD_6IN[k] - 1) for k in KEYS]
+
+
+def sprocket(vehicle, changes):
+    """(gap mm, force kN) of the sprocket at each SPROCKET_SPEEDS on the 8"."""
+    out = []
+    for speed in SPROCKET_SPEEDS:
+        overrides = None
+        if changes:
+            case = prepared(vehicle, "half-round-8in", speed, changes)
+            names = case.model.parameters.names
+            overrides = {n: case.p[names.index(n)] for pattern in changes
+                         for n in names if fnmatch.fnmatchcase(n, pattern)}
+        result, gaps = crossing(vehicle, speed, overrides)
+        out.append((1000 * gaps["sprocket"].min(), result["sprocket_force"].max() / 1000))
+    return out
+
+
+def group(name):
+    head = name.split(" ")[0]
+    for key in ("torsion", "shock", "contact_wheel", "track_wheel", "susp"):
+        if head.startswith(key):
+            part = name.split(" ")[1] if " " in name else ""
+            return f"{key}s {part}".strip() if key != "contact_wheel" else "road wheel contacts"
+    return name
+
+
+def force_table(vehicle):
+    """Each force group's part of the seat acceleration at the seat peak (m/s^2, 25 Hz, from
+    rest) and its own rms, config B MODEL III at Table 3.3's speeds."""
+    table, peaks = {}, []
+    for speed, window in TABLE_3_3["B"]:
+        case, result, _ = metrics(vehicle, "half-round-6in", speed, window, {})
+        path = grouped(force_path(case.model.equations, result, case.p), group).from_rest()
+        parts = np.column_stack([lowpass(path.output[:, c], 150.0)
+                                 for c in range(len(path.names))])
+        total = parts.sum(axis=1)
+        k = int(np.argmax(np.abs(total)))
+        peaks.append((float(result.t[k]), float(total[k])))
+        for c, name in enumerate(path.names):
+            table.setdefault(name, []).append((float(parts[k, c]),
+                                               float(np.sqrt(np.mean(parts[:, c] ** 2)))))
+    return table, peaks
+
+
+def sweep(vehicles, model, changes=None):
+    """{(config, course): [(speed, peak, rms, pitch)]} over SWEEP_KMH."""
+    out = {}
+    for config in TABLE_3_3:
+        for course in ("half-round-6in", "half-round-8in"):
+            out[(config, course)] = [
+                (v, *(metrics(vehicles[config], course, v, run_window(v), changes or {},
+                              model)[2][k] for k in KEYS)) for v in SWEEP_KMH]
+    return out
+
+
+def figure(sweeps, path):
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    fig, axes = plt.subplots(2, 3, figsize=(13, 7), sharex=True)
+    labels = ("seat peak (g)", "seat rms (g)", "pitch rms (rad/s²)")
+    for row, course in enumerate(("half-round-6in", "half-round-8in")):
+        for col, label in enumerate(labels):
+            ax = axes[row, col]
+            for key, style in (("III", "-"), ("III before", ":"), ("II", "--")):
+                for config, color in zip(TABLE_3_3, ("C0", "C1", "C2")):
+                    rows = sweeps[key][(config, course)]
+                    ax.plot([r[0] for r in rows], [r[col + 1] for r in rows], style,
+                            color=color, marker="o", ms=3, label=f"{config} MODEL {key}")
+            ax.set_title(f"{course}: {label}", fontsize=9)
+            ax.grid(alpha=0.3)
+    for ax in axes[1]:
+        ax.set_xlabel("speed (km/h)")
+    axes[0, 0].legend(fontsize=7, ncol=2)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def main():
+    parser = argparse.ArgumentParser()
+    parser.add_argument("--write", default=str(ROOT / "docs" / "speed_trends.md"))
+    args = parser.parse_args()
+    start = time.perf_counter()
+    log = lambda text: print(text, file=sys.stderr, flush=True)
+    folder = Path(tempfile.mkdtemp())
+    plain = {c: DATA / f"m113a1-{c}.toml" for c in TABLE_3_3}
+    lines = [__doc__.split("\n\nWhat is measured")[0].replace(
+        "Writes\ndocs/speed_trends.md and its figure:", "Made by").strip(), ""]
+
+    log("Table 3.3's runs, MODEL III and II")
+    for model in ("III", "II"):
+        rows, ratios = trend(plain, {}, model)
+        lines += [f"## Table 3.3's 6\" runs, MODEL {model} (as calibrated)", "",
+                  "| config | km/h | window s | seat peak g | seat rms g | pitch rms rad/s² |",
+                  "|---|---|---|---|---|---|"]
+        for config, runs in TABLE_3_3.items():
+            lines += [f"| {config} | {v:g} | {w:g} | {r[0]:.3f} | {r[1]:.3f} | {r[2]:.3f} |"
+                      for (v, w), r in zip(runs, rows[config])]
+        lines += ["", "Ratios 28-29 km/h over 20-22 km/h (the field: peak within 1.10, pitch at "
+                  "most 1.05): " + ", ".join(f"{c} peak x{p:.2f}, pitch x{q:.2f}"
+                                             for c, (p, q) in ratios.items()), ""]
+        if model == "III":
+            iii_29 = rows["B"][2][0]
+        else:
+            lines += [f"At 29.4 km/h (config B) MODEL III's seat peak is {iii_29:.3f} g and "
+                      f"MODEL II's {rows['B'][2][0]:.3f} g: the thesis (sec 5.3) has MODEL III "
+                      "above MODEL II there.", ""]
+
+    log("force path")
+    table, peaks = force_table(plain["B"])
+    lines += ["## The force path, config B MODEL III", "",
+              "Each force's part of the seat's vertical acceleration (m/s², 25 Hz low-pass, "
+              "from rest; solvers/force_path.py) at the seat peak, and the rms of the part over "
+              "the window; the parts sum to the seat's acceleration. Seat peaks: "
+              + ", ".join(f"{v:g} km/h {p / 9.81:+.3f} g at {t:.3f} s"
+                          for (v, _), (t, p) in zip(TABLE_3_3["B"], peaks)), "",
+              "| force | " + " | ".join(f"at the peak, {v:g} km/h" for v, _ in TABLE_3_3["B"])
+              + " | " + " | ".join(f"rms, {v:g} km/h" for v, _ in TABLE_3_3["B"]) + " |",
+              "|---|" + "---|" * 6]
+    for name, cells in table.items():
+        if max(abs(a) for a, _ in cells) < 0.01 and max(b for _, b in cells) < 0.01:
+            continue
+        lines.append(f"| {name} | " + " | ".join(f"{a:+.2f}" for a, _ in cells) + " | "
+                     + " | ".join(f"{b:.2f}" for _, b in cells) + " |")
+    lines.append("")
+
+    log("mechanisms")
+    lines += ["## Each mechanism on its own (MODEL III)", "",
+              "Trend: seat peak and pitch rms at 28-29 over 20-22 km/h, Table 3.3's runs; the "
+              "disclosed run's errors against the field (seat peak / seat rms / pitch rms, "
+              "must stay within 5 %); the sprocket's smallest gap and largest force after the "
+              "8\" at 7.7 / 12.8 / 18.9 km/h (the field: a strike at 12.8 and 18.9 only).", "",
+              "| mechanism | B peak, pitch | C peak, pitch | D peak, pitch | disclosed run % | "
+              "sprocket 7.7 / 12.8 / 18.9 km/h | the thesis |", "|---|---|---|---|---|---|---|"]
+    for label, reason, overlay, changes in MECHANISMS:
+        log(f"  {label}")
+        vehicles = {c: variant(c, overlay, folder) for c in TABLE_3_3}
+        _, ratios = trend(vehicles, changes)
+        errors = disclosed(vehicles["B"], changes)
+        gaps = sprocket(vehicles["B"], changes)
+        lines.append(f"| {label} | " + " | ".join(f"x{p:.2f}, x{q:.2f}"
+                                                  for p, q in ratios.values())
+                     + f" | {errors[0]:+.0f} / {errors[1]:+.0f} / {errors[2]:+.0f} | "
+                     + " / ".join(f"{g:.0f} mm, {f:.1f} kN" for g, f in gaps)
+                     + f" | {reason} |")
+    lines.append("")
+
+    log("sweeps")
+    sweeps = {"III": sweep(plain, "III"), "III before": sweep(plain, "III", BEFORE),
+              "II": sweep(plain, "II")}
+    figure_path = Path(args.write).with_suffix(".png")
+    figure(sweeps, figure_path)
+    lines += ["## Against speed, 10-35 km/h (the record: the crossing plus 1 s)", "",
+              f"![seat peak, seat rms and pitch rms against speed]({figure_path.name})", "",
+              "| course | config | MODEL | " + " | ".join(f"{v:g} km/h" for v in SWEEP_KMH)
+              + " |", "|---|---|---|" + "---|" * len(SWEEP_KMH)]
+    for model in sweeps:
+        for (config, course), rows in sweeps[model].items():
+            lines.append(f"| {course} | {config} | {model} | "
+                         + " | ".join(f"{r[1]:.2f} g, {r[3]:.2f}" for r in rows) + " |")
+    lines += ["", "(each cell: seat peak, pitch rms rad/s²; \"III before\": without the track's "
+              "face depth, as at 6c37e63; dotted in the figure)", ""]
+
+    log("sine")
+    lines += ["## Pitch on the sine course (config B, 5 s)", "",
+              "| km/h | MODEL III pitch rms rad/s² | MODEL II pitch rms rad/s² |", "|---|---|---|"]
+    for speed in (5.4, 6.7):
+        cells = [metrics(plain["B"], "sine", speed, 5.0, {}, model)[2]["pitch_rms_rad_s2"]
+                 for model in ("III", "II")]
+        lines.append(f"| {speed:g} | {cells[0]:.3f} | {cells[1]:.3f} |")
+    lines += ["", READING, f"(scripts/speed_trends.py: {(time.perf_counter() - start) / 60:.1f} "
+              "min on this machine)"]
+    Path(args.write).write_text("\n".join(lines) + "\n")
+    print(f"wrote {args.write} and {figure_path}")
+
+
+READING = """## Reading
+
+- **The 6" trend is not reproduced; no mechanism tried here brings it.** Config B's seat peak
+  rises 0.82 -> 1.05 g from 20.1 to 29.4 km/h (x1.29; the field: within 1.10), C x1.21,
+  D x1.13, and the pitch rms x1.09-1.17 (the field: at most 1.05). The peak is the first road
+  wheel's impact in every run (0.19 s, 0.14 s). The force path says what grows: at the peak,
+  from 20.1 to 29.4 km/h, the shock absorbers' part +0.7 m/s^2, the torsional dampers' +0.6,
+  the jounce stops' +0.6 (0 below 29 km/h), the torsion springs' +0.4, the road wheel
+  contacts' +0.2. The dampers grow with the arm's rate (Fig 3.17's curve is extrapolated to
+  4.3 m/s at 29 km/h), and every change that caps them (a blow-off at 2 or 1 m/s, the
+  torsional damping read as friction, weaker shocks) raises the peak further (x1.41-1.84):
+  at 29 km/h the wheel climbs the 0.152 m obstacle in about 0.05 s, faster than the hull can
+  rise, and the arm has 0.141 m (26 deg) of jounce travel from static, so what the dampers
+  do not take the stops do. Softer or absent stops move it by under 4 %; C_rw is the other
+  way (its damping smooths the ride, as secs 4.3 and 5.3 say). None is kept.
+- **MODEL II at 29 km/h** (1.73 g against MODEL III's 1.05 g; the thesis has III above II):
+  MODEL II's own force path puts 0.76 g of its peak in its jounce stops (the A1 unit's 0.141 m
+  of jounce, reached on the first impact), where MODEL III's arm swings back. Not changed
+  here; MODEL I and II on the disclosed run are as issue 18 left them (validate).
+- **Kept: the track's face depth at the sprocket (TRACK_FACE_DEPTH, 35 mm).** The sprocket's
+  radius is its pitch circle, and the ground meets the track's outer face, the shoe below the
+  pin line. With it the sprocket strikes the ground after the 8" at 12.8 km/h (3.5 kN) and
+  18.9 km/h (11 kN) and not at 7.7 km/h, the field's pattern, and the disclosed run, Tables
+  3.5 and 5.3 and every 6" run are unchanged to the digit (the sprocket never reaches the
+  ground there, and nothing static moves). Any depth from about 28 to 64 mm gives the same
+  pattern (25 mm misses 12.8 km/h by 2 mm; 45 mm strikes harder). It raises the 8" seat peak
+  at 12.8 and 18.9 km/h (docs/sprocket_ground.md) but not to the field's level above 2.5 g.
+- **What is left to try** (not expressible as a parameter or an overlay, so not in the
+  table): the track between the road wheels and the obstacle (the wheels roll on shoes laid
+  over it, and at speed the belt bridges it: the contact models see the bare profile); a
+  fore-aft degree of freedom of the hull (the obstacle's drag slows the hull, which the
+  imposed constant speed forbids); the second ground impact (sec 4.3's peak S5) against the
+  first, which needs the field traces to compare.
+"""
+
+if __name__ == "__main__":
+    main()
