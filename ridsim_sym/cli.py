@@ -233,7 +233,10 @@ def _parser():
     sim.add_argument("--seed", type=int, default=None,
                      help="sample of a synthetic random course (lete48, belgian-pave; default 0)")
     sim.add_argument("--speed", type=float, default=14.3, help="km/h")
-    sim.add_argument("--t-end", type=float, default=2.5, help="seconds simulated")
+    sim.add_argument("--t-end", type=float, default=None,
+                     help="seconds simulated (default: until the vehicle's rear has left the "
+                          "course's rough part, plus 1 s; a shorter run's metrics are of the "
+                          "part it covers, and course_covered_fraction says how much)")
     sim.add_argument("--rtol", type=float, default=None,
                      help="integrator relative tolerance (default 1e-3; absolute = rtol / 100)")
     sim.add_argument("--integrator", default=INTEGRATOR, choices=INTEGRATORS,
@@ -902,13 +905,20 @@ def cmd_simulate(args):
     from . import pipeline
     from .io import write_run
     from .solvers import Result
-    if not (math.isfinite(args.t_end) and args.t_end > 0):
+    if args.t_end is not None and not (math.isfinite(args.t_end) and args.t_end > 0):
         raise InputError(f"--t-end must be a positive number of seconds, got {args.t_end}")
     if args.rtol is not None and not (1e-12 < args.rtol < 0.1):
         raise InputError(f"--rtol must lie between 1e-12 and 0.1, got {args.rtol}")
     start = time.perf_counter()
     case = pipeline.prepare(args.vehicle, args.course, args.model, args.wheel, args.track,
                             args.speed, _overrides(args.set), seed=args.seed)
+    if args.t_end is None:
+        args.t_end = pipeline.crossing_time(case)
+    covered = pipeline.course_covered(case, args.t_end)
+    if covered < 1.0:
+        logging.getLogger("ridsim_sym").warning("the run covers %.0f %% of the crossing of %s (%.3g s would cross it all): "
+                    "its metrics are of that part", 100 * covered, case.course.name,
+                    pipeline.crossing_time(case))
     # the vehicle's name, not the path it was given by (io.archive.safe_id cleans the rest)
     run_id = (f"{case.vehicle.name}_{case.course.name}_{args.speed:g}kmh_"
               f"{datetime.now():%Y%m%dT%H%M%S}")
@@ -931,6 +941,7 @@ def cmd_simulate(args):
         if isinstance(error.partial, Result):        # the solve failed part-way: keep it
             write_run(args.out, run_id, error.partial, case.vehicle.spec, attrs=attrs)
         raise
+    metrics["course_covered_fraction"] = covered
     forces = pipeline.seat_force_path(case, result) if args.forces else None
     wall = time.perf_counter() - start
     run_id = write_run(args.out, run_id, result, case.vehicle.spec, metrics, modes,

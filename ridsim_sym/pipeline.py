@@ -3,6 +3,7 @@ modes -> simulation -> metrics. Each stage is also usable on its own (see the RE
 from __future__ import annotations
 
 import json
+import logging
 from dataclasses import dataclass
 
 import numpy as np
@@ -16,6 +17,7 @@ from .ride import ride_metrics
 from .ride.absorbed_power import DEFAULT_FORM
 from .solvers import CompiledModel, build, natural_modes, simulate, static_equilibrium
 from .solvers.compiled import CourseFunctions
+from .solvers.modes import UnstableEquilibrium
 from .solvers.integrators import DEFAULT as INTEGRATOR
 from .vehicles import Vehicle, vehicle_path
 from .vehicles.files import load
@@ -43,7 +45,9 @@ def prepare(vehicle_name="m113a1-B", course_name="flat", model=None, wheel=None,
         raise InputError(f"speed must be a non-negative number of km/h, got {speed_kmh}")
     profile = (course_name if isinstance(course_name, Profile)
                else course(course_name, seed))
-    chosen, compiled = _variant(vehicle_name, profile, model, wheel, track, compile_c)
+    spec = load(vehicle_path(vehicle_name))
+    check_course_scale(profile, spec)                 # before any build
+    chosen, compiled = _variant(spec, profile, model, wheel, track, compile_c)
     values = dict(overrides or {})
     values.setdefault("V", speed_kmh * KMH)
     return Case(chosen, profile, compiled, compiled.p(values))
@@ -54,12 +58,12 @@ def prepare(vehicle_name="m113a1-B", course_name="flat", model=None, wheel=None,
 _VARIANTS: dict = {}
 
 
-def _variant(vehicle_name, profile: Profile, model, wheel, track, compile_c):
+def _variant(spec: dict, profile: Profile, model, wheel, track, compile_c):
     """The vehicle variant (file, MODEL, wheel, track), built and compiled once per process:
     where the course is run-time data (a C compiler) it serves every course, each case's
     CompiledModel installing its own (components/terrain.py); on the VM, whose graphs hold
-    the course, once per course. A changed vehicle file is a new variant."""
-    spec = load(vehicle_path(vehicle_name))
+    the course, once per course. A changed vehicle file is a new variant (`spec`: the vehicle
+    file, loaded)."""
     key = (json.dumps(spec, sort_keys=True, default=str), model, wheel, track, compile_c,
            compiler(), terrain_key(profile), str(cache_dir()))
     if key in _VARIANTS:
@@ -166,12 +170,31 @@ def _output(case, q, name):
     return float(values[case.model.output_names.index(name)])
 
 
+FREE_MODE_HZ = 0.05     # below it a mode has no stiffness worth the name: a free motion
+
+
 def modes(case: Case, stiffness="tangent"):
+    """The static equilibrium and the natural modes there; a free hull motion (a mode under
+    FREE_MODE_HZ that the hull's pitch or bounce dominates: nothing holds the hull there, e.g.
+    one station, or every station at one place) is warned about with its likely cause."""
     settled = equilibrium(case)
     try:
-        return settled, natural_modes(case.model, case.p, settled.q, stiffness=stiffness)
-    except InputError as error:                         # an unstable equilibrium
+        found = natural_modes(case.model, case.p, settled.q, stiffness=stiffness)
+    except UnstableEquilibrium as error:
+        hint = (": nothing holds the hull's pitch (one station, or every station at one "
+                "place?)" if error.coordinate == "theta_h" else "")
+        raise _named(case, f"{error}{hint}") from None
+    except InputError as error:
         raise _named(case, error) from None
+    for f, dominant in zip(found.f_hz, found.dominant):
+        if f < FREE_MODE_HZ and dominant in ("theta_h", "y_h"):
+            motion = "pitch" if dominant == "theta_h" else "bounce"
+            logging.getLogger("ridsim_sym").warning(
+                "%s: the hull's %s is free (a %.3g Hz mode): nothing holds it there (one "
+                "station, or every station at one place?); over a course it drifts until "
+                "something else stops it", case.vehicle.spec.get("file") or case.vehicle.name,
+                motion, f)
+    return settled, found
 
 
 def linearize(case: Case, stiffness="tangent"):
@@ -202,17 +225,89 @@ def max_step(case: Case):
     return case.course.feature_length / (STEPS_PER_FEATURE * speed) if speed > 0 else None
 
 
+SETTLE_AFTER_S = 1.0     # s: a run goes on this long after the rear leaves the rough part
+
+
+def crossing_distance(case: Case) -> float:
+    """How far the vehicle goes from its start (front at the course's start) until its rear
+    leaves the course's rough part (the last point off the first point's level): the course's
+    length for a random course, the obstacle's for an obstacle on a flat run-out."""
+    y, x = case.course.y, case.course.x
+    rough = np.flatnonzero(np.abs(y - y[0]) > 1e-9)
+    end = x[min(rough[-1] + 1, x.size - 1)] if rough.size else x[0]
+    hull = case.vehicle.spec["hull"]
+    return float(end - x[0] + hull["front"] - hull["rear"])
+
+
+def crossing_time(case: Case) -> float:
+    """The run that crosses the course at the case's speed and settles SETTLE_AFTER_S after
+    (`simulate`'s default --t-end); 2.5 s at rest."""
+    speed = case.p[case.model.parameters.names.index("V")]
+    return crossing_distance(case) / speed + SETTLE_AFTER_S if speed > 0 else 2.5
+
+
+def course_covered(case: Case, t_end: float) -> float:
+    """The fraction of the crossing (crossing_distance) a run of t_end seconds covers, <= 1."""
+    speed = case.p[case.model.parameters.names.index("V")]
+    distance = crossing_distance(case)
+    return 1.0 if distance <= 0 else float(min(1.0, t_end * speed / distance))
+
+
+# Relief a course may have within two of the vehicle's lengths, in c.g. heights: no ground
+# vehicle rides over more (ten c.g. heights in two lengths is a 45 deg slope under the M113A1,
+# beyond any tracked vehicle's gradeability); a CSV course in millimetres has 1000 times its
+# relief, and a spike of one bad point as much as its value.
+MAX_RELIEF_CG_HEIGHTS = 10.0
+# A seat or hull peak no vehicle survives: a run past it is a wrong input, not a ride.
+IMPLAUSIBLE_PEAK_G = 100.0
+
+
+def check_course_scale(profile: Profile, spec: dict):
+    """InputError if the course's relief within two of the vehicle's lengths exceeds
+    MAX_RELIEF_CG_HEIGHTS c.g. heights (every window of one length lies inside two
+    consecutive blocks of it: the blocks' joint range bounds the window's)."""
+    hull = spec["hull"]
+    length = hull["front"] - hull["rear"]
+    limit = MAX_RELIEF_CG_HEIGHTS * hull["cg_height"]
+    starts = np.flatnonzero(np.diff(np.floor((profile.x - profile.x[0]) / length),
+                                    prepend=-1.0))
+    highs, lows = np.maximum.reduceat(profile.y, starts), np.minimum.reduceat(profile.y, starts)
+    if highs.size > 1:
+        highs, lows = np.maximum(highs[1:], highs[:-1]), np.minimum(lows[1:], lows[:-1])
+    relief = float(np.max(highs - lows))
+    if relief > limit:
+        raise InputError(f"course {profile.name}: {relief:.3g} m of relief within "
+                         f"{2 * length:.1f} m (two of the vehicle's lengths), more than ten "
+                         f"times its c.g. height ({limit:.3g} m): are the heights in "
+                         "millimetres? a CSV course gives x, y in metres")
+
+
 def run(case: Case, t_end: float, dt_out=1 / 150, rtol=RIDE_RTOL, atol=None, progress=None,
         integrator=INTEGRATOR, window=None, absorbed_power=DEFAULT_FORM):
     """Settle on flat ground, then cross the course; returns (result, equilibrium, modes, metrics).
     atol defaults to rtol / 100 (m, rad and their rates); `window` (start, stop) s: the metrics
     of that part of the run (ride.trace_metrics); `absorbed_power`: the form absorbed_power_w
-    is taken by (both are in the metrics)."""
+    is taken by (both are in the metrics). A course run at 0 km/h is refused (the vehicle
+    would stand before the course and every metric be 0); a run whose seat or hull peak passes
+    IMPLAUSIBLE_PEAK_G ends with a SolveError (status "implausible", the run kept)."""
+    speed = case.p[case.model.parameters.names.index("V")]
+    if speed <= 0 and np.ptp(case.course.y) > 0:
+        raise _named(case, f"a run over {case.course.name} at 0 km/h stands still before the "
+                           "course (every metric would be 0): give the speed (speed_kmh, "
+                           "--speed)")
     atol = rtol / 100 if atol is None else atol
     settled, linear = modes(case)
     result = simulate(case.model, case.p, settled.q, t_end, dt_out=dt_out, max_step=max_step(case),
                       rtol=rtol, atol=atol, progress=progress, integrator=integrator)
-    return result, settled, linear, ride_metrics(result, window=window, form=absorbed_power)
+    metrics = ride_metrics(result, window=window, form=absorbed_power)
+    worst = max((metrics[k] or 0.0) for k in ("seat_peak_g", "hull_peak_g"))
+    if not worst <= IMPLAUSIBLE_PEAK_G:
+        result.status = "implausible"
+        result.message = (f"a {worst:.3g} g peak, beyond the {IMPLAUSIBLE_PEAK_G:g} g no vehicle "
+                          "survives: check the course's units and the vehicle's masses")
+        raise SolveError(f"{case.vehicle.name} over {case.course.name}: {result.message}",
+                         partial=result)
+    return result, settled, linear, metrics
 
 
 @dataclass

@@ -44,7 +44,8 @@ def test_simulate_json_has_the_contract_keys_and_writes_archive_and_figure(capsy
     assert set(summary["metrics"]) == METRIC_KEYS | {
         "hull_absorbed_power_w", "absorbed_power_lee_pradko_w", "absorbed_power_filter_w",
         "hull_absorbed_power_lee_pradko_w", "hull_absorbed_power_filter_w", "seat_mtvv_m_s2",
-        "seat_crest_factor", "seat_fore_aft_wd_rms_m_s2", "seat_vtv_m_s2"}
+        "seat_crest_factor", "seat_fore_aft_wd_rms_m_s2", "seat_vtv_m_s2",
+        "course_covered_fraction"}
     metrics = summary["metrics"]
     # The course is felt: the seat sees several tenths of a g, the 25 Hz filter bounds the peak.
     assert 0.2 < metrics["seat_peak_g"] < 5.0 and 0 < metrics["seat_rms_g"] < metrics["seat_peak_g"]
@@ -327,3 +328,58 @@ def test_simulate_forces_keeps_the_force_path_and_ranks_it(capsys, tmp_path):
     np.testing.assert_allclose(forces["seat_acc_y"].sum(axis=1), run["outputs"]["seat_acc_y"],
                                atol=1e-8)
     assert (tmp_path / "f_forces.png").stat().st_size > 0
+
+
+def test_a_course_in_millimetres_is_refused_with_a_hint(capsys, tmp_path):
+    """The trap: a 6 in half-round written in millimetres (a 152 m bump) ran and gave a seat
+    peak of 3e12 g with status ok. Now the course's relief within two vehicle lengths is held
+    to ten c.g. heights, and the line says what is likely wrong."""
+    x = np.linspace(0.0, 304.8, 41)
+    y = np.sqrt(np.maximum(152.4 ** 2 - (x - 152.4) ** 2, 0.0))
+    csv = tmp_path / "bump_mm.csv"
+    csv.write_text("x,y\n" + "\n".join(f"{a:g},{b:g}" for a, b in zip(x, y)))
+    code, _, err = run_cli(capsys, "simulate", "m113a1-B", *LIGHT, "--course", str(csv),
+                           "--out", str(tmp_path / "r.h5"))
+    assert code == 2 and "millimetres" in err and len(err.strip().splitlines()) == 1
+
+
+def test_a_run_at_rest_over_a_course_is_refused():
+    """The trap: prepare(vehicle, course) defaults to 0 km/h, and a run then gave all-zero
+    metrics over a course the vehicle never reached."""
+    from ridsim_sym import pipeline
+    from ridsim_sym.errors import InputError
+    case = pipeline.prepare("examples/two-axle.toml", "half-round-6in", compile_c=False)
+    with pytest.raises(InputError, match="0 km/h"):
+        pipeline.run(case, 1.0)
+
+
+def test_simulate_crosses_the_course_by_default_and_flags_a_shorter_run(capsys, tmp_path):
+    """Without --t-end the run lasts until the rear has left the course's rough part, plus 1 s
+    (the trap: 2.5 s on every course, 21 m of the pave's 243 m at 30 km/h); a shorter run says
+    so on stderr and in course_covered_fraction."""
+    from ridsim_sym import pipeline
+    case = pipeline.prepare("m113a1-B", "half-round-6in", *LIGHT[1::2], speed_kmh=20.0)
+    expected = (0.3048 + 2.337 + 2.527) / (20.0 / 3.6) + 1.0
+    assert pipeline.crossing_time(case) == pytest.approx(expected, rel=1e-3)
+    code, stdout, err = run_cli(capsys, "simulate", "m113a1-B", *LIGHT, "--speed", "20",
+                                "--out", str(tmp_path / "r.h5"), "--json")
+    summary = json.loads(stdout)
+    assert code == 0 and summary["t_end_s"] == pytest.approx(expected, rel=1e-3)
+    assert summary["metrics"]["course_covered_fraction"] == 1.0 and "covers" not in err
+    code, stdout, err = run_cli(capsys, "simulate", "m113a1-B", *LIGHT, "--speed", "20",
+                                "--t-end", "0.5", "--out", str(tmp_path / "r.h5"), "--json")
+    covered = json.loads(stdout)["metrics"]["course_covered_fraction"]
+    assert covered == pytest.approx(0.5 * (20.0 / 3.6) / (0.3048 + 2.337 + 2.527), rel=1e-3)
+    assert "ridsim: warning: the run covers" in err
+
+
+def test_a_run_past_any_survivable_peak_ends_as_implausible(monkeypatch, tmp_path):
+    """Metrics no vehicle survives are a wrong input: the run ends with a SolveError (exit 1
+    from the command line), kept with status implausible, never stored as ok."""
+    from ridsim_sym import pipeline
+    from ridsim_sym.errors import SolveError
+    monkeypatch.setattr(pipeline, "IMPLAUSIBLE_PEAK_G", 0.05)
+    case = pipeline.prepare("m113a1-B", "half-round-6in", *LIGHT[1::2], speed_kmh=14.3)
+    with pytest.raises(SolveError, match="implausible|beyond") as failed:
+        pipeline.run(case, 1.0)
+    assert failed.value.partial.status == "implausible"

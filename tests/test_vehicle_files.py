@@ -368,3 +368,35 @@ def test_a_bad_unit_reference_gives_one_line(tmp_path, capsys, units, station, f
     assert main(["modes", str(path)]) == 2
     err = capsys.readouterr().err
     assert fragment in err and len(err.strip().splitlines()) == 1
+
+
+def test_a_hull_whose_mass_and_inertia_are_not_one_hulls_is_refused(tmp_path, capsys):
+    """The trap: a 4 kg hull (tonnes typed as kg) with a 1000 kg hull's pitch inertia was
+    accepted and gave a 54 Hz "hull" mode. Its radius of gyration against its length says
+    which number is off."""
+    path = write(tmp_path, SMALL.replace("mass = 1000.0", "mass = 4.0", 1))
+    assert main(["modes", str(path)]) == 2
+    err = capsys.readouterr().err
+    assert "4 kg hull" in err and "tonnes" in err and err.count("\n") == 1
+
+
+def test_a_hull_nothing_holds_in_pitch_is_refused_with_the_likely_cause(tmp_path, capsys,
+                                                                        monkeypatch):
+    """One station under the c.g.: the hull balances on it (an unstable pitch, or a free one
+    at 0 Hz). `modes` says so with the likely cause instead of listing the mode silently."""
+    monkeypatch.setenv("RIDSIM_COMPILE", "0")
+    text = ONE_STATION.replace("a = 1.2", "a = 0.0", 1)
+    assert "a = 0.0" in text
+    assert main(["modes", str(write(tmp_path, text))]) == 2
+    err = capsys.readouterr().err
+    assert "theta_h" in err and "one station" in err and err.count("\n") == 1
+
+
+def test_a_hull_free_to_pitch_is_warned_about(tmp_path, capsys, monkeypatch):
+    """One station under the c.g. at its height: the hull stands in neutral balance, its pitch
+    a 0 Hz mode. `modes` lists it and warns with the likely cause (a run would drift)."""
+    monkeypatch.setenv("RIDSIM_COMPILE", "0")
+    text = ONE_STATION.replace("a = 1.2", "a = 0.0", 1).replace("b = -0.2", "b = 0.0", 1)
+    assert main(["modes", str(write(tmp_path, text))]) == 0
+    err = capsys.readouterr().err
+    assert "ridsim: warning:" in err and "the hull's pitch is free" in err and "one station" in err

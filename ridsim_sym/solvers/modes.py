@@ -53,6 +53,15 @@ class Modes:
         return columns, mac[rows, columns]
 
 
+
+class UnstableEquilibrium(InputError):
+    """The static solution is a maximum of the energy along `coordinate` (the mode that
+    dominates the negative stiffness): nothing holds the model there."""
+
+    def __init__(self, message, coordinate):
+        super().__init__(message)
+        self.coordinate = coordinate
+
 def natural_modes(model, p, q_eq, stiffness="tangent", t=0.0) -> Modes:
     if stiffness not in ("tangent", "secant"):
         raise InputError(f"unknown stiffness {stiffness!r} (use tangent or secant)")
@@ -68,8 +77,9 @@ def natural_modes(model, p, q_eq, stiffness="tangent", t=0.0) -> Modes:
     unstable = np.flatnonzero(w2 < -UNSTABLE_TOLERANCE * max(np.abs(w2).max(), 1.0))
     if unstable.size:
         k = int(unstable[0])
-        raise InputError(f"unstable equilibrium: mode {k + 1} ({dominant[k]}) has negative "
-                         f"{stiffness} stiffness (omega^2 = {w2[k]:.3g} 1/s^2)")
+        raise UnstableEquilibrium(f"unstable equilibrium: mode {k + 1} ({dominant[k]}) has "
+                                  f"negative {stiffness} stiffness (omega^2 = {w2[k]:.3g} "
+                                  "1/s^2)", dominant[k])
     f_hz = np.sqrt(np.clip(w2, 0.0, None)) / (2 * np.pi)
     # Damped: x' = A x with x = [q; qd].
     n = model.n

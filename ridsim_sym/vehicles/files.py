@@ -401,10 +401,31 @@ class _Checker:
                              f"|y| <= {CURVE_Y:g}, SI units)")
 
 
+# A hull's radius of gyration in pitch, sqrt(I / m), against its length: a uniform beam has
+# 0.29 of it, the M113A1 0.27, the bundled wheeled vehicles 0.25-0.31. Outside 0.1-0.6 the mass
+# and the inertia do not describe one hull (a mass typed in tonnes, an inertia in t m^2).
+GYRATION_RANGE = (0.1, 0.6)
+
+
+def _check_hull_inertia(check, hull):
+    length = hull["front"] - hull["rear"]
+    if length <= 0:
+        return                                  # the outline's own check names it
+    ratio = (hull["pitch_inertia"] / hull["mass"]) ** 0.5 / length
+    if not GYRATION_RANGE[0] <= ratio <= GYRATION_RANGE[1]:
+        likely = ("the mass in tonnes (or the inertia in kg m^2 of a heavier hull)?"
+                  if ratio > GYRATION_RANGE[1] else "the inertia in t m^2 (or the mass in g)?")
+        check.fail("hull", f"a {hull['mass']:g} kg hull with {hull['pitch_inertia']:g} kg m^2 "
+                           f"of pitch inertia has a radius of gyration of "
+                           f"{ratio * length:.3g} m, {ratio:.2f} of its {length:.2f} m length "
+                           f"(a hull: {GYRATION_RANGE[0]:g}-{GYRATION_RANGE[1]:g}): {likely}")
+
+
 def _check(path, data):
     check = _Checker(path)
     check.table("", data, SECTIONS)
     hull = data["hull"]
+    _check_hull_inertia(check, hull)
     seat = data["seat"]
     needs = {"none": (), "rigid": ("a", "b"), "suspended": ("a", "b", "mass", "free_length", "law")}
     for key in needs[seat["type"]]:
