@@ -345,13 +345,14 @@ def _layout(case):
 
 def cmd_linearize(args):
     from . import pipeline
-    from .io.archive import check_writable
+    from .io.archive import check_not_an_archive, check_writable
     from .solvers.linear import linearize
     if args.matrices is not None:
         if Path(args.matrices).suffix not in (".mat", ".npz", ".h5"):
             raise InputError(f"--out {args.matrices}: the file name must end in .mat, .npz or "
                              ".h5")
         check_writable(args.matrices, "--out")
+        check_not_an_archive(args.matrices, "--out", "a linear model's matrices file")
     # nothing to integrate: the model stays on CasADi's VM (no compile)
     case = pipeline.prepare(args.vehicle, "flat", args.model, args.wheel, args.track, 0.0,
                             _overrides(args.set), compile_c=False)
@@ -471,7 +472,7 @@ def cmd_spectral(args):
 def cmd_export(args):
     import csv
     from .io import list_runs, read_result
-    from .io.archive import check_writable
+    from .io.archive import check_not_an_archive, check_writable
     runs = list_runs(args.archive)
     if args.run is not None and args.run not in runs:
         from .core.parameters import unknown_name_message
@@ -497,6 +498,10 @@ def cmd_export(args):
             written.append(str(path))
     else:
         check_writable(args.netcdf, "--netcdf")
+        if Path(args.netcdf).resolve() == Path(args.archive).resolve():
+            raise InputError(f"--netcdf {args.netcdf}: is the archive being exported; the "
+                             "export would replace it: give another file name")
+        check_not_an_archive(args.netcdf, "--netcdf", "a netCDF export")
         Path(args.netcdf).unlink(missing_ok=True)
         for run_id in chosen:
             read_result(args.archive, run_id).to_xarray().to_netcdf(
@@ -1014,9 +1019,10 @@ FIGURE_SUFFIXES = (".png", ".pdf", ".svg", ".jpg", ".jpeg", ".tif", ".tiff", ".w
 def _check_targets(args):
     """Every output the command was given is checked before any work starts (one line and exit
     2, not a traceback after minutes of computing)."""
-    from .io.archive import check_target, check_writable
+    from .io.archive import check_archive_name, check_target, check_writable
     if getattr(args, "out", None) is not None:
         check_target(args.out)
+        check_archive_name(args.out)
     for option, suffixes in (("plot", FIGURE_SUFFIXES), ("animate", (".gif",))):
         path = getattr(args, option, None)
         if path is None:

@@ -383,3 +383,40 @@ def test_a_run_past_any_survivable_peak_ends_as_implausible(monkeypatch, tmp_pat
     with pytest.raises(SolveError, match="implausible|beyond") as failed:
         pipeline.run(case, 1.0)
     assert failed.value.partial.status == "implausible"
+
+
+@pytest.mark.parametrize("argv", [
+    ("nrmm", "m113a1-B", "--out", "{folder}/n.png"),
+    ("nrmm", "m113a1-B", "--plot", "{folder}/n.png", "--out", "{folder}/n.png"),
+    ("nrmm", "m113a1-B", "--out", "{folder}/n.csv"),
+    ("validate", "--no-predictions", "--out", "{folder}/v.md"),
+    ("simulate", "m113a1-B", "--out", "{folder}/r.json"),
+], ids=["nrmm figure", "nrmm figure twice", "nrmm csv", "validate report", "simulate json"])
+def test_an_archive_given_a_derived_outputs_name_is_refused_before_any_work(capsys, tmp_path,
+                                                                            argv):
+    """The data-loss paths: each of these exited 0 with the archive written and then replaced
+    by the figure, the Markdown report or the CSV that takes its name beside it."""
+    code, _, err = run_cli(capsys, *(a.format(folder=tmp_path) for a in argv))
+    assert code == 2 and "must end in .h5 or .hdf5" in err and len(err.splitlines()) == 1
+    assert not list(tmp_path.iterdir())                      # nothing written
+
+
+def test_an_export_or_matrices_never_replace_an_archive(capsys, tmp_path):
+    """`export a.h5 --netcdf a.h5` deleted a.h5; `--netcdf other.h5` and `linearize --out
+    other.h5` silently replaced another archive. Now each is one line, the archives intact."""
+    import shutil
+    archive = tmp_path / "a.h5"
+    assert run_cli(capsys, "simulate", "m113a1-B", *LIGHT, "--t-end", "0.3", "--out",
+                   str(archive))[0] == 0
+    other = tmp_path / "other.h5"
+    shutil.copy(archive, other)
+    before = archive.read_bytes(), other.read_bytes()
+    for argv, fragment in ((("export", str(archive), "--netcdf", str(archive)),
+                            "is the archive being exported"),
+                           (("export", str(archive), "--netcdf", str(other)),
+                            "is a ridsim archive"),
+                           (("linearize", "m113a1-B", *LIGHT, "--out", str(other)),
+                            "is a ridsim archive")):
+        code, _, err = run_cli(capsys, *argv)
+        assert code == 2 and fragment in err and len(err.splitlines()) == 1, err
+    assert (archive.read_bytes(), other.read_bytes()) == before

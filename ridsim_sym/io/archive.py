@@ -191,6 +191,35 @@ def check_target(path, option="--out"):
         raise InputError(f"{option} {path}: the file exists and is not an HDF5 archive")
 
 
+ARCHIVE_SUFFIXES = (".h5", ".hdf5")
+
+
+def check_archive_name(path, option="--out"):
+    """An archive's name ends in .h5 or .hdf5: a figure's, a report's or a CSV's name given as
+    an archive would have the derived output written over the archive beside it (the figure,
+    the Markdown report and the CSV take the archive's name with their own suffix)."""
+    if Path(path).suffix.lower() not in ARCHIVE_SUFFIXES:
+        raise InputError(f"{option} {path}: an archive's name must end in "
+                         f"{' or '.join(ARCHIVE_SUFFIXES)} (its figure, report and CSV are "
+                         "written beside it under their own suffixes)")
+
+
+def check_not_an_archive(path, option, what):
+    """InputError if `path` is an existing ridsim archive (HDF5 with runs, a study or reports):
+    a derived output (`what`: matrices, a netCDF export) is never written over one."""
+    path = Path(path)
+    if not (path.is_file() and h5py.is_hdf5(path)):
+        return
+    try:
+        with h5py.File(path, "r") as archive:
+            held = [name for name in ("runs", "study", "reports", "nrmm") if name in archive]
+    except OSError:
+        return
+    if held:
+        raise InputError(f"{option} {path}: is a ridsim archive (it holds {', '.join(held)}); "
+                         f"{what} is never written over one: give another file name")
+
+
 def check_writable(path, option):
     """InputError unless a file can be written at `path` (its folder may not exist yet)."""
     if not str(path).strip():
