@@ -236,7 +236,14 @@ def run_nrmm(plan: NrmmPlan, out, executor, progress=None, retry_failed=False) -
     """Every search of `plan` not answered by the runs already in the archive `out`, on
     `executor` (with `retry_failed` also those whose recorded runs failed: searched again from
     the start, their old runs replaced); the runs are written after each search, the curves at
-    the end. Returns the report: {ride: [...], shock: [...], archive, csv, wall_s, ...}."""
+    the end. Returns the report: {ride: [...], shock: [...], archive, csv, wall_s, ...}. The
+    job holds the archive from start to end (io.archive.job_lock)."""
+    from .io.archive import job_lock
+    with job_lock(out, f"the nrmm job {plan.name}"):
+        return _run_nrmm(plan, out, executor, progress, retry_failed)
+
+
+def _run_nrmm(plan: NrmmPlan, out, executor, progress, retry_failed) -> dict:
     from .io.archive import remove_stale_scratch, write_study_rows
     from .solvers.executors import WorkerDied
     out = Path(out)

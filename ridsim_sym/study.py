@@ -384,7 +384,13 @@ def run_study(study: Study, out, executor, workers: int, progress=None,
               retry_failed=False, replace_other=False) -> dict:
     """Run every case of `study` not yet recorded in the archive `out` (with `retry_failed`
     also those recorded as failed; an archive of another study: recorded_job); returns a
-    summary."""
+    summary. The job holds the archive from start to end (io.archive.job_lock)."""
+    from .io.archive import job_lock
+    with job_lock(out, f"the study {study.name}"):
+        return _run_study(study, out, executor, workers, progress, retry_failed, replace_other)
+
+
+def _run_study(study: Study, out, executor, workers, progress, retry_failed, replace_other):
     from .io.archive import remove_stale_scratch, write_study_rows
     from .solvers.executors import WorkerDied
     check_parameters(study)

@@ -329,3 +329,22 @@ def test_an_edited_vehicle_file_or_course_is_another_study(tmp_path):
     assert second != first
     (tmp_path / "small.toml").write_text(SMALL.replace("mass = 1000.0", "mass = 1100.0"))
     assert load_study(path).digest() not in (first, second)
+
+
+def test_a_second_job_on_an_archive_in_use_is_refused_naming_the_first(tmp_path, capsys):
+    """Two jobs on one new archive both used to exit 0, one's cases gone or mixed into the
+    other's. A job holds its archive from start to end: a sweep or an nrmm job started on an
+    archive another job holds is refused in one line that names it, and writes nothing."""
+    from ridsim_sym.io.archive import job_lock
+    out = tmp_path / "two.h5"
+    path = study_file(tmp_path)
+    with job_lock(out, "the study first-job"):
+        assert main(["sweep", str(path), "--workers", "1", "--out", str(out)]) == 2
+        err = capsys.readouterr().err
+        assert "is in use by the study first-job" in err and err.count("\n") == 1
+        assert main(["nrmm", "examples/two-axle.toml", "--rms", "1", "--heights", "none",
+                     "--seeds", "1", "--workers", "1", "--out", str(out)]) == 2
+        assert "is in use by the study first-job" in capsys.readouterr().err
+    assert not out.exists()
+    # held no longer, the archive takes the job
+    assert main(["sweep", str(path), "--workers", "1", "--out", str(out)]) == 0

@@ -77,6 +77,40 @@ def _turn(path: Path):
             fcntl.flock(lock.fileno(), fcntl.LOCK_UN)
 
 
+@contextmanager
+def job_lock(path, job: str):
+    """Hold the archive at `path` for one job (a sweep, an nrmm job, a band study) from start
+    to end: an exclusive lock on the sidecar `.<name>.job`, released when the job ends or its
+    process dies. A second job on the same archive is refused in one line naming the job that
+    holds it (the per-write lock, _turn, serialises single writes, not jobs: two jobs on one
+    new archive each saw it empty and mixed or dropped each other's cases)."""
+    if fcntl is None:
+        yield
+        return
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    sidecar = path.with_name(f".{path.name}.job")
+    with open(sidecar, "a+") as lock:
+        try:
+            fcntl.flock(lock.fileno(), fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            lock.seek(0)
+            holder = lock.read().strip() or "another job"
+            raise InputError(f"archive {path} is in use by {holder}: wait for it to end, or "
+                             "give this job another --out") from None
+        try:
+            lock.seek(0)
+            lock.truncate()
+            lock.write(f"{job} ({command_line or 'ridsim'}, pid {os.getpid()}, since "
+                       f"{time.strftime('%H:%M:%S')})")
+            lock.flush()
+            yield
+        finally:
+            lock.seek(0)
+            lock.truncate()
+            fcntl.flock(lock.fileno(), fcntl.LOCK_UN)
+
+
 def _kept(path, fill):
     """fill(archive) on the archive at `path`; if that archive cannot take it (a folder, a file
     that is not HDF5, a read-only place), on a new archive beside it (else in the temporary
