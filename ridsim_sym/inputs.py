@@ -15,11 +15,27 @@ from .errors import InputError
 MAX_INPUT_BYTES = 20_000_000
 
 
-def read_text(path, what: str) -> str:
-    """The text of the `what` file at `path` (e.g. "vehicle file")."""
+def require_regular(path, what: str) -> Path:
+    """InputError unless `path` is a regular file, checked without opening it (opening a FIFO
+    blocks until something writes to it: a hang, not an error)."""
     path = Path(path)
     try:
-        with open(path, "rb") as handle:
+        mode = os.stat(path).st_mode
+    except OSError as error:
+        raise InputError(f"cannot read {what} {path}: {error.strerror or error}") from None
+    if not stat.S_ISREG(mode):
+        kind = ("a folder" if stat.S_ISDIR(mode) else "a FIFO (named pipe)" if stat.S_ISFIFO(mode)
+                else "a device or socket")
+        raise InputError(f"cannot read {what} {path}: {kind}, not a regular file")
+    return path
+
+
+def read_text(path, what: str) -> str:
+    """The text of the `what` file at `path` (e.g. "vehicle file")."""
+    path = require_regular(path, what)
+    try:
+        # O_NONBLOCK: should the path have become a FIFO since the check, open does not wait
+        with os.fdopen(os.open(path, os.O_RDONLY | os.O_NONBLOCK), "rb") as handle:
             mode = os.fstat(handle.fileno()).st_mode
             if not stat.S_ISREG(mode):
                 raise InputError(f"cannot read {what} {path}: not a regular file")

@@ -420,3 +420,18 @@ def test_an_export_or_matrices_never_replace_an_archive(capsys, tmp_path):
         code, _, err = run_cli(capsys, *argv)
         assert code == 2 and fragment in err and len(err.splitlines()) == 1, err
     assert (archive.read_bytes(), other.read_bytes()) == before
+
+
+def test_a_fifo_given_as_a_course_a_vehicle_or_an_archive_is_refused_not_waited_on(capsys,
+                                                                                  tmp_path):
+    """Opening a FIFO blocks until something writes to it: each of these hung for ever."""
+    import os
+    fifo = tmp_path / "pipe.csv"
+    os.mkfifo(fifo)
+    for argv in (("simulate", "m113a1-B", *LIGHT, "--course", str(fifo), "--out",
+                  str(tmp_path / "r.h5")),
+                 ("modes", str(fifo)),
+                 ("report", str(fifo)),
+                 ("simulate", "m113a1-B", *LIGHT, "--out", str(fifo))):
+        code, _, err = run_cli(capsys, *argv)
+        assert code == 2 and "FIFO" in err and len(err.splitlines()) == 1, (argv, err)

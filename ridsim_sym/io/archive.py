@@ -26,6 +26,7 @@ import numpy as np
 
 from .. import __version__
 from ..errors import InputError, OutputError
+from ..inputs import require_regular
 
 try:
     import fcntl
@@ -221,6 +222,8 @@ def check_target(path, option="--out"):
     file that is not HDF5, or a place that cannot be written."""
     check_writable(path, option)
     path = Path(path)
+    if path.exists():
+        require_regular(path, f"{option} archive")
     if path.exists() and not h5py.is_hdf5(path):
         raise InputError(f"{option} {path}: the file exists and is not an HDF5 archive")
 
@@ -515,6 +518,7 @@ def _unique(runs, run_id):
 def _reading(path):
     """The archive at `path` for reading; a file that is not one, or whose checksums fail (a
     garbled archive), is an InputError naming it."""
+    require_regular(path, "archive")
     try:
         archive = h5py.File(path, "r")
     except OSError as error:
