@@ -39,6 +39,17 @@ COURSE_HELP = (f"a built-in course ({', '.join(COURSES)}; `ridsim courses`), a p
                f"({PARAMETRIC_HELP}) or a CSV file of x, y in metres")
 
 
+def _seed(text):
+    """A seed: a whole number >= 0 (numpy's generators take no other)."""
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"a seed is a whole number >= 0, got {text!r}") from None
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"a seed is a whole number >= 0, got {value}")
+    return value
+
+
 def _absorbed_power_option(parser):
     parser.add_argument("--absorbed-power", default=ABSORBED_POWER, choices=ABSORBED_POWER_FORMS,
                         help="absorbed-power form: lee-pradko, the thesis's eq 1.7 on the "
@@ -109,7 +120,7 @@ def _parser():
                                                "through the linearised model (milliseconds)")
     common(spectral)
     spectral.add_argument("--course", default="lete48", help=COURSE_HELP)
-    spectral.add_argument("--seed", type=int, default=None,
+    spectral.add_argument("--seed", type=_seed, default=None,
                           help="the sample of a synthetic random course (default 0)")
     spectral.add_argument("--speed", type=float, default=13.5, help="km/h (default 13.5)")
     spectral.add_argument("--plot", default=None, help="PNG of the estimated seat PSD")
@@ -138,7 +149,7 @@ def _parser():
                                "median and 5-95 %% band of every row, estimates ranked by "
                                "influence (needs SALib: the bands extra)")
     validate.add_argument("--samples", type=int, default=64, help="band samples (default 64)")
-    validate.add_argument("--seed", type=int, default=0, help="the hypercube's seed")
+    validate.add_argument("--seed", type=_seed, default=0, help="the hypercube's seed")
     validate.add_argument("--workers", type=int, default=2, help="worker processes (default 2)")
     validate.add_argument("--dask", action="store_true",
                           help="run the bands on a local Dask cluster of --workers processes")
@@ -230,7 +241,7 @@ def _parser():
     sim = sub.add_parser("simulate", help="cross a course at constant speed")
     common(sim)
     sim.add_argument("--course", default="half-round-6in", help=COURSE_HELP)
-    sim.add_argument("--seed", type=int, default=None,
+    sim.add_argument("--seed", type=_seed, default=None,
                      help="sample of a synthetic random course (lete48, belgian-pave; default 0)")
     sim.add_argument("--speed", type=float, default=14.3, help="km/h")
     sim.add_argument("--t-end", type=float, default=None,

@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import json
 import math
+import os
 import time
 from dataclasses import dataclass, field
 from functools import cached_property
@@ -40,6 +41,9 @@ RMS_IN = (0.5, 1.0, 1.5, 2.0, 2.5, 3.0, 3.5)       # NRMM's roughness range (the
 HEIGHTS_IN = (6.0, 8.0, 10.0, 12.0, 14.0, 16.0)   # and its obstacle heights
 LOWEST_KMH = 3.0             # the slowest speed tried: below it no vehicle is "limited"
 TOL_KMH = 0.2
+# Searches one job may hold (seeds x rms levels + heights) before it asks to be told so: the
+# default job is 24, a limit search about 9 runs (RIDSIM_MAX_SEARCHES raises it)
+MAX_SEARCHES = 2000
 ROWS_PER_SEARCH = 1000       # case numbers: search index x this + run index within the search
 METRICS = ("absorbed_power_w", "hull_absorbed_power_w",
            *(power_key(form, hull) for form in FORMS for hull in (False, True)),
@@ -128,10 +132,19 @@ def plan_nrmm(vehicle, model=None, rms_in=RMS_IN, heights_in=HEIGHTS_IN, seeds=3
     for label, values in (("--rms", rms_in), ("--heights", heights_in)):
         if any(not (math.isfinite(v) and v > 0) for v in values):
             raise InputError(f"{label} takes positive inches, got {', '.join(map(str, values))}")
+        if len(set(values)) < len(values):
+            raise InputError(f"{label} lists a value twice ({', '.join(map(str, values))}): "
+                             "each level is one search")
     if not (isinstance(seeds, int) and seeds >= 1):
         raise InputError(f"--seeds must be a count >= 1, got {seeds}")
     if not (rms_in or heights_in):
         raise InputError("nothing to do: give --rms or --heights values")
+    searches = seeds * len(rms_in) + len(heights_in)
+    budget = int(os.environ.get("RIDSIM_MAX_SEARCHES", MAX_SEARCHES))
+    if searches > budget:
+        raise InputError(f"{searches} searches ({seeds} seeds x {len(rms_in)} rms levels + "
+                         f"{len(heights_in)} heights), about {9 * searches} runs, is over the "
+                         f"job budget of {budget}: ask for fewer, or raise RIDSIM_MAX_SEARCHES")
     spec = load(vehicle_path(vehicle))
     top = float(spec.get("max_speed_kmh", TOP_SPEED_KMH))
     hull = spec["hull"]["front"] - spec["hull"]["rear"]

@@ -435,3 +435,13 @@ def test_a_fifo_given_as_a_course_a_vehicle_or_an_archive_is_refused_not_waited_
                  ("simulate", "m113a1-B", *LIGHT, "--out", str(fifo))):
         code, _, err = run_cli(capsys, *argv)
         assert code == 2 and "FIFO" in err and len(err.splitlines()) == 1, (argv, err)
+
+
+@pytest.mark.parametrize("argv", [("simulate", "m113a1-B", "--course", "lete48", "--seed", "-1"),
+                                  ("spectral", "m113a1-B", "--course", "lete48", "--seed", "x"),
+                                  ("validate", "--bands", "--seed", "-1")])
+def test_a_negative_or_broken_seed_is_one_line_before_any_work(capsys, argv):
+    """Negative seeds were internal errors (numpy's generators refuse them), one of them after
+    20 s of band runs."""
+    code, _, err = run_cli(capsys, *argv)
+    assert code == 2 and "a seed is a whole number >= 0" in err and len(err.splitlines()) == 1

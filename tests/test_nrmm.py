@@ -295,3 +295,16 @@ def test_the_ride_limit_takes_the_absorbed_power_form_asked_for(small):
              for form in ("lee-pradko", "filter")]
     assert plans[0].digest() != plans[1].digest()
     assert plans[1].searches[0].as_job(plans[1])["absorbed_power"] == "filter"
+
+
+@pytest.mark.parametrize("options, fragment", [
+    ({"seeds": 100_000}, "over the job budget"),
+    ({"rms_in": (1.0, 1.0)}, "lists a value twice"),
+    ({"heights_in": (6.0, 6.0)}, "lists a value twice"),
+])
+def test_an_nrmm_job_is_checked_before_any_course_is_built(small, options, fragment):
+    """--seeds 100000 built 700 000 courses before any check and showed nothing for minutes;
+    --rms 1,1 counted as two levels, --heights 6,6 failed after every search had run."""
+    from ridsim_sym.nrmm import plan_nrmm
+    with pytest.raises(InputError, match=fragment):
+        plan_nrmm(small, **{"rms_in": (1.0,), "heights_in": (6.0,), "seeds": 1, **options})
