@@ -39,6 +39,25 @@ COURSE_HELP = (f"a built-in course ({', '.join(COURSES)}; `ridsim courses`), a p
                f"({PARAMETRIC_HELP}) or a CSV file of x, y in metres")
 
 
+def _json(value) -> str:
+    """One JSON object, strict: a value that is not a finite number (NaN, an infinite
+    speed, a limit not found) is null, as JSON has no other way to say it (json.dumps wrote
+    NaN and Infinity, which no JSON reader takes)."""
+    def finite(item):
+        if isinstance(item, float) and not math.isfinite(item):
+            return None
+        if isinstance(item, dict):
+            return {key: finite(v) for key, v in item.items()}
+        if isinstance(item, (list, tuple)):
+            return [finite(v) for v in item]
+        if isinstance(item, np.generic):
+            return finite(item.item())
+        if isinstance(item, np.ndarray):
+            return finite(item.tolist())
+        return item
+    return json.dumps(finite(value), allow_nan=False, default=str)
+
+
 def _seed(text):
     """A seed: a whole number >= 0 (numpy's generators take no other)."""
     try:
@@ -284,7 +303,7 @@ def _overrides(pairs):
 def cmd_schema(args):
     from .vehicles.files import schema_markdown, schema_tables
     if args.json:
-        print(json.dumps({title: {key: {"kind": kind, "required": required, "doc": doc,
+        print(_json({title: {key: {"kind": kind, "required": required, "doc": doc,
                                         "allowed": list(c) if isinstance(c, tuple) else c}
                                   for key, (kind, c, required, doc) in keys.items()
                                   if not isinstance(c, dict)}
@@ -304,7 +323,7 @@ def cmd_params(args):
              "upper": p.upper, "doc": p.doc, "set_up_at_static": p.name in set_up}
             for p in chosen.model.parameters]
     if args.json:
-        print(json.dumps({"vehicle": args.vehicle, "model": chosen.spec["model"],
+        print(_json({"vehicle": args.vehicle, "model": chosen.spec["model"],
                           "parameters": rows}))
         return
     print(f"{args.vehicle} MODEL {chosen.spec['model']}: {len(rows)} parameters (--set "
@@ -382,7 +401,7 @@ def cmd_linearize(args):
                    name: list(getattr(linear, name).shape) for name in "ABCD"},
                "damped_f_hz": damped.tolist(), "file": args.matrices}
     if args.json:
-        print(json.dumps(summary))
+        print(_json(summary))
         return
     print(f"{args.vehicle} {_layout(case)} linearised at static equilibrium "
           f"({args.stiffness} stiffness): {len(linear.states)} states, {len(linear.inputs)} "
@@ -426,7 +445,7 @@ def cmd_frf(args):
                "peak_f_hz": float(FRF_HZ[peak]), "peak_magnitude": float(abs(response[peak])),
                "figure": figure}
     if args.json:
-        print(json.dumps(summary))
+        print(_json(summary))
         return
     print(f"{args.vehicle} {_layout(case)} at {args.speed:g} km/h: {output} per m of profile, "
           f"{FRF_HZ[0]:g}-{FRF_HZ[-1]:g} Hz; largest {abs(response[peak]):.4g} {unit}/m at "
@@ -467,7 +486,7 @@ def cmd_spectral(args):
                **{k: estimate[k] for k in ("rms_g", "absorbed_power_w", "wk_rms_m_s2")},
                "wall_s": wall, "linearize_s": linearized - start, "figure": figure}
     if args.json:
-        print(json.dumps(summary))
+        print(_json(summary))
         return
     print(f"{args.vehicle} {_layout(case)} over {course_label} at {args.speed:g} km/h, "
           f"spectral estimate of {output} in {wall * 1e3:.0f} ms (the linearisation "
@@ -519,7 +538,7 @@ def cmd_export(args):
                 args.netcdf, mode="a", group=run_id, engine="h5netcdf")
         written.append(str(args.netcdf))
     if args.json:
-        print(json.dumps({"archive": args.archive, "runs": chosen, "written": written}))
+        print(_json({"archive": args.archive, "runs": chosen, "written": written}))
         return
     print(f"exported {len(chosen)} run{'s' if len(chosen) > 1 else ''} of {args.archive}: "
           + ", ".join(written))
@@ -540,7 +559,7 @@ def cmd_modes(args):
         Path(args.plot).parent.mkdir(parents=True, exist_ok=True)
         mode_shapes(case.vehicle, case.p, settled.q, modes, args.plot)
     if args.json:
-        print(json.dumps({"vehicle": args.vehicle, "model": case.vehicle.spec["model"],
+        print(_json({"vehicle": args.vehicle, "model": case.vehicle.spec["model"],
                           "stiffness": args.stiffness, "coordinates": modes.coordinate_names,
                           "equilibrium": settled.as_dict(), "residual": settled.residual,
                           "modes": modes.as_list(),
@@ -584,7 +603,7 @@ def cmd_validate(args):
     if args.bands:
         report["bands"] = _bands(args, executor, report)
     if args.json:
-        print(json.dumps(report))
+        print(_json(report))
         return
     print(validate.markdown(report["rows"], report["predictions"],
                             report["model_ii_comparison"]))
@@ -664,7 +683,7 @@ def cmd_limits(args):
                                            f"{args.vehicle} on {course}"))
     write_report(args.out, f"{args.kind}_limiting_speed_{args.vehicle}_{course}", report)
     if args.json:
-        print(json.dumps(report))
+        print(_json(report))
         return
     if random:
         spread = (f"mean {report['mean_kmh']:.1f} km/h, spread {report['min_kmh']:.1f}-"
@@ -727,7 +746,7 @@ def cmd_nrmm(args):
     label = f"{plan.spec['name']} MODEL {args.model or plan.spec['default_model']}"
     report["figure"] = str(nrmm_curves(report, figure, f"{label}: NRMM ride and shock curves"))
     if args.json:
-        print(json.dumps(report))
+        print(_json(report))
         return
     top = report["bracket_kmh"][1]
     retried = f", {report['retried']} of them again" if report["retried"] else ""
@@ -777,7 +796,7 @@ def cmd_courses(args):
         Path(args.plot).parent.mkdir(parents=True, exist_ok=True)
         report["figure"] = str(course_spectra(args.plot))
     if args.json:
-        print(json.dumps(report))
+        print(_json(report))
         return
     print(f"{'course':16s} {'length m':>9s} {'spacing m':>10s} {'rms m':>7s} {'NRMM m':>7s}"
           "  origin")
@@ -798,7 +817,7 @@ def cmd_bench(args):
     report = (bench.run(("obstacle-6in",), repeats=1, with_scaling=False) if args.quick
               else bench.run())
     if args.json:
-        print(json.dumps(report))
+        print(_json(report))
         return
     count = lambda value: "-" if value is None else str(value)
     for c in report["cases"]:
@@ -867,7 +886,7 @@ def cmd_sweep(args):
     finally:
         bar.close()
     if args.json:
-        print(json.dumps(summary))
+        print(_json(summary))
         return
     print(f"{study.name}: {summary['ok']} cases done, {summary['failed']} failed "
           f"({summary['kept']} kept from an earlier run, {summary['ran']} run now on "
@@ -887,7 +906,7 @@ def cmd_report(args):
     summary = {"study": info["name"], "cases_total": info["cases_total"], "rows": rows,
                "table": table, "figures": figures}
     if args.json:
-        print(json.dumps(summary))
+        print(_json(summary))
         return
     print(summary["table"])
     for figure in summary["figures"]:
@@ -905,7 +924,7 @@ def cmd_sensitivities(args):
         case.model.parameters[name]                       # a typo: one line, exit 2
     gradients, metrics = metric_sensitivities(case, args.param, args.t_end, args.method)
     if args.json:
-        print(json.dumps({"vehicle": args.vehicle, "course": case.course.name,
+        print(_json({"vehicle": args.vehicle, "course": case.course.name,
                           "speed_kmh": args.speed, "method": args.method, "metrics": metrics,
                           "gradients": gradients}))
         return
@@ -999,7 +1018,7 @@ def cmd_simulate(args):
     if forces is not None:
         summary["force_path"] = forces.top()
     if args.json:
-        print(json.dumps(summary))
+        print(_json(summary))
         return
     print(f"{args.vehicle} {_layout(case)} over {case.course.name} at {args.speed:g} km/h, "
           f"{args.t_end:g} s simulated in {result.wall_s:.3f} s ({wall:.2f} s with set-up)")

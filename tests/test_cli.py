@@ -445,3 +445,13 @@ def test_a_negative_or_broken_seed_is_one_line_before_any_work(capsys, argv):
     20 s of band runs."""
     code, _, err = run_cli(capsys, *argv)
     assert code == 2 and "a seed is a whole number >= 0" in err and len(err.splitlines()) == 1
+
+
+def test_json_output_is_strict_json():
+    """report --json printed Infinity and NaN, which no JSON reader takes: not-finite numbers
+    are null (numpy scalars and arrays included)."""
+    from ridsim_sym.cli import _json
+    text = _json({"a": float("inf"), "b": [np.nan, 1.0], "c": np.float64(-np.inf),
+                  "d": np.array([2.0, np.nan])})
+    assert json.loads(text) == {"a": None, "b": [None, 1.0], "c": None, "d": [2.0, None]}
+    assert "Infinity" not in text and "NaN" not in text
