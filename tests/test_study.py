@@ -348,3 +348,21 @@ def test_a_second_job_on_an_archive_in_use_is_refused_naming_the_first(tmp_path,
     assert not out.exists()
     # held no longer, the archive takes the job
     assert main(["sweep", str(path), "--workers", "1", "--out", str(out)]) == 0
+
+
+@pytest.mark.parametrize("name", ["../../../escaped", "/tmp/escaped-absolute", "a/b\\c"])
+def test_names_read_from_an_archive_never_lead_its_figures_out_of_the_folder(tmp_path, capsys,
+                                                                          name):
+    """An archive is untrusted input: a study name of '../../../x' or an absolute path made
+    `report --figures figs` write its PNGs outside figs."""
+    import h5py
+    study = load_study(study_file(tmp_path))
+    out = tmp_path / "deep" / "s.h5"
+    run_study(study, out, LocalPool(1), 1)
+    with h5py.File(out, "a") as archive:
+        archive["study"].attrs["name"] = name
+    figures = tmp_path / "deep" / "figs"
+    assert main(["report", str(out), "--figures", str(figures), "--json"]) == 0
+    written = [Path(f).resolve() for f in json.loads(capsys.readouterr().out)["figures"]]
+    assert written and all(f.parent == figures.resolve() for f in written)
+    assert not list(tmp_path.glob("escaped*")) and not Path("/tmp/escaped-absolute_flat").exists()

@@ -11,6 +11,7 @@ import numpy as np
 
 from ..errors import InputError
 from ..io import read_run
+from ..io.archive import safe_id
 from ..ride.fdp import fdp_psd
 from ..ride.metrics import G, lowpass
 from ..ride.spectra import psd
@@ -29,7 +30,9 @@ def study_figures(path, info, labels, folder, cutoff=25.0) -> list[Path]:
         if row["status"] == "ok":
             groups.setdefault((row["course"], row["speed_kmh"]), []).append(row)
     for (course, speed), rows in sorted(groups.items()):
-        stem = f"{info['name']}_{course}_{speed:g}kmh"
+        # the names come from the archive, which is untrusted input: a file name made of them
+        # stays inside `folder` (no separators, no "..", nothing absolute)
+        stem = safe_id(f"{info['name']}_{course}_{speed:g}kmh")
         title = f"{info['name']}: {course} at {speed:g} km/h"
         runs = [(row, _run(path, row["case"])) for row in rows]
         runs = [(row, run) for row, run in runs if run is not None]
