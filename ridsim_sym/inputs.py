@@ -4,6 +4,7 @@ device such as /dev/zero, not a folder), at most MAX_INPUT_BYTES, UTF-8, and TOM
 the standard parser can take."""
 from __future__ import annotations
 
+import errno
 import os
 import stat
 import tomllib
@@ -24,8 +25,8 @@ def require_regular(path, what: str) -> Path:
     except OSError as error:
         raise InputError(f"cannot read {what} {path}: {error.strerror or error}") from None
     if not stat.S_ISREG(mode):
-        kind = ("a folder" if stat.S_ISDIR(mode) else "a FIFO (named pipe)" if stat.S_ISFIFO(mode)
-                else "a device or socket")
+        kind = (os.strerror(errno.EISDIR) if stat.S_ISDIR(mode)            # as open() said
+                else "a FIFO (named pipe)" if stat.S_ISFIFO(mode) else "a device or socket")
         raise InputError(f"cannot read {what} {path}: {kind}, not a regular file")
     return path
 
