@@ -49,12 +49,15 @@ from ridsim_sym import pipeline  # noqa: E402
 from ridsim_sym.components import terrain  # noqa: E402
 from ridsim_sym.speeds import RIDE_LIMIT_W, RunPlan, limiting_speeds  # noqa: E402
 
-READING = """What the tables show (as measured at the fit, 6.55 m, seeds 0-2, on the default absorbed
-power, eq 1.7; docs/ride_metrics.md. On the NRMM-style filter the fit was 6.23 m, with the
-same speeds within 0.1 km/h: eq 1.7 absorbs 8-11 % more here, and the corner moved to match):
+READING = """What the tables show (as measured at the fit, 7.38 m, seeds 0-2, on the default absorbed
+power, eq 1.7 (docs/ride_metrics.md), with the track's face depth at the sprocket
+(TRACK_FACE_DEPTH, docs/speed_trends.md). The corner moved twice this round: 6.23 -> 6.55 m
+for eq 1.7, which absorbs 8-11 % more here than the NRMM-style filter; 6.55 -> 7.38 m for
+the face depth, with which the sprocket's face meets LETE48's larger features at 17.5 km/h
+(config B's absorbed power there x1.48 at 6.55 m); the fitted speeds moved under 0.3 km/h):
 
-- The ride-limiting speeds, the fitted statements: B 15.1 km/h against 17.5 (-14 %), A 15.7
-  against 14 (+12 %), both inside the 20 % the issue allows. Before this model (an n^-2
+- The ride-limiting speeds, the fitted statements: B 15.3 km/h against 17.5 (-12 %), A 15.9
+  against 14 (+14 %), both inside the 20 % the issue allows. Before this model (an n^-2
   spectrum cut at 10 m, its rms scaled after a 3 m high-pass) the same vehicle absorbed 143 W
   at 12.9 km/h and was ride-limited below 6 km/h.
 - The ordering is not met: our laden vehicle is ride-limited at a higher speed than the
@@ -71,9 +74,9 @@ same speeds within 0.1 km/h: eq 1.7 absorbs 8-11 % more here, and the corner mov
   ballast's own compliance (sand bags in a plywood box, sec 3.6.1).
 - The absorbed power is that of each run's stationary part (every wheel on the course and 2 s
   settled, until the front leaves it), as `ridsim limits` and `ridsim nrmm` take it.
-- Below 6 W at 13.5 km/h for A-D: met (2.9-4.1 W; seed by seed at most 5.1 W).
-- The pave below 6 W up to 35 km/h: met (at most 1.0 W), and laden rides better than unladen
-  there, as the thesis says. Falling with speed: not met, it rises (0.24, 0.60, 0.97 W for B at
+- Below 6 W at 13.5 km/h for A-D: met (2.3-3.6 W; seed by seed at most 4.5 W).
+- The pave below 6 W up to 35 km/h: met (at most 0.9 W), and laden rides better than unladen
+  there, as the thesis says. Falling with speed: not met, it rises (0.22, 0.55, 0.91 W for B at
   15, 25, 35 km/h). The pave's waviness is the one spectral parameter that could turn that
   trend (a displacement PSD ~ n^-w puts a temporal PSD ~ V^(w-1) under the vehicle), and the
   last table shows it cannot: lower w raises the power and flattens its rise, it never falls.

@@ -23,7 +23,7 @@ CONFIGS = {"A": "laden", "B": "unladen"}
 READING = """How to read them:
 
 - **Roughness.** The ride curve's courses are `random:RMS:SEED` (ridsim_sym/components/terrain.py):
-  the spectral model calibrated on LETE48 (ISO 8608 shape, waviness 2, roll-off below 6.55 m;
+  the spectral model calibrated on LETE48 (ISO 8608 shape, waviness 2, roll-off below 7.38 m;
   docs/calibration_courses.md), 500 m long, with the rms elevation of Table 3.1's definition
   (about the mean). NRMM's rms detrends (the elevations after removing the trend; wavelengths
   over about 3 m): on these courses it is 0.48 of Table 3.1's, the "NRMM rms" column, which is

@@ -238,7 +238,7 @@ def test_contact_points_for_the_track_lie_on_the_rim_and_on_flat_ground():
     np.testing.assert_allclose(front, [1.0 + half_chord, 0.0], atol=1e-12)
 
 
-CALIBRATED_CORNER_WAVELENGTH = 6.55       # m: docs/calibration_courses.md
+CALIBRATED_CORNER_WAVELENGTH = 7.38       # m: docs/calibration_courses.md
 
 
 def test_random_course_spectra_are_the_calibrated_ones():

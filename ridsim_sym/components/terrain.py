@@ -371,7 +371,9 @@ def rms_roughness(y) -> float:
 # value calibrated, on the thesis's statements about the laden and unladen M113A1 on LETE48
 # (scripts/calibrate_courses.py, docs/calibration_courses.md), and taken for the pave too (LETE
 # reported both courses' roughness the same way). Seed 0 of each is the default.
-CORNER_WAVELENGTH = 6.55    # m (the fit: 6.552 m, on eq 1.7's absorbed power; 6.23 on the filter)
+# m (the fit: 7.378 m, on eq 1.7's absorbed power with the track's face depth at the sprocket;
+# 6.55 m without that depth, 6.23 m on the NRMM-style filter without it)
+CORNER_WAVELENGTH = 7.38
 RANDOM_COURSES = {
     "lete48": {"length": 70.0, "spacing": 0.3048, "rms": 0.059, "waviness": 2.0,
                "corner_wavelength": CORNER_WAVELENGTH,
