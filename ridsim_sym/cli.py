@@ -569,12 +569,18 @@ def cmd_modes(args):
         return
     print(f"{args.vehicle} {_layout(case)}: static equilibrium residual {settled.residual:.2e}")
     beside = f"  {'tangent f (Hz)':>14} {'MAC':>5}" if tangent else ""
-    print(f"{'mode':>4} {'f (Hz)':>9}  {'dominant':<10}{beside}".rstrip())
+    ratios = modes.modal_damping_ratio
+    print(f"undamped natural frequencies ({args.stiffness} stiffness), each with its modal "
+          "damping ratio; the damped poles (as `linearize` gives them) below")
+    print(f"{'mode':>4} {'f (Hz)':>9}  {'zeta':>6}  {'dominant':<10}{beside}".rstrip())
     for k, row in enumerate(modes.as_list(), start=1):
-        line = f"{k:4d} {row['f_hz']:9.3f}  {row['dominant']:<10}"
+        zeta = f"{ratios[k - 1]:6.3f}" if ratios is not None else f"{'-':>6}"
+        line = f"{k:4d} {row['f_hz']:9.3f}  {zeta}  {row['dominant']:<10}"
         if tangent:
             line += f"  {tangent[k - 1]['f_hz']:14.3f} {tangent[k - 1]['mac']:5.2f}"
         print(line.rstrip())
+    print("damped, oscillatory poles: " + ", ".join(
+        f"{f:.3f} Hz (zeta {z:.3f})" for f, z in zip(modes.damped_f_hz, modes.damping_ratio)))
 
 
 def cmd_validate(args):

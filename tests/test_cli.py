@@ -455,3 +455,12 @@ def test_json_output_is_strict_json():
                   "d": np.array([2.0, np.nan])})
     assert json.loads(text) == {"a": None, "b": [None, 1.0], "c": None, "d": [2.0, None]}
     assert "Infinity" not in text and "NaN" not in text
+
+
+def test_modes_labels_undamped_frequencies_and_prints_the_damped_poles(capsys, monkeypatch):
+    """`modes` printed undamped frequencies without damping ratios while `linearize` gave damped
+    poles, and nothing said which was which."""
+    monkeypatch.setenv("RIDSIM_COMPILE", "0")
+    code, out, _ = run_cli(capsys, "modes", "examples/two-axle.toml")
+    assert code == 0 and "undamped natural frequencies" in out and "zeta" in out
+    assert "damped, oscillatory poles:" in out
