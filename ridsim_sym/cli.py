@@ -29,6 +29,15 @@ from .solvers.integrators import DEFAULT as INTEGRATOR, INTEGRATORS
 
 
 class _Parser(argparse.ArgumentParser):
+    """One line for a usage error; every command's --help names the options taken anywhere on
+    the line (main strips them before parsing)."""
+
+    def __init__(self, *args, **kwargs):
+        kwargs.setdefault("epilog", "on every command, anywhere on the line: -q/--quiet (errors "
+                                    "only), -v/--verbose (what each stage does), --debug (the "
+                                    "traceback of an internal error)")
+        super().__init__(*args, **kwargs)
+
     def error(self, message):               # one line instead of usage + message
         raise InputError(message)
 

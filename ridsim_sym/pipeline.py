@@ -22,8 +22,10 @@ from .solvers.integrators import DEFAULT as INTEGRATOR
 from .vehicles import Vehicle, vehicle_path
 from .vehicles.files import load
 from .vehicles.layout import build_vehicle
+from .vehicles.vehicle import layout_label
 
 KMH = 1 / 3.6
+LOG = logging.getLogger("ridsim_sym")
 STEPS_PER_FEATURE = 4   # IDAS may not step further than a quarter of the shortest terrain feature
 
 
@@ -48,6 +50,11 @@ def prepare(vehicle_name="m113a1-B", course_name="flat", model=None, wheel=None,
     spec = load(vehicle_path(vehicle_name))
     check_course_scale(profile, spec)                 # before any build
     chosen, compiled = _variant(spec, profile, model, wheel, track, compile_c)
+    info = compiled.build_info
+    LOG.info("%s %s over %s: %s model, %s", spec["name"], layout_label(chosen.spec),
+             profile.name, info.get("backend", "?"),
+             "from the cache" if info.get("cached") else
+             f"built in {info.get('build_s', 0.0):.1f} s")
     values = dict(overrides or {})
     values.setdefault("V", speed_kmh * KMH)
     return Case(chosen, profile, compiled, compiled.p(values))
@@ -297,8 +304,12 @@ def run(case: Case, t_end: float, dt_out=1 / 150, rtol=RIDE_RTOL, atol=None, pro
                            "--speed)")
     atol = rtol / 100 if atol is None else atol
     settled, linear = modes(case)
+    LOG.info("static equilibrium: residual %.2e; slowest mode %.3f Hz; integrating %.3g s with "
+             "%s (rtol %g)", settled.residual, float(min(linear.f_hz)), t_end, integrator, rtol)
     result = simulate(case.model, case.p, settled.q, t_end, dt_out=dt_out, max_step=max_step(case),
                       rtol=rtol, atol=atol, progress=progress, integrator=integrator)
+    LOG.info("integrated in %.3f s: %s right-hand sides, %s Jacobians; status %s", result.wall_s,
+             result.stats.get("nfevals"), result.stats.get("njevals"), result.status)
     metrics = ride_metrics(result, window=window, form=absorbed_power)
     worst = max((metrics[k] or 0.0) for k in ("seat_peak_g", "hull_peak_g"))
     if not worst <= IMPLAUSIBLE_PEAK_G:

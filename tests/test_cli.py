@@ -464,3 +464,15 @@ def test_modes_labels_undamped_frequencies_and_prints_the_damped_poles(capsys, m
     code, out, _ = run_cli(capsys, "modes", "examples/two-axle.toml")
     assert code == 0 and "undamped natural frequencies" in out and "zeta" in out
     assert "damped, oscillatory poles:" in out
+
+
+def test_quiet_verbose_and_debug_are_in_every_help_and_verbose_tells_the_stages(capsys,
+                                                                               tmp_path):
+    """-q, -v and --debug appeared in no --help, and -v showed nothing."""
+    with pytest.raises(SystemExit):
+        main(["simulate", "--help"])
+    assert "-v/--verbose" in capsys.readouterr().out
+    code, _, err = run_cli(capsys, "simulate", "m113a1-B", *LIGHT, "--t-end", "0.2", "-v",
+                           "--out", str(tmp_path / "v.h5"))
+    assert code == 0
+    assert "static equilibrium: residual" in err and "right-hand sides" in err
