@@ -56,6 +56,10 @@ def prepare(vehicle_name="m113a1-B", course_name="flat", model=None, wheel=None,
              "from the cache" if info.get("cached") else
              f"built in {info.get('build_s', 0.0):.1f} s")
     values = dict(overrides or {})
+    top = compiled.parameters["V"].upper / KMH if "V" in compiled.parameters.names else None
+    if "V" not in values and top is not None and speed_kmh > top:
+        raise InputError(f"speed {speed_kmh:g} km/h is beyond the model's range (at most "
+                         f"{top:g} km/h)")
     values.setdefault("V", speed_kmh * KMH)
     return Case(chosen, profile, compiled, compiled.p(values))
 

@@ -99,6 +99,7 @@ def test_secant_modes_print_the_tangent_frequency_of_the_same_shape_beside(capsy
 @pytest.mark.parametrize("argv, fragment", [
     (["simulate", "m113a1-Z"], "unknown vehicle"),
     (["simulate", "m113a1-B", "--speed", "-5"], "speed"),
+    (["simulate", "m113a1-B", *LIGHT, "--speed", "200"], "200 km/h is beyond the model's range"),
     (["simulate", "m113a1-B", "--course", "/no/such/profile.csv"], "cannot read course file"),
     (["simulate", "m113a1-B", "--course", "moon"], "unknown course"),
     (["simulate", "m113a1-B", "--t-end", "0"], "--t-end"),
