@@ -400,3 +400,14 @@ def test_a_hull_free_to_pitch_is_warned_about(tmp_path, capsys, monkeypatch):
     assert main(["modes", str(write(tmp_path, text))]) == 0
     err = capsys.readouterr().err
     assert "ridsim: warning:" in err and "the hull's pitch is free" in err and "one station" in err
+
+
+def test_a_far_too_soft_spring_is_named_in_the_files_terms(tmp_path, capsys, monkeypatch):
+    """A 40 N/m spring (kN/m meant) failed as 'parameter Y_cg0 = 123 m is outside its valid
+    range': an internal name, no file, no fix. Now the station and its unit are named."""
+    monkeypatch.setenv("RIDSIM_COMPILE", "0")
+    path = write(tmp_path, SMALL.replace("k = 40000.0", "k = 40.0", 1))
+    assert main(["modes", str(path)]) == 2
+    err = capsys.readouterr().err
+    assert "models.I.stations[1]" in err and "far too soft" in err and "Y_cg0" not in err
+    assert str(path) in err and err.count("\n") == 1

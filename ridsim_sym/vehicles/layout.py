@@ -42,6 +42,8 @@ def build_vehicle(spec: dict, course, model=None, wheel=None, track=None) -> Veh
     stations = variant["stations"]
     m = Model(f"{spec['name']}-{model_name}")
     sprung = h["mass"] * G / len(stations)
+    for i, station in enumerate(stations, start=1):
+        _check_rate(spec, model_name, i, station, sprung, h["cg_height"])
     guess_sink = np.mean([_static_deflection(s, sprung) for s in stations])
     wheel_load = sprung + np.mean([s["wheel_mass"] for s in stations]) * G
     contact_sink = wheel_load / CONTACT_RATE_GUESS
@@ -133,6 +135,23 @@ def unit_law(law: dict, prefix=None, references=None) -> UnitLaw:
             (f"{prefix}_upper_limit", f"{prefix}_deflection", None, numbers["upper_limit"]))
         numbers["upper_limit"] = FAR
     return UnitLaw(**numbers, **tables)
+
+
+def _check_rate(spec, model_name, i, station, load, cg_height):
+    """InputError, in the file's terms, for a linear spring (no table) that would carry its
+    station's share of the weight only past the c.g. height: a rate in the wrong unit, not a
+    suspension (the static solution then failed on an internal parameter, Y_cg0)."""
+    law = station.get("torsion" if station["type"] == "trailing-arm" else "law") or {}
+    if station["type"] == "unsprung" or "spring" in law or "hydrogas" in station:
+        return
+    deflection = _static_deflection(station, load)
+    if law.get("k", 0.0) > 0 and deflection > cg_height:
+        unit = "N m/rad" if station["type"] == "trailing-arm" else "N/m"
+        raise InputError(f"{spec.get('file') or spec['name']}: models.{model_name}.stations[{i}]:"
+                         f" its spring (k = {law['k']:g} {unit}) would carry its share of the "
+                         f"weight ({load / 1000:.3g} kN) at about {deflection:.3g} m of deflection, "
+                         f"beyond the c.g. height ({cg_height:g} m): far too soft; is k in "
+                         f"{unit}, not kN or N/mm?")
 
 
 def _static_deflection(station, load):
