@@ -477,3 +477,10 @@ def test_quiet_verbose_and_debug_are_in_every_help_and_verbose_tells_the_stages(
                            "--out", str(tmp_path / "v.h5"))
     assert code == 0
     assert "static equilibrium: residual" in err and "right-hand sides" in err
+
+
+def test_an_unknown_parameter_points_at_params_and_an_unknown_model_lists_the_files(capsys):
+    code, _, err = run_cli(capsys, "simulate", "m113a1-B", *LIGHT, "--set", "I_hh=6000")
+    assert code == 2 and "did you mean I_h?" in err and "ridsim params" in err
+    code, _, err = run_cli(capsys, "modes", "m113a1-B", "--model", "IV")
+    assert code == 2 and "there are I, II, III, III-shocks-125" in err

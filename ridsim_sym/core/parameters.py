@@ -85,8 +85,21 @@ class ParameterSet:
         return {name: float(v) for name, v in zip(self._items, np.asarray(vector).ravel())}
 
 
+# Where a name of each kind can be looked up, for the one-line message
+WHERE_LISTED = {"parameter": "`ridsim params VEHICLE` lists them"}
+LIST_ALL_UP_TO = 12    # a short list of names (a file's models, its units) is given whole
+LISTED_WHOLE = ("model", "unit", "run")
+
+
 def unknown_name_message(kind: str, name: str, known) -> str:
-    """'unknown parameter K_x (did you mean K_s?)' — one line, for a user's typo."""
-    close = difflib.get_close_matches(str(name), list(known), n=3)
-    hint = f" (did you mean {', '.join(close)}?)" if close else ""
-    return f"unknown {kind} {name!r}{hint}"
+    """'unknown parameter K_x (did you mean K_s?; `ridsim params VEHICLE` lists them)': one
+    line for a user's typo; a short list of names is given whole ('unknown model IV (did
+    you mean I?; the file has I, II, III)')."""
+    known = list(known)
+    close = difflib.get_close_matches(str(name), known, n=3)
+    notes = [f"did you mean {', '.join(close)}?"] if close else []
+    if kind in WHERE_LISTED:
+        notes.append(WHERE_LISTED[kind])
+    elif kind in LISTED_WHOLE and 0 < len(known) <= LIST_ALL_UP_TO:
+        notes.append(f"there are {', '.join(map(str, known))}")
+    return f"unknown {kind} {name!r}" + (f" ({'; '.join(notes)})" if notes else "")
