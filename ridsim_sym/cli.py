@@ -992,10 +992,12 @@ def cmd_simulate(args):
             write_run(args.out, run_id, error.partial, case.vehicle.spec, attrs=attrs)
         raise
     metrics["course_covered_fraction"] = covered
+    events = pipeline.run_events(result)
     forces = pipeline.seat_force_path(case, result) if args.forces else None
     wall = time.perf_counter() - start
     run_id = write_run(args.out, run_id, result, case.vehicle.spec, metrics, modes,
-                       dict(attrs, equilibrium_residual=settled.residual), q_static=settled.q,
+                       dict(attrs, equilibrium_residual=settled.residual, events=events),
+                       q_static=settled.q,
                        forces=None if forces is None else forces.record())
     figures = []
     if args.plot:
@@ -1029,7 +1031,7 @@ def cmd_simulate(args):
                "t_end_s": args.t_end, "wall_s": wall, "simulate_wall_s": result.wall_s,
                "metrics": metrics, "solver": result.stats, "build": case.model.build_info,
                "equilibrium_residual": settled.residual, "archive": str(args.out),
-               "run_id": run_id, "figures": figures}
+               "run_id": run_id, "figures": figures, "events": events}
     if forces is not None:
         summary["force_path"] = forces.top()
     if args.json:
@@ -1040,6 +1042,11 @@ def cmd_simulate(args):
     for key, value in metrics.items():
         print(f"  {key:22s} " + ("n/a (no seat)" if value is None else f"{value:.4g}"))
     print(f"  absorbed_power_w is by {args.absorbed_power} (--absorbed-power)")
+    for name, event in events.items():
+        print(f"  {name}: " + (f"off the ground {event['off_ground_s']:.3f} s"
+                               if "off_ground_s" in event else
+                               f"on its stops {event['on_stop_s']:.3f} s, largest stop force "
+                               f"{event['largest_stop_force']:.4g} {event['unit']}"))
     if forces is not None:
         print("  force path, share of the seat peak / rms:")
         for row in forces.top():

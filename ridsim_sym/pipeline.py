@@ -325,6 +325,29 @@ def run(case: Case, t_end: float, dt_out=1 / 150, rtol=RIDE_RTOL, atol=None, pro
     return result, settled, linear, metrics
 
 
+def run_events(result) -> dict:
+    """What happened in a run that its metrics do not say: each road wheel's time off the
+    ground (its wheelN_contact output 0) and each unit's time on its bump stops with the
+    largest stop force (its <unit>_stop_force output), for the units and wheels that had any."""
+    t = np.asarray(result.t)
+    dt = float(t[1] - t[0]) if t.size > 1 else 0.0
+    events = {}
+    for name, values in result.outputs.items():
+        values = np.asarray(values)
+        if name.startswith("wheel") and name.endswith("_contact"):
+            off = float(np.count_nonzero(values < 0.5) * dt)
+            if off > 0:
+                events[name[:-len("_contact")]] = {"off_ground_s": off}
+        elif name.endswith("_stop_force"):
+            on = np.abs(values) > 0
+            if on.any():
+                events[name[:-len("_stop_force")]] = {
+                    "on_stop_s": float(np.count_nonzero(on) * dt),
+                    "largest_stop_force": float(np.max(np.abs(values))),
+                    "unit": result.described.get(name, ("-", ""))[0]}
+    return events
+
+
 @dataclass
 class SeatForcePath:
     """A run's force path at the seat, as `simulate --forces` reports it: the exact parts

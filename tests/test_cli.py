@@ -484,3 +484,19 @@ def test_an_unknown_parameter_points_at_params_and_an_unknown_model_lists_the_fi
     assert code == 2 and "did you mean I_h?" in err and "ridsim params" in err
     code, _, err = run_cli(capsys, "modes", "m113a1-B", "--model", "IV")
     assert code == 2 and "there are I, II, III, III-shocks-125" in err
+
+
+def test_a_run_reports_wheels_off_the_ground_and_units_on_their_stops(capsys, tmp_path):
+    """Wheel lift-off and stop contact were not reported (a truck's rear wheel was airborne
+    for 0.43 s unsaid). The summary and the archive say each wheel's time off the ground and
+    each unit's time on its stops with the largest stop force."""
+    from ridsim_sym.io.archive import read_run
+    out = tmp_path / "e.h5"
+    code, stdout, _ = run_cli(capsys, "simulate", "m113a1-B", "--model", "I", "--speed", "29.4",
+                              "--t-end", "1.8", "--out", str(out), "--json")
+    summary = json.loads(stdout)
+    events = summary["events"]
+    assert code == 0 and any("off_ground_s" in e for e in events.values())
+    stops = [e for e in events.values() if "on_stop_s" in e]
+    assert stops and all(e["largest_stop_force"] > 0 and e["unit"] == "N" for e in stops)
+    assert read_run(out, summary["run_id"])["attrs"]["events"] == events

@@ -94,6 +94,9 @@ class UnitLaw:
                       energy=gain * 0.5 * k * deflection ** 2 if linear_only else None,
                       parts={label: gain * part for label, part in parts.items()
                              if not _zero(part)})
+        if not _zero(parts["stops"]):
+            model.output(f"{prefix}_stop_force", gain * parts["stops"], force_unit,
+                         f"{doc}: bump stops' force (jounce positive; 0 off the stops)")
         model.output(f"{prefix}_deflection", deflection, unit, f"{doc}: deflection")
         model.output(f"{prefix}_force", gain * (elastic + damping), force_unit,
                      f"{doc}: force (compression/jounce positive)")
