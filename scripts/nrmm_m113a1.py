@@ -26,8 +26,8 @@ READING = """How to read them:
   the spectral model calibrated on LETE48 (ISO 8608 shape, waviness 2, roll-off below 7.38 m;
   docs/calibration_courses.md), 500 m long, with the rms elevation of Table 3.1's definition
   (about the mean). NRMM's rms detrends (the elevations after removing the trend; wavelengths
-  over about 3 m): on these courses it is 0.48 of Table 3.1's, the "NRMM rms" column, which is
-  the one to hand to NRMM. The calibrated LETE48 (2.32 in by Table 3.1, 70 m) is 1.12 in in
+  over about 3 m): on these courses it is 0.45 of Table 3.1's, the "NRMM rms" column, which is
+  the one to hand to NRMM. The calibrated LETE48 (2.32 in by Table 3.1, 70 m) is 1.06 in in
   NRMM's sense.
 - **Stationary window.** Absorbed power (the vertical seat acceleration weighted by the
   thesis's eq 1.7, ride/absorbed_power.py; docs/ride_metrics.md) is averaged from the moment
