@@ -67,7 +67,7 @@ def main(vehicles):
                              + f" | {spectral_s * 1e3:.0f} | {wall:.2f} |")
                 print(lines[-1], flush=True)
         lines.append("")
-    lines += ["## Reading (checked against the tables above with the courses' corner at 6.23 m)", "",
+    lines += ["## Reading (checked against the tables above with the courses' corner at 7.38 m, eq 1.7's absorbed power and one low-pass for both routes)", "",
               "- Where the model is nearly linear — the two-axle example (point contacts, linear "
               "suspension) on the pavé — the estimate is within a few per cent of the run; a "
               "test holds it to 10 % there, and to 5 % of the same linear model integrated "
@@ -76,11 +76,11 @@ def main(vehicles):
               "wheels leave the ground and stops engage (the two-axle example's absorbed power "
               "is 2-5x the estimate). A spectral screening there ranks designs, it does not "
               "replace the run.",
-              "- On the M113A1 the estimate is high on the pavé's absorbed power (+25-35 %): the "
+              "- On the M113A1 the estimate is high on the pavé's absorbed power (+22-33 %): the "
               "linearisation moves the ground under each wheel as a whole, so the adaptive "
               "spring's enveloping of short wavelengths (its rays over the contact patch) is "
               "not in it, nor the track's spans between the wheels.",
-              "- The estimate itself takes 7-43 ms (the linearisation, once per vehicle and "
+              "- The estimate itself takes 8-101 ms (the linearisation, once per vehicle and "
               "speed, 0.1-0.2 s); the runs 0.1-2 s.", ""]
     out = ROOT / "docs" / "spectral_vs_time.md"
     out.write_text("\n".join(lines) + "\n")
