@@ -192,7 +192,11 @@ def test_adaptive_spring_force_has_no_jump_at_the_terrain_vertices(name, x_range
     second difference of the order of the jump; a continuous force with kinks (a ray entering
     the terrain, the patch end crossing a ray) as one of the order of the kink times the step.
     Without the fillet, eq 4.4's slope of the segment under each rim point jumped by 13 N on
-    the half-round and up to 300 N on LETE48."""
+    the half-round and up to 300 N on LETE48. What remains is the rays' own resolution: a
+    terrain point can press into the rim between two rays (2 deg apart) before a ray sees it,
+    at most R (1 - cos 1 deg) deep, so contact can begin with the force of that depth,
+    2 K R (sin 1 deg - 1 deg cos 1 deg), 1.2 N for these constants (eq 2.24): the bound is
+    that or 1 N, whichever is larger (LETE48's sample at 20.80 m begins so, with 1.15 N)."""
     profile = course(name)
     xs = np.arange(*x_range, 1e-4)
     height = float(np.max(surface(profile, xs)[0]))
@@ -202,7 +206,9 @@ def test_adaptive_spring_force_has_no_jump_at_the_terrain_vertices(name, x_range
     fy = np.array(values[1]).ravel()
     assert fy.max() > 1e3                                        # in contact throughout most
     second = np.abs(np.diff(fy, 2))
-    assert second.max() < 1.0, xs[np.argmax(second) + 1]
+    half_ray = np.radians(1.0)
+    onset = 2 * K * R * (np.sin(half_ray) - half_ray * np.cos(half_ray))
+    assert second.max() < max(1.0, onset), xs[np.argmax(second) + 1]
 
 
 def test_a_sharp_polyline_with_a_vanishing_fillet_is_the_thesis_polyline():
