@@ -660,6 +660,8 @@ def cmd_limits(args):
     low, high = args.bracket
     if not (0 < low < high):
         raise InputError(f"--bracket needs 0 < LOW < HIGH km/h, got {low:g} {high:g}")
+    if args.t_end is not None and not (math.isfinite(args.t_end) and args.t_end > 0):
+        raise InputError(f"--t-end must be a positive number of seconds, got {args.t_end:g}")
     course = args.course or {"shock": "half-round-8in", "ride": "lete48"}[args.kind]
     parametric = course.startswith("random:")
     random = course in RANDOM_COURSES or parametric

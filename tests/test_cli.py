@@ -111,6 +111,7 @@ def test_secant_modes_print_the_tangent_frequency_of_the_same_shape_beside(capsy
     (["simulate", "m113a1-B", "--track", "5"], "invalid choice"),
     (["simulate", "m113a1-B", "--wheel", "square"], "invalid choice"),
     (["limits", "m113a1-B", "--bracket", "50", "5"], "--bracket needs 0 < LOW < HIGH"),
+    (["limits", "m113a1-B", "--t-end", "0"], "--t-end must be a positive number"),
     (["limits", "m113a1-B", "--seeds", "3"], "--seeds needs a synthetic random course"),
     (["limits", "m113a1-B", "--kind", "ride", "--seeds", "0"], "a count >= 1"),
     (["simulate", "m113a1-B", "--seed", "2"], "only the synthetic random courses"),
