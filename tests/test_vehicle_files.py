@@ -411,3 +411,12 @@ def test_a_far_too_soft_spring_is_named_in_the_files_terms(tmp_path, capsys, mon
     err = capsys.readouterr().err
     assert "models.I.stations[1]" in err and "far too soft" in err and "Y_cg0" not in err
     assert str(path) in err and err.count("\n") == 1
+
+
+@pytest.mark.parametrize("value", ["1e-300", "2.0", "500.0"])
+def test_a_top_speed_no_search_can_use_is_refused(tmp_path, capsys, value):
+    """max_speed_kmh = 1e-300 or 2 was accepted, and nrmm then 'found 7.1 km/h' above it."""
+    path = write(tmp_path, "max_speed_kmh = " + value + "\n" + SMALL)
+    assert main(["modes", str(path)]) == 2
+    err = capsys.readouterr().err
+    assert "max_speed_kmh" in err and "outside the physical range 5 .. 180" in err

@@ -42,6 +42,9 @@ RANGES = {
     "jounce_stroke": (1e-3, 2.0), "rebound_limit": (-2.0, 2.0), "stop_rate": (0.0, 1e11),
     "weight": (0.1, 1e5), "stiffness": (1e3, 1e10), "pretension": (1.0, 1e7),
     "face_depth": (0.0, 0.5),
+    # km/h: a searched speed range starts at 3 km/h (nrmm) and the hull's speed parameter ends
+    # at 180 km/h; a top speed below 5 leaves no range to search
+    "max_speed_kmh": (5.0, 180.0),
 }
 CURVE_X, CURVE_Y = 1e4, 1e9      # |x| (m, rad, m/s) and |y| (N, N m) of a force table
 
@@ -338,8 +341,9 @@ class _Checker:
                 self.fail(where, f"must be negative (behind/below the c.g.), got {v!r}")
             low, high = RANGES.get(where.rsplit(".", 1)[-1], (-math.inf, math.inf))
             if not low <= v <= high:
+                unit = "km/h" if where.endswith("_kmh") else "SI units"
                 self.fail(where, f"{v!r} is outside the physical range {low:g} .. {high:g} "
-                                 "(SI units)")
+                                 f"({unit})")
         elif kind == "bool":
             if not isinstance(v, bool):
                 self.fail(where, f"must be true or false, got {v!r}")
