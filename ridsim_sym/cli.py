@@ -517,8 +517,9 @@ def cmd_export(args):
         from .core.parameters import unknown_name_message
         raise InputError(unknown_name_message("run", args.run, runs))
     chosen = [args.run] if args.run else runs
-    if not chosen:
-        raise InputError(f"archive {args.archive} holds no runs")
+    study = _study_table(args.archive)
+    if not chosen and not study:
+        raise InputError(f"archive {args.archive} holds no runs and no case table")
     written = []
     if args.csv is not None:
         folder = Path(args.csv)
@@ -526,6 +527,8 @@ def cmd_export(args):
             raise InputError(f"--csv {folder}: is a file, not a folder")
         check_writable(folder / "x.csv", "--csv")
         folder.mkdir(parents=True, exist_ok=True)
+        if study and not args.run:           # a study or nrmm archive: its case table too
+            written.append(str(_write_case_table(study, folder)))
         for run_id in chosen:
             columns = read_result(args.archive, run_id).columns()
             path = folder / f"{run_id}.csv"
@@ -536,6 +539,9 @@ def cmd_export(args):
                 writer.writerows(np.column_stack([v for v, _ in columns.values()]).tolist())
             written.append(str(path))
     else:
+        if not chosen:
+            raise InputError(f"archive {args.archive} holds a case table and no runs: export "
+                             "it with --csv DIR")
         check_writable(args.netcdf, "--netcdf")
         if Path(args.netcdf).resolve() == Path(args.archive).resolve():
             raise InputError(f"--netcdf {args.netcdf}: is the archive being exported; the "
@@ -549,8 +555,41 @@ def cmd_export(args):
     if args.json:
         print(_json({"archive": args.archive, "runs": chosen, "written": written}))
         return
-    print(f"exported {len(chosen)} run{'s' if len(chosen) > 1 else ''} of {args.archive}: "
-          + ", ".join(written))
+    what = (f"{len(chosen)} run{'s' if len(chosen) > 1 else ''}" if chosen
+            else f"the case table ({len(study['rows'])} cases)")
+    print(f"exported {what} of {args.archive}: " + ", ".join(written))
+
+
+def _study_table(archive):
+    """The case table of a study or nrmm archive (io.read_study), or None for a run archive."""
+    from .io.archive import read_study
+    try:
+        return read_study(archive)
+    except InputError:
+        return None
+
+
+def _write_case_table(study, folder):
+    """The case table as CSV (a units row under the names: '-' for labels, the metrics' units
+    as their names say them), one row per case."""
+    import csv
+    from .io.archive import safe_id
+    metrics = sorted({key for row in study["rows"] for key in (row.get("metrics") or {})})
+    fixed = ["case", "model", "course", "speed_kmh", "t_end", "status", "error", "wall_s"]
+    path = Path(folder) / f"{safe_id(str(study.get('name', 'study')))}_cases.csv"
+    unit = lambda name: next((u for suffix, u in (("_kmh", "km/h"), ("_s", "s"), ("_g", "g"),
+                                                  ("_w", "W"), ("_m_s2", "m/s^2"),
+                                                  ("_rad_s2", "rad/s^2"), ("_m_s175", "m/s^1.75"))
+                              if name.endswith(suffix)), "-")
+    with open(path, "w", newline="") as handle:
+        writer = csv.writer(handle)
+        writer.writerow(fixed + metrics)
+        writer.writerow([unit(name) for name in fixed + metrics])
+        for row in study["rows"]:
+            values = row.get("metrics") or {}
+            writer.writerow([row.get(key, "") for key in fixed]
+                            + [values.get(key, "") for key in metrics])
+    return path
 
 
 def cmd_modes(args):

@@ -366,3 +366,19 @@ def test_names_read_from_an_archive_never_lead_its_figures_out_of_the_folder(tmp
     written = [Path(f).resolve() for f in json.loads(capsys.readouterr().out)["figures"]]
     assert written and all(f.parent == figures.resolve() for f in written)
     assert not list(tmp_path.glob("escaped*")) and not Path("/tmp/escaped-absolute_flat").exists()
+
+
+def test_export_writes_a_study_or_nrmm_archives_case_table(tmp_path, capsys):
+    """`export` of an nrmm archive said it held no runs: a study's or an nrmm job's archive
+    exports its case table as CSV (a units row under the names), its name made safe."""
+    import csv
+    out = tmp_path / "s.h5"
+    run_study(load_study(study_file(tmp_path)), out, LocalPool(1), 1)
+    assert main(["export", str(out), "--csv", str(tmp_path / "csv"), "--json"]) == 0
+    written = json.loads(capsys.readouterr().out)["written"]
+    table = [Path(f) for f in written if f.endswith("_cases.csv")]
+    assert len(table) == 1 and table[0].parent == tmp_path / "csv"
+    rows = list(csv.reader(table[0].open()))
+    assert rows[0][:3] == ["case", "model", "course"] and rows[1][3] == "km/h"
+    assert "seat_peak_g" in rows[0] and rows[1][rows[0].index("seat_peak_g")] == "g"
+    assert len(rows) - 2 == len(read_study(out)["rows"])
