@@ -577,10 +577,10 @@ def _write_case_table(study, folder):
     metrics = sorted({key for row in study["rows"] for key in (row.get("metrics") or {})})
     fixed = ["case", "model", "course", "speed_kmh", "t_end", "status", "error", "wall_s"]
     path = Path(folder) / f"{safe_id(str(study.get('name', 'study')))}_cases.csv"
-    unit = lambda name: next((u for suffix, u in (("_kmh", "km/h"), ("_s", "s"), ("_g", "g"),
-                                                  ("_w", "W"), ("_m_s2", "m/s^2"),
-                                                  ("_rad_s2", "rad/s^2"), ("_m_s175", "m/s^1.75"))
-                              if name.endswith(suffix)), "-")
+    suffixes = (("_kmh", "km/h"), ("_s", "s"), ("_g", "g"), ("_w", "W"), ("_m_s2", "m/s^2"),
+                ("_rad_s2", "rad/s^2"), ("_m_s175", "m/s^1.75"))
+    unit = lambda name: "s" if name == "t_end" else next(
+        (u for suffix, u in suffixes if name.endswith(suffix)), "-")
     with open(path, "w", newline="") as handle:
         writer = csv.writer(handle)
         writer.writerow(fixed + metrics)
