@@ -1158,6 +1158,36 @@ def _warnings_to_stderr(level):
     log.setLevel(level)
 
 
+def _install_interrupts():
+    """The first Ctrl-C (SIGINT) ends the job cleanly: KeyboardInterrupt, workers told to stop,
+    the archive as its last atomic write left it (resumable). A second one, or a SIGTERM or
+    SIGHUP during that clean-up, ends the process at once (a pool waiting on its workers
+    would otherwise hang there): workers end with their parent (solvers/executors.py), a write
+    cut short leaves only a scratch file the next run removes."""
+    import signal
+    import threading
+    if threading.current_thread() is not threading.main_thread():
+        return lambda: None                     # signals are the main thread's
+    names = [n for n in ("SIGINT", "SIGTERM", "SIGHUP") if hasattr(signal, n)]
+    previous = {n: signal.getsignal(getattr(signal, n)) for n in names}
+
+    def at_once(signum, frame):
+        print("ridsim: interrupted again: ending now", file=sys.stderr, flush=True)
+        os._exit(130)
+
+    def first(signum, frame):
+        for name in names:
+            signal.signal(getattr(signal, name), at_once)
+        raise KeyboardInterrupt
+
+    def restore():                              # main() called in-process gives them back
+        for name, handler in previous.items():
+            signal.signal(getattr(signal, name), handler)
+
+    signal.signal(signal.SIGINT, first)
+    return restore
+
+
 def main(argv=None):
     commands = {"vehicles": cmd_vehicles, "courses": cmd_courses, "modes": cmd_modes,
                 "schema": cmd_schema, "params": cmd_params,
@@ -1177,6 +1207,7 @@ def main(argv=None):
     verbose = bool({"-v", "--verbose"} & set(argv))
     argv = [a for a in argv if a not in ("--debug", "-q", "--quiet", "-v", "--verbose")]
     _warnings_to_stderr(logging_level(quiet, verbose))
+    restore = _install_interrupts()
     from .io import archive
     archive.command_line = " ".join(["ridsim", *argv])
     try:
@@ -1206,6 +1237,7 @@ def main(argv=None):
         return 1
     finally:
         announce_to(None)
+        restore()
     return 0
 
 

@@ -501,3 +501,34 @@ def test_a_run_reports_wheels_off_the_ground_and_units_on_their_stops(capsys, tm
     stops = [e for e in events.values() if "on_stop_s" in e]
     assert stops and all(e["largest_stop_force"] > 0 and e["unit"] == "N" for e in stops)
     assert read_run(out, summary["run_id"])["attrs"]["events"] == events
+
+
+def test_a_second_interrupt_during_the_clean_up_ends_the_process_at_once(tmp_path):
+    """A second Ctrl-C to a sweep whose clean-up waited on its workers printed 'interrupted'
+    and never exited (400 s and more). Here a command's clean-up hangs after the first SIGINT
+    and receives a second: the process ends with 130 at once."""
+    import signal
+    import subprocess
+    import time
+    script = tmp_path / "hang.py"
+    script.write_text(
+        "import os, signal, sys, time\n"
+        "import ridsim_sym.cli as cli\n"
+        "def hang(args):\n"
+        "    try:\n"
+        "        print('ready', flush=True)\n"
+        "        time.sleep(60)\n"
+        "    finally:\n"
+        "        time.sleep(60)\n"
+        "cli.cmd_vehicles = hang\n"
+        "sys.exit(cli.main(['vehicles']))\n")
+    process = subprocess.Popen([sys.executable, str(script)], stdout=subprocess.PIPE,
+                               stderr=subprocess.PIPE, text=True)
+    assert process.stdout.readline().strip() == "ready"
+    process.send_signal(signal.SIGINT)              # the first: the clean-up starts, and hangs
+    time.sleep(0.5)
+    started = time.monotonic()
+    process.send_signal(signal.SIGINT)              # the second
+    code = process.wait(timeout=10)
+    assert code == 130 and time.monotonic() - started < 5
+    assert "interrupted again: ending now" in process.stderr.read()
