@@ -532,3 +532,16 @@ def test_a_second_interrupt_during_the_clean_up_ends_the_process_at_once(tmp_pat
     code = process.wait(timeout=10)
     assert code == 130 and time.monotonic() - started < 5
     assert "interrupted again: ending now" in process.stderr.read()
+
+
+@pytest.mark.parametrize("name, fragment", [
+    ("random:1in:waviness=1_0", "is neither the seed"),
+    ("random:1in:waviness=2:waviness=1", "given twice"),
+    ("random:1in:length=300m:length=200m", "given twice"),
+])
+def test_a_parametric_course_with_a_repeated_key_or_a_1_0_number_is_refused(name, fragment):
+    """Repeated keys were silently taken (the last won) and '1_0' was read as 10."""
+    from ridsim_sym.components import course
+    from ridsim_sym.errors import InputError
+    with pytest.raises(InputError, match=fragment):
+        course(name)

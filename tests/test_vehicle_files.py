@@ -420,3 +420,11 @@ def test_a_top_speed_no_search_can_use_is_refused(tmp_path, capsys, value):
     assert main(["modes", str(path)]) == 2
     err = capsys.readouterr().err
     assert "max_speed_kmh" in err and "outside the physical range 5 .. 180" in err
+
+
+def test_booleans_in_a_curve_table_are_refused(tmp_path, capsys):
+    """true/false inside a force table were read as 1 and 0."""
+    text = SMALL.replace("y = [-4000.0, 0.0, 4000.0]", "y = [-4000.0, false, 4000.0]", 1)
+    assert text != SMALL
+    assert main(["modes", str(write(tmp_path, text))]) == 2
+    assert "true/false found" in capsys.readouterr().err

@@ -446,8 +446,12 @@ def parametric_course(text: str, seed: int | None = None) -> Profile | None:
     rms = _within(length_value(fields[0], f"course {text}", "in"), RANDOM_RMS_RANGE_M,
                   f"course {text}: the rms")
     spec, named_seed = dict(PARAMETRIC_RANDOM), None
+    seen = set()
     for field_text in fields[1:]:
         key, equals, value = field_text.partition("=")
+        if equals and key in seen:
+            raise InputError(f"course {text}: {key}= is given twice")
+        seen.add(key)
         if not equals and key.isdigit() and named_seed is None:
             named_seed = int(key)
         elif key == "waviness" and equals and _is_number(value):
@@ -529,11 +533,8 @@ def load_csv(path: Path) -> Profile:
 
 
 def _is_number(text) -> bool:
-    try:
-        float(text)
-        return True
-    except ValueError:
-        return False
+    """A plain decimal number ("1_0", which float() reads as 10, is not one)."""
+    return re.fullmatch(r"\s*[-+]?([0-9]*\.?[0-9]+(?:[eE][-+]?[0-9]+)?)\s*", text) is not None
 
 
 def _identifier(name: str) -> str:

@@ -396,6 +396,9 @@ class _Checker:
         from ..components.forces import validated_points
         if not isinstance(v, dict) or set(v) - {"x", "y", "source", "beyond"} or not {"x", "y"} <= set(v):
             self.fail(where, "must be a table {x = [...], y = [...], source = \"...\"}")
+        if any(isinstance(item, bool) for key in ("x", "y") if isinstance(v[key], list)
+               for item in v[key]):
+            self.fail(where, "x and y must be numbers (true/false found)")
         try:
             x, y = validated_points("", v["x"], v["y"])
         except (InputError, TypeError, ValueError) as error:
