@@ -545,3 +545,17 @@ def test_a_parametric_course_with_a_repeated_key_or_a_1_0_number_is_refused(name
     from ridsim_sym.errors import InputError
     with pytest.raises(InputError, match=fragment):
         course(name)
+
+
+@pytest.mark.parametrize("name", ["run__1.csv", "a-.csv", "my  course.csv", "_x.csv"])
+def test_course_files_named_as_users_name_them_run_on_the_vm(capsys, tmp_path, monkeypatch,
+                                                             name):
+    """On CasADi's VM such names were an internal error ('Function name is not valid': the
+    course's name went into the graphs' function names with consecutive underscores)."""
+    monkeypatch.setenv("RIDSIM_COMPILE", "0")
+    x = np.linspace(0.0, 10.0, 21)
+    (tmp_path / name).write_text("x,y\n" + "\n".join(f"{a:g},{0.05 * np.sin(a):g}" for a in x))
+    code, _, err = run_cli(capsys, "simulate", "examples/two-axle.toml", "--course",
+                           str(tmp_path / name), "--speed", "10", "--t-end", "0.3", "--out",
+                           str(tmp_path / "r.h5"))
+    assert code == 0, err

@@ -35,7 +35,7 @@ class Table:
         self.x, self.y = validated_points(f"table {self.name}", self.x, self.y)
         if self.beyond not in ("extrapolate", "clamp"):
             raise InputError(f"table {self.name}: beyond must be 'extrapolate' or 'clamp'")
-        self._function = ca.interpolant(f"table_{_identifier(self.name)}", "linear",
+        self._function = ca.interpolant(f"table_{identifier(self.name)}", "linear",
                                         [self.x], self.y)
 
     def __call__(self, x):
@@ -71,5 +71,10 @@ def smooth_friction(rate, level, smoothing):
     return level * ca.tanh(rate / smoothing)
 
 
-def _identifier(name: str) -> str:
-    return "".join(ch if ch.isalnum() else "_" for ch in name)
+def identifier(name: str) -> str:
+    """`name` as a part of a CasADi Function name (and a C identifier): letters and digits
+    with single underscores between them, none at either end (CasADi refuses consecutive
+    underscores: a course file 'run__1.csv' or 'a-.csv' failed on the VM with 'Function name
+    is not valid'); 'name' for one with no letter or digit. Tables and courses share it."""
+    words = "".join(ch if ch.isascii() and ch.isalnum() else " " for ch in name).split()
+    return "_".join(words) or "name"

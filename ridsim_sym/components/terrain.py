@@ -34,7 +34,7 @@ import numpy as np
 from ..core.compile import c_external, c_library, compiler
 from ..errors import InputError
 from ..inputs import read_text
-from .forces import validated_points
+from .forces import identifier, validated_points
 
 EXTENT = 1000.0   # m: the profile is extended flat to +-EXTENT (sec 2.3.2)
 FILLET = 0.005    # m: half-width in x of the rounding at every vertex (module docstring)
@@ -63,7 +63,7 @@ class Profile:
         # rebuilt model (on the VM, where the profile is part of the graphs) has the same names.
         digest = hashlib.sha1(self.x.tobytes() + self.y.tobytes()
                               + np.float64(self.fillet).tobytes()).hexdigest()[:8]
-        self.identifier = f"{_identifier(self.name)}_{digest}"
+        self.identifier = f"{identifier(self.name)}_{digest}"
 
     @property
     def length(self) -> float:
@@ -536,6 +536,3 @@ def _is_number(text) -> bool:
     """A plain decimal number ("1_0", which float() reads as 10, is not one)."""
     return re.fullmatch(r"\s*[-+]?([0-9]*\.?[0-9]+(?:[eE][-+]?[0-9]+)?)\s*", text) is not None
 
-
-def _identifier(name: str) -> str:
-    return "".join(ch if ch.isalnum() else "_" for ch in name)
