@@ -200,7 +200,7 @@ def modes(case: Case, stiffness="tangent"):
     for f, dominant in zip(found.f_hz, found.dominant):
         if f < FREE_MODE_HZ and dominant in ("theta_h", "y_h"):
             motion = "pitch" if dominant == "theta_h" else "bounce"
-            logging.getLogger("ridsim_sym").warning(
+            LOG.warning(
                 "%s: the hull's %s is free (a %.3g Hz mode): nothing holds it there (one "
                 "station, or every station at one place?); over a course it drifts until "
                 "something else stops it", case.vehicle.spec.get("file") or case.vehicle.name,
