@@ -58,7 +58,7 @@ def test_a_force_reaches_only_the_bodies_it_acts_on_when_the_masses_are_uncouple
     """Quarter car (hull y_h on a spring over a wheel on a tyre): M is diagonal, so the tyre's
     part of the hull's acceleration is 0 and the spring's is k (y_w - y_h) / m_h, gravity's
     -g; the unit's parts (spring, damper) are each their own force over the mass."""
-    from ridsim_sym.components.stations import UnitLaw
+    from ridsim_sym.components import UnitLaw
     m = Model("quarter")
     yh, yw = m.coordinate("y_h"), m.coordinate("y_w")
     m.body("hull", m.parameter("m_h", 400.0, "kg"), 0.0, Frame(ca.vertcat(0, 1.0 + yh.q), 0))

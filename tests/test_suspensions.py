@@ -338,3 +338,63 @@ def test_trailing_arm_mass_matrix_is_eq_5_37_at_every_state():
              I_w + m_w * R * (R - c)],
             [m_w * d_x, I_w + m_w * R * (R - c), I_w + m_w * R * R]])
         assert_close(ours(t, q, qd)[0], expected)
+
+
+# --------------------------------------------------------------------------- a type from outside
+def test_a_suspension_type_is_one_class_registered_from_anywhere(tmp_path, capsys):
+    """Adding a type is one class with `@register`: the vehicle-file schema checks its keys, the
+    reference lists it and the layout builds it, none of them naming it. The toy type is a MODEL I
+    unit declared by its rate alone; it must give the modes a `vertical` station with the same
+    linear law gives."""
+    import json
+
+    from test_vehicle_files import SMALL
+
+    from ridsim_sym.cli import main
+    from ridsim_sym.components import SUSPENSIONS
+    from ridsim_sym.components.suspensions import register
+    from ridsim_sym.schema import LENGTH, NUM, POS, Schema
+    from ridsim_sym.vehicles.files import schema_markdown
+
+    class ToyRateStation(VerticalStation):
+        kind = "toy-rate"
+        schema = Schema({"a": (NUM, "any", True, "station, m"), "b": (NUM, "any", True, "m"),
+                         "rate": (NUM, POS, True, "spring rate, N/m")},
+                        ranges={"a": LENGTH, "b": LENGTH, "rate": (1e3, 1e7)})
+
+        @classmethod
+        def from_spec(cls, hull, spec, build):
+            build.guess[f"y_w{build.index}"] = -build.contact_sink(spec)
+            return cls(hull, build.index, spec["a"], spec["b"], build.radius,
+                       spec["wheel_mass"], UnitLaw(k=spec["rate"], c=2000.0), build.first_wheel)
+
+        @classmethod
+        def linear_spring(cls, spec):
+            return spec["rate"], "N/m"
+
+        @classmethod
+        def static_deflection(cls, spec, load):
+            return load / spec["rate"]
+
+    linear = SMALL.replace(', spring = { x = [-0.1, 0.0, 0.1], y = [-4000.0, 0.0, 4000.0], '
+                           'source = "test" }', "")
+    toy = linear.replace('type = "vertical"', 'type = "toy-rate"').replace(
+        "law = { k = 40000.0, c = 2000.0 }", "rate = 40000.0")
+    (tmp_path / "linear.toml").write_text(linear)
+    (tmp_path / "toy.toml").write_text(toy)
+
+    def modes(name):
+        assert main(["modes", str(tmp_path / name), "--json"]) == 0
+        return sorted(m["f_hz"] for m in json.loads(capsys.readouterr().out)["modes"])
+
+    assert main(["modes", str(tmp_path / "toy.toml")]) == 2          # not a type yet
+    assert "'toy-rate' is not one of" in capsys.readouterr().err
+    register(ToyRateStation)
+    try:
+        assert 'type = "toy-rate"' in schema_markdown()
+        np.testing.assert_allclose(modes("toy.toml"), modes("linear.toml"), rtol=1e-10)
+        (tmp_path / "bad.toml").write_text(toy.replace("rate = 40000.0", "rate = 4.0e9"))
+        assert main(["modes", str(tmp_path / "bad.toml")]) == 2     # its own range, checked
+        assert "rate: 4000000000.0 is outside the physical range" in capsys.readouterr().err
+    finally:
+        del SUSPENSIONS["toy-rate"]

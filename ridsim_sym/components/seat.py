@@ -11,7 +11,8 @@ from __future__ import annotations
 
 from ..core import Frame
 from .hull import Hull
-from .stations import UnitLaw, perpendicular_slider
+from .suspensions.station import perpendicular_slider
+from .unit_law import UnitLaw
 
 
 def _accelerations(model, point):

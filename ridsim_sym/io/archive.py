@@ -27,6 +27,7 @@ import numpy as np
 from .. import __version__
 from ..errors import InputError, OutputError
 from ..inputs import require_regular
+from .result import RunResult
 
 try:
     import fcntl
@@ -346,15 +347,14 @@ def _coordinate_units(result):
 
 
 def read_result(path, run_id: str):
-    """A run of the archive as a solvers.Result (units and descriptions from format 2's data
-    sets; "-" for a format 1 run): for `.to_dataframe()`, `.to_xarray()`, `.columns()`."""
-    from ..solvers import Result
+    """A run of the archive as an io.result.RunResult (units and descriptions from format 2's
+    data sets; "-" for a format 1 run): for `.to_dataframe()`, `.to_xarray()`, `.columns()`."""
     run = read_run(path, run_id)
     attrs = run["attrs"]
     info = {row["name"]: {key: row[key] for key in ("unit", "default", "lower", "upper",
                                                     "description")}
             for row in read_parameter_table(path, run_id) if row["unit"] != "?"}
-    return Result(run["t"], run["q"], run["qd"], run["qdd"], run["coordinate_names"],
+    return RunResult(run["t"], run["q"], run["qd"], run["qdd"], run["coordinate_names"],
                   run["outputs"], attrs.get("parameters", {}), attrs.get("solver_stats", {}),
                   attrs.get("wall_s", 0.0), attrs.get("status", "ok"), attrs.get("message", ""),
                   run["described"], info)

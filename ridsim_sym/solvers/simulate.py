@@ -9,96 +9,23 @@ obstacle.
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..core.parameters import unknown_name_message
 from ..errors import InputError, SolveError
+from ..io.result import RunResult
 from .integrators import DEFAULT, STAT_KEYS, accelerations, solver_output
 from .integrators import integrator as make_integrator
 
 
-@dataclass
-class Result:
-    """A simulated run: time grid, coordinates, velocities, accelerations and named outputs."""
-
-    t: np.ndarray
-    q: np.ndarray                    # (len(t), n)
-    qd: np.ndarray
-    qdd: np.ndarray
-    coordinate_names: list[str]
-    outputs: dict[str, np.ndarray]
-    parameters: dict[str, float]
-    stats: dict = field(default_factory=dict)
-    wall_s: float = 0.0
-    status: str = "ok"
-    message: str = ""
-    # name -> (unit, description) of every coordinate and output: what the archive records
-    described: dict = field(default_factory=dict)
-    # name -> {unit, default, lower, upper, description} of every parameter (its value is in
-    # `parameters`): the archive's parameter table
-    parameter_info: dict = field(default_factory=dict)
-
-    # the series by coordinate: (attribute, unit suffix on the coordinate's unit, description)
-    SERIES = (("q", "", "generalised coordinates"), ("qd", "/s", "velocities"),
-              ("qdd", "/s^2", "accelerations"))
+class Result(RunResult):
+    """A simulated run (io.result.RunResult's record) with its ride-trace figure."""
 
     def plot(self, path=None, title="", cutoff=25.0):
         """The ride traces (plot.ride_traces): seat, hull c.g. and pitch accelerations, raw and
         low-passed; the Figure (or, with `path`, the file written)."""
         from ..plot.figures import ride_traces
         return ride_traces(self, path, title, cutoff)
-
-    def columns(self) -> dict:
-        """{name: (values, unit)}: t, every coordinate, its velocity (`_d`) and acceleration
-        (`_dd`), every output, in that order (the flat view a table or a CSV wants)."""
-        unit = lambda name: self.described.get(name, ("-", ""))[0]
-        table = {"t": (self.t, "s")}
-        for k, name in enumerate(self.coordinate_names):
-            table[name] = (self.q[:, k], unit(name))
-        for suffix, array, rate in (("_d", self.qd, "/s"), ("_dd", self.qdd, "/s^2")):
-            for k, name in enumerate(self.coordinate_names):
-                table[name + suffix] = (array[:, k], unit(name) + rate)
-        for name, values in self.outputs.items():
-            table[name] = (values, unit(name))
-        return table
-
-    def to_dataframe(self):
-        """A pandas DataFrame indexed by t (s), one column per coordinate, velocity,
-        acceleration and output; the units in `.attrs["units"]` (the xarray extra)."""
-        pandas = _optional("pandas")
-        table = self.columns()
-        frame = pandas.DataFrame({k: v for k, (v, _) in table.items() if k != "t"},
-                                 index=pandas.Index(self.t, name="t"))
-        frame.attrs["units"] = {k: u for k, (_, u) in table.items()}
-        return frame
-
-    def to_xarray(self):
-        """An xarray Dataset: q, qd, qdd on (t, coordinate) and every output on t, each with
-        its units and description (the xarray extra)."""
-        xarray = _optional("xarray")
-        units = [self.described.get(n, ("-", ""))[0] for n in self.coordinate_names]
-        data = {name: (("t", "coordinate"), getattr(self, name), {"units": [
-            f"{u}{rate}" for u in units], "description": text})
-            for name, rate, text in self.SERIES}
-        for name, values in self.outputs.items():
-            unit, text = self.described.get(name, ("-", ""))
-            data[name] = (("t",), values, {"units": unit, "description": text})
-        return xarray.Dataset(data, coords={"t": ("t", self.t, {"units": "s"}),
-                                            "coordinate": self.coordinate_names},
-                              attrs={"status": self.status, "message": self.message})
-
-    def __getitem__(self, name) -> np.ndarray:
-        """A coordinate (`y_h`), its velocity (`y_h_d`) or acceleration (`y_h_dd`), or an output."""
-        if name in self.outputs:
-            return self.outputs[name]
-        for suffix, array in (("_dd", self.qdd), ("_d", self.qd), ("", self.q)):
-            base = name[: len(name) - len(suffix)] if suffix else name
-            if name.endswith(suffix) and base in self.coordinate_names:
-                return array[:, self.coordinate_names.index(base)]
-        known = list(self.outputs) + self.coordinate_names
-        raise KeyError(unknown_name_message("output or coordinate", name, known))
 
 
 # Where the default integrator gives up on a segment, the segment is run again from its start
@@ -201,12 +128,3 @@ def evaluate_outputs(model, t, q, qd, qdd, p) -> dict[str, np.ndarray]:
     mapped = model.functions["outputs"].map(len(t))
     y = np.array(mapped(t[None, :], q, qd, qdd, np.repeat(p[:, None], len(t), axis=1)))
     return {name: y[i] for i, name in enumerate(names)}
-
-
-def _optional(module: str):
-    """An optional dependency of the table views, or one clear line saying how to get it."""
-    import importlib
-    try:
-        return importlib.import_module(module)
-    except ImportError:
-        raise InputError(f"this needs {module}: pip install 'ridsim_sym[xarray]'") from None
