@@ -35,13 +35,14 @@ class Schema:
     check: Callable | None = None        # check(checker, where, table) after the keys pass
     title: str = ""                      # its own section in the reference, when it has one
     label: str = "table"
+    name: str = ""                       # a sub-table's kind in `ridsim schema --json`
 
     def __or__(self, other: "Schema") -> "Schema":
         """The keys and ranges of both (the other's win); both checks; self's title."""
         checks = [c for c in (self.check, other.check) if c is not None]
         return Schema(self.keys | other.keys, self.ranges | other.ranges,
                       (lambda checker, where, v: [c(checker, where, v) for c in checks])
-                      if checks else None, self.title, self.label)
+                      if checks else None, self.title, self.label, self.name)
 
 
 @dataclass
@@ -50,6 +51,7 @@ class Custom:
 
     check: Callable
     label: str
+    name: str
 
 
 class Checker:

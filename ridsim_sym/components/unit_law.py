@@ -131,7 +131,7 @@ def _check_curve(check, where, v):
                           f"|y| <= {CURVE_Y:g}, SI units)")
 
 
-CURVE = Custom(_check_curve, "table {x, y, source}")
+CURVE = Custom(_check_curve, "table {x, y, source}", "curve")
 
 
 def _check_law(check, where, law):
@@ -157,7 +157,7 @@ LAW = Schema({
            "friction_vs": (1e-6, 1e3), "upper_limit": (-10.0, 10.0),
            "lower_limit": (-10.0, 10.0), "upper_rate": (0.0, 1e11), "lower_rate": (0.0, 1e11)},
    check=_check_law, title="law tables (law, torsion, beam_law, a seat's law, a shock's law)",
-   label="law table")
+   label="law table", name="law")
 
 FAR = 10.0   # a stop placed beyond any travel until the static solution places it
 

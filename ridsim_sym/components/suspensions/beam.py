@@ -22,7 +22,8 @@ class OutboardShock:
 OUTBOARD = Schema({
     "a": (NUM, ANY, True, "hull point, m"), "b": (NUM, ANY, True, "hull point, m"),
     "law": ("table", LAW, True, "damper law"),
-}, ranges={"a": LENGTH, "b": LENGTH}, title="shocks = [{...}] (beams)")
+}, ranges={"a": LENGTH, "b": LENGTH}, title="shocks = [{...}] (beams)",
+   name="outboard")
 BEAM = Schema({
     "a": (NUM, ANY, True, "pivot, m"),
     "beam_inertia": (NUM, POS, True, "beam inertia about the pivot, kg m^2"),

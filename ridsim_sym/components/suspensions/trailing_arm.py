@@ -20,7 +20,7 @@ SHOCK = Schema({
     "xi_deg": (NUM, ANY, True, "overhang angle beyond the arm, deg"),
     "law": ("table", LAW, True, "shock absorber law"),
 }, ranges={"a_s": LENGTH, "b_s": LENGTH, "S_a": (0.01, 5.0), "xi_deg": (-360.0, 360.0)},
-   title="shock = {...} (trailing arm)")
+   title="shock = {...} (trailing arm)", name="shock")
 HYDROGAS_LAW = Schema({   # components.hydrogas.HydrogasLaw; its static point is sized by the solver
     "damper": ("custom", LAW.keys["damper"][1], False,
                "force-velocity table over the unit's compression rate"),
@@ -32,7 +32,7 @@ HYDROGAS_LAW = Schema({   # components.hydrogas.HydrogasLaw; its static point is
     "source": ("str", None, False, "where the numbers come from"),
 }, ranges={"rate_ratio": (0.01, 100.0), "jounce_stroke": (1e-3, 2.0),
            "rebound_limit": (-2.0, 2.0), "stop_rate": (0.0, 1e11)},
-   title="a hydrogas unit's law")
+   title="a hydrogas unit's law", name="hydrogas_law")
 
 
 def _check_hydrogas(check, where, unit):
@@ -43,7 +43,8 @@ def _check_hydrogas(check, where, unit):
 
 
 HYDROGAS = Schema(SHOCK.keys | {"law": ("table", HYDROGAS_LAW, True, "hydrogas unit law")},
-                  SHOCK.ranges, check=_check_hydrogas, title="hydrogas = {...} (trailing arm)")
+                  SHOCK.ranges, check=_check_hydrogas, title="hydrogas = {...} (trailing arm)",
+                  name="hydrogas")
 
 
 @dataclass

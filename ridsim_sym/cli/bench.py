@@ -1,0 +1,52 @@
+"""`bench`: timings side by side with solve_ivp, the MicroVAX and sympy."""
+from __future__ import annotations
+
+from .options import json_option, to_json
+
+
+def add(sub):
+    bench = sub.add_parser("bench", help="timings, side by side with solve_ivp, the MicroVAX "
+                                         "and sympy")
+    json_option(bench)
+    bench.add_argument("--quick", action="store_true", help="the 6-inch case only, one repeat")
+
+
+def cmd_bench(args):
+    from .. import bench
+    report = (bench.run(("obstacle-6in",), repeats=1, with_scaling=False) if args.quick
+              else bench.run())
+    if args.json:
+        print(to_json(report))
+        return
+    count = lambda value: "-" if value is None else str(value)
+    for c in report["cases"]:
+        print(f"{c['name']}: {c['sim_time_s']:g} s simulated; cold compile {c['compile_s']:.1f} s; "
+              f"one right-hand side {c['rhs_us']:.0f} us, one Jacobian {c['jacobian_us']:.0f} us "
+              f"({c['jacobian_in_rhs']:.1f} right-hand sides)")
+        print(f"  {'integrator':11s}{'wall s':>9s}{'x real':>8s}{'steps':>7s}{'rhs':>7s}"
+              f"{'Jac':>6s}{'etf':>6s}{'/ default':>11s}{'seat g':>8s}{'rms g':>7s}"
+              f"{'pitch':>7s}")
+        for row in c["integrators"]:
+            m = row["metrics"]
+            print(f"  {row['integrator']:11s}{row['wall_s']:9.3f}"
+                  f"{c['sim_time_s'] / row['wall_s']:8.2f}{count(row['nsteps']):>7s}"
+                  f"{row['nfevals']:7d}{row['njevals']:6d}{count(row['netfails']):>6s}"
+                  f"{row['speedup_vs_default']:11.2f}{m['seat_peak_g']:8.3f}"
+                  f"{m['seat_rms_g']:7.3f}{m['pitch_rms_rad_s2']:7.3f}")
+        ivp = c["solve_ivp"]
+        print(f"  {c['integrator']} is {c['speedup_vs_solve_ivp']:.1f}x solve_ivp BDF on the same "
+              f"compiled functions (first {ivp['window_s']:g} s: {ivp['wall_s']:.2f} s, "
+              f"{ivp['nfev']} rhs, {ivp['njev']} Jacobians) and "
+              f"{c['speedup_vs_microvax']:.0f}x the MicroVAX ({c['microvax_s']:g} s); "
+              f"{c['archive_mb_per_run']:.2f} MB archived per run")
+    for row in report.get("scaling", []):
+        extra = (f", rhs {row['rhs_us']:.0f} us, Jacobian {row['jacobian_us']:.0f} us, "
+                 f"{row['coordinates']} coordinates" if "rhs_us" in row else "")
+        print(f"scaling: {row['vehicle']} ({row['stations']} stations) {row['course']} "
+              f"{row['sim_time_s']:g} s in {row['wall_s']:.3f} s, {row['nfevals']} rhs{extra}")
+    a = report["assembly"]
+    if a.get("sympy_s"):
+        print(f"assembly of M and F (hull + 5 trailing arms): kernel {a['kernel_s'] * 1e3:.1f} ms, "
+              f"sympy LagrangesMethod {a['sympy_s']:.2f} s ({a['speedup']:.0f}x); natural "
+              f"frequencies agree to {a['max_f_difference_rel']:.1e}")
+    print(f"peak memory {report['peak_rss_mb']:.0f} MB")

@@ -1,0 +1,88 @@
+"""`nrmm`: NRMM's ride (6 W against rms roughness) and shock (2.5 g against half-round height)
+curves of a vehicle, resumable from its archive."""
+from __future__ import annotations
+
+from pathlib import Path
+
+from .options import (absorbed_power_option, executor_options, inches, json_option,
+                      make_executor, progress_bar, to_json, vehicle_options)
+
+
+def add(sub):
+    nrmm = sub.add_parser("nrmm", help="NRMM's ride (6 W against rms roughness) and shock "
+                                       "(2.5 g against half-round height) curves")
+    vehicle_options(nrmm, layout=False)
+    nrmm.add_argument("--rms", type=inches, default=None, metavar="IN,IN,...",
+                      help="rms roughness of the random courses, inches, Table 3.1's definition "
+                           "(default 0.5,1,1.5,2,2.5,3,3.5; 'none' for no ride curve)")
+    nrmm.add_argument("--heights", type=inches, default=None, metavar="IN,IN,...",
+                      help="half-round heights, inches (default 6,8,10,12,14,16; 'none' for "
+                           "no shock curve)")
+    nrmm.add_argument("--seeds", type=int, default=3,
+                      help="random course samples per roughness (default 3)")
+    executor_options(nrmm)
+    nrmm.add_argument("--out", default=None,
+                      help="archive (default results/nrmm_VEHICLE.h5; the CSV of the curves "
+                           "beside it); an interrupted job resumes from it")
+    nrmm.add_argument("--plot", default=None,
+                      help="PNG of the two curves (default: beside the archive)")
+    nrmm.add_argument("--retry-failed", action="store_true",
+                      help="search again the limits whose recorded runs failed")
+    json_option(nrmm)
+    absorbed_power_option(nrmm)
+
+
+def cmd_nrmm(args):
+    from ..io.archive import check_target
+    from ..nrmm import HEIGHTS_IN, RMS_IN, plan_nrmm, run_nrmm
+    from ..plot import nrmm_curves
+    plan = plan_nrmm(args.vehicle, args.model, RMS_IN if args.rms is None else args.rms,
+                     HEIGHTS_IN if args.heights is None else args.heights, args.seeds,
+                     absorbed_power=args.absorbed_power)
+    out = Path(args.out or f"results/{plan.name}.h5")
+    check_target(out)
+    figure = Path(args.plot or out.with_suffix(".png"))
+    executor = make_executor(args)
+    bar = progress_bar(args, unit="limit", desc="limits")
+
+    def told(done, total):
+        if bar is not None:
+            bar.total = total
+            bar.update(done - bar.n)
+
+    try:
+        report = run_nrmm(plan, out, executor, told, args.retry_failed)
+    finally:
+        if bar is not None:
+            bar.close()
+    figure.parent.mkdir(parents=True, exist_ok=True)
+    label = f"{plan.spec['name']} MODEL {args.model or plan.spec['default_model']}"
+    report["figure"] = str(nrmm_curves(report, figure, f"{label}: NRMM ride and shock curves"))
+    if args.json:
+        print(to_json(report))
+        return
+    top = report["bracket_kmh"][1]
+    retried = f", {report['retried']} of them again" if report["retried"] else ""
+    print(f"{args.vehicle}: {report['searches']} limits ({report['kept']} from the archive, "
+          f"{report['ran']} searched now{retried} on {report['executor']}, {report['runs']} runs, "
+          f"{report['wall_s']:.0f} s); speeds {report['bracket_kmh'][0]:g}-{top:g} km/h")
+    if report["ride"]:
+        print(f"ride-limiting speed (6 W at the {report['ride'][0]['measured_at']}), "
+              f"{report['stationary_s']:g} s stationary runs:")
+        print(f"  {'rms in':>7s} {'NRMM rms in':>12s} {'km/h':>7s} {'sd':>5s} {'range':>12s}"
+              "  per seed")
+        number = lambda v, form: "-" if v is None else format(v, form)
+        for r in report["ride"]:
+            spread = (f"{r['min_kmh']:.1f}-{r['max_kmh']:.1f}" if r["found"] else "-")
+            print(f"  {r['rms_in']:7.2f} {r['rms_nrmm_in']:12.2f} "
+                  f"{number(r['speed_kmh'], '7.1f'):>7s} {number(r['std_kmh'], '5.1f'):>5s} "
+                  f"{spread:>12s}  "
+                  + ", ".join(number(v, ".1f") for v in r["by_seed"])
+                  + (f"  ({r['note']})" if r["note"] else ""))
+    if report["shock"]:
+        print(f"shock-limiting speed (2.5 g at the {report['shock'][0]['measured_at']}):")
+        for r in report["shock"]:
+            speed = "-" if r["speed_kmh"] is None else f"{r['speed_kmh']:.1f} km/h"
+            print(f"  {r['height_in']:5.1f} in  {speed}" + (f"  ({r['note']})" if r["note"]
+                                                            else ""))
+    print(f"archive: {report['archive']}; curves: {report['csv']}; figure: {report['figure']}")
