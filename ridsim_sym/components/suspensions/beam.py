@@ -27,8 +27,8 @@ OUTBOARD = Schema({
 BEAM = Schema({
     "a": (NUM, ANY, True, "pivot, m"),
     "beam_inertia": (NUM, POS, True, "beam inertia about the pivot, kg m^2"),
-    "l_front": (NUM, POS, True, "front wheel along the beam, m"),
-    "l_rear": (NUM, NEG, True, "rear wheel along the beam, m"),
+    **{f"l_{end}": (NUM, sign, True, f"{end} wheel along the beam, m")      # its two wheels
+       for end, sign in (("front", POS), ("rear", NEG))},
     "beam_law": ("table", LAW, False, "torque on the beam's rotation relative to the hull (rad)"),
     "shocks": ("tables", OUTBOARD, False, "dampers from the hull to the beam / wheels"),
 }, ranges={"a": LENGTH, "beam_inertia": (1e-3, 1e6), "l_front": (0.05, 10.0),
