@@ -11,6 +11,21 @@ and the 5-95 % band over the samples, whether a disclosed target lies inside it,
 estimates ranked by their first-order influence (SALib's RBD-FAST on the same hypercube).
 The calibration set's natural frequencies (config B MODEL III) are banded the same way,
 in-process (a static solution each).
+
+Two more terms widen a ride metric's band, for the parameters are not all the model can get
+wrong (docs/uncertainty.md):
+- the model's form (FORMS): the thesis writes the same vehicle several credible ways (MODELs II
+  and III, the wheel models it rates credible, track models 1-3). Each form runs every
+  condition at the file's values; the log deviations of the forms from the point prediction
+  are read as draws of the model-form error, and their root mean square s_form is its
+  standard deviation on the log scale;
+- the course sample (SEEDS): a condition on a synthetic random course runs further samples at
+  the file's values; the standard deviation of their logs about sample 0 is s_seed.
+Each side of the parameter band then widens in quadrature on the log scale:
+    ln(p95 / median) = sqrt(ln(p95_parameters / median)^2 + (Z_5_95 s)^2),  s^2 = s_form^2 + s_seed^2
+and likewise below. Nothing in it is fitted to the disclosed data, so the coverage measured
+there (`coverage`) is out of sample as it stands. A natural frequency's target is the thesis's
+own MODEL III computation, not a measurement: its band is the parameters' alone.
 """
 from __future__ import annotations
 
@@ -23,6 +38,14 @@ import numpy as np
 from .errors import InputError
 
 METRICS = ("seat_peak_g", "seat_rms_g", "pitch_rms_rad_s2")
+# (MODEL, wheel model, track model) beside MODEL III with the file's adaptive spring and track 2:
+# MODEL II (sec 4.3: 'good correlation with the measured ride data' at 20 and 29 km/h), the
+# adaptive footprint and the rigid tread band (secs 4.3, 6.2 rate them with the adaptive spring
+# as the credible wheel models), track models 1 and 3 (Table 4.9: each a defensible track)
+FORMS = (("II", None, None), ("III", "adaptive-footprint", None), ("III", "tread-band", None),
+         ("III", None, "1"), ("III", None, "3"))
+SEEDS = (1, 2, 3, 4)          # samples of a synthetic course beside sample 0
+Z_5_95 = 1.6449               # the standard normal's 95th percentile: a 5-95 % band is +-Z sd
 
 
 def salib():
@@ -90,11 +113,13 @@ def summarise(values, unit, problem, target=None, seed=0) -> dict:
 
 
 def run_bands(conditions, samples, seed, executor, workers, folder, model="III",
-              progress=None, frequencies_of=None) -> dict:
+              progress=None, frequencies_of=None, forms=(), seeds=()) -> dict:
     """Bands over `conditions` [{vehicle, course, speed_kmh, t_end, label, targets: {metric:
     value}}]: one study per vehicle (archive `folder`/bands_<vehicle>.h5), then the summary.
     `frequencies_of` (one of the conditions' vehicles, and its frequency targets) bands its
-    natural frequencies too."""
+    natural frequencies too. `forms` ((MODEL, wheel, track), None for the file's) and `seeds`
+    (further samples of a synthetic course) widen the ride metrics' bands (the module's
+    docstring), each in studies of their own beside the bands'."""
     from .components import course as load_course
     from .io.archive import read_study
     from .study import Study, run_study
@@ -127,21 +152,119 @@ def run_bands(conditions, samples, seed, executor, workers, folder, model="III",
         run_study(study, archive, executor, workers, progress, replace_other=True)
         recorded = {r["case"]: r for r in read_study(archive)["rows"]}
         count = len(study.points)
+        alternatives = _alternatives(name, own, model, forms, seeds, executor, workers, folder,
+                                     progress)
         for k, condition in enumerate(own):
             cases = [recorded.get(k * count + i) for i in range(count)]
             for metric in METRICS:
-                values = [None if c is None or c["status"] != "ok" else c["metrics"][metric]
-                          for c in cases]
+                values = [_metric(c, metric) for c in cases]
+                row = summarise(values, unit, problem, condition.get("targets", {}).get(metric),
+                                seed)
                 rows.append({"condition": condition["label"], "metric": metric,
-                             **summarise(values, unit, problem,
-                                         condition.get("targets", {}).get(metric), seed)})
+                             **widen(row, {kind: [_metric(c, metric) for c in runs]
+                                           for kind, runs in alternatives[k].items()})})
     if frequencies_of:
         vehicle, targets = frequencies_of
         rows += frequency_bands(vehicle, targets, per_vehicle[vehicle], problem, unit, model,
                                 seed)
     return {"samples": samples, "seed": seed, "model": model,
             "estimates": {name: per_vehicle[name] for name in vehicles},
-            "rows": rows, "wall_s": time.perf_counter() - start, "executor": executor.name}
+            "forms": [_form_label(*form) for form in forms], "seeds": list(seeds),
+            "rows": rows, "coverage": coverage(rows), "wall_s": time.perf_counter() - start,
+            "executor": executor.name}
+
+
+def _metric(case, metric):
+    return None if case is None or case["status"] != "ok" else case["metrics"][metric]
+
+
+def _form_label(form_model, wheel, track):
+    return f"MODEL {form_model}" + (f", {wheel} wheels" if wheel else "") + \
+        (f", track {track}" if track else "")
+
+
+def _alternatives(vehicle, conditions, model, forms, seeds, executor, workers, folder,
+                  progress) -> list[dict]:
+    """For each condition, {"form": [case rows, one per form], "seed": [one per further
+    sample of its synthetic course, or none]}: the file's values, each form a study of its
+    own (its layout compiled once), the course samples one more."""
+    from .components.terrain import RANDOM_COURSES, seeded_course_name
+    from .io.archive import read_study
+    from .study import Study, run_study
+    stem = Path(vehicle).stem
+    runs = [{"course": c["course"], "speed_kmh": float(c["speed_kmh"]),
+             "t_end": float(c["t_end"])} for c in conditions]
+    found = [{"form": [], "seed": []} for _ in conditions]
+
+    def recorded(study):
+        archive = Path(folder) / f"{study.name}.h5"
+        run_study(study, archive, executor, workers, progress, replace_other=True)
+        return {r["case"]: r for r in read_study(archive)["rows"]}
+
+    for form_model, wheel, track in forms:
+        label = _form_label(form_model, wheel, track)
+        study = Study(f"forms_{stem}_{form_model}_{wheel or 'file'}_{track or 'file'}",
+                      f"model form {label} of {vehicle} at the file's values", vehicle, runs,
+                      [form_model], {}, "list", wheel, track, metrics=METRICS, traces=False,
+                      points=[{}])
+        rows = recorded(study)
+        for k in range(len(conditions)):
+            found[k]["form"].append(rows.get(k))
+    synthetic = [(k, c) for k, c in enumerate(conditions) if c["course"] in RANDOM_COURSES]
+    if seeds and synthetic:
+        sampled = [(k, dict(runs[k], course=seeded_course_name(c["course"], s)))
+                   for k, c in synthetic for s in seeds]
+        study = Study(f"seeds_{stem}", f"further samples of the synthetic courses of {vehicle} "
+                      "at the file's values", vehicle, [run for _, run in sampled], [model], {},
+                      "list", metrics=METRICS, traces=False, points=[{}])
+        rows = recorded(study)
+        for case, (k, _) in enumerate(sampled):
+            found[k]["seed"].append(rows.get(case))
+    return found
+
+
+def log_sd(values, about) -> float:
+    """The root mean square of ln(value / about) over the values that ran (0 for none): the
+    spread of alternatives about `about` on the log scale."""
+    logs = [np.log(v / about) for v in values if v is not None and v > 0 and about > 0]
+    return float(np.sqrt(np.mean(np.square(logs)))) if logs else 0.0
+
+
+def widen(row, alternatives) -> dict:
+    """The parameter band of `row` (summarise) widened by the model-form and course-sample
+    spreads (the module's docstring): p5/p95 become the total band, the parameters' own kept
+    as p5_parameters/p95_parameters, with s_form, s_seed and the half-width over the median."""
+    median, point = row["median"], row["point"]
+    spread = {f"s_{kind}": log_sd(values, point) if point is not None else 0.0
+              for kind, values in alternatives.items()}
+    s = float(np.sqrt(sum(v ** 2 for v in spread.values())))
+    out = dict(row, p5_parameters=row["p5"], p95_parameters=row["p95"],
+               **{"s_form": 0.0, "s_seed": 0.0, **spread})
+    if np.isfinite(median) and median > 0 and row["p5"] > 0:
+        below = np.hypot(np.log(median / row["p5"]), Z_5_95 * s)
+        above = np.hypot(np.log(row["p95"] / median), Z_5_95 * s)
+        out["p5"], out["p95"] = float(median * np.exp(-below)), float(median * np.exp(above))
+        out["half_width"] = float((out["p95"] - out["p5"]) / (2 * median))
+    else:
+        out["half_width"] = None
+    target = row["target"]
+    out["inside"] = None if target is None else bool(out["p5"] <= target <= out["p95"])
+    out["forms"] = [_metric_value(v) for v in alternatives.get("form", [])]
+    return out
+
+
+def _metric_value(value):
+    return None if value is None else float(value)
+
+
+def coverage(rows) -> dict:
+    """How often the disclosed targets lie inside their 5-95 % bands (a 90 % band should hold
+    about 9 in 10), and the mean half-width, over the rows that have a target."""
+    judged = [r for r in rows if r.get("inside") is not None]
+    widths = [r["half_width"] for r in rows if r.get("half_width") is not None]
+    return {"rows_with_target": len(judged), "inside": sum(r["inside"] for r in judged),
+            "fraction": (sum(r["inside"] for r in judged) / len(judged)) if judged else None,
+            "nominal": 0.90, "mean_half_width": float(np.mean(widths)) if widths else None}
 
 
 def frequency_bands(vehicle, targets, estimates, problem, unit, model, seed) -> list[dict]:
@@ -158,28 +281,44 @@ def frequency_bands(vehicle, targets, estimates, problem, unit, model, seed) -> 
                                 overrides=overrides(point, kinds, names, nominal))
         table.append(frequencies(case))
     return [{"condition": f"{vehicle} MODEL {model} {mode} frequency", "metric": "f_hz",
-             **summarise([row[k] for row in table], unit, problem, target, seed)}
+             **widen(summarise([row[k] for row in table], unit, problem, target, seed), {})}
             for k, (mode, target) in enumerate(zip(MODE_NAMES, targets))]
 
 
 def markdown(report) -> str:
+    forms = report.get("forms", [])
     lines = ["", f"## Prediction bands: {report['samples']} samples over the estimates "
                  f"(Latin hypercube, seed {report['seed']}), MODEL {report['model']}", "",
              "Estimates sampled (factor ranges on the file's values):", ""]
     for vehicle, estimates in report["estimates"].items():
         lines.append(f"- {vehicle}: " + "; ".join(f"{e['name']} x{e['range'][0]:g}-"
                                                    f"{e['range'][1]:g}" for e in estimates))
-    lines += ["", "| condition | metric | point | median | 5-95 % band | target | inside | "
-              "most influential (RBD-FAST S1) |", "|---|---|---|---|---|---|---|---|"]
+    if forms or report.get("seeds"):
+        lines += ["", "A ride metric's band also holds the model's form (" + "; ".join(forms)
+                  + f") and, on a synthetic course, its samples {report.get('seeds')}: "
+                  "s_form and s_seed, their spreads on the log scale, widen each side of the "
+                  f"parameters' band in quadrature (+-{Z_5_95} s; docs/uncertainty.md)."]
+    lines += ["", "| condition | metric | point | median | parameters' 5-95 % | s_form | s_seed | "
+              "5-95 % band | half-width | target | inside | most influential (RBD-FAST S1) |",
+              "|---|---|---|---|---|---|---|---|---|---|---|---|"]
+    number = lambda v: "failed" if v is None or not np.isfinite(v) else f"{v:.4g}"
     for r in report["rows"]:
         ranking = ", ".join(f"{n} {s:.2f}" for n, s in r["ranking"][:3]) or "-"
         target = "-" if r["target"] is None else f"{r['target']:.4g}"
         inside = "-" if r["inside"] is None else ("yes" if r["inside"] else "**no**")
-        number = lambda v: "failed" if v is None or not np.isfinite(v) else f"{v:.4g}"
+        width = "-" if r.get("half_width") is None else f"+-{100 * r['half_width']:.0f} %"
         lines.append(f"| {r['condition']} | {r['metric']} | {number(r['point'])} | "
-                     f"{number(r['median'])} | {number(r['p5'])}-{number(r['p95'])} | {target} "
-                     f"| {inside} | {ranking}" + (f"; {r['failed']} runs failed" if r["failed"]
-                                                  else "") + " |")
+                     f"{number(r['median'])} | {number(r.get('p5_parameters', r['p5']))}-"
+                     f"{number(r.get('p95_parameters', r['p95']))} | {r.get('s_form', 0):.3f} | "
+                     f"{r.get('s_seed', 0):.3f} | {number(r['p5'])}-{number(r['p95'])} | {width} "
+                     f"| {target} | {inside} | {ranking}"
+                     + (f"; {r['failed']} runs failed" if r["failed"] else "") + " |")
+    cover = report.get("coverage")
+    if cover and cover["rows_with_target"]:
+        lines.append(f"\nDisclosed targets inside their 5-95 % band: {cover['inside']} of "
+                     f"{cover['rows_with_target']} ({100 * cover['fraction']:.0f} %; a 90 % band "
+                     f"should hold about 90 %); mean half-width +-"
+                     f"{100 * cover['mean_half_width']:.0f} % of the median.")
     lines.append(f"\n({len(report['rows'])} rows, {report['wall_s']:.0f} s on "
                  f"{report['executor']})")
     return "\n".join(lines) + "\n"

@@ -95,3 +95,63 @@ def test_without_salib_the_bands_say_how_to_get_it(monkeypatch, capsys):
     assert main(["validate", "--bands", "--no-predictions"]) == 2
     err = capsys.readouterr().err
     assert "pip install 'ridsim_sym[bands]'" in err and len(err.strip().splitlines()) == 1
+
+
+def test_the_model_form_and_course_spreads_widen_each_side_in_quadrature():
+    """widen(): with forms e^0.1 and e^-0.1 about a point of 1, s_form = 0.1 (their rms log
+    deviation), and each side's log half-width becomes sqrt(h^2 + (1.6449 s)^2); with no
+    alternatives the band is the parameters' own."""
+    import numpy as np
+
+    from ridsim_sym.bands import Z_5_95, coverage, widen
+    row = {"point": 1.0, "median": 1.0, "p5": 0.8, "p95": 1.25, "failed": 0, "target": 0.7,
+           "inside": False, "ranking": []}
+    same = widen(row, {})
+    assert (same["p5"], same["p95"]) == pytest.approx((0.8, 1.25), rel=1e-12)
+    assert same["s_form"] == same["s_seed"] == 0.0 and same["inside"] is False
+    wide = widen(row, {"form": [np.exp(0.1), np.exp(-0.1), None], "seed": [np.exp(0.2)]})
+    assert wide["s_form"] == pytest.approx(0.1) and wide["s_seed"] == pytest.approx(0.2)
+    s = np.hypot(0.1, 0.2)
+    assert np.log(1 / wide["p5"]) == pytest.approx(np.hypot(np.log(1 / 0.8), Z_5_95 * s))
+    assert np.log(wide["p95"]) == pytest.approx(np.hypot(np.log(1.25), Z_5_95 * s))
+    assert wide["p5_parameters"] == 0.8 and wide["inside"] is True      # 0.7 now inside
+    assert wide["half_width"] == pytest.approx((wide["p95"] - wide["p5"]) / 2)
+    assert wide["forms"] == [pytest.approx(np.exp(0.1)), pytest.approx(np.exp(-0.1)), None]
+    assert coverage([wide, same]) == {"rows_with_target": 2, "inside": 1, "fraction": 0.5,
+                                      "nominal": 0.90, "mean_half_width": pytest.approx(
+                                          (wide["half_width"] + same["half_width"]) / 2)}
+
+
+def test_a_synthetic_courses_sample_has_a_parametric_name_of_the_same_profile():
+    import numpy as np
+
+    from ridsim_sym.components.terrain import RANDOM_COURSES, seeded_course_name
+    for name in RANDOM_COURSES:
+        for seed in (0, 4):
+            a, b = course(name, seed), course(seeded_course_name(name, seed))
+            assert np.array_equal(a.x, b.x) and np.array_equal(a.y, b.y)
+    assert not np.array_equal(course("lete48", 1).y, course("lete48", 2).y)
+
+
+def test_bands_with_model_forms_and_course_samples_on_a_small_vehicle(tmp_path):
+    """The forms and the further course samples run as studies of their own (resumable), and
+    their spread widens the parameters' band: never narrower, wider where they disagree."""
+    path = tmp_path / "small.toml"
+    path.write_text(SMALL.split("[[estimates]]")[0] + ESTIMATES)
+    conditions = [{"vehicle": str(path), "course": "triangle-bump", "speed_kmh": 20.0,
+                   "t_end": 2.0, "label": "bump", "targets": {"seat_peak_g": 1.0}},
+                  {"vehicle": str(path), "course": "lete48", "speed_kmh": 20.0, "t_end": 4.0,
+                   "label": "random"}]
+    forms = (("I", "tread-band", None), ("I", "adaptive-spring", None))
+    report = run_bands(conditions, 16, 0, InProcess(), 1, tmp_path, model="I", forms=forms,
+                       seeds=(1, 2))
+    rows = {(r["condition"], r["metric"]): r for r in report["rows"]}
+    for (label, _), r in rows.items():
+        assert r["p5"] <= r["p5_parameters"] and r["p95"] >= r["p95_parameters"]
+        assert len(r["forms"]) == 2 and r["s_form"] > 0          # the wheel model matters
+        assert (r["s_seed"] > 0) == (label == "random")          # only the random course
+    assert report["forms"] == ["MODEL I, tread-band wheels", "MODEL I, adaptive-spring wheels"]
+    assert report["coverage"]["rows_with_target"] == 1
+    again = run_bands(conditions, 16, 0, InProcess(stop_after=0), 1, tmp_path, model="I",
+                      forms=forms, seeds=(1, 2))
+    assert again["rows"] == report["rows"]                  # resumed: nothing ran again

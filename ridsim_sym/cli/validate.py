@@ -67,7 +67,7 @@ def _bands(args, executor, report) -> dict:
     """`validate --bands`: the bands of validate's conditions and config B's MODEL III
     frequencies, into the archive, the report and a figure beside them."""
     from .. import validate
-    from ..bands import markdown, run_bands
+    from ..bands import FORMS, SEEDS, markdown, run_bands
     from ..io import write_report
     from ..plot import band_chart
     folder = Path(args.out).parent
@@ -75,7 +75,8 @@ def _bands(args, executor, report) -> dict:
     try:
         bands = run_bands(validate.band_conditions(), args.samples, args.seed, executor,
                           args.workers, folder, progress=bar,
-                          frequencies_of=("m113a1-B", validate.FREQUENCY_TARGETS[("III", "B")]))
+                          frequencies_of=("m113a1-B", validate.FREQUENCY_TARGETS[("III", "B")]),
+                          forms=FORMS, seeds=SEEDS)
     finally:
         bar.close()
     text = markdown(bands)

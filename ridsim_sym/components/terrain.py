@@ -401,6 +401,14 @@ def random_course(name: str, seed: int = 0) -> Profile:
                           seed=int(seed), description=spec["description"])
 
 
+def seeded_course_name(name: str, seed: int) -> str:
+    """The parametric name (`random:...`) of sample `seed` of the synthetic course `name`: the
+    same profile point for point, for a job that names its courses by text (a study's runs)."""
+    spec = RANDOM_COURSES[name]
+    return (f"random:{spec['rms']}m:{int(seed)}:waviness={spec['waviness']}:"
+            f"corner={spec['corner_wavelength']}m:length={spec['length']}m")
+
+
 # The parametric random course `random:RMS[:SEED][:waviness=W][:corner=L][:length=L]` (the
 # NRMM ride curve's courses): RANDOM_COURSES' calibrated spectral model (ISO 8608 shape, waviness
 # 2, roll-off below CORNER_WAVELENGTH) at any rms, in Table 3.1's sense (rms_roughness), on
