@@ -102,10 +102,12 @@ def summarise(values, unit, problem, target=None, seed=0) -> dict:
     if ok.sum() >= 8 and np.ptp(samples[ok]) > 0:
         # RBD-FAST's harmonics: 10 by default, fewer for a small sample (it degenerates when
         # they approach N / 2: every index 1)
-        indices = rbd_fast.analyze(problem, unit[ok], samples[ok], M=min(10, int(ok.sum()) // 8),
-                                   seed=seed)
-        ranking = sorted(((name, float(s)) for name, s in zip(problem["names"], indices["S1"])),
-                         key=lambda item: -item[1])
+        # (a degenerate sample's 0/0 is SALib's NaN, not a warning on the user's stderr)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            indices = rbd_fast.analyze(problem, unit[ok], samples[ok],
+                                       M=min(10, int(ok.sum()) // 8), seed=seed)
+        ranking = sorted(((name, float(s)) for name, s in zip(problem["names"], indices["S1"])
+                          if np.isfinite(s)), key=lambda item: -item[1])
     return {"point": point, "median": float(median), "p5": float(low), "p95": float(high),
             "failed": int((~ok).sum()), "target": target,
             "inside": None if target is None else bool(low <= target <= high),
@@ -113,13 +115,14 @@ def summarise(values, unit, problem, target=None, seed=0) -> dict:
 
 
 def run_bands(conditions, samples, seed, executor, workers, folder, model="III",
-              progress=None, frequencies_of=None, forms=(), seeds=()) -> dict:
+              progress=None, frequencies_of=None, forms=(), seeds=(), other="aside") -> dict:
     """Bands over `conditions` [{vehicle, course, speed_kmh, t_end, label, targets: {metric:
     value}}]: one study per vehicle (archive `folder`/bands_<vehicle>.h5), then the summary.
     `frequencies_of` (one of the conditions' vehicles, and its frequency targets) bands its
     natural frequencies too. `forms` ((MODEL, wheel, track), None for the file's) and `seeds`
     (further samples of a synthetic course) widen the ride metrics' bands (the module's
-    docstring), each in studies of their own beside the bands'."""
+    docstring), each in studies of their own beside the bands'. A study archive there of
+    other samples or inputs is moved aside (`other` "aside") or deleted ("delete")."""
     from .components import course as load_course
     from .io.archive import read_study
     from .study import Study, run_study
@@ -149,11 +152,11 @@ def run_bands(conditions, samples, seed, executor, workers, folder, model="III",
                       metrics=METRICS, traces=False,
                       points=points(estimates, problem, unit))
         archive = folder / f"{study.name}.h5"
-        run_study(study, archive, executor, workers, progress, replace_other=True)
+        run_study(study, archive, executor, workers, progress, other=other)
         recorded = {r["case"]: r for r in read_study(archive)["rows"]}
         count = len(study.points)
         alternatives = _alternatives(name, own, model, forms, seeds, executor, workers, folder,
-                                     progress)
+                                     progress, other)
         for k, condition in enumerate(own):
             cases = [recorded.get(k * count + i) for i in range(count)]
             for metric in METRICS:
@@ -184,7 +187,7 @@ def _form_label(form_model, wheel, track):
 
 
 def _alternatives(vehicle, conditions, model, forms, seeds, executor, workers, folder,
-                  progress) -> list[dict]:
+                  progress, other) -> list[dict]:
     """For each condition, {"form": [case rows, one per form], "seed": [one per further
     sample of its synthetic course, or none]}: the file's values, each form a study of its
     own (its layout compiled once), the course samples one more."""
@@ -198,7 +201,7 @@ def _alternatives(vehicle, conditions, model, forms, seeds, executor, workers, f
 
     def recorded(study):
         archive = Path(folder) / f"{study.name}.h5"
-        run_study(study, archive, executor, workers, progress, replace_other=True)
+        run_study(study, archive, executor, workers, progress, other=other)
         return {r["case"]: r for r in read_study(archive)["rows"]}
 
     for form_model, wheel, track in forms:

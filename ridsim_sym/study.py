@@ -361,43 +361,62 @@ def check_parameters(study: Study):
                 parameters[name].check(value)
 
 
-def recorded_job(out: Path, job, what: str, replace_other=False) -> dict | None:
+OTHER = ("refuse", "aside", "delete")     # what a job does with an archive of another job
+
+
+def recorded_job(out: Path, job, what: str, other="refuse") -> dict | None:
     """The job's runs recorded in the archive `out` (io.archive.read_study), None if there are
     none. An archive of another job (another plan, or its vehicle file or a course changed
-    since: the digests differ) is refused, or with `replace_other` removed with a warning, for
-    its runs are of no use to this one (validate --bands, which has no --out to move to)."""
+    since: the digests differ) is refused (`other` "refuse"), or, for a job with no --out to
+    move to (validate --bands), moved aside to OUT.<digest>.h5 ("aside": nothing is lost) or
+    deleted ("delete", --force), with a warning: its runs are of no use to this one."""
     from .io.archive import read_study
     recorded = read_study(out) if out.exists() else None
     if recorded is None or recorded["digest"] == job.digest():
         return recorded
-    if not replace_other:
+    if other == "refuse":
         raise InputError(f"{out} holds another {what} ({recorded['name']}, {recorded['digest']}: "
                          "another plan, or its vehicle file or a course changed since); use "
                          "another --out for this one")
+    if other == "delete":
+        out.unlink()
+        done = "deleted (--force)"
+    else:
+        aside = _aside(out, recorded["digest"])
+        out.rename(aside)
+        done = f"moved aside to {aside.name} (--force deletes it instead)"
     logging.getLogger("ridsim_sym").warning(
-        "%s holds the runs of other samples or inputs: removed, the runs start afresh", out)
-    out.unlink()
+        "%s holds the runs of other samples or inputs: %s; the runs start afresh", out, done)
     return None
 
 
+def _aside(out: Path, digest: str) -> Path:
+    """A free name beside `out` for the archive of another job: OUT.<digest>[.N].h5."""
+    stem = f"{out.stem}.{str(digest)[:12]}"
+    candidate, n = out.with_name(stem + out.suffix), 1
+    while candidate.exists():
+        candidate, n = out.with_name(f"{stem}.{n}{out.suffix}"), n + 1
+    return candidate
+
+
 def run_study(study: Study, out, executor, workers: int, progress=None,
-              retry_failed=False, replace_other=False) -> dict:
+              retry_failed=False, other="refuse") -> dict:
     """Run every case of `study` not yet recorded in the archive `out` (with `retry_failed`
-    also those recorded as failed; an archive of another study: recorded_job); returns a
-    summary. The job holds the archive from start to end (io.archive.job_lock)."""
+    also those recorded as failed; an archive of another study: recorded_job's `other`);
+    returns a summary. The job holds the archive from start to end (io.archive.job_lock)."""
     from .io.archive import job_lock
     with job_lock(out, f"the study {study.name}"):
-        return _run_study(study, out, executor, workers, progress, retry_failed, replace_other)
+        return _run_study(study, out, executor, workers, progress, retry_failed, other)
 
 
-def _run_study(study: Study, out, executor, workers, progress, retry_failed, replace_other):
+def _run_study(study: Study, out, executor, workers, progress, retry_failed, other):
     from .io.archive import remove_stale_scratch, write_study_rows
     from .solvers.executors import WorkerDied
     check_parameters(study)
     out = Path(out)
     remove_stale_scratch(out)
     cases = study.cases()
-    recorded = recorded_job(out, study, "study", replace_other)
+    recorded = recorded_job(out, study, "study", other)
     done = {row["case"] for row in recorded["rows"]
             if not (retry_failed and row["status"] != "ok")} if recorded else set()
     pending = [case for case in cases if case["case"] not in done]

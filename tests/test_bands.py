@@ -155,3 +155,20 @@ def test_bands_with_model_forms_and_course_samples_on_a_small_vehicle(tmp_path):
     again = run_bands(conditions, 16, 0, InProcess(stop_after=0), 1, tmp_path, model="I",
                       forms=forms, seeds=(1, 2))
     assert again["rows"] == report["rows"]                  # resumed: nothing ran again
+
+
+def test_band_runs_of_other_samples_are_moved_aside_and_deleted_only_when_forced(tmp_path):
+    """validate --bands --samples 9 after an 8-sample run deleted the 8-sample runs (10 min of
+    work on the M113A1) with only a warning: they are moved aside now, --force deletes them."""
+    from ridsim_sym.io.archive import read_study
+    path = tmp_path / "small.toml"
+    path.write_text(SMALL.split("[[estimates]]")[0] + ESTIMATES)
+    conditions = [{"vehicle": str(path), "course": "triangle-bump", "speed_kmh": 20.0,
+                   "t_end": 1.0, "label": "bump"}]
+    run_bands(conditions, 8, 0, InProcess(), 1, tmp_path, model="I")
+    run_bands(conditions, 9, 0, InProcess(), 1, tmp_path, model="I")
+    aside = list(tmp_path.glob("bands_small.*.h5"))
+    assert len(aside) == 1 and len(read_study(aside[0])["rows"]) == 9     # 8 samples + point
+    assert len(read_study(tmp_path / "bands_small.h5")["rows"]) == 10
+    run_bands(conditions, 8, 0, InProcess(), 1, tmp_path, model="I", other="delete")
+    assert list(tmp_path.glob("bands_small.*.h5")) == aside               # none added

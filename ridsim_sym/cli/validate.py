@@ -22,6 +22,9 @@ def add(sub):
                                "influence (needs SALib: the bands extra)")
     validate.add_argument("--samples", type=int, default=64, help="band samples (default 64)")
     validate.add_argument("--seed", type=seed_number, default=0, help="the hypercube's seed")
+    validate.add_argument("--force", action="store_true",
+                          help="delete band archives of other samples or inputs instead of "
+                               "moving them aside")
     executor_options(validate, "run the bands")
     absorbed_power_option(validate)
 
@@ -76,7 +79,7 @@ def _bands(args, executor, report) -> dict:
         bands = run_bands(validate.band_conditions(), args.samples, args.seed, executor,
                           args.workers, folder, progress=bar,
                           frequencies_of=("m113a1-B", validate.FREQUENCY_TARGETS[("III", "B")]),
-                          forms=FORMS, seeds=SEEDS)
+                          forms=FORMS, seeds=SEEDS, other="delete" if args.force else "aside")
     finally:
         bar.close()
     text = markdown(bands)
