@@ -112,3 +112,49 @@ def test_build_folders_of_interrupted_builds_are_removed(empty_cache):
     cache.compile_functions([cubic(4.0)])
     assert not stale.exists() and fresh.exists()       # a fresh one may be another build's
     np.testing.assert_equal(sorted(p.name for p in empty_cache.glob("tmp*")), ["tmpfresh"])
+
+
+@needs_compiler
+@pytest.mark.parametrize("when", ["the probe", "the build"])
+def test_a_full_disk_during_a_build_falls_back_to_the_vm_with_a_warning(empty_cache, when,
+                                                                        monkeypatch, caplog):
+    """ENOSPC while the sources are written (a full cache) was an internal error: in the
+    compiler's probe build or in the model's."""
+    import errno
+    import tempfile
+
+    class Full:
+        def __init__(self, *args, **kwargs):
+            pass
+
+        def __enter__(self):
+            raise OSError(errno.ENOSPC, "No space left on device")
+
+        def __exit__(self, *exc):
+            return False
+
+    if when == "the build":
+        monkeypatch.setattr(cache, "_probe", lambda found: True)
+    monkeypatch.setattr(tempfile, "TemporaryDirectory", Full)
+    with caplog.at_level(logging.WARNING, logger="ridsim_sym"):
+        functions, info = cache.compile_functions([cubic(4.0)])
+    assert info["backend"] == "vm" and float(functions["cubic"](1.0)) == 5.0
+    assert "No space left on device" in caplog.text and "virtual machine" in caplog.text
+
+
+@needs_compiler
+@pytest.mark.parametrize("damage", ["a folder", "an unreadable record"])
+def test_what_is_not_a_library_where_one_should_be_is_moved_aside(empty_cache, damage, caplog):
+    functions, info = cache.compile_functions([cubic(5.0)])
+    library = empty_cache / os.path.basename(info["library"])
+    cache.forget_loaded()
+    if damage == "a folder":
+        library.unlink()
+        library.mkdir()
+    else:
+        library.with_name(library.name + ".sha256").write_bytes(b"\xff\xfe\x00")
+    with caplog.at_level(logging.WARNING, logger="ridsim_sym"):
+        functions, info = cache.compile_functions([cubic(5.0)])
+    assert float(functions["cubic"](1.0)) == 6.0 and info["backend"] == "c"
+    assert "rebuilding it" in caplog.text and library.is_file()
+    assert library.with_name(library.name + ".corrupt").exists()

@@ -17,7 +17,8 @@ Without a C compiler, or with RIDSIM_COMPILE=0, the functions run on CasADi's vi
 each with its Jacobian attached as a custom Jacobian, and `c_external` gives None (the component
 then declares the same function in CasADi). A compiler that is found but does not work (a probe
 build fails once per compiler and flags), or a build that fails, gives the same VM fallback and
-one warning (logger "ridsim_sym").
+one warning (logger "ridsim_sym"); so does a cache that cannot take a build or be read (a full
+disk, a folder or an unreadable file where a library or its record should be).
 Cache location: $RIDSIM_CACHE, else ~/.cache/ridsim_sym. Every library is stored with its
 SHA-256 (`<name>.so.sha256`, written before the library appears) and checked before it is
 loaded: a truncated or overwritten library (which would crash the process when loaded) is moved
@@ -125,21 +126,26 @@ def _probe(found: str) -> bool:
     if marker.exists():
         return True
     folder = _writable_cache()
-    with tempfile.TemporaryDirectory(dir=folder) as work:
-        Path(work, "probe.c").write_text("int ridsim_probe(void) { return 0; }\n")
-        try:
-            run = subprocess.run([found, *CFLAGS, "probe.c", "-o", "probe.so"], cwd=work,
-                                 capture_output=True, text=True, timeout=120)
-            works = run.returncode == 0 and Path(work, "probe.so").is_file()
-            reason = (run.stderr.strip().splitlines() or [f"exit code {run.returncode}"])[-1]
-        except (OSError, subprocess.TimeoutExpired) as error:
-            works, reason = False, str(error)
+    try:
+        with tempfile.TemporaryDirectory(dir=folder) as work:
+            Path(work, "probe.c").write_text("int ridsim_probe(void) { return 0; }\n")
+            try:
+                run = subprocess.run([found, *CFLAGS, "probe.c", "-o", "probe.so"], cwd=work,
+                                     capture_output=True, text=True, timeout=120)
+                works = run.returncode == 0 and Path(work, "probe.so").is_file()
+                reason = (run.stderr.strip().splitlines() or [f"exit code {run.returncode}"])[-1]
+            except (OSError, subprocess.TimeoutExpired) as error:
+                works, reason = False, str(error)
+        if works:
+            marker.touch()
+    except OSError as error:             # the cache cannot take a build: a full disk, ...
+        log.warning("the compile cache %s cannot take a build (%s): running on CasADi's virtual "
+                    "machine (slower)", folder, error.strerror or error)
+        return False
     if not works:
         log.warning("the C compiler %s does not work (%s): running on CasADi's virtual machine "
                     "(slower; set CC to a working compiler)", found, reason[:200])
-        return False
-    marker.touch()
-    return True
+    return works
 
 
 def _verified(library: Path) -> bool:
@@ -148,13 +154,17 @@ def _verified(library: Path) -> bool:
     if not library.exists():
         return False
     record = library.with_name(library.name + ".sha256")
-    if not record.exists():              # built before checksums were recorded: build again
-        library.unlink(missing_ok=True)
-        return False
-    if record.read_text().strip() == hashlib.sha256(library.read_bytes()).hexdigest():
-        return True
-    log.warning("cached library %s does not match its checksum: rebuilding it", library.name)
-    os.replace(library, library.with_name(library.name + ".corrupt"))
+    try:
+        if not record.exists():          # built before checksums were recorded: build again
+            library.unlink(missing_ok=True)
+            return False
+        if record.read_text().strip() == hashlib.sha256(library.read_bytes()).hexdigest():
+            return True
+        reason = "does not match its checksum"
+    except (OSError, UnicodeDecodeError) as error:   # a folder, an unreadable or binary file
+        reason = f"cannot be read ({getattr(error, 'strerror', None) or error})"
+    log.warning("cached library %s %s: rebuilding it", library.name, reason)
+    os.replace(library, library.with_name(library.name + ".corrupt"))   # OSError: the caller's
     return False
 
 
@@ -184,7 +194,12 @@ def compile_functions(functions: list[ca.Function], jacobians: list[ca.Function]
         return _loaded[key], {"backend": "c", "compile_s": 0.0, "cached": True,
                               "library": str(cache_dir() / f"{key}.so")}
     library = cache_dir() / f"{key}.so"
-    cached = _verified(library)
+    try:
+        cached = _verified(library)
+    except OSError as error:
+        log.warning("compile cache %s: %s; running %s on CasADi's virtual machine", library,
+                    error.strerror or error, label or key)
+        return compile_functions(functions, jacobians, label, vm=True)
     info = {"backend": "c", "compile_s": 0.0, "cached": cached, "library": str(library)}
     if not cached:
         start = time.perf_counter()
@@ -220,21 +235,25 @@ def _build(library: Path, sources: dict[str, str]):
     start = time.perf_counter()
     folder = _writable_cache()
     _remove_stale_builds(folder)
-    with tempfile.TemporaryDirectory(dir=folder) as work:
-        for name, text in sources.items():
-            Path(work, name).write_text(text)
-        built = Path(work) / library.name
-        try:
-            run = subprocess.run([compiler(), *CFLAGS, *sources, "-o", str(built), "-lm"],
-                                 cwd=work, capture_output=True, text=True)
-        except OSError as error:
-            raise RuntimeError(f"C compilation failed: {error}") from None
-        if run.returncode != 0 or not built.is_file():
-            raise RuntimeError(f"C compilation failed: {run.stderr.strip()[:500]}")
-        record = Path(work) / (library.name + ".sha256")
-        record.write_text(hashlib.sha256(built.read_bytes()).hexdigest() + "\n")
-        os.replace(record, library.with_name(record.name))
-        os.replace(built, library)  # atomic: a concurrent process sees all or nothing
+    try:
+        with tempfile.TemporaryDirectory(dir=folder) as work:
+            for name, text in sources.items():
+                Path(work, name).write_text(text)
+            built = Path(work) / library.name
+            try:
+                run = subprocess.run([compiler(), *CFLAGS, *sources, "-o", str(built), "-lm"],
+                                     cwd=work, capture_output=True, text=True)
+            except OSError as error:
+                raise RuntimeError(f"C compilation failed: {error}") from None
+            if run.returncode != 0 or not built.is_file():
+                raise RuntimeError(f"C compilation failed: {run.stderr.strip()[:500]}")
+            record = Path(work) / (library.name + ".sha256")
+            record.write_text(hashlib.sha256(built.read_bytes()).hexdigest() + "\n")
+            os.replace(record, library.with_name(record.name))
+            os.replace(built, library)  # atomic: a concurrent process sees all or nothing
+    except OSError as error:            # a full disk, a folder where the library goes, ...
+        raise RuntimeError(f"the compile cache {folder} cannot take the build: "
+                           f"{error.strerror or error}") from None
     _compile_count += 1
     _compile_seconds += time.perf_counter() - start
 
@@ -257,12 +276,12 @@ def c_library(name: str, source: str) -> Path | None:
     if compiler() is None:
         return None
     library = cache_dir() / f"{name}.so"
-    if not _verified(library):
-        try:
+    try:
+        if not _verified(library):
             _build(library, {f"{name}.c": source})
-        except RuntimeError as error:
-            log.warning("%s; %s runs on CasADi's virtual machine", error, name)
-            return None
+    except (RuntimeError, OSError) as error:
+        log.warning("%s; %s runs on CasADi's virtual machine", error, name)
+        return None
     return library
 
 
