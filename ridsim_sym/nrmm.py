@@ -31,6 +31,7 @@ import numpy as np
 from . import pipeline
 from .components.terrain import EXTENT, course, nrmm_roughness
 from .errors import InputError
+from .io.files import written
 from .ride.absorbed_power import DEFAULT_FORM, FORMS, response
 from .ride.metrics import power_key
 from .speeds import (STATIONARY_S, SETTLE_S, TOP_SPEED_KMH, RunPlan, drive, run_at,
@@ -417,7 +418,7 @@ def write_curves(out, plan: NrmmPlan, report) -> Path:
     units = {"curve": "-", "value_in": "in", "value_m": "m", "rms_nrmm_in": "in",
              "speed_kmh": "km/h", "std_kmh": "km/h", "min_kmh": "km/h", "max_kmh": "km/h",
              "seeds": "-", "found": "-", "measured_at": "-", "note": "-"}
-    with open(path, "w", newline="") as handle:
+    with written(path) as scratch, open(scratch, "w", newline="") as handle:
         writer = csv.DictWriter(handle, CSV_COLUMNS)
         writer.writeheader()
         writer.writerow(units)

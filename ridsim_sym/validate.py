@@ -15,6 +15,7 @@ from __future__ import annotations
 import numpy as np
 
 from . import pipeline
+from .io.files import written
 from .ride.absorbed_power import DEFAULT_FORM, FORMS
 from .ride.metrics import power_key
 
@@ -286,6 +287,7 @@ def run(archive="results/validate.h5", report="results/validate.md", predictions
     write_report(archive, "validation", {"rows": rows, "predictions": predicted,
                                          "model_ii_comparison": comparison}, text)
     Path(report).parent.mkdir(parents=True, exist_ok=True)
-    Path(report).write_text(text)
+    with written(report) as scratch:
+        scratch.write_text(text)
     return {"rows": rows, "predictions": predicted, "model_ii_comparison": comparison,
             "archive": str(archive), "report": str(report)}

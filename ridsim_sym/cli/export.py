@@ -7,6 +7,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import InputError
+from ..io.files import written
 from .options import json_option, to_json
 
 
@@ -34,7 +35,7 @@ def cmd_export(args):
     study = _study_table(args.archive)
     if not chosen and not study:
         raise InputError(f"archive {args.archive} holds no runs and no case table")
-    written = []
+    files = []
     if args.csv is not None:
         folder = Path(args.csv)
         if folder.exists() and not folder.is_dir():
@@ -42,16 +43,16 @@ def cmd_export(args):
         check_writable(folder / "x.csv", "--csv")
         folder.mkdir(parents=True, exist_ok=True)
         if study and not args.run:           # a study or nrmm archive: its case table too
-            written.append(str(_write_case_table(study, folder)))
+            files.append(str(_write_case_table(study, folder)))
         for run_id in chosen:
             columns = read_result(args.archive, run_id).columns()
             path = folder / f"{run_id}.csv"
-            with open(path, "w", newline="") as handle:
+            with written(path) as scratch, open(scratch, "w", newline="") as handle:
                 writer = csv.writer(handle)
                 writer.writerow(list(columns))
                 writer.writerow([unit for _, unit in columns.values()])
                 writer.writerows(np.column_stack([v for v, _ in columns.values()]).tolist())
-            written.append(str(path))
+            files.append(str(path))
     else:
         if not chosen:
             raise InputError(f"archive {args.archive} holds a case table and no runs: export "
@@ -61,17 +62,17 @@ def cmd_export(args):
             raise InputError(f"--netcdf {args.netcdf}: is the archive being exported; the "
                              "export would replace it: give another file name")
         check_not_an_archive(args.netcdf, "--netcdf", "a netCDF export")
-        Path(args.netcdf).unlink(missing_ok=True)
-        for run_id in chosen:
-            read_result(args.archive, run_id).to_xarray().to_netcdf(
-                args.netcdf, mode="a", group=run_id, engine="h5netcdf")
-        written.append(str(args.netcdf))
+        with written(args.netcdf) as scratch:    # whole or not at all
+            for run_id in chosen:
+                read_result(args.archive, run_id).to_xarray().to_netcdf(
+                    scratch, mode="a", group=run_id, engine="h5netcdf")
+        files.append(str(args.netcdf))
     if args.json:
-        print(to_json({"archive": args.archive, "runs": chosen, "written": written}))
+        print(to_json({"archive": args.archive, "runs": chosen, "written": files}))
         return
     what = (f"{len(chosen)} run{'s' if len(chosen) > 1 else ''}" if chosen
             else f"the case table ({len(study['rows'])} cases)")
-    print(f"exported {what} of {args.archive}: " + ", ".join(written))
+    print(f"exported {what} of {args.archive}: " + ", ".join(files))
 
 
 def _study_table(archive):
@@ -95,7 +96,7 @@ def _write_case_table(study, folder):
                 ("_rad_s2", "rad/s^2"), ("_m_s175", "m/s^1.75"))
     unit = lambda name: "s" if name == "t_end" else next(
         (u for suffix, u in suffixes if name.endswith(suffix)), "-")
-    with open(path, "w", newline="") as handle:
+    with written(path) as scratch, open(scratch, "w", newline="") as handle:
         writer = csv.writer(handle)
         writer.writerow(fixed + metrics)
         writer.writerow([unit(name) for name in fixed + metrics])

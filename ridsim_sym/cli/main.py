@@ -163,6 +163,13 @@ def main(argv=None):
     except KeyboardInterrupt:
         print("ridsim: interrupted", file=sys.stderr)
         return 130
+    except OSError as error:          # the machine said no: a full disk, a read-only place, ...
+        if debug:
+            raise
+        where = f"{one_line(error.filename)}: " if getattr(error, "filename", None) else ""
+        print(f"ridsim: error: {where}{one_line(error.strerror or error)} (nothing "
+              "half-written is left in its place)", file=sys.stderr)
+        return 1
     except Exception as error:                     # a bug: one line, the traceback on request
         if debug:
             raise

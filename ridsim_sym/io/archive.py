@@ -547,6 +547,15 @@ def write_study_rows(path, study, cases, rows, dropped=()):
     """Record finished cases (rows from study.run_batch) in the study archive at `path`: the
     case table under /study is rewritten with them merged in, their runs go under /runs; the
     cases `dropped` (a retried NRMM search's runs that its new search did not repeat) go."""
+    try:
+        _write_study_rows(path, study, cases, rows, dropped)
+    except OSError as error:            # a full disk, a read-only place: the archive as it was
+        raise OutputError(f"could not write {path} ({error.strerror or error}): the cases it "
+                          f"recorded before are intact and these {len(rows)} are not; make "
+                          "room, then the same command resumes the job") from None
+
+
+def _write_study_rows(path, study, cases, rows, dropped):
     by_case = {case["case"]: case for case in cases}
     with _atomic(path) as archive:
         try:

@@ -6,9 +6,12 @@ and the path returned; None (the default), the open matplotlib Figure is returne
 shows it inline). Importing this never changes matplotlib's backend (the CLI picks Agg)."""
 from __future__ import annotations
 
+from pathlib import Path
+
 import matplotlib.pyplot as plt
 import numpy as np
 
+from ..io.files import written
 from ..ride.fdp import fdp_band_rms, fdp_psd
 from ..ride.metrics import G, lowpass
 from ..ride.spectra import band_rms, psd, third_octave_centres
@@ -315,9 +318,13 @@ def _save(fig, bottom_axis, path, title, xlabel="time (s)", own=True):
         fig.tight_layout()
     if path is None:
         return fig
-    (fig if own else fig.figure).savefig(path, dpi=120)
-    if own:
-        plt.close(fig)
+    try:
+        with written(path) as scratch:           # whole or not at all (a full disk)
+            (fig if own else fig.figure).savefig(scratch, dpi=120,
+                                                 format=Path(path).suffix.lstrip(".") or None)
+    finally:
+        if own:
+            plt.close(fig)
     return path
 
 

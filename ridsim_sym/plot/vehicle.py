@@ -12,6 +12,7 @@ import numpy as np
 from matplotlib.animation import FuncAnimation, PillowWriter
 from matplotlib.patches import Circle, Polygon
 
+from ..io.files import written
 from .figures import _panels, _save
 
 
@@ -117,6 +118,7 @@ def animate(vehicle, result, course, p, path, fps=15, window=4.0):
         return drawn
 
     animation = FuncAnimation(fig, frame, frames=frames, blit=False)
-    animation.save(path, writer=PillowWriter(fps=fps))
+    with written(path) as scratch:               # whole or not at all
+        animation.save(scratch, writer=PillowWriter(fps=fps))
     plt.close(fig)
     return path

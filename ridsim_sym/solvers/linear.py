@@ -21,6 +21,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import InputError
+from ..io.files import written
 
 
 @dataclass
@@ -94,18 +95,21 @@ class StateSpace:
         """Write to `path`: .mat (scipy.io.savemat: MATLAB opens it; names as cell arrays),
         .npz, or .h5 (one data set per matrix, names as string data sets, units and the
         stiffness as attributes)."""
-        path = str(path)
+        with written(path) as scratch:           # whole or not at all (a full disk)
+            self._write(str(path), str(scratch))
+
+    def _write(self, path, scratch):
         arrays = self.as_arrays()
         text = {k: v.astype(str) for k, v in arrays.items()
                 if isinstance(v, np.ndarray) and v.dtype == object}
         if path.endswith(".mat"):
             import scipy.io
-            scipy.io.savemat(path, arrays, oned_as="column")
+            scipy.io.savemat(scratch, arrays, oned_as="column")
         elif path.endswith(".npz"):
-            np.savez(path, **{**arrays, **text})
+            np.savez(scratch, **{**arrays, **text})
         elif path.endswith(".h5"):
             import h5py
-            with h5py.File(path, "w") as archive:
+            with h5py.File(scratch, "w") as archive:
                 for name, value in arrays.items():
                     if name in text:
                         archive[name] = np.array(text[name], dtype=h5py.string_dtype())

@@ -1,0 +1,90 @@
+"""Outputs when the machine says no (issue 39): a full disk or a place that cannot be written
+gives one line, leaves no partial file, and keeps what was archived before it."""
+import errno
+import json
+
+import pytest
+
+from ridsim_sym.cli import main
+from ridsim_sym.errors import OutputError
+from ridsim_sym.io.files import written
+from test_vehicle_files import SMALL
+
+
+def full(*args, **kwargs):
+    raise OSError(errno.ENOSPC, "No space left on device")
+
+
+def test_a_failed_write_leaves_the_old_file_and_no_scratch(tmp_path):
+    target = tmp_path / "curves.csv"
+    target.write_text("old\n")
+    with pytest.raises(OSError):
+        with written(target) as scratch:
+            scratch.write_text("half of the new")
+            full()
+    assert target.read_text() == "old\n" and sorted(p.name for p in tmp_path.iterdir()) == [
+        "curves.csv"]
+    with written(target) as scratch:
+        scratch.write_text("new\n")
+    assert target.read_text() == "new\n"
+
+
+def test_a_full_disk_while_the_figures_are_drawn_is_one_line_and_keeps_the_run(tmp_path, capsys,
+                                                                               monkeypatch):
+    from matplotlib.figure import Figure
+
+    from ridsim_sym.io import list_runs
+    vehicle = tmp_path / "v.toml"
+    vehicle.write_text(SMALL)
+    monkeypatch.setattr(Figure, "savefig", full)
+    code = main(["simulate", str(vehicle), "--course", "triangle-bump", "--speed", "20",
+                 "--out", str(tmp_path / "runs.h5"), "--plot", str(tmp_path / "figs" / "run.png"),
+                 "-q"])
+    err = capsys.readouterr().err
+    assert code == 1 and len(err.strip().splitlines()) == 1, err
+    assert "No space left on device" in err and "internal error" not in err
+    assert len(list_runs(tmp_path / "runs.h5")) == 1                    # the run is kept
+    assert not list((tmp_path / "figs").glob("*"))                      # nothing partial
+
+
+def test_matrices_where_nothing_can_be_written_are_one_line(tmp_path, capsys):
+    vehicle = tmp_path / "v.toml"
+    vehicle.write_text(SMALL)
+    code = main(["linearize", str(vehicle), "--out", "/proc/ridsim-x.npz", "-q"])
+    err = capsys.readouterr().err
+    assert code in (1, 2) and len(err.strip().splitlines()) == 1, err
+    assert "internal error" not in err
+
+
+def test_a_full_disk_during_a_sweep_stops_it_in_one_line_with_the_archive_intact(
+        tmp_path, monkeypatch):
+    """The batch in flight runs again on resume; the cases recorded before stay as they were."""
+    import shutil
+
+    from ridsim_sym.io import archive
+    from ridsim_sym.io.archive import read_study
+    from ridsim_sym.study import load_study, run_study
+    from test_nrmm import InProcess
+    from test_study import STUDY, study_file
+    study = load_study(study_file(tmp_path))
+    out = tmp_path / "s.h5"
+    calls = {"n": 0}
+    copy = shutil.copyfile
+
+    def filling(source, target, *args, **kwargs):     # the disk fills after the first batch
+        calls["n"] += 1
+        if calls["n"] > 1:
+            full()
+        return copy(source, target, *args, **kwargs)
+
+    monkeypatch.setattr(archive.shutil, "copyfile", filling)
+    with pytest.raises(OutputError, match="No space left on device.*resumes"):
+        run_study(study, out, InProcess(), 1)
+    before = read_study(out)["rows"]
+    assert before and not list(tmp_path.glob(".s.h5.*.tmp"))
+    monkeypatch.setattr(archive.shutil, "copyfile", copy)
+    summary = run_study(study, out, InProcess(), 1)
+    assert summary["kept"] == len(before) and summary["ok"] == len(study.cases())
+    assert json.dumps(read_study(out)["rows"][:len(before)], default=str) == json.dumps(
+        before, default=str)
+    assert STUDY                                                       # (the study's text)
