@@ -88,3 +88,74 @@ def test_a_full_disk_during_a_sweep_stops_it_in_one_line_with_the_archive_intact
     assert json.dumps(read_study(out)["rows"][:len(before)], default=str) == json.dumps(
         before, default=str)
     assert STUDY                                                       # (the study's text)
+
+
+def _damaged_copies(tmp_path):
+    """A real study archive and copies damaged as issue 39 found them: garbage at 1 %, 50 % and
+    97 % of the file, /study a data set, a column gone, a run a data set, a run's t gone."""
+    import h5py
+    import numpy as np
+
+    from ridsim_sym.study import load_study, run_study
+    from test_nrmm import InProcess
+    from test_study import study_file
+    run_study(load_study(study_file(tmp_path)), tmp_path / "good.h5", InProcess(), 1)
+    good = (tmp_path / "good.h5").read_bytes()
+    rng = np.random.default_rng(0)
+
+    def garbage(fraction):
+        def damage(path):
+            data = bytearray(path.read_bytes())
+            at = int(len(data) * fraction)
+            data[at:at + 4096] = rng.bytes(len(data[at:at + 4096]))
+            path.write_bytes(bytes(data))
+        return damage
+
+    def edit(change):
+        def damage(path):
+            with h5py.File(path, "a") as archive:
+                change(archive)
+        return damage
+
+    def study_as_data(archive):
+        del archive["study"]
+        archive["study"] = np.arange(3)
+
+    def run_as_data(archive):
+        del archive["runs/case-0000"]
+        archive["runs/case-0000"] = np.zeros(2)
+
+    damages = {"garbage at 1 %": garbage(0.01), "garbage at 50 %": garbage(0.5),
+               "garbage at 97 %": garbage(0.97), "/study a data set": edit(study_as_data),
+               "a column gone": edit(lambda a: a["study"].pop("applied")),
+               "a run a data set": edit(run_as_data),
+               "a run's t gone": edit(lambda a: a["runs/case-0000"].pop("t"))}
+    copies = {}
+    for k, (label, damage) in enumerate(damages.items()):
+        path = tmp_path / f"damaged{k}.h5"
+        path.write_bytes(good)
+        damage(path)
+        copies[label] = path
+    return copies
+
+
+def test_damaged_archives_are_named_before_report_export_or_a_resume_uses_them(tmp_path,
+                                                                               capsys):
+    from ridsim_sym.errors import InputError
+    from ridsim_sym.io.archive import read_study
+    from ridsim_sym.study import load_study, run_study
+    from test_nrmm import InProcess
+    from test_study import study_file
+    study = load_study(study_file(tmp_path))
+    for label, path in _damaged_copies(tmp_path).items():
+        for argv in (["report", str(path), "--figures", str(tmp_path / "figs")],
+                     ["export", str(path), "--csv", str(tmp_path / "csv")]):
+            code = main([*argv, "-q"])
+            err = capsys.readouterr().err
+            assert code == 2 and "is damaged at" in err and len(err.splitlines()) == 1, \
+                (label, argv[0], err)
+        with pytest.raises(InputError, match="is damaged at"):      # a resume refuses it
+            run_study(study, path, InProcess(), 1)
+        with pytest.raises(InputError, match="is damaged at"):
+            read_study(path)
+    assert len(read_study(tmp_path / "good.h5")["rows"]) == len(study.cases())

@@ -277,7 +277,71 @@ def check_writable(path, option):
 
 def list_runs(path) -> list[str]:
     with _reading(path) as archive:
+        check_layout(archive, path)
         return sorted(archive["runs"].keys()) if "runs" in archive else []
+
+
+STUDY_ATTRS = ("name", "digest", "parameters", "metrics", "cases_total")
+TABLE_COLUMNS = ("case", "model", "course", "status", "error", "applied", "speed_kmh", "t_end",
+                 "wall_s")
+RUN_SETS = ("t", "q", "qd", "qdd", "coordinate_names")
+
+
+def check_layout(archive, path):
+    """InputError naming the first damage of an open archive, before any of it is used (an
+    archive is untrusted input: a garbled byte, or an edited layout, gave internal errors
+    deep in report, export and a resumed sweep, or passed unseen): every data set reads whole
+    (a compressed chunk's checksum and filter fail on garbage), /study is a group with its
+    attributes and equal-length columns, and every run a group with its series."""
+    def damaged(where, what):
+        raise InputError(f"archive {path} is damaged at {where}: {what}; move it aside (it is "
+                         "not used) and run again")
+
+    current = ["/"]
+
+    def read(name, item):
+        current[0] = "/" + name
+        if isinstance(item, h5py.Dataset):
+            item[()]
+
+    try:
+        archive.visititems(read)
+    except (OSError, KeyError, ValueError, RuntimeError, TypeError) as error:
+        damaged(current[0], error)
+    if "study" in archive:
+        study = archive["study"]
+        if not isinstance(study, h5py.Group):
+            damaged("/study", "a data set where the case table's group should be")
+        missing = [key for key in STUDY_ATTRS if key not in study.attrs]
+        if missing:
+            damaged("/study", f"no {', '.join(missing)} attribute")
+        if "case" in study:
+            lengths = {}
+            for key in TABLE_COLUMNS:
+                if not isinstance(study.get(key), h5py.Dataset) or study[key].ndim != 1:
+                    damaged(f"/study/{key}", "the column is missing or not one-dimensional")
+                lengths[key] = study[key].shape[0]
+            for folder in ("parameters", "metrics"):
+                if not isinstance(study.get(folder), h5py.Group):
+                    damaged(f"/study/{folder}", "the group of columns is missing")
+                lengths.update({f"{folder}/{k}": v.shape[0] if isinstance(v, h5py.Dataset)
+                                and v.ndim == 1 else -1 for k, v in study[folder].items()})
+            if len(set(lengths.values())) > 1:
+                damaged("/study", "its columns differ in length "
+                        f"({', '.join(f'{k} {n}' for k, n in lengths.items())})")
+    if "runs" in archive:
+        runs = archive["runs"]
+        if not isinstance(runs, h5py.Group):
+            damaged("/runs", "a data set where the runs' group should be")
+        for run_id, run in runs.items():
+            if not isinstance(run, h5py.Group):
+                damaged(f"/runs/{run_id}", "a data set where a run's group should be")
+            for key in RUN_SETS:
+                if not isinstance(run.get(key), h5py.Dataset):
+                    damaged(f"/runs/{run_id}/{key}", "missing")
+            for key in ("outputs", "metrics"):
+                if not isinstance(run.get(key), h5py.Group):
+                    damaged(f"/runs/{run_id}/{key}", "missing")
 
 
 def read_run(path, run_id: str) -> dict:
@@ -604,6 +668,7 @@ def read_study(path) -> dict:
     with _reading(path) as archive:
         if "study" not in archive:
             raise InputError(f"{path} is not a study archive (no /study group)")
+        check_layout(archive, path)
         group = archive["study"]
         info = {key: _decode(value) for key, value in group.attrs.items()}
         info["rows"] = _read_table(group)
