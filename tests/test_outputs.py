@@ -159,3 +159,17 @@ def test_damaged_archives_are_named_before_report_export_or_a_resume_uses_them(t
         with pytest.raises(InputError, match="is damaged at"):
             read_study(path)
     assert len(read_study(tmp_path / "good.h5")["rows"]) == len(study.cases())
+
+
+def test_read_result_without_a_run_id_reads_the_newest_run(tmp_path):
+    import numpy as np
+
+    from ridsim_sym.io import read_result, write_run
+    from ridsim_sym.io.result import RunResult
+    path = tmp_path / "runs.h5"
+    for k, name in enumerate(["zz-first", "aa-second", "mm-third"]):       # not in name order
+        t = np.linspace(0, 1, 5)
+        write_run(path, name, RunResult(t, np.zeros((5, 1)) + k, np.zeros((5, 1)),
+                                        np.zeros((5, 1)), ["y_h"], {}, {}))
+    assert read_result(path).q[0, 0] == 2.0
+    assert read_result(path, "zz-first").q[0, 0] == 0.0

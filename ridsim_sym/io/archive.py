@@ -410,9 +410,23 @@ def _coordinate_units(result):
     return [result.described.get(name, ("-", ""))[0] for name in result.coordinate_names]
 
 
-def read_result(path, run_id: str):
-    """A run of the archive as an io.result.RunResult (units and descriptions from format 2's
-    data sets; "-" for a format 1 run): for `.to_dataframe()`, `.to_xarray()`, `.columns()`."""
+def newest_run(path) -> str:
+    """The id of the run written last (its `written_utc`; an archive of an earlier version has
+    none: the last id in order)."""
+    runs = list_runs(path)
+    if not runs:
+        raise InputError(f"archive {path} holds no runs")
+    with _reading(path) as archive:
+        stamps = [(str(archive["runs"][r].attrs.get("written_utc", "")), k, r)
+                  for k, r in enumerate(runs)]
+    return max(stamps)[2]
+
+
+def read_result(path, run_id: str | None = None):
+    """A run of the archive (the newest without `run_id`) as an io.result.RunResult (units and
+    descriptions from format 2's data sets; "-" for a format 1 run): for `.to_dataframe()`,
+    `.to_xarray()`, `.columns()`."""
+    run_id = newest_run(path) if run_id is None else run_id
     run = read_run(path, run_id)
     attrs = run["attrs"]
     info = {row["name"]: {key: row[key] for key in ("unit", "default", "lower", "upper",
@@ -424,8 +438,9 @@ def read_result(path, run_id: str):
                   run["described"], info)
 
 
-def open_run(path, run_id: str):
-    """A run of the archive as an xarray Dataset (the xarray extra)."""
+def open_run(path, run_id: str | None = None):
+    """A run of the archive (the newest without `run_id`) as an xarray Dataset (the xarray
+    extra)."""
     return read_result(path, run_id).to_xarray()
 
 
@@ -433,6 +448,7 @@ def _write_run_group(group, result, spec, metrics, modes, attrs):
     """One run: `t` is the dimension scale of every series and `coordinate_names` of the
     coordinate axis; every data set has `units` and `description` (format 2)."""
     group.attrs["format_version"] = FORMAT_VERSION
+    group.attrs["written_utc"] = datetime.now(timezone.utc).isoformat()    # which is newest
     _dataset(group, "t", result.t, compress=True)
     _describe(group["t"], "s", "time from the start of the run")
     group["t"].make_scale("t")
