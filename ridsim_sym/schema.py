@@ -52,6 +52,7 @@ class Custom:
     check: Callable
     label: str
     name: str
+    json: dict | None = None            # its JSON Schema, where one can say it
 
 
 class Checker:
@@ -163,3 +164,46 @@ def markdown_rows(schema: Schema) -> list[str]:
         lines.append(f"| `{key}` | {kind_text} | {'yes' if required else ''} | {allowed} "
                      f"| {doc} |")
     return lines
+
+
+def json_schema(schema: Schema, partial=False) -> dict:
+    """The JSON Schema (draft 2020-12) of a table: its keys with their types, signs, physical
+    ranges and choices, no other keys; `partial`: none required (a table that `extends`
+    another file or starts from a shared unit says only what differs)."""
+    properties = {}
+    for key, (kind, constraint, _required, doc) in schema.keys.items():
+        entry = _json_entry(kind, constraint, partial, schema.ranges.get(key))
+        properties[key] = {**entry, "description": doc} if doc else entry
+    out = {"type": "object", "properties": properties, "additionalProperties": False}
+    required = [k for k, (_, _, req, _) in schema.keys.items() if req]
+    if required and not partial:
+        out["required"] = required
+    return out
+
+
+def _json_entry(kind, constraint, partial, physical) -> dict:
+    if kind == NUM:
+        entry = {"type": "number"}
+        if constraint == POS:
+            entry["exclusiveMinimum"] = 0
+        elif constraint == NONNEG:
+            entry["minimum"] = 0
+        elif constraint == NEG:
+            entry["exclusiveMaximum"] = 0
+        if physical:
+            entry["minimum"] = max(physical[0], entry.get("minimum", physical[0]))
+            entry["maximum"] = physical[1]
+        return entry
+    if kind == "str":
+        return {"type": "string", **({"enum": list(constraint)} if constraint else {})}
+    if kind == "bool":
+        return {"type": "boolean"}
+    if kind == "point":
+        return {"type": "array", "items": {"type": "number"}, "minItems": 3, "maxItems": 3}
+    if kind == "table":
+        return json_schema(constraint, partial)
+    if kind == "tables":
+        return {"type": "array", "items": json_schema(constraint, partial)}
+    if kind == "custom":
+        return dict(constraint.json) if getattr(constraint, "json", None) else {}
+    return {}

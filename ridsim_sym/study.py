@@ -476,3 +476,44 @@ def case_table(info, sort=None) -> tuple[str, list]:
         lines.append(f"{r['case']:5d}  {r['course']:16s}{r['speed_kmh']:6.1f}  {r['status']:7s}"
                      f"{values}{r['wall_s']:8.1f}  {label}")
     return "\n".join(lines), rows
+
+
+def json_schema() -> dict:
+    """The study file as a JSON Schema (draft 2020-12), what `ridsim schema --json-schema
+    study` prints: the keys load_study takes, their types and bounds. (What depends on the
+    vehicle, the parameter names and MODELs, is checked when the study loads.)"""
+    numbers = {"type": "array", "minItems": 1, "items": {"type": "number"}}
+    pair = {"type": "array", "minItems": 2, "maxItems": 2, "items": {"type": "number"}}
+    speed = {"type": "number", "minimum": 0, "maximum": MAX_SPEED_KMH}
+    run = {"type": "object", "required": ["course", "speed_kmh", "t_end"],
+           "additionalProperties": False,
+           "properties": {"course": {"type": "string", "description": "a course name, a "
+                                     "parametric course or a CSV file"},
+                          "speed_kmh": {"anyOf": [speed, {"type": "array", "minItems": 1,
+                                                          "items": speed}]},
+                          "t_end": {"type": "number", "exclusiveMinimum": 0,
+                                    "maximum": MAX_T_END_S}}}
+    relative = {"type": "object", "minProperties": 1, "maxProperties": 1,
+                "additionalProperties": False,
+                "properties": {"scale": numbers, "range": pair, "scale_range": pair}}
+    vary = {"type": "object", "additionalProperties": False,
+            "properties": {"method": {"enum": ["grid", "list", "lhs"]},
+                           "models": {"type": "array", "minItems": 1,
+                                      "items": {"type": "string"}},
+                           "samples": {"type": "integer", "minimum": 1},
+                           "seed": {"type": "integer", "minimum": 0},
+                           "parameters": {"type": "object",
+                                          "additionalProperties": {"anyOf": [numbers,
+                                                                             relative]}}}}
+    text = {"type": "string"}
+    return {"$schema": "https://json-schema.org/draft/2020-12/schema",
+            "$id": "https://ridsim-sym.invalid/study-file.schema.json",
+            "title": "ridsim_sym study file", "type": "object",
+            "required": ["name", "vehicle", "runs"], "additionalProperties": False,
+            "properties": {"name": {"type": "string", "pattern": f"^{SAFE_NAME.pattern}$"},
+                           "description": text, "vehicle": text, "model": text, "wheel": text,
+                           "track": text, "traces": {"type": "boolean"},
+                           "metrics": {"type": "array", "minItems": 1,
+                                       "items": {"enum": list(METRICS)}},
+                           "runs": {"type": "array", "minItems": 1, "items": run},
+                           "vary": vary}}

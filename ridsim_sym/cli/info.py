@@ -16,6 +16,11 @@ def add(sub):
     schema = sub.add_parser("schema", help="the vehicle-file reference: every key, kind, "
                                            "range and meaning")
     json_option(schema)
+    schema.add_argument("--json-schema", nargs="?", const="vehicle", default=None,
+                        choices=["vehicle", "study"], metavar="vehicle|study",
+                        help="print the JSON Schema (draft 2020-12) of the vehicle file "
+                             "(default) or of the study file, for an editor to validate TOML "
+                             "against")
     params = sub.add_parser("params", help="the parameters a vehicle's model takes (--set "
                                            "NAME=VALUE, studies): value, unit, range, meaning")
     params.add_argument("vehicle", help=VEHICLE_HELP)
@@ -38,6 +43,11 @@ def cmd_vehicles(args):
 
 def cmd_schema(args):
     from ..vehicles.files import schema_markdown, schema_tables
+    if args.json_schema:
+        from ..study import json_schema as study_schema
+        from ..vehicles.files import json_schema as vehicle_schema
+        print(to_json((vehicle_schema if args.json_schema == "vehicle" else study_schema)()))
+        return
     if not args.json:
         print(schema_markdown())
         return

@@ -131,7 +131,12 @@ def _check_curve(check, where, v):
                           f"|y| <= {CURVE_Y:g}, SI units)")
 
 
-CURVE = Custom(_check_curve, "table {x, y, source}", "curve")
+CURVE = Custom(_check_curve, "table {x, y, source}", "curve", {
+    "type": "object", "required": ["x", "y"], "additionalProperties": False,
+    "properties": {"x": {"type": "array", "items": {"type": "number"}, "minItems": 2},
+                   "y": {"type": "array", "items": {"type": "number"}, "minItems": 2},
+                   "source": {"type": "string"},
+                   "beyond": {"enum": ["extrapolate", "clamp"]}}})
 
 
 def _check_law(check, where, law):
