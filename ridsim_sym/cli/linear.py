@@ -25,6 +25,14 @@ def add(sub):
     linear.add_argument("--out", dest="matrices", default=None,
                         help=".mat (MATLAB, scipy.io.savemat), .npz or .h5 file of the matrices "
                              "and the names and units of states, inputs and outputs")
+    linear.add_argument("--input", default="elevation-and-rate",
+                        choices=["elevation-and-rate", "elevation"],
+                        help="the inputs: each contact's terrain elevation and its rate "
+                             "(default), or the elevation alone with the rate folded in "
+                             "(descriptor form E x' = A x + B u where an output feels the rate "
+                             "at once; E is then in the file)")
+    linear.add_argument("--outputs", default=None, metavar="NAME,...",
+                        help="keep only these outputs (default: every named output)")
 
     frf = sub.add_parser("frf", help="frequency response per unit terrain elevation (one "
                                      "profile, wheelbase delays), from the linearised model")
@@ -111,10 +119,15 @@ def cmd_linearize(args):
                             overrides(args.set), compile_c=False)
     settled = pipeline.equilibrium(case)
     linear = linearize(case.model, case.p, settled.q, args.stiffness)
+    if args.outputs:
+        linear = linear.select([name.strip() for name in args.outputs.split(",") if name.strip()])
+    if args.input == "elevation":
+        linear = linear.elevation_only()
     if args.matrices is not None:
         Path(args.matrices).parent.mkdir(parents=True, exist_ok=True)
         linear.save(args.matrices)
-    eigen = np.linalg.eigvals(linear.A)
+    n = len(case.model.coordinate_names) * 2        # the mechanical states' poles
+    eigen = np.linalg.eigvals(linear.A[:n, :n])
     damped = np.sort(eigen[eigen.imag > 1e-9].imag) / (2 * np.pi)
     summary = {"vehicle": args.vehicle, "model": case.vehicle.spec["model"],
                "stiffness": args.stiffness, "states": linear.states, "inputs": linear.inputs,
@@ -122,13 +135,16 @@ def cmd_linearize(args):
                "input_units": linear.input_units, "output_units": linear.output_units,
                "input_x_m": linear.input_x.tolist(), "shape": {
                    name: list(getattr(linear, name).shape) for name in "ABCD"},
-               "damped_f_hz": damped.tolist(), "file": args.matrices}
+               "damped_f_hz": damped.tolist(), "file": args.matrices,
+               "input_form": args.input, "descriptor": linear.E is not None}
     if args.json:
         print(to_json(summary))
         return
+    inputs = ("terrain elevation and rate" if linear.with_rates else "terrain elevation")
+    form = " in descriptor form (E x' = A x + B u)" if linear.E is not None else ""
     print(f"{args.vehicle} {layout_of(case)} linearised at static equilibrium "
-          f"({args.stiffness} stiffness): {len(linear.states)} states, {len(linear.inputs)} "
-          f"inputs (terrain elevation and rate under {len(linear.input_x)} contacts), "
+          f"({args.stiffness} stiffness){form}: {len(linear.states)} states, "
+          f"{len(linear.inputs)} inputs ({inputs} under {len(linear.input_x)} contacts), "
           f"{len(linear.outputs)} outputs")
     print("  damped natural frequencies (Hz): " + ", ".join(f"{f:.3g}" for f in damped))
     if args.matrices:

@@ -16,7 +16,7 @@ wheels', sprocket's and idler's.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -41,15 +41,64 @@ class StateSpace:
     input_units: list[str]
     output_units: list[str]
     input_x: np.ndarray          # abscissa (m) where each elevation input acts, at equilibrium
+    # None: x' = A x + B u. Else the descriptor form E x' = A x + B u (elevation inputs only,
+    # with outputs that feel the elevation's rate at once: elevation_only)
+    E: np.ndarray | None = None
+    with_rates: bool = True      # inputs u = [z; dz/dt]; False: u = z alone
 
     def frf(self, omega) -> np.ndarray:
         """H(i omega): outputs x inputs x frequencies (omega in rad/s)."""
         omega = np.atleast_1d(np.asarray(omega, dtype=float))
         n = self.A.shape[0]
+        E = np.eye(n) if self.E is None else self.E
         H = np.empty((self.C.shape[0], self.B.shape[1], omega.size), dtype=complex)
         for k, w in enumerate(omega):
-            H[:, :, k] = self.C @ np.linalg.solve(1j * w * np.eye(n) - self.A, self.B) + self.D
+            H[:, :, k] = self.C @ np.linalg.solve(1j * w * E - self.A, self.B) + self.D
         return H
+
+    def select(self, outputs) -> "StateSpace":
+        """The same model with only the named outputs (in that order)."""
+        missing = [name for name in outputs if name not in self.outputs]
+        if missing:
+            from ..core.parameters import unknown_name_message
+            raise InputError(unknown_name_message("output", missing[0], self.outputs))
+        rows = [self.outputs.index(name) for name in outputs]
+        return replace(self, C=self.C[rows], D=self.D[rows], outputs=list(outputs),
+                       output_units=[self.output_units[k] for k in rows])
+
+    def elevation_only(self) -> "StateSpace":
+        """The terrain elevation under each contact as the only inputs, its rate folded in.
+
+        From x' = A x + B_z z + B_r z', y = C x + D_z z + D_r z', the state x~ = x - B_r z
+        gives x~' = A x~ + (B_z + A B_r) z and y = C x~ + (D_z + C B_r) z + D_r z'. Where no
+        output feels the rate at once (D_r = 0: a hull's or seat's accelerations over
+        Newtonian stations) that is an ordinary state space. Otherwise (a wheel's acceleration
+        does) the term D_r z' is kept exactly in descriptor form, two states per contact:
+            E = diag(I, [[0, I], [0, 0]]),  A_e = diag(A, I),  B_e = [B_z + A B_r; 0; -I],
+            C_e = [C, D_r, 0],  D_e = D_z + C B_r
+        (rows: x~' = A x~ + B' z;  w2' = w1;  0 = w2 - z, so that w2 = z and w1 = z')."""
+        if not self.with_rates:
+            return self
+        k = len(self.input_x)
+        B_z, B_r = self.B[:, :k], self.B[:, k:]
+        D_z, D_r = self.D[:, :k], self.D[:, k:]
+        B, D = B_z + self.A @ B_r, D_z + self.C @ B_r
+        names, units = self.inputs[:k], self.input_units[:k]
+        scale = max(np.abs(self.D).max(initial=0.0), np.abs(self.C).max(initial=0.0), 1.0)
+        if np.abs(D_r).max(initial=0.0) <= 1e-12 * scale:
+            return replace(self, B=B, D=D, inputs=names, input_units=units, with_rates=False)
+        n = self.A.shape[0]
+        zero, one = np.zeros((k, k)), np.eye(k)
+        E = np.block([[np.eye(n), np.zeros((n, 2 * k))],
+                      [np.zeros((k, n)), zero, one], [np.zeros((k, n)), zero, zero]])
+        A = np.block([[self.A, np.zeros((n, 2 * k))],
+                      [np.zeros((2 * k, n)), np.eye(2 * k)]])
+        return replace(
+            self, E=E, A=A, B=np.vstack([B, np.zeros((k, k)), -one]),
+            C=np.hstack([self.C, D_r, np.zeros_like(D_r)]), D=D, inputs=names,
+            input_units=units, with_rates=False,
+            states=self.states + [f"{name}_rate" for name in names] + list(names),
+            state_units=self.state_units + [f"{u}/s" for u in units] + list(units))
 
     def profile_response(self, omega, speed) -> np.ndarray:
         """Outputs per unit elevation of one terrain profile met by every contact in turn at
@@ -62,12 +111,14 @@ class StateSpace:
         k = len(self.input_x)
         delay = (self.input_x.max() - self.input_x) / speed
         phase = np.exp(-1j * np.outer(delay, omega))                       # contacts x freq
-        return np.einsum("ikw,kw->iw", H[:, :k, :] + 1j * omega * H[:, k:, :], phase)
+        per_elevation = H[:, :k, :] + (1j * omega * H[:, k:, :] if self.with_rates else 0)
+        return np.einsum("ikw,kw->iw", per_elevation, phase)
 
     def as_arrays(self) -> dict:
         """Everything as numpy arrays (names as string arrays): for .npz and .mat files."""
         text = lambda names: np.array(names, dtype=object)
-        return {"A": self.A, "B": self.B, "C": self.C, "D": self.D, "M": self.M,
+        descriptor = {} if self.E is None else {"E": self.E}
+        return {**descriptor, "A": self.A, "B": self.B, "C": self.C, "D": self.D, "M": self.M,
                 "C_damping": self.damping, "K": self.K, "stiffness": self.stiffness,
                 "states": text(self.states), "inputs": text(self.inputs),
                 "outputs": text(self.outputs), "state_units": text(self.state_units),
@@ -88,6 +139,11 @@ class StateSpace:
         except ImportError:
             raise InputError("StateSpace.to_control needs python-control: pip install "
                              "'ridsim_sym[control]' (or control)") from None
+        if self.E is not None:
+            raise InputError("this elevation-only model is in descriptor form (an output feels "
+                             "the elevation's rate at once), which python-control does not "
+                             "take: select outputs that do not (select), or keep the rate "
+                             "inputs")
         return control.ss(self.A, self.B, self.C, self.D, states=self.states,
                           inputs=self.inputs, outputs=self.outputs)
 
