@@ -207,11 +207,11 @@ def test_a_run_as_a_dataframe_an_xarray_dataset_and_exported_files(tmp_path, run
     np.testing.assert_array_equal(frame.index.to_numpy(), result.t)
     assert frame.attrs["units"]["y_u_dd"] == "m/s^2"
     dataset = open_run(path, run_id)
-    assert dataset["qd"].dims == ("t", "coordinate") and dataset["qd"].attrs["units"] == [
+    assert dataset["qd"].dims == ("t", "coordinate") and list(dataset["qd_units"].values) == [
         "m/s", "m/s"]
     assert main(["export", str(path), "--csv", str(tmp_path / "csv")]) == 0
     with open(tmp_path / "csv" / f"{run_id}.csv") as handle:
-        rows = list(csv.reader(handle))
+        rows = list(csv.reader(line for line in handle if not line.startswith("#")))
     assert rows[0][:3] == ["t", "y_s", "y_u"] and rows[1][:3] == ["s", "m", "m"]
     assert len(rows) == 2 + result.t.size and float(rows[-1][1]) == pytest.approx(result.q[-1, 0])
     netcdf = tmp_path / "e.nc"

@@ -1,7 +1,8 @@
-"""`export`: an archive's runs as CSV (a units row under the names) or one netCDF file, and the
-case table of a study or NRMM archive."""
+"""`export`: an archive's runs as CSV (the run's provenance as `#` lines, a units row under the
+names) or one CF netCDF file, and the case table of a study or NRMM archive."""
 from __future__ import annotations
 
+import json
 from pathlib import Path
 
 import numpy as np
@@ -45,9 +46,15 @@ def cmd_export(args):
         if study and not args.run:           # a study or nrmm archive: its case table too
             files.append(str(_write_case_table(study, folder)))
         for run_id in chosen:
-            columns = read_result(args.archive, run_id).columns()
+            result = read_result(args.archive, run_id)
+            columns = result.columns()
             path = folder / f"{run_id}.csv"
             with written(path) as scratch, open(scratch, "w", newline="") as handle:
+                # provenance first, as comment lines (pandas: read_csv(comment="#", header=0,
+                # skiprows=[1]) for the names; the units are the row under them)
+                for key, value in result.provenance.items():
+                    text = value if isinstance(value, str) else json.dumps(value)
+                    handle.write(f"# {key}: {' '.join(str(text).split())}\n")
                 writer = csv.writer(handle)
                 writer.writerow(list(columns))
                 writer.writerow([unit for _, unit in columns.values()])

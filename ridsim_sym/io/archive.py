@@ -435,7 +435,28 @@ def read_result(path, run_id: str | None = None):
     return RunResult(run["t"], run["q"], run["qd"], run["qdd"], run["coordinate_names"],
                   run["outputs"], attrs.get("parameters", {}), attrs.get("solver_stats", {}),
                   attrs.get("wall_s", 0.0), attrs.get("status", "ok"), attrs.get("message", ""),
-                  run["described"], info)
+                  run["described"], info, run_provenance(path, run_id, run))
+
+
+def run_provenance(path, run_id, run=None) -> dict:
+    """Where a run comes from, as its archive records it: the library, its dependencies'
+    versions and checkout, the command, the vehicle, MODEL and models, course, speed, solver,
+    metrics and natural frequencies."""
+    run = run or read_run(path, run_id)
+    attrs = run["attrs"]
+    with _reading(path) as archive:
+        root = {key: _decode(value) for key, value in archive.attrs.items()}
+    spec = attrs.get("vehicle_spec") or {}
+    out = {"source": f"ridsim_sym {root.get('library_version', '?')}", "run_id": run_id,
+           "history": root.get("command", ""), "git_describe": root.get("git_describe", ""),
+           "versions": root.get("versions", {}), "created": attrs.get("written_utc", ""),
+           "vehicle": spec.get("name", ""), "model": spec.get("model", ""),
+           "wheel_model": spec.get("wheel", ""), "track_model": spec.get("track", ""),
+           "course": attrs.get("course", ""), "speed_kmh": attrs.get("speed_kmh", ""),
+           "solver": attrs.get("solver_stats", {}), "metrics": run.get("metrics", {})}
+    if run.get("modes") is not None and "f_hz" in run["modes"]:
+        out["natural_frequencies_hz"] = [float(f) for f in run["modes"]["f_hz"]]
+    return {key: value for key, value in out.items() if value not in ("", {}, None)}
 
 
 def open_run(path, run_id: str | None = None):
@@ -491,6 +512,30 @@ def _write_run_group(group, result, spec, metrics, modes, attrs):
                      else np.array(getattr(modes, name), dtype="S"))
             _describe(m[name], unit, description)
         m.attrs["stiffness"] = modes.stiffness
+        _mode_dimensions(m)
+
+
+def _mode_dimensions(m):
+    """Named dimensions for the modes' data sets (xarray and netCDF readers saw phony_dim_*):
+    `mode` (1..N, the undamped modes: f_hz, modal_damping_ratio, dominant, the shapes'
+    columns), `pole` (the damped oscillatory poles) and the shapes' rows, coordinate_names."""
+    for scale, members in (("mode", ("f_hz", "modal_damping_ratio", "dominant")),
+                           ("pole", ("damped_f_hz", "damping_ratio"))):
+        lengths = [m[k].shape[0] for k in members if k in m]
+        if not lengths:
+            continue
+        _dataset(m, scale, np.arange(1, lengths[0] + 1, dtype=np.int64))
+        _describe(m[scale], "1", f"{scale} number")
+        m[scale].make_scale(scale)
+        for key in members:
+            if key in m and m[key].shape[0] == lengths[0]:
+                m[key].dims[0].attach_scale(m[scale])
+    if "coordinate_names" in m:
+        m["coordinate_names"].make_scale("coordinate")
+        if "shapes" in m and m["shapes"].ndim == 2:
+            m["shapes"].dims[0].attach_scale(m["coordinate_names"])
+            if "mode" in m and m["shapes"].shape[1] == m["mode"].shape[0]:
+                m["shapes"].dims[1].attach_scale(m["mode"])
 
 
 # the parameter table's columns: (name, kind, units, description); one row per parameter

@@ -32,6 +32,9 @@ class RunResult:
     # name -> {unit, default, lower, upper, description} of every parameter (its value is in
     # `parameters`): the archive's parameter table
     parameter_info: dict = field(default_factory=dict)
+    # where the run comes from (library and versions, command, vehicle, course, speed, solver,
+    # metrics, modes): what io.read_result finds in the archive, for the exports to carry
+    provenance: dict = field(default_factory=dict)
 
     # the series by coordinate: (attribute, unit suffix on the coordinate's unit, description)
     SERIES = (("q", "", "generalised coordinates"), ("qd", "/s", "velocities"),
@@ -62,19 +65,33 @@ class RunResult:
         return frame
 
     def to_xarray(self):
-        """An xarray Dataset: q, qd, qdd on (t, coordinate) and every output on t, each with
-        its units and description (the xarray extra)."""
+        """An xarray Dataset following the CF conventions (CF-1.10; the xarray extra): every
+        output on t with one `units` string (UDUNITS' spelling: "1" for dimensionless) and its
+        `long_name`; q, qd, qdd on (t, coordinate), whose units differ by column, with those
+        units in the labelled coordinates q_units, qd_units, qdd_units; string labels; the
+        run's provenance as global attributes (dicts and lists as JSON)."""
+        import json
         xarray = _optional("xarray")
-        units = [self.described.get(n, ("-", ""))[0] for n in self.coordinate_names]
-        data = {name: (("t", "coordinate"), getattr(self, name), {"units": [
-            f"{u}{rate}" for u in units], "description": text})
-            for name, rate, text in self.SERIES}
+        names = [str(n) for n in self.coordinate_names]
+        units = [self.described.get(n, ("-", ""))[0] for n in names]
+        coords = {"t": ("t", self.t, {"units": "s", "long_name": "time from the start of the run",
+                                      "axis": "T"}),
+                  "coordinate": ("coordinate", names,
+                                 {"long_name": "generalised coordinate (thesis symbol)"})}
+        data = {}
+        for name, rate, text in self.SERIES:
+            coords[f"{name}_units"] = ("coordinate", [cf_units(f"{u}{rate}") for u in units],
+                                       {"long_name": f"units of {name}, by coordinate"})
+            data[name] = (("t", "coordinate"), getattr(self, name),
+                          {"long_name": text, "units_by_coordinate": f"{name}_units"})
         for name, values in self.outputs.items():
             unit, text = self.described.get(name, ("-", ""))
-            data[name] = (("t",), values, {"units": unit, "description": text})
-        return xarray.Dataset(data, coords={"t": ("t", self.t, {"units": "s"}),
-                                            "coordinate": self.coordinate_names},
-                              attrs={"status": self.status, "message": self.message})
+            data[name] = (("t",), values, {"units": cf_units(unit), "long_name": text or name})
+        attrs = {"Conventions": "CF-1.10", "title": "ridsim_sym run",
+                 "status": self.status, "message": self.message}
+        for key, value in self.provenance.items():
+            attrs[key] = value if isinstance(value, (str, int, float)) else json.dumps(value)
+        return xarray.Dataset(data, coords=coords, attrs=attrs)
 
     def __getitem__(self, name) -> np.ndarray:
         """A coordinate (`y_h`), its velocity (`y_h_d`) or acceleration (`y_h_dd`), or an output."""
@@ -95,3 +112,8 @@ def _optional(module: str):
         return importlib.import_module(module)
     except ImportError:
         raise InputError(f"this needs {module}: pip install 'ridsim_sym[xarray]'") from None
+
+
+def cf_units(unit: str) -> str:
+    """A unit as UDUNITS (and so CF) spells it: "1" for a dimensionless "-"."""
+    return "1" if unit in ("-", "") else unit
