@@ -17,7 +17,7 @@ import re
 import shutil
 import tempfile
 import time
-from contextlib import contextmanager
+from contextlib import ExitStack, contextmanager
 from datetime import datetime, timezone
 from pathlib import Path
 
@@ -65,52 +65,79 @@ def _atomic(path):
 
 
 @contextmanager
+def _sidecar_lock(sidecar: Path, wait=True):
+    """An exclusive flock on the file `sidecar`, which exists only while it is held: the holder
+    removes it before letting go, and a process that was waiting on the removed file (its lock
+    now on a name nobody else can open) sees the name gone or replaced and takes it again.
+    Yields the open file; BlockingIOError when `wait` is False and another process holds it."""
+    while True:
+        handle = open(sidecar, "a+")
+        try:
+            fcntl.flock(handle.fileno(), fcntl.LOCK_EX | (0 if wait else fcntl.LOCK_NB))
+            try:
+                same = os.stat(sidecar).st_ino == os.fstat(handle.fileno()).st_ino
+            except FileNotFoundError:
+                same = False
+        except BaseException:
+            handle.close()
+            raise
+        if same:
+            break
+        handle.close()                      # the file was removed under us: take the new one
+    try:
+        yield handle
+    finally:
+        try:
+            sidecar.unlink()                # while still held: nobody else can be inside
+        except FileNotFoundError:
+            pass
+        fcntl.flock(handle.fileno(), fcntl.LOCK_UN)
+        handle.close()
+
+
+@contextmanager
 def _turn(path: Path):
     """This process's turn at the read-modify-write of `path`: without it two writers copy the
-    same archive and the last rename drops the other's run."""
+    same archive and the last rename drops the other's run. The lock file `.<name>.lock` lasts
+    only as long as the turn."""
     if fcntl is None:
         yield
         return
-    with open(path.with_name(f".{path.name}.lock"), "a") as lock:
-        fcntl.flock(lock.fileno(), fcntl.LOCK_EX)
-        try:
-            yield
-        finally:
-            fcntl.flock(lock.fileno(), fcntl.LOCK_UN)
+    with _sidecar_lock(path.with_name(f".{path.name}.lock")):
+        yield
 
 
 @contextmanager
 def job_lock(path, job: str):
     """Hold the archive at `path` for one job (a sweep, an nrmm job, a band study) from start
-    to end: an exclusive lock on the sidecar `.<name>.job`, released when the job ends or its
-    process dies. A second job on the same archive is refused in one line naming the job that
-    holds it (the per-write lock, _turn, serialises single writes, not jobs: two jobs on one
-    new archive each saw it empty and mixed or dropped each other's cases)."""
+    to end: an exclusive lock on the sidecar `.<name>.job`, released (and the sidecar removed)
+    when the job ends; the lock goes with a process that dies. A second job on the same archive
+    is refused in one line naming the job that holds it (the per-write lock, _turn, serialises
+    single writes, not jobs: two jobs on one new archive each saw it empty and mixed or dropped
+    each other's cases)."""
     if fcntl is None:
         yield
         return
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     sidecar = path.with_name(f".{path.name}.job")
-    with open(sidecar, "a+") as lock:
+    held = ExitStack()
+    try:
+        lock = held.enter_context(_sidecar_lock(sidecar, wait=False))
+    except BlockingIOError:
         try:
-            fcntl.flock(lock.fileno(), fcntl.LOCK_EX | fcntl.LOCK_NB)
-        except BlockingIOError:
-            lock.seek(0)
-            holder = lock.read().strip() or "another job"
-            raise InputError(f"archive {path} is in use by {holder}: wait for it to end, or "
-                             "give this job another --out") from None
-        try:
-            lock.seek(0)
-            lock.truncate()
-            lock.write(f"{job} ({command_line or 'ridsim'}, pid {os.getpid()}, since "
-                       f"{time.strftime('%H:%M:%S')})")
-            lock.flush()
-            yield
-        finally:
-            lock.seek(0)
-            lock.truncate()
-            fcntl.flock(lock.fileno(), fcntl.LOCK_UN)
+            holder = sidecar.read_text().strip()
+        except OSError:
+            holder = ""
+        raise InputError(f"archive {path} is in use by {holder or 'another job'}: wait for it "
+                         "to end, or give this job another --out") from None
+    with held:
+        lock.seek(0)
+        lock.truncate()
+        lock.write(f"{job} ({command_line or 'ridsim'}, pid {os.getpid()}, since "
+                   f"{time.strftime('%H:%M:%S')})")
+        lock.flush()
+        yield
 
 
 def _kept(path, fill):
