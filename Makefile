@@ -36,7 +36,7 @@ matrix: $(STAMP)
 # lines): each must be refused with one line or accepted and sane (tests/test_fuzz.py). About
 # 30 s; `make test` runs a fixed sample of 125.
 fuzz: $(STAMP)
-	RIDSIM_FUZZ_RANDOM=1 RIDSIM_FUZZ_EXAMPLES=1000 $(BIN)/python -m pytest -q -s tests/test_fuzz.py
+	RIDSIM_FUZZ_RANDOM=1 RIDSIM_FUZZ_EXAMPLES=625 $(BIN)/python -m pytest -q -s tests/test_fuzz.py
 
 validate: $(STAMP)
 	$(BIN)/ridsim validate

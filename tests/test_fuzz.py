@@ -1,13 +1,17 @@
-"""Property-based fuzzing of what a user hands the library: vehicle files, course CSVs, study
-files and command lines, mutated by hypothesis from valid ones. Every input must end in one of
-two ways: refused with one clear InputError line (exit 2), or accepted and sane (a vehicle that
-settles with finite, positive natural frequencies; a course of finite points; a study of
-finite cases). A traceback (any other exception), a hang (60 s) or a signal (the process dies)
-fails the test.
+"""Property-based fuzzing of what a user hands the library: vehicle files, course CSVs, course
+names, seeds, study files, archives and command lines, mutated by hypothesis from valid ones.
+Every input must end in one of two ways: refused with one clear InputError line (exit 2), or
+accepted and sane (a vehicle that settles with finite, positive natural frequencies; a course
+that the real `prepare` builds a model on, on CasADi's VM; a study that runs; an archive that
+reads). A traceback (any other exception), a hang (60 s) or a signal (the process dies) fails
+the test.
 
-`make test` runs a seeded sample (RIDSIM_FUZZ_EXAMPLES, default 25 per target, 125 in all);
-`make fuzz` runs 1 000 new ones per target (5 000) and prints the outcome counts."""
+`make test` runs each target on two samples (RIDSIM_FUZZ_EXAMPLES each, default 12): a fixed
+one, the same inputs every run, and the day's, seeded by the date (a failure prints the seed;
+RIDSIM_FUZZ_SEED=N reproduces it). `make fuzz` runs 625 new ones per target (5 000) and prints
+the outcome counts."""
 import csv
+import datetime
 import math
 import os
 import signal
@@ -25,20 +29,60 @@ from ridsim_sym.errors import InputError, SolveError  # noqa: E402
 from test_study import STUDY  # noqa: E402
 from test_vehicle_files import SMALL  # noqa: E402
 
-EXAMPLES = int(os.environ.get("RIDSIM_FUZZ_EXAMPLES", "25"))
-# make test: the same seeded sample every time; make fuzz (RIDSIM_FUZZ_RANDOM=1): new inputs
-# every run (a failure prints the input that reproduces it)
+EXAMPLES = int(os.environ.get("RIDSIM_FUZZ_EXAMPLES", "12"))
+# make test: a fixed sample and the day's (seeded by the date, RIDSIM_FUZZ_SEED to reproduce);
+# make fuzz (RIDSIM_FUZZ_RANDOM=1): new inputs every run (a failure prints the input)
 RANDOM = os.environ.get("RIDSIM_FUZZ_RANDOM") == "1"
+SEED = int(os.environ.get("RIDSIM_FUZZ_SEED", datetime.date.today().strftime("%Y%m%d")))
+SAMPLES = ["random"] if RANDOM else ["fixed", "daily"]
 HANG_S = 60
 OUTCOMES: Counter = Counter()
 FUZZ = settings(max_examples=EXAMPLES, deadline=None, derandomize=not RANDOM, database=None,
                 suppress_health_check=list(HealthCheck))
 
 
+def sampled(sample):
+    """The decorators that make a @given test draw `sample`: the fixed inputs, the day's
+    (seeded), or (make fuzz) fresh ones."""
+    def decorate(test):
+        if sample == "fixed":
+            return settings(FUZZ, derandomize=True)(test)
+        test = settings(FUZZ, derandomize=False)(test)
+        return hypothesis.seed(SEED)(test) if sample == "daily" else test
+    return decorate
+
+
+def run_sample(sample, test):
+    """Run the sampled test; a failure says how to draw the same inputs again."""
+    try:
+        sampled(sample)(test)()
+    except BaseException:
+        print(f"\nfuzz sample {sample!r} failed: RIDSIM_FUZZ_SEED={SEED} draws it again"
+              if sample == "daily" else f"\nfuzz sample {sample!r} failed")
+        raise
+
+
 @pytest.fixture(scope="module", autouse=True)
 def report():
     yield
-    print("\nfuzz outcomes:", dict(sorted(OUTCOMES.items())))
+    print(f"\nfuzz outcomes (seed {SEED}):", dict(sorted(OUTCOMES.items())))
+
+
+@pytest.fixture(scope="module")
+def small_file(tmp_path_factory):
+    """The small two-axle vehicle as a file, for the targets that build a model with it."""
+    path = tmp_path_factory.mktemp("small") / "small.toml"
+    path.write_text(SMALL)
+    return path
+
+
+def prepared(vehicle, course, **options):
+    """The real `prepare` of a run on `course` (CasADi's VM: no compile): the course loads,
+    passes the vehicle's relief check and becomes the model's terrain."""
+    from ridsim_sym import pipeline
+    case = pipeline.prepare(str(vehicle), course, speed_kmh=10.0, compile_c=False, **options)
+    assert np.all(np.isfinite(case.p))
+    assert np.all(np.isfinite(case.course.x)) and np.all(np.diff(case.course.x) > 0)
 
 
 class Hang(Exception):
@@ -162,22 +206,27 @@ def modes_of(path):
     assert np.all(np.isfinite(modes.f_hz)) and np.all(modes.f_hz >= 0)
 
 
-@FUZZ
-@given(st.lists(st.tuples(st.sampled_from(VEHICLE_PATHS), mutation), min_size=1, max_size=3))
-def test_mutated_vehicle_files_are_refused_or_sane(tmp_path_factory, edits):
-    tree = edited(VEHICLE, edits)
-    path = tmp_path_factory.mktemp("vehicle") / "vehicle.toml"
-    path.write_text(toml(tree))
-    classify("vehicle file", lambda: modes_of(path))
+@pytest.mark.parametrize("sample", SAMPLES)
+def test_mutated_vehicle_files_are_refused_or_sane(tmp_path_factory, sample):
+    @given(st.lists(st.tuples(st.sampled_from(VEHICLE_PATHS), mutation), min_size=1,
+                    max_size=3))
+    def attempt(edits):
+        tree = edited(VEHICLE, edits)
+        path = tmp_path_factory.mktemp("vehicle") / "vehicle.toml"
+        path.write_text(toml(tree))
+        classify("vehicle file", lambda: modes_of(path))
+    run_sample(sample, attempt)
 
 
-@FUZZ
-@given(st.binary(max_size=8), st.integers(0, len(SMALL.encode())), st.integers(0, 8))
-def test_byte_damaged_vehicle_files_are_refused_or_sane(tmp_path_factory, insert, at, cut):
-    data = SMALL.encode()
-    path = tmp_path_factory.mktemp("bytes") / "vehicle.toml"
-    path.write_bytes(data[:at] + insert + data[at + cut:])
-    classify("damaged bytes", lambda: modes_of(path))
+@pytest.mark.parametrize("sample", SAMPLES)
+def test_byte_damaged_vehicle_files_are_refused_or_sane(tmp_path_factory, sample):
+    @given(st.binary(max_size=8), st.integers(0, len(SMALL.encode())), st.integers(0, 8))
+    def attempt(insert, at, cut):
+        data = SMALL.encode()
+        path = tmp_path_factory.mktemp("bytes") / "vehicle.toml"
+        path.write_bytes(data[:at] + insert + data[at + cut:])
+        classify("damaged bytes", lambda: modes_of(path))
+    run_sample(sample, attempt)
 
 
 profiles = st.lists(st.tuples(st.floats(0.001, 5.0), st.floats(-1.0, 1.0)), min_size=1,
@@ -187,39 +236,135 @@ garbage = st.lists(st.lists(st.one_of(numbers.map(repr), st.text(max_size=6)), m
                             max_size=3), max_size=30)
 
 
-@FUZZ
-@given(st.one_of(profiles, garbage, st.tuples(profiles, garbage).map(lambda p: p[0] + p[1])))
-def test_course_csvs_are_refused_or_finite(tmp_path_factory, rows):
-    from ridsim_sym.components import course
-    path = tmp_path_factory.mktemp("course") / "course.csv"
-    with open(path, "w", newline="") as handle:
-        csv.writer(handle).writerows(rows)
+@pytest.mark.parametrize("sample", SAMPLES)
+def test_course_csvs_are_refused_or_built_into_a_model(tmp_path_factory, small_file, sample):
+    """A course CSV through the real prepare on the VM (its function names, the relief check,
+    the terrain table), not only through the reader."""
+    @given(st.one_of(profiles, garbage,
+                     st.tuples(profiles, garbage).map(lambda p: p[0] + p[1])),
+           st.sampled_from(["course.csv", "run__1.csv", "a-.csv", "my  course.csv", "_x.csv"]))
+    def attempt(rows, name):
+        path = tmp_path_factory.mktemp("course") / name
+        with open(path, "w", newline="") as handle:
+            csv.writer(handle).writerows(rows)
+        classify("course csv", lambda: prepared(small_file, str(path)))
+    run_sample(sample, attempt)
 
-    def load():
-        profile = course(str(path))
-        assert np.all(np.isfinite(profile.x)) and np.all(np.diff(profile.x) > 0)
-        assert np.all(np.isfinite(profile.y))
-    classify("course csv", load)
+
+course_names = st.one_of(
+    st.sampled_from(["flat", "sine", "half-round-6in", "half-round-8in", "triangle-bump",
+                     "lete48", "belgian-pave"]),
+    st.builds(lambda h, unit: f"half-round:{h}{unit}",
+              st.one_of(numbers.map(repr), st.text(max_size=5)),
+              st.sampled_from(["", "in", "m", "mm", "ft", "cm", "x"])),
+    st.builds(lambda rms, parts: "random:" + rms + "".join(":" + p for p in parts),
+              st.one_of(numbers.map(repr), st.sampled_from(["1in", "0.5", "2.5cm"]),
+                        st.text(max_size=4)),
+              st.lists(st.one_of(st.integers(-3, 10**6).map(str),
+                                 st.sampled_from(["waviness=", "corner=", "length="]).flatmap(
+                                     lambda key: numbers.map(lambda v: key + repr(v))),
+                                 st.text(max_size=6)), max_size=3)),
+    st.text(max_size=20))
 
 
-@FUZZ
-@given(st.lists(st.tuples(st.sampled_from(STUDY_PATHS), mutation), min_size=1, max_size=3))
-def test_mutated_study_files_are_refused_or_finite(tmp_path_factory, edits):
-    from ridsim_sym.study import load_study
-    tree = edited(STUDY_TREE, edits)
-    folder = tmp_path_factory.mktemp("study")
-    (folder / "small.toml").write_text(SMALL)
-    path = folder / "study.toml"
-    path.write_text(toml(tree))
+@pytest.mark.parametrize("sample", SAMPLES)
+def test_course_names_and_seeds_are_refused_or_built_into_a_model(small_file, sample):
+    @given(course_names, st.one_of(st.none(), st.integers(-3, 2**70)))
+    def attempt(name, seed):
+        classify("course name", lambda: prepared(small_file, name, seed=seed))
+    run_sample(sample, attempt)
 
-    def load():
-        study = load_study(path)
-        assert 0 < len(study.cases()) <= 10_000
-    classify("study file", load)
+
+@pytest.mark.parametrize("sample", SAMPLES)
+def test_seeds_speeds_and_courses_on_the_command_line_reach_an_answer(small_file, capsys,
+                                                                       sample):
+    """`spectral` does its whole work in milliseconds: the course, seed and speed as typed run
+    through the parser, prepare, the static solution and the linear model."""
+    @given(st.sampled_from(["lete48", "belgian-pave", "random:1in", "flat", "half-round-6in",
+                            "random:0.5in:3"]),
+           st.one_of(st.integers(-3, 2**70).map(str), st.text(max_size=4),
+                     numbers.map(repr)),
+           st.one_of(numbers.map(repr), st.sampled_from(["13.5", "0", "181", "-5"])))
+    def attempt(course, seed, speed):
+        argv = ["spectral", str(small_file), "--course", course, "--seed", seed, "--speed",
+                speed, "-q"]
+        with bounded():
+            code = main(argv)
+        err = capsys.readouterr().err
+        assert "internal error" not in err and "Traceback" not in err, (argv, err)
+        assert code == 0 or (code == 2 and len(err.strip().splitlines()) == 1), (argv, err)
+        OUTCOMES[f"seed and course: {'accepted' if code == 0 else 'refused'}"] += 1
+    run_sample(sample, attempt)
+
+
+@pytest.mark.parametrize("sample", SAMPLES)
+def test_mutated_study_files_are_refused_or_run(tmp_path_factory, sample):
+    """A study that loads and is small (a few seconds simulated) also runs, in process."""
+    from ridsim_sym.study import load_study, run_study
+    from test_nrmm import InProcess
+
+    @given(st.lists(st.tuples(st.sampled_from(STUDY_PATHS), mutation), min_size=1, max_size=3))
+    def attempt(edits):
+        tree = edited(STUDY_TREE, edits)
+        folder = tmp_path_factory.mktemp("study")
+        (folder / "small.toml").write_text(SMALL)
+        path = folder / "study.toml"
+        path.write_text(toml(tree))
+
+        def load_and_run():
+            study = load_study(path)
+            cases = study.cases()
+            assert 0 < len(cases) <= 10_000
+            if len(cases) <= 6 and sum(c["t_end"] for c in cases) <= 6.0:
+                summary = run_study(study, folder / "s.h5", InProcess(), 1)
+                assert summary["ok"] + summary["failed"] == len(cases)
+        classify("study file", load_and_run)
+    run_sample(sample, attempt)
+
+
+@pytest.fixture(scope="module")
+def archives(tmp_path_factory):
+    """A real run archive and a real study archive, to damage."""
+    from ridsim_sym.study import load_study, run_study
+    from test_nrmm import InProcess
+    from test_study import study_file
+    folder = tmp_path_factory.mktemp("archives")
+    study = load_study(study_file(folder, STUDY.replace("[10.0, 20.0]", "[10.0]").replace(
+        "{ scale = [0.8, 1.0, 1.2] }", "{ scale = [1.0] }")))
+    run_study(study, folder / "study.h5", InProcess(), 1)
+    assert main(["simulate", str(folder / "small.toml"), "--course", "triangle-bump",
+                 "--speed", "20", "--t-end", "1", "--out", str(folder / "runs.h5"), "-q"]) == 0
+    return {name: (folder / f"{name}.h5").read_bytes() for name in ("study", "runs")}
+
+
+@pytest.mark.parametrize("sample", SAMPLES)
+def test_damaged_archives_are_refused_or_read(tmp_path_factory, archives, sample):
+    """An archive is untrusted input: bytes overwritten anywhere in a real one, then read as
+    report, export and a resumed job read it."""
+    from ridsim_sym.io import list_runs, read_result
+    from ridsim_sym.io.archive import read_study
+
+    @given(st.sampled_from(sorted(archives)), st.floats(0.0, 1.0), st.binary(min_size=1,
+                                                                             max_size=64))
+    def attempt(name, where, noise):
+        data = bytearray(archives[name])
+        at = int(where * (len(data) - 1))
+        data[at:at + len(noise)] = noise
+        path = tmp_path_factory.mktemp("damaged") / f"{name}.h5"
+        path.write_bytes(bytes(data[:len(archives[name])]))
+
+        def read():
+            if name == "study":
+                read_study(path)
+            for run_id in list_runs(path):
+                read_result(path, run_id).columns()
+        classify("archive", read)
+    run_sample(sample, attempt)
 
 
 OPTIONS = {"--model": st.sampled_from(["I", "II", "III", "IV", "", "x" * 50]),
-           "--course": st.sampled_from(["flat", "moon", "sine", "", "/dev/null", "/"]),
+           "--course": st.sampled_from(["flat", "moon", "sine", "", "/dev/null", "/",
+                                        "half-round:3", "random:1in:2"]),
            "--speed": numbers.map(repr), "--t-end": numbers.map(repr),
            "--set": st.sampled_from(["m_h=1", "m_h=-1", "m_h=nan", "x=1", "=", "m_h"]),
            "--out": st.sampled_from(["", "/", "a.txt", "x/"]),
@@ -229,40 +374,44 @@ OPTIONS = {"--model": st.sampled_from(["I", "II", "III", "IV", "", "x" * 50]),
            "--stiffness": st.sampled_from(["secant", "tangent", "soft"])}
 
 
-@FUZZ
-@given(st.sampled_from(["simulate", "modes", "limits", "sweep", "report", "courses",
-                        "validate", "sensitivities", "frobnicate"]),
-       st.sampled_from(["m113a1-B", "nope", "", "/dev/zero"]),
-       st.lists(st.sampled_from(sorted(OPTIONS)).flatmap(
-           lambda o: OPTIONS[o].map(lambda v: [o, *v.split(" ")])), max_size=4))
-def test_command_lines_are_refused_or_reach_the_work(monkeypatch, capsys, command, target,
-                                                     options):
-    """The command line's checks: a command that passes them reaches the first piece of work
-    (stubbed here: it stands for minutes of computing), one that does not gets one line and
-    exit 2."""
-    from ridsim_sym import pipeline, speeds, study, validate
+@pytest.mark.parametrize("sample", SAMPLES)
+def test_command_lines_are_refused_or_reach_the_work(monkeypatch, capsys, small_file, sample):
+    """The command line's checks and the real prepare (on the VM): a command that passes them
+    reaches the first long piece of work (stubbed here: it stands for minutes of computing),
+    one that does not gets one line and exit 2."""
+    from ridsim_sym import pipeline, sensitivities, speeds, study, validate
 
     class Reached(BaseException):          # past the CLI's guard for bugs
         pass
 
     def work(*args, **kwargs):
         raise Reached
-    for module, name in ((pipeline, "prepare"), (speeds, "limiting_speed"),
-                         (study, "run_study"), (validate, "run")):
+    for module, name in ((pipeline, "run"), (speeds, "limiting_speed"),
+                         (speeds, "limiting_speeds"), (study, "run_study"), (validate, "run"),
+                         (sensitivities, "metric_sensitivities")):
         monkeypatch.setattr(module, name, work)
-    argv = [command, target, *[part for option in options for part in option]]
-    with bounded():
-        try:
-            code = main(argv)
-        except Reached:
-            OUTCOMES["command line: reached the work"] += 1
+    monkeypatch.setenv("RIDSIM_COMPILE", "0")
+
+    @given(st.sampled_from(["simulate", "modes", "limits", "sweep", "report", "courses",
+                            "validate", "sensitivities", "frobnicate"]),
+           st.sampled_from([str(small_file), "nope", "", "/dev/zero"]),
+           st.lists(st.sampled_from(sorted(OPTIONS)).flatmap(
+               lambda o: OPTIONS[o].map(lambda v: [o, *v.split(" ")])), max_size=4))
+    def attempt(command, target, options):
+        argv = [command, target, *[part for option in options for part in option]]
+        with bounded():
+            try:
+                code = main(argv)
+            except Reached:
+                OUTCOMES["command line: reached the work"] += 1
+                return
+            except SystemExit as exit:                  # argparse's --help
+                code = exit.code
+        err = capsys.readouterr().err
+        assert "internal error" not in err and "Traceback" not in err, (argv, err)
+        if code == 0:
+            OUTCOMES["command line: accepted"] += 1
             return
-        except SystemExit as exit:                  # argparse's --help
-            code = exit.code
-    err = capsys.readouterr().err
-    assert "internal error" not in err and "Traceback" not in err, (argv, err)
-    if code == 0:
-        OUTCOMES["command line: accepted"] += 1
-        return
-    assert code == 2 and len(err.strip().splitlines()) == 1, (argv, code, err)
-    OUTCOMES["command line: refused"] += 1
+        assert code == 2 and len(err.strip().splitlines()) == 1, (argv, code, err)
+        OUTCOMES["command line: refused"] += 1
+    run_sample(sample, attempt)

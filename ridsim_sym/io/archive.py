@@ -459,10 +459,23 @@ def read_result(path, run_id: str | None = None):
     info = {row["name"]: {key: row[key] for key in ("unit", "default", "lower", "upper",
                                                     "description")}
             for row in read_parameter_table(path, run_id) if row["unit"] != "?"}
+    typed = lambda key, kind, default: _typed(attrs, key, kind, default, path, run_id)
     return RunResult(run["t"], run["q"], run["qd"], run["qdd"], run["coordinate_names"],
-                  run["outputs"], attrs.get("parameters", {}), attrs.get("solver_stats", {}),
-                  attrs.get("wall_s", 0.0), attrs.get("status", "ok"), attrs.get("message", ""),
-                  run["described"], info, run_provenance(path, run_id, run))
+                  run["outputs"], typed("parameters", dict, {}), typed("solver_stats", dict, {}),
+                  typed("wall_s", (int, float), 0.0), typed("status", str, "ok"),
+                  typed("message", str, ""), run["described"], info,
+                  run_provenance(path, run_id, run))
+
+
+def _typed(attrs, key, kind, default, path, run_id):
+    """A run attribute of the kind it is written as; one of another kind is damage (an
+    attribute has no checksum: a garbled byte turns a JSON table into a string)."""
+    value = attrs.get(key, default)
+    if isinstance(value, bool) or not isinstance(value, kind):
+        raise InputError(f"archive {path} is damaged at /runs/{run_id}: its attribute {key} "
+                         f"is not what it is written as; move it aside (it is not used) and "
+                         "run again")
+    return value
 
 
 def run_provenance(path, run_id, run=None) -> dict:
@@ -473,7 +486,10 @@ def run_provenance(path, run_id, run=None) -> dict:
     attrs = run["attrs"]
     with _reading(path) as archive:
         root = {key: _decode(value) for key, value in archive.attrs.items()}
-    spec = attrs.get("vehicle_spec") or {}
+    spec = _typed(attrs, "vehicle_spec", dict, {}, path, run_id)
+    for key, kind in (("course", (dict, str)), ("speed_kmh", (int, float, str)),
+                      ("solver_stats", dict)):
+        _typed(attrs, key, kind, "" if kind != dict else {}, path, run_id)
     out = {"source": f"ridsim_sym {root.get('library_version', '?')}", "run_id": run_id,
            "history": root.get("command", ""), "git_describe": root.get("git_describe", ""),
            "versions": root.get("versions", {}), "created": attrs.get("written_utc", ""),
@@ -678,7 +694,7 @@ def _reading(path):
     try:
         with archive:
             yield archive
-    except (OSError, KeyError) as error:
+    except (OSError, KeyError, ValueError, RuntimeError) as error:   # ValueError: garbled text
         raise InputError(f"archive {path} is damaged: {error}") from None
 
 

@@ -221,7 +221,8 @@ def _resolve_units(path, data: dict) -> dict:
         base = resolved(units[name], f"units.{name}", (*chain, name))
         return _merge(base, {k: v for k, v in table.items() if k != "unit"})
 
-    for model, variant in data.get("models", {}).items():
+    models = data.get("models", {})
+    for model, variant in (models.items() if isinstance(models, dict) else ()):  # else: _check
         stations = variant.get("stations") if isinstance(variant, dict) else None
         if isinstance(stations, list):
             variant["stations"] = [resolved(station, f"models.{model}.stations[{i}]")
