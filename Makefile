@@ -32,9 +32,10 @@ matrix: $(STAMP)
 	RIDSIM_FULL_MATRIX=1 RIDSIM_COMPILE=0 $(BIN)/python -m pytest -q -n auto \
 	    tests/test_bundled_vehicles.py -k crosses_its_course
 
-# 5 000 new mutated inputs (vehicle files, damaged bytes, course CSVs, study files, command
-# lines): each must be refused with one line or accepted and sane (tests/test_fuzz.py). About
-# 30 s; `make test` runs a fixed sample of 125.
+# 5 000 new mutated inputs from a fresh seed, printed (vehicle files, damaged bytes, course CSVs
+# and names through the real prepare, seeds, study files that run, damaged archives, command
+# lines): each must be refused with one line or accepted and sane (tests/test_fuzz.py);
+# RIDSIM_FUZZ_SEED=N draws the same inputs again. `make test` runs a fixed and a daily sample.
 fuzz: $(STAMP)
 	RIDSIM_FUZZ_RANDOM=1 RIDSIM_FUZZ_EXAMPLES=625 $(BIN)/python -m pytest -q -s tests/test_fuzz.py
 

@@ -8,8 +8,8 @@ the test.
 
 `make test` runs each target on two samples (RIDSIM_FUZZ_EXAMPLES each, default 12): a fixed
 one, the same inputs every run, and the day's, seeded by the date (a failure prints the seed;
-RIDSIM_FUZZ_SEED=N reproduces it). `make fuzz` runs 625 new ones per target (5 000) and prints
-the outcome counts."""
+RIDSIM_FUZZ_SEED=N reproduces it). `make fuzz` runs 625 new ones per target (5 000) from a fresh
+seed it prints with the outcome counts (RIDSIM_FUZZ_SEED=N draws the same again)."""
 import csv
 import datetime
 import math
@@ -33,8 +33,9 @@ EXAMPLES = int(os.environ.get("RIDSIM_FUZZ_EXAMPLES", "12"))
 # make test: a fixed sample and the day's (seeded by the date, RIDSIM_FUZZ_SEED to reproduce);
 # make fuzz (RIDSIM_FUZZ_RANDOM=1): new inputs every run (a failure prints the input)
 RANDOM = os.environ.get("RIDSIM_FUZZ_RANDOM") == "1"
-SEED = int(os.environ.get("RIDSIM_FUZZ_SEED", datetime.date.today().strftime("%Y%m%d")))
-SAMPLES = ["random"] if RANDOM else ["fixed", "daily"]
+SEED = int(os.environ.get("RIDSIM_FUZZ_SEED") or (
+    int.from_bytes(os.urandom(4), "big") if RANDOM else datetime.date.today().strftime("%Y%m%d")))
+SAMPLES = ["seeded"] if RANDOM else ["fixed", "daily"]
 HANG_S = 60
 OUTCOMES: Counter = Counter()
 FUZZ = settings(max_examples=EXAMPLES, deadline=None, derandomize=not RANDOM, database=None,
@@ -47,8 +48,7 @@ def sampled(sample):
     def decorate(test):
         if sample == "fixed":
             return settings(FUZZ, derandomize=True)(test)
-        test = settings(FUZZ, derandomize=False)(test)
-        return hypothesis.seed(SEED)(test) if sample == "daily" else test
+        return hypothesis.seed(SEED)(settings(FUZZ, derandomize=False)(test))
     return decorate
 
 
@@ -58,7 +58,7 @@ def run_sample(sample, test):
         sampled(sample)(test)()
     except BaseException:
         print(f"\nfuzz sample {sample!r} failed: RIDSIM_FUZZ_SEED={SEED} draws it again"
-              if sample == "daily" else f"\nfuzz sample {sample!r} failed")
+              if sample != "fixed" else f"\nfuzz sample {sample!r} failed")
         raise
 
 
@@ -286,6 +286,7 @@ def test_seeds_speeds_and_courses_on_the_command_line_reach_an_answer(small_file
                      numbers.map(repr)),
            st.one_of(numbers.map(repr), st.sampled_from(["13.5", "0", "181", "-5"])))
     def attempt(course, seed, speed):
+        capsys.readouterr()
         argv = ["spectral", str(small_file), "--course", course, "--seed", seed, "--speed",
                 speed, "-q"]
         with bounded():
@@ -398,6 +399,7 @@ def test_command_lines_are_refused_or_reach_the_work(monkeypatch, capsys, small_
            st.lists(st.sampled_from(sorted(OPTIONS)).flatmap(
                lambda o: OPTIONS[o].map(lambda v: [o, *v.split(" ")])), max_size=4))
     def attempt(command, target, options):
+        capsys.readouterr()                    # what an earlier input printed is not this one's
         argv = [command, target, *[part for option in options for part in option]]
         with bounded():
             try:

@@ -129,9 +129,17 @@ def _install_interrupts():
     return restore
 
 
+def _quiet_exit_on_interrupt():
+    import signal
+    for name in ("SIGINT", "SIGTERM", "SIGHUP"):
+        if hasattr(signal, name):
+            signal.signal(getattr(signal, name), lambda *_: os._exit(130))
+
+
 def main(argv=None):
     from .. import cli           # the handlers by name, as the package holds them now
     from ..core.compile import announce_to
+    in_process = argv is not None             # called from Python, not as the command
     argv = sys.argv[1:] if argv is None else list(argv)
     # figures go to files: the CLI needs no display (the library leaves the backend alone)
     os.environ.setdefault("MPLBACKEND", "Agg")
@@ -178,5 +186,7 @@ def main(argv=None):
         return 1
     finally:
         announce_to(None)
-        restore()
+        # from Python the caller's handlers come back; as the command, a Ctrl-C while the
+        # interpreter winds down ends it at once with 130 (not killed by the signal)
+        restore() if in_process else _quiet_exit_on_interrupt()
     return 0

@@ -337,6 +337,9 @@ def random_profile(name, length, spacing, rms=None, iso_class=None, waviness=2.0
                           else corner_wavelength)):
         if not (np.isfinite(value) and value > 0):
             raise InputError(f"random profile {name}: {label} must be > 0, got {value}")
+    if not WAVINESS_RANGE[0] <= waviness <= WAVINESS_RANGE[1]:     # ISO 8608's is 2
+        raise InputError(f"random profile {name}: waviness must lie in {WAVINESS_RANGE[0]:g} .. "
+                         f"{WAVINESS_RANGE[1]:g} (ISO 8608: 2), got {waviness:g}")
     rng = np.random.default_rng(seed)
     x = np.arange(0.0, length + 1e-9, spacing)
     dn = 1.0 / length
@@ -416,6 +419,7 @@ def seeded_course_name(name: str, seed: int) -> str:
 # vehicle's length, the settling time and the stationary window (speeds.STATIONARY_S) in 490 m.
 PARAMETRIC_RANDOM = {"length": 500.0, "spacing": 0.3048, "waviness": 2.0,
                      "corner_wavelength": CORNER_WAVELENGTH}
+WAVINESS_RANGE = (0.5, 5.0)     # a PSD falling as n^-w: road and off-road surfaces 1.5-3.5
 LENGTH_UNITS = {"in": 0.0254, "ft": 0.3048, "mm": 1e-3, "cm": 1e-2, "m": 1.0}
 HALF_ROUND_RANGE_M = (0.01, 1.0)
 RANDOM_RMS_RANGE_M = (1e-4, 0.5)
@@ -506,10 +510,16 @@ def course(name_or_path: str, seed: int | None = None) -> Profile:
     """A built-in course by name, a parametric one (PARAMETRIC_HELP), or a CSV profile file
     (columns x, y in metres). `seed` picks one sample of a synthetic random course (default 0);
     other courses take no seed."""
+    if seed is not None and (isinstance(seed, bool) or not isinstance(seed, (int, np.integer))
+                             or seed < 0):
+        raise InputError(f"a course's seed is a whole number >= 0, got {seed!r}")
     if name_or_path in RANDOM_COURSES:
         return random_course(name_or_path, 0 if seed is None else seed)
     if name_or_path.startswith("random:"):
-        return parametric_course(name_or_path, seed)
+        parametric = parametric_course(name_or_path, seed)
+        if parametric is None:                          # 'random:' with nothing after it
+            raise InputError(f"course {name_or_path!r}: give the rms, {PARAMETRIC_HELP}")
+        return parametric
     if seed is not None:
         raise InputError(f"course {name_or_path}: only the synthetic random courses "
                          f"({', '.join(RANDOM_COURSES)}) take a seed")

@@ -314,6 +314,33 @@ TABLE_COLUMNS = ("case", "model", "course", "status", "error", "applied", "speed
 RUN_SETS = ("t", "q", "qd", "qdd", "coordinate_names")
 
 
+@contextmanager
+def _memory_bound(extra: int):
+    """While an untrusted archive is read, allocations beyond what the process holds plus
+    `extra` and a gigabyte fail (HDF5 then reports an error) instead of succeeding lazily and
+    bringing the kernel's out-of-memory killer: a garbled size field deep in a file's metadata
+    (a chunk's, a heap's) is not all checked by the shapes. Linux only; elsewhere unbounded."""
+    try:
+        import resource
+        with open("/proc/self/statm") as statm:
+            held = int(statm.read().split()[0]) * os.sysconf("SC_PAGE_SIZE")
+        soft, hard = resource.getrlimit(resource.RLIMIT_AS)
+        bound = held + extra + (1 << 30)
+        if hard != resource.RLIM_INFINITY:
+            bound = min(bound, hard)
+        if soft != resource.RLIM_INFINITY and soft < bound:
+            yield
+            return
+        resource.setrlimit(resource.RLIMIT_AS, (bound, hard))
+    except (ImportError, OSError, ValueError):
+        yield
+        return
+    try:
+        yield
+    finally:
+        resource.setrlimit(resource.RLIMIT_AS, (soft, hard))
+
+
 def check_layout(archive, path):
     """InputError naming the first damage of an open archive, before any of it is used (an
     archive is untrusted input: a garbled byte, or an edited layout, gave internal errors
@@ -325,15 +352,32 @@ def check_layout(archive, path):
                          "not used) and run again")
 
     current = ["/"]
+    # a garbled size field can claim terabytes, and reading it would take the machine's memory
+    # (the process killed): nothing in an archive decompresses to more than this
+    budget = 64 * max(os.path.getsize(path), 1) + (64 << 20)
+
+    def attributes(item):
+        for key in item.attrs:
+            if item.attrs.get_id(key).get_storage_size() > budget:
+                raise ValueError(f"attribute {key} claims more bytes than the file could hold")
+        dict(item.attrs.items())                      # attributes have no checksum: decode all
 
     def read(name, item):
         current[0] = "/" + name
+        attributes(item)
         if isinstance(item, h5py.Dataset):
+            if item.size * item.dtype.itemsize > budget:
+                raise ValueError(f"a data set of shape {item.shape} is more than the file "
+                                 "could hold")
             item[()]
+        elif not isinstance(item, h5py.Group):         # a committed datatype: never written
+            raise ValueError("an object that is neither a group nor a data set")
 
     try:
-        archive.visititems(read)
-    except (OSError, KeyError, ValueError, RuntimeError, TypeError) as error:
+        with _memory_bound(budget):
+            attributes(archive)
+            archive.visititems(read)
+    except (OSError, KeyError, ValueError, RuntimeError, TypeError, MemoryError) as error:
         damaged(current[0], error)
     if "study" in archive:
         study = archive["study"]
@@ -369,6 +413,9 @@ def check_layout(archive, path):
             for key in ("outputs", "metrics"):
                 if not isinstance(run.get(key), h5py.Group):
                     damaged(f"/runs/{run_id}/{key}", "missing")
+            for name, output in run["outputs"].items():
+                if not isinstance(output, h5py.Dataset):
+                    damaged(f"/runs/{run_id}/outputs/{name}", "not a data set")
 
 
 def read_run(path, run_id: str) -> dict:
@@ -694,7 +741,7 @@ def _reading(path):
     try:
         with archive:
             yield archive
-    except (OSError, KeyError, ValueError, RuntimeError) as error:   # ValueError: garbled text
+    except (OSError, KeyError, ValueError, RuntimeError, TypeError) as error:  # garbled text, types
         raise InputError(f"archive {path} is damaged: {error}") from None
 
 
