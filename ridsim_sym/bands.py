@@ -244,9 +244,10 @@ def widen(row, alternatives) -> dict:
     out = dict(row, p5_parameters=row["p5"], p95_parameters=row["p95"],
                **{"s_form": 0.0, "s_seed": 0.0, **spread})
     if np.isfinite(median) and median > 0 and row["p5"] > 0:
-        below = np.hypot(np.log(median / row["p5"]), Z_5_95 * s)
-        above = np.hypot(np.log(row["p95"] / median), Z_5_95 * s)
-        out["p5"], out["p95"] = float(median * np.exp(-below)), float(median * np.exp(above))
+        if s > 0:                 # (without a spread the parameters' band, to the last digit)
+            below = np.hypot(np.log(median / row["p5"]), Z_5_95 * s)
+            above = np.hypot(np.log(row["p95"] / median), Z_5_95 * s)
+            out["p5"], out["p95"] = float(median * np.exp(-below)), float(median * np.exp(above))
         out["half_width"] = float((out["p95"] - out["p5"]) / (2 * median))
     else:
         out["half_width"] = None

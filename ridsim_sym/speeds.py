@@ -193,7 +193,8 @@ class RunPlan:
 
 def limiting_speed(vehicle, course, kind="shock", bracket=(5.0, 60.0), t_end=None,
                    distance_m=None, tol_kmh=0.2, model=None, wheel=None, track=None, seed=None,
-                   progress=None, stationary_s=None, absorbed_power=DEFAULT_FORM):
+                   progress=None, stationary_s=None, absorbed_power=DEFAULT_FORM,
+                   overrides=None):
     """The first speed in `bracket` (km/h) at which the metric of `kind` reaches its limit.
 
     A shock run covers the whole crossing at the speed being tried (the course's length plus
@@ -203,9 +204,9 @@ def limiting_speed(vehicle, course, kind="shock", bracket=(5.0, 60.0), t_end=Non
     (max_speed_kmh). A vehicle without a seat is judged at the hull c.g. (hull_peak_g,
     hull_absorbed_power_w), and the note says so. `seed`: the sample of a synthetic random
     course. `progress(speed_kmh, value)` is told of every run. `absorbed_power`: the form of
-    a ride limit's absorbed power (RunPlan.make)."""
+    a ride limit's absorbed power (RunPlan.make). `overrides`: {parameter: value} (SI)."""
     prepared = pipeline.prepare(vehicle, course, model=model, wheel=wheel, track=track,
-                                speed_kmh=bracket[0], seed=seed)
+                                speed_kmh=bracket[0], overrides=overrides, seed=seed)
     plan = RunPlan.make(prepared.vehicle.spec, prepared.course, kind, bracket, t_end,
                         distance_m, stationary_s, absorbed_power)
     curve = []

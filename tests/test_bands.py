@@ -2,6 +2,8 @@
 checks, the bundled files' ranges naming real parameters, and the machinery on a small
 vehicle: a Latin hypercube through the sweep engine, the band around the point prediction,
 the influence ranking, resuming."""
+import json
+
 import pytest
 
 from ridsim_sym.bands import run_bands, sampled_estimates
@@ -172,3 +174,36 @@ def test_band_runs_of_other_samples_are_moved_aside_and_deleted_only_when_forced
     assert len(read_study(tmp_path / "bands_small.h5")["rows"]) == 10
     run_bands(conditions, 8, 0, InProcess(), 1, tmp_path, model="I", other="delete")
     assert list(tmp_path.glob("bands_small.*.h5")) == aside               # none added
+
+
+def test_a_limits_interval_holds_the_estimates_and_resumes_after_a_kill(tmp_path, capsys):
+    """limits --bands on the two-axle example over the triangular bump: the search at the file's
+    values, at every hypercube point; the interval holds the parameters' band; a job killed
+    after three searches keeps them and runs only the rest."""
+    from pathlib import Path
+
+    from ridsim_sym.limit_bands import plan_searches, run_limit_band
+    example = Path(__file__).resolve().parents[1] / "examples" / "two-axle.toml"
+    path = tmp_path / "small.toml"
+    path.write_text(example.read_text().split("[[estimates]]")[0] + ESTIMATES)
+    options = {"bracket": (3.0, 60.0), "t_end": None, "stationary_s": None,
+               "absorbed_power": "lee-pradko"}
+    plan = plan_searches(str(path), "triangle-bump", "shock", 8, 0, options=options)
+    assert len(plan["jobs"]) == 9 and not plan["forms"]       # MODEL I alone: no other form
+    with pytest.raises(KeyboardInterrupt):
+        run_limit_band(plan, tmp_path / "a.h5", InProcess(stop_after=3))
+    band = run_limit_band(plan, tmp_path / "a.h5", InProcess())
+    assert band["kept"] == 3 and band["ran"] == 6 and band["failed"] == 0
+    assert band["samples_found"] == 9
+    assert band["p5_kmh"] <= band["p5_parameters_kmh"] < band["p95_parameters_kmh"] <= \
+        band["p95_kmh"]
+    assert band["p5_parameters_kmh"] <= band["speed_kmh"] <= band["p95_parameters_kmh"]
+    assert band["ranking"][0][0] == "RATES"              # the rates, not the 1 % pitch inertia
+    # the command gives the same interval from the archive, running nothing again
+    assert main(["limits", str(path), "--kind", "shock", "--course", "triangle-bump",
+                 "--bracket", "3", "60", "--bands", "--samples", "8", "--workers", "1",
+                 "--out", str(tmp_path / "a.h5"), "--json", "-q"]) == 0
+    again = json.loads(capsys.readouterr().out)
+    assert again["ran"] == 0 and again["kept"] == 9
+    assert (again["speed_kmh"], again["p5_kmh"], again["p95_kmh"]) == pytest.approx(
+        (band["speed_kmh"], band["p5_kmh"], band["p95_kmh"]))

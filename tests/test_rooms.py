@@ -22,6 +22,7 @@ FLOORS = [
     ("pipeline",),                     # a vehicle's jobs end to end
     ("speeds", "sensitivities", "study", "validate"),
     ("nrmm", "bands", "bench"),
+    ("limit_bands",),                  # a limit's interval, from the bands' machinery
     ("cli",),                          # the command line: one module per command
     ("__main__",),
 ]

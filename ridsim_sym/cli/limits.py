@@ -5,7 +5,8 @@ import math
 from pathlib import Path
 
 from ..errors import InputError
-from .options import (COURSE_HELP, absorbed_power_option, json_option, progress_bar, to_json,
+from .options import (COURSE_HELP, StudyProgress, absorbed_power_option, executor_options,
+                      json_option, make_executor, progress_bar, seed_number, to_json,
                       vehicle_options)
 
 
@@ -26,8 +27,57 @@ def add(sub):
     limits.add_argument("--out", default="results/ridsim_runs.h5")
     limits.add_argument("--plot", default=None, help="PNG of the metric against speed, with "
                                                      "the limit")
+    limits.add_argument("--bands", action="store_true",
+                        help="the limit's 5-95 %% interval: the search at every point of a Latin "
+                             "hypercube over the vehicle's estimates, on the model's other forms "
+                             "and on further samples of a synthetic course (docs/uncertainty.md; "
+                             "the bands extra); resumable from --out")
+    limits.add_argument("--samples", type=int, default=32,
+                        help="with --bands: hypercube points (default 32)")
+    limits.add_argument("--band-seed", type=seed_number, default=0,
+                        help="with --bands: the hypercube's seed (default 0)")
+    executor_options(limits, "run the band's searches")
     json_option(limits)
     absorbed_power_option(limits)
+
+
+def _band(args, course, options):
+    """`limits --bands`: the band's searches on the executor, recorded in --out, then the
+    interval, printed."""
+    from ..bands import salib
+    from ..limit_bands import plan_searches, run_limit_band
+    if args.seeds is not None:
+        raise InputError("--bands takes the course's samples itself (seeds 1-4 beside 0): "
+                         "drop --seeds")
+    if not 8 <= args.samples <= 1000:
+        raise InputError(f"--samples must lie in 8 .. 1000, got {args.samples}")
+    salib()                                         # missing SALib: said before any work
+    options = {k: v for k, v in options.items() if k in ("bracket", "t_end", "stationary_s",
+                                                         "absorbed_power")}
+    plan = plan_searches(args.vehicle, course, args.kind, args.samples, args.band_seed,
+                         args.model, options=options)
+    bar = StudyProgress(args)
+    try:
+        report = run_limit_band(plan, args.out, make_executor(args),
+                                lambda done, total: bar(done, 0, total - done))
+    finally:
+        bar.close()
+    from ..io import write_report
+    write_report(args.out, f"{args.kind}_limit_band_{args.vehicle}_{course}", report)
+    if args.json:
+        print(to_json(report))
+        return
+    number = lambda v: "none in the bracket" if v is None or not math.isfinite(v) \
+        else f"{v:.1f} km/h"
+    print(f"{args.vehicle} on {course}: {args.kind}-limiting speed {number(report['speed_kmh'])}"
+          f" at the file's values; 5-95 %: {number(report['p5_kmh'])} - "
+          f"{number(report['p95_kmh'])} (the estimates alone "
+          f"{number(report['p5_parameters_kmh'])} - {number(report['p95_parameters_kmh'])}; "
+          f"model forms s = {report['s_form']:.3f}, course samples s = {report['s_seed']:.3f})")
+    print(f"  {report['searches']} searches ({report['kept']} from {args.out}, {report['ran']} "
+          f"now, {report['failed']} failed); found in {report['samples_found']} of "
+          f"{args.samples + 1} points; most influential: "
+          + (", ".join(f"{n} {v:.2f}" for n, v in report["ranking"][:3]) or "-"))
 
 
 def cmd_limits(args):
@@ -57,6 +107,9 @@ def cmd_limits(args):
                "model": args.model, "progress": told,
                "stationary_s": STATIONARY_S if parametric and args.kind == "ride" else None,
                "absorbed_power": args.absorbed_power}
+    if args.bands:
+        _band(args, course, options)
+        return
     try:
         if random:
             over_seeds = limiting_speeds(args.vehicle, course, range(args.seeds or 3),

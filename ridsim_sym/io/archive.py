@@ -218,6 +218,34 @@ def write_report(path, name: str, rows, markdown: str = "") -> str:
     return _kept(path, fill)
 
 
+def write_job_rows(path, name: str, digest: str, rows: list) -> None:
+    """Replace /jobs/<name> with a job's finished rows (JSON) and the digest of what it is: a
+    resumable job that is not a study (`limits --bands`) keeps its progress here."""
+    def fill(archive):
+        jobs = archive.require_group("jobs")
+        if name in jobs:
+            del jobs[name]
+        group = jobs.create_group(name)
+        group.attrs["digest"] = digest
+        group.attrs["rows"] = json.dumps(rows)
+    _kept(path, fill)
+
+
+def read_job_rows(path, name: str):
+    """(digest, rows) of /jobs/<name>, or None where the archive or the job is not there."""
+    if not Path(path).exists():
+        return None
+    with _reading(path) as archive:
+        check_layout(archive, path)
+        group = archive.get(f"jobs/{name}")
+        if group is None:
+            return None
+        rows = json.loads(group.attrs["rows"])
+        if not isinstance(rows, list):
+            raise InputError(f"archive {path} is damaged at /jobs/{name}: its rows")
+        return str(group.attrs["digest"]), rows
+
+
 def write_table(path, name: str, tables: dict, describe, attrs: dict) -> str:
     """Replace /<name> with one group per table ({table: [row dicts of one set of keys]}): a
     data set per column (numbers as float with NaN for None, lists as 2-D, text as strings),
