@@ -11,7 +11,7 @@ import time
 import pytest
 
 from ridsim_sym.io.archive import read_study
-from test_study import STUDY, study_file
+from test_study import STUDY, recorded_cases, study_file
 
 pytestmark = pytest.mark.skipif(os.name != "posix", reason="POSIX signals")
 
@@ -30,7 +30,7 @@ def interrupted_then_resumed(command, archive, env=None):
     while time.monotonic() < deadline and process.poll() is None:
         time.sleep(0.05)
         try:
-            if archive.exists() and read_study(archive)["rows"]:
+            if archive.exists() and recorded_cases(archive):
                 break
         except Exception:                  # between the copy and the rename: read again
             continue

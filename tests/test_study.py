@@ -39,6 +39,14 @@ def study_file(folder, text=STUDY, name="study.toml"):
     return path
 
 
+def recorded_cases(path) -> int:
+    """How many cases a study archive holds, read cheaply (read_study checks the whole archive
+    first, too slow to poll a running sweep with)."""
+    import h5py
+    with h5py.File(path, "r") as archive:
+        return len(archive["study/case"]) if "study/case" in archive else 0
+
+
 def without_wall_time(rows):
     return [{k: v for k, v in row.items() if k != "wall_s"} for row in rows]
 
@@ -176,7 +184,7 @@ def test_a_killed_sweep_resumes_keeping_every_finished_case_and_running_none_twi
         time.sleep(0.05)
         if out.exists():
             try:
-                recorded = len(read_study(out)["rows"])
+                recorded = recorded_cases(out)
             except Exception:        # caught between the copy and the rename: read again
                 pass
     os.killpg(sweep.pid, signal.SIGKILL)
