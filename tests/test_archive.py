@@ -97,18 +97,23 @@ def _write_one(path, run_id):
     write_run(path, run_id, r)
 
 
+def run_in_processes(target, arguments, timeout=180) -> list:
+    """One spawned process per argument tuple, all started at once; their exit codes."""
+    import multiprocessing
+    context = multiprocessing.get_context("spawn")
+    processes = [context.Process(target=target, args=args) for args in arguments]
+    for process in processes:
+        process.start()
+    for process in processes:
+        process.join(timeout)
+    return [process.exitcode for process in processes]
+
+
 def test_concurrent_writers_keep_every_run(tmp_path):
     """Six processes add a run to one archive at once: each takes its turn at the copy-modify-
     rename, so none is dropped (without the lock the last rename won)."""
-    import multiprocessing
     path = tmp_path / "shared.h5"
-    context = multiprocessing.get_context("spawn")
-    writers = [context.Process(target=_write_one, args=(str(path), f"run{k}")) for k in range(6)]
-    for w in writers:
-        w.start()
-    for w in writers:
-        w.join(120)
-    assert [w.exitcode for w in writers] == [0] * 6
+    assert run_in_processes(_write_one, [(str(path), f"run{k}") for k in range(6)], 120) == [0] * 6
     assert list_runs(path) == [f"run{k}" for k in range(6)]
 
 

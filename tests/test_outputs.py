@@ -176,32 +176,20 @@ def test_read_result_without_a_run_id_reads_the_newest_run(tmp_path):
 
 
 def _write_three(path, prefix):
-    import numpy as np
-
-    from ridsim_sym.io import write_run
-    from ridsim_sym.io.result import RunResult
-    t = np.linspace(0, 1, 4)
+    from test_archive import _write_one
     for k in range(3):
-        write_run(path, f"{prefix}-{k}", RunResult(t, np.zeros((4, 1)), np.zeros((4, 1)),
-                                                   np.zeros((4, 1)), ["y_h"], {}, {}))
+        _write_one(path, f"{prefix}-{k}")
 
 
 def test_lock_files_last_only_as_long_as_the_command_and_still_exclude(tmp_path):
     """The turn's lock file is removed by its holder before it lets go (a waiter that locked the
     removed file takes the new one): ten processes adding three runs each to one archive keep all
     thirty, and no .lock or .job file is left behind."""
-    import multiprocessing
-
     from ridsim_sym.io import list_runs
     from ridsim_sym.io.archive import job_lock
+    from test_archive import run_in_processes
     path = tmp_path / "shared.h5"
-    context = multiprocessing.get_context("spawn")
-    writers = [context.Process(target=_write_three, args=(str(path), f"w{k}")) for k in range(10)]
-    for w in writers:
-        w.start()
-    for w in writers:
-        w.join(180)
-    assert [w.exitcode for w in writers] == [0] * 10
+    assert run_in_processes(_write_three, [(str(path), f"w{k}") for k in range(10)]) == [0] * 10
     assert len(list_runs(path)) == 30
     with job_lock(path, "a test job"):
         assert (tmp_path / ".shared.h5.job").exists()
