@@ -45,7 +45,7 @@ def plan_searches(vehicle, course, kind, samples, seed, model=None, forms=FORMS,
     if course in RANDOM_COURSES:
         jobs += [dict(base, key=f"seed-{s}", point={}, seed=s) for s in seeds]
     options = dict(options or {})
-    text = json.dumps({"vehicle": str(vehicle), "file": load(vehicle_path(vehicle)),
+    text = json.dumps({"vehicle": str(vehicle), "file": spec,
                        "course": course, "kind": kind, "samples": samples, "seed": seed,
                        "jobs": jobs, "options": options}, sort_keys=True, default=str)
     digest = hashlib.sha256(text.encode()).hexdigest()[:16]
