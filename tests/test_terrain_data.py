@@ -128,3 +128,22 @@ def test_after_the_first_course_the_next_courses_start_with_no_compile(capsys, t
     assert [line["course"] for line in lines[1:]] == ["half-round-8in", "lete48", "my"]
     assert all(line["build"]["cached"] and line["build"]["compile_s"] == 0 for line in lines[1:])
     assert len({line["build"]["library"] for line in lines}) == 1
+
+
+def test_random_amplitudes_make_the_rms_the_ensembles_not_each_samples():
+    """amplitudes=rayleigh: each line's amplitude Rayleigh-distributed (a Gaussian profile's),
+    so samples differ in rms and their mean square is the target's; fixed amplitudes (the
+    default, what the bands use) give every sample exactly the target."""
+    import numpy as np
+
+    from ridsim_sym.components.terrain import rms_roughness
+    from ridsim_sym.errors import InputError
+    fixed = [rms_roughness(course(f"random:1in:{s}:length=100m").y) for s in range(5)]
+    np.testing.assert_allclose(fixed, 0.0254, rtol=1e-12)
+    rayleigh = np.array([rms_roughness(course(f"random:1in:{s}:length=100m:amplitudes=rayleigh")
+                                       .y) for s in range(100)])
+    assert rayleigh.std() / rayleigh.mean() > 0.02                 # the samples differ
+    assert np.mean(rayleigh ** 2) == pytest.approx(0.0254 ** 2, rel=0.05)
+    assert "Rayleigh amplitudes" in course("random:1in:3:amplitudes=rayleigh").description
+    with pytest.raises(InputError, match="amplitudes=fixed|rayleigh"):
+        course("random:1in:amplitudes=gaussian")

@@ -315,8 +315,11 @@ ISO_8608_CLASSES = {c: 16e-6 * 4 ** k for k, c in enumerate("ABCDEFGH")}
 ISO_8608_N0 = 0.1          # cycle/m
 
 
+AMPLITUDES = ("fixed", "rayleigh")
+
+
 def random_profile(name, length, spacing, rms=None, iso_class=None, waviness=2.0,
-                   corner_wavelength=None, seed=0, description="") -> Profile:
+                   corner_wavelength=None, seed=0, description="", amplitudes="fixed") -> Profile:
     """Seeded synthetic random profile: a sum of cosines at n_i = i / length (the course's
     length down to the grid's Nyquist wavelength, 2 spacing) with amplitudes sqrt(2 Gd(n_i) dn)
     and uniform random phases,
@@ -349,13 +352,20 @@ def random_profile(name, length, spacing, rms=None, iso_class=None, waviness=2.0
     gd = gd0 * (n / ISO_8608_N0) ** -waviness * n ** 2 / (n ** 2 + corner ** 2)
     amplitude = np.sqrt(2 * gd * dn)
     phase = rng.uniform(0, 2 * np.pi, n.size)
+    if amplitudes not in AMPLITUDES:
+        raise InputError(f"random profile {name}: amplitudes must be fixed or rayleigh, got "
+                         f"{amplitudes!r}")
+    expected = float(np.sqrt(np.sum(amplitude ** 2) / 2))        # the spectrum's rms
+    if amplitudes == "rayleigh":       # a Gaussian profile's: E[R^2] = 1 line by line
+        amplitude = amplitude * rng.rayleigh(1 / np.sqrt(2), n.size)
     y = (amplitude[:, None] * np.cos(2 * np.pi * n[:, None] * x[None, :] + phase[:, None])).sum(0)
-    if rms is not None:
-        y *= rms / rms_roughness(y)
+    if rms is not None:       # fixed: this sample's rms is the target; rayleigh: the ensemble's
+        y *= rms / (rms_roughness(y) if amplitudes == "fixed" else expected)
     y -= y[0]                                         # start level with the flat run-in
     corner_text = "" if corner_wavelength is None else f", roll-off below {corner_wavelength:g} m"
     label = (f"SYNTHETIC ({'rms ' + format(rms, 'g') + ' m' if rms else 'ISO 8608 class ' + iso_class}"
-             f", waviness {waviness:g}{corner_text}, seed {seed})")
+             f", waviness {waviness:g}{corner_text}, seed {seed}"
+             f"{', Rayleigh amplitudes' if amplitudes == 'rayleigh' else ''})")
     return Profile(name, x, y, feature_length=spacing, synthetic=True,
                    description=f"{description} {label}".strip(), seed=int(seed))
 
@@ -424,8 +434,9 @@ LENGTH_UNITS = {"in": 0.0254, "ft": 0.3048, "mm": 1e-3, "cm": 1e-2, "m": 1.0}
 HALF_ROUND_RANGE_M = (0.01, 1.0)
 RANDOM_RMS_RANGE_M = (1e-4, 0.5)
 PARAMETRIC_HELP = ("half-round:H (height H in inches, or with a unit: 12in, 0.3m), "
-                   "random:RMS[:SEED][:waviness=W][:corner=L][:length=L] (rms in inches or with "
-                   "a unit; synthetic)")
+                   "random:RMS[:SEED][:waviness=W][:corner=L][:length=L][:amplitudes=rayleigh] "
+                   "(rms in inches or with a unit; synthetic: random phases, and with "
+                   "amplitudes=rayleigh random amplitudes, so that the rms is the ensemble's)")
 
 
 def length_value(text: str, what: str, default_unit: str) -> float:
@@ -471,9 +482,12 @@ def parametric_course(text: str, seed: int | None = None) -> Profile | None:
         elif key in ("corner", "length") and equals:
             spec["corner_wavelength" if key == "corner" else "length"] = length_value(
                 value, f"course {text}: {key}", "m")
+        elif key == "amplitudes" and equals and value in AMPLITUDES:
+            spec["amplitudes"] = value
         else:
             raise InputError(f"course {text}: {field_text!r} is neither the seed (one integer) "
-                             "nor one of waviness=W, corner=L, length=L")
+                             "nor one of waviness=W, corner=L, length=L, "
+                             "amplitudes=fixed|rayleigh")
     if seed is not None and named_seed is not None and seed != named_seed:
         raise InputError(f"course {text} names seed {named_seed}, and --seed {seed} another")
     chosen = named_seed if named_seed is not None else (seed or 0)
@@ -483,7 +497,8 @@ def parametric_course(text: str, seed: int | None = None) -> Profile | None:
     return random_profile(text, spec["length"], spec["spacing"], rms=rms,
                           waviness=spec["waviness"], corner_wavelength=spec["corner_wavelength"],
                           seed=chosen, description=f"random course {spec['length']:g} m, rms "
-                                                   f"{rms / 0.0254:g} in, points every 12 in:")
+                                                   f"{rms / 0.0254:g} in, points every 12 in:",
+                          amplitudes=spec.get("amplitudes", "fixed"))
 
 
 # NRMM's "rms roughness" (US Army WES; SEDRIS EDCS attribute TERRAIN_ROUGHNESS_ROOT_MEAN_SQUARE:
