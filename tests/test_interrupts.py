@@ -41,7 +41,9 @@ def interrupted_then_resumed(command, archive, env=None):
     process.send_signal(signal.SIGINT)
     code = process.wait(timeout=30)
     took = time.monotonic() - second
-    assert code == 130, process.stderr.read()
+    # 130; or, when the second arrives as the interpreter's last teardown has given the signal
+    # back to the system, ended by SIGINT itself (the shell's 130 too)
+    assert code in (130, -signal.SIGINT), process.stderr.read()
     finished = subprocess.run(command, capture_output=True, text=True, timeout=600, env=env)
     assert finished.returncode == 0, finished.stderr
     return took
