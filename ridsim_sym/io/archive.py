@@ -336,6 +336,7 @@ def list_runs(path) -> list[str]:
         return sorted(archive["runs"].keys()) if "runs" in archive else []
 
 
+_CHECKED: set = set()          # (path, inode, size, mtime) of archives found whole
 STUDY_ATTRS = ("name", "digest", "parameters", "metrics", "cases_total")
 TABLE_COLUMNS = ("case", "model", "course", "status", "error", "applied", "speed_kmh", "t_end",
                  "wall_s")
@@ -374,7 +375,14 @@ def check_layout(archive, path):
     archive is untrusted input: a garbled byte, or an edited layout, gave internal errors
     deep in report, export and a resumed sweep, or passed unseen): every data set reads whole
     (a compressed chunk's checksum and filter fail on garbage), /study is a group with its
-    attributes and equal-length columns, and every run a group with its series."""
+    attributes and equal-length columns, and every run a group with its series. A file this
+    process has checked and that has not changed since (same inode, size and time) is not read
+    again: export and report ask list_runs and read_study of one archive in turn."""
+    stat = os.stat(path)
+    key = (str(Path(path).resolve()), stat.st_ino, stat.st_size, stat.st_mtime_ns)
+    if key in _CHECKED:
+        return
+
     def damaged(where, what):
         raise InputError(f"archive {path} is damaged at {where}: {what}; move it aside (it is "
                          "not used) and run again")
@@ -444,6 +452,7 @@ def check_layout(archive, path):
             for name, output in run["outputs"].items():
                 if not isinstance(output, h5py.Dataset):
                     damaged(f"/runs/{run_id}/outputs/{name}", "not a data set")
+    _CHECKED.add(key)
 
 
 def read_run(path, run_id: str) -> dict:
