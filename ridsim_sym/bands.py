@@ -59,14 +59,18 @@ def salib():
 
 def sampled_estimates(spec: dict, names) -> list[dict]:
     """The vehicle's estimates that `validate --bands` varies in a model with parameters
-    `names`: those with a range whose pattern matches at least one of them."""
+    `names`: those with a range whose pattern matches at least one of them, each over its own
+    range or, in a calibrated vehicle, over the range the fit gave it."""
     chosen = []
+    fitted = spec.get("calibration", {}).get("ranges", {})
     for estimate in spec.get("estimates", []):
         pattern = estimate.get("parameters")
         if "range" in estimate and any(fnmatch.fnmatchcase(n, pattern) for n in names):
-            chosen.append({"name": estimate["name"], "pattern": pattern,
-                           "range": tuple(estimate["range"]),
-                           "reason": estimate.get("range_reason", "")})
+            name = estimate["name"]
+            chosen.append({"name": name, "pattern": pattern,
+                           "range": tuple(fitted.get(name, estimate["range"])),
+                           "reason": ("its 5-95 % range fitted by `ridsim calibrate`"
+                                      if name in fitted else estimate.get("range_reason", ""))})
     return chosen
 
 

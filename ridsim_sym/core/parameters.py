@@ -7,7 +7,7 @@ from __future__ import annotations
 
 import difflib
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import casadi as ca
 import numpy as np
@@ -49,6 +49,12 @@ class ParameterSet:
         parameter.check(default)
         self._items[name] = parameter
         return parameter.symbol
+
+    def scale_default(self, name, factor):
+        """The parameter's default times `factor` (a calibration's scale), range-checked."""
+        parameter = self[name]
+        self._items[name] = replace(parameter, default=parameter.check(parameter.default
+                                                                       * factor))
 
     def __getitem__(self, name) -> Parameter:
         try:

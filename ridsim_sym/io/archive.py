@@ -565,7 +565,8 @@ def _typed(attrs, key, kind, default, path, run_id):
 def run_provenance(path, run_id, run=None) -> dict:
     """Where a run comes from, as its archive records it: the library, its dependencies'
     versions and checkout, the command, the vehicle, MODEL and models, course, speed, solver,
-    metrics and natural frequencies."""
+    metrics and natural frequencies, and the fit of a calibrated vehicle (`ridsim
+    calibrate`'s [calibration] table)."""
     run = run or read_run(path, run_id)
     attrs = run["attrs"]
     with _reading(path) as archive:
@@ -580,7 +581,8 @@ def run_provenance(path, run_id, run=None) -> dict:
            "vehicle": spec.get("name", ""), "model": spec.get("model", ""),
            "wheel_model": spec.get("wheel", ""), "track_model": spec.get("track", ""),
            "course": attrs.get("course", ""), "speed_kmh": attrs.get("speed_kmh", ""),
-           "solver": attrs.get("solver_stats", {}), "metrics": run.get("metrics", {})}
+           "solver": attrs.get("solver_stats", {}), "metrics": run.get("metrics", {}),
+           "calibration": spec.get("calibration", {})}
     if run.get("modes") is not None and "f_hz" in run["modes"]:
         out["natural_frequencies_hz"] = [float(f) for f in run["modes"]["f_hz"]]
     return {key: value for key, value in out.items() if value not in ("", {}, None)}

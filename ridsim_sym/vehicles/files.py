@@ -3,7 +3,7 @@
 A file describes one vehicle: hull, seat, stations (each a suspension template with its
 parameters), contact, track, the thesis MODEL variants it offers, and the estimates it relies
 on. `extends = "other.toml"` starts from another file (tables merge key by key, arrays are
-replaced), so a configuration that differs in a few values is a few lines. Every number is SI.
+replaced; `extends = "m113a1-B"`, a name without .toml, from a bundled vehicle), so a configuration that differs in a few values is a few lines. Every number is SI.
 
 Validation happens at load time: an unknown key, a missing value, a value of the wrong type, sign
 or range, overlapping stations, a station outside the hull, or geometry a wheel cannot take
@@ -19,7 +19,7 @@ from ..components.unit_law import LAW
 from ..core.parameters import unknown_name_message
 from ..errors import InputError
 from ..inputs import read_toml
-from ..schema import (ANY, LENGTH, NEG, NONNEG, NUM, POS, RADIUS, Checker, Schema,
+from ..schema import (ANY, LENGTH, NEG, NONNEG, NUM, POS, RADIUS, Checker, Custom, Schema,
                       json_schema as json_schema_of, markdown_rows, nested)
 
 # The vehicle file's own tables; a station's keys come from its suspension type
@@ -72,6 +72,55 @@ def station_schema(kind) -> Schema:
     return station_common() | SUSPENSIONS[kind].schema
 
 
+def _scales(check, where, value):
+    if not isinstance(value, dict) or not value:
+        check.fail(where, "must be a table of parameter pattern = factor")
+    for pattern, factor in value.items():
+        check.number(f"{where}.{pattern}", factor, POS, (1e-3, 1e3))
+
+
+def _factor_range(check, where, band):
+    """An estimate's range: [low, high] factors on its value, 0 < low < 1 < high <= 100."""
+    if (not isinstance(band, list) or len(band) != 2
+            or not all(isinstance(x, (int, float)) and not isinstance(x, bool)
+                       and math.isfinite(x) for x in band)
+            or not 0 < band[0] < 1 < band[1] <= 100):
+        check.fail(where, f"must be [low, high] factors on the value with 0 < low < 1 < "
+                          f"high <= 100, got {band!r}")
+
+
+def _fitted_ranges(check, where, value):
+    if not isinstance(value, dict):
+        check.fail(where, "must be a table of estimate = [low, high]")
+    for name, band in value.items():
+        _factor_range(check, f"{where}.{name}", band)
+
+
+CALIBRATION = Schema({
+    "scales": ("custom", Custom(_scales, "table of pattern = factor", "scales",
+                                {"type": "object", "additionalProperties": {
+                                    "type": "number", "exclusiveMinimum": 0}}), True,
+               "parameter name or glob = factor on its value, applied when the vehicle is "
+               "built (a pattern applies to the MODELs that have its parameters)"),
+    "ranges": ("custom", Custom(_fitted_ranges, "table of estimate = [low, high]", "ranges",
+                                {"type": "object", "additionalProperties": {
+                                    "type": "array", "items": {"type": "number"},
+                                    "minItems": 2, "maxItems": 2}}), False,
+               "estimate name = its fitted 5-95 % range as factors on the calibrated value: "
+               "what the bands sample instead of the estimate's own range"),
+    "fitted": ("any", None, False, "estimate name = [value, standard error] in its unit"),
+    "source": ("str", None, True, "the command that wrote it"),
+    "measurements": ("str", None, False, "the measurements file fitted to"),
+    "measurements_sha256": ("str", None, False, "its digest"),
+    "written_utc": ("str", None, False, "when"),
+    "models": ("any", None, False, "the MODELs the measured runs were simulated with"),
+    "unidentified": ("any", None, False, "estimates the runs did not identify (left as they "
+                                         "were)"),
+    "chi2": (NUM, ANY, False, "the fit's sum of squared weighted log residuals"),
+    "metrics_fitted": (NUM, ANY, False, "how many measured metrics it fitted"),
+}, title="[calibration]", name="calibration")
+
+
 SECTIONS = _ranged({
     "extends": ("str", None, False, "file this one starts from"),
     "units": ("any", None, False, "shared station definitions [units.NAME] (any station keys, "
@@ -113,6 +162,9 @@ SECTIONS = _ranged({
     "max_speed_kmh": (NUM, POS, False, "top speed, km/h: where limiting-speed searches end "
                                        "(`limits`, `nrmm`; default 180)"),
     "estimates": ("any", None, False, "named estimates with their sources"),
+    "calibration": ("table", CALIBRATION, False, "what `ridsim calibrate` fitted (an overlay "
+                                                  "file's): scales on parameters, the fitted "
+                                                  "ranges, the provenance"),
 })
 
 
@@ -158,7 +210,8 @@ def schema_markdown() -> str:
              "not edit: a test compares). A vehicle file is TOML describing a **half vehicle** "
              "(one side: masses and inertias per side, the seat on the hull, stations front to "
              "rear); every number is SI. `extends = \"other.toml\"` starts from another file "
-             "(tables merge key by key, arrays are replaced), and a station with `unit = "
+             "(tables merge key by key, arrays are replaced; `extends = \"m113a1-B\"`, a "
+             "name without .toml, from a bundled vehicle), and a station with `unit = "
              "\"NAME\"` from the shared definition [units.NAME] (the same merge). Numbers also have a physical "
              "range: a value outside it is refused as a slip.", "",
              "An editor can check and complete a vehicle file as it is typed: `ridsim schema "
@@ -185,6 +238,7 @@ def load(path) -> dict:
 
 
 MAX_EXTENDS = 16      # files in one `extends` chain
+BUNDLED = Path(__file__).parent / "data"      # `extends = "m113a1-B"`: a bundled vehicle
 
 
 def _read(path: Path, seen: set) -> dict:
@@ -198,6 +252,9 @@ def _read(path: Path, seen: set) -> dict:
         return data
     if not isinstance(base, str):
         raise InputError(f"{path}: extends: must be a file name")
+    bundled = BUNDLED / f"{base}.toml"
+    if not base.endswith(".toml") and "/" not in base and bundled.exists():
+        return _merge(_read(bundled, seen | {path}), data)      # a bundled vehicle by name
     return _merge(_read((path.parent / base).resolve(), seen | {path}), data)
 
 
@@ -317,12 +374,7 @@ def _check(path, data):
         check.table(f"estimates[{i}]", estimate, ESTIMATE)
         band = estimate.get("range")
         if band is not None:
-            if (not isinstance(band, list) or len(band) != 2
-                    or not all(isinstance(x, (int, float)) and not isinstance(x, bool)
-                               and math.isfinite(x) for x in band)
-                    or not 0 < band[0] < 1 < band[1] <= 100):
-                check.fail(f"estimates[{i}].range", f"must be [low, high] factors on the value "
-                                                    f"with 0 < low < 1 < high <= 100, got {band!r}")
+            _factor_range(check, f"estimates[{i}].range", band)
             if "parameters" not in estimate or "range_reason" not in estimate:
                 check.fail(f"estimates[{i}].range", "needs the parameters it varies and its "
                                                     "range_reason")

@@ -8,6 +8,9 @@ which their wheel touches the ground from there.
 """
 from __future__ import annotations
 
+import fnmatch
+import logging
+
 import casadi as ca
 import numpy as np
 
@@ -21,6 +24,8 @@ from ..core import Model
 from ..core.parameters import unknown_name_message
 from ..errors import InputError
 from .vehicle import Vehicle
+
+LOG = logging.getLogger(__name__)
 
 
 def build_vehicle(spec: dict, course, model=None, wheel=None, track=None) -> Vehicle:
@@ -97,8 +102,9 @@ def build_vehicle(spec: dict, course, model=None, wheel=None, track=None) -> Veh
         if track != "4":
             references.append(("L0_track", "track_loop_length", "track_setup", 0.0))
     hull.terrain_contact(course, h["front"], h["rear"], h["bottom"])
+    _calibrated(m, spec, model_name)
     description = {k: spec[k] for k in ("name", "description", "hull", "seat", "contact",
-                                        "file") if k in spec}
+                                        "file", "calibration") if k in spec}
     description.update({"model": model_name, "wheel": wheel, "track": track,
                         "stations": stations, "track_spec": fitted.spec() if track != "none"
                         else None})
@@ -113,6 +119,27 @@ def build_vehicle(spec: dict, course, model=None, wheel=None, track=None) -> Veh
     vehicle.tracked = track != "none"
     vehicle.targets = [("Y_cg0", "hull_cg_height", h["cg_height"])]
     return vehicle
+
+
+def _calibrated(m: Model, spec: dict, model_name: str):
+    """A calibration's scales (`ridsim calibrate`'s overlay) on the parameters' values: each
+    pattern on every parameter of this MODEL it matches. A MODEL the runs were not simulated
+    with is said in the log: the scales of its estimates were fitted through another model."""
+    calibration = spec.get("calibration")
+    if calibration is None:
+        return
+    names = m.parameters.names
+    models = calibration.get("models") or []
+    for pattern, factor in calibration["scales"].items():
+        matched = fnmatch.filter(names, pattern)
+        if not matched and model_name in models:
+            raise InputError(f"{spec.get('file') or spec['name']}: calibration.scales: "
+                             + unknown_name_message("parameter", pattern, names))
+        for name in matched:
+            m.parameters.scale_default(name, factor)
+    if models and model_name not in models:
+        LOG.warning("%s: calibrated with MODEL %s, built as MODEL %s: its scales were fitted "
+                    "through the other model", spec["name"], "/".join(models), model_name)
 
 
 def _check_rate(spec, model_name, i, station, load, cg_height):

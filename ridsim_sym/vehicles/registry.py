@@ -5,11 +5,11 @@ from pathlib import Path
 
 from ..core.parameters import unknown_name_message
 from ..errors import InputError
-from .files import load
+from .files import BUNDLED, load
 from .layout import build_vehicle
 from .vehicle import Vehicle
 
-DATA = Path(__file__).parent / "data"
+DATA = BUNDLED
 
 
 def bundled() -> dict[str, Path]:
