@@ -22,7 +22,7 @@ FLOORS = [
     ("pipeline",),                     # a vehicle's jobs end to end
     ("speeds", "sensitivities", "study", "validate"),
     ("nrmm", "bands", "bench"),
-    ("limit_bands",),                  # a limit's interval, from the bands' machinery
+    ("limit_bands", "calibrate"),      # a limit's interval; a fit to the user's runs
     ("cli",),                          # the command line: one module per command
     ("__main__",),
 ]

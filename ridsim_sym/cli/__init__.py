@@ -10,6 +10,7 @@ small family of commands, each with its options beside its handler:
   nrmm           nrmm
   study          sweep, report
   sensitivities  sensitivities
+  calibrate      calibrate
   bench          bench
   options        the option groups, types, JSON printer and progress displays they share
   main           the parser assembled from them, and the error and exit-code policy
@@ -17,6 +18,7 @@ small family of commands, each with its options beside its handler:
 main() finds a command's handler here by name (`cmd_NAME`).
 """
 from .bench import cmd_bench
+from .calibrate import cmd_calibrate
 from .export import cmd_export
 from .info import cmd_courses, cmd_params, cmd_schema, cmd_vehicles
 from .limits import cmd_limits
@@ -29,7 +31,7 @@ from .simulate import cmd_simulate
 from .study import cmd_report, cmd_sweep
 from .validate import cmd_validate
 
-__all__ = ["main", "one_line", "_json", "cmd_bench", "cmd_export", "cmd_courses",
+__all__ = ["main", "one_line", "_json", "cmd_bench", "cmd_calibrate", "cmd_export", "cmd_courses",
            "cmd_params", "cmd_schema", "cmd_vehicles", "cmd_limits", "cmd_frf",
            "cmd_linearize", "cmd_modes", "cmd_spectral", "cmd_nrmm", "cmd_sensitivities",
            "cmd_simulate", "cmd_report", "cmd_sweep", "cmd_validate"]

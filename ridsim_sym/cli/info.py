@@ -17,10 +17,14 @@ def add(sub):
                                            "range and meaning")
     json_option(schema)
     schema.add_argument("--json-schema", nargs="?", const="vehicle", default=None,
-                        choices=["vehicle", "study"], metavar="vehicle|study",
+                        choices=["vehicle", "study", "measurements"],
+                        metavar="vehicle|study|measurements",
                         help="print the JSON Schema (draft 2020-12) of the vehicle file "
-                             "(default) or of the study file, for an editor to validate TOML "
-                             "against")
+                             "(default), the study file or the measurements file (`ridsim "
+                             "calibrate`), for an editor to validate TOML against")
+    schema.add_argument("--measurements", action="store_true",
+                        help="the measurements file's reference instead (`ridsim calibrate`; "
+                             "docs/measurements_file.md)")
     params = sub.add_parser("params", help="the parameters a vehicle's model takes (--set "
                                            "NAME=VALUE, studies): value, unit, range, meaning")
     params.add_argument("vehicle", help=VEHICLE_HELP)
@@ -43,10 +47,15 @@ def cmd_vehicles(args):
 
 def cmd_schema(args):
     from ..vehicles.files import schema_markdown, schema_tables
+    from ..calibrate import json_schema as measurements_schema, measurements_markdown
     if args.json_schema:
         from ..study import json_schema as study_schema
         from ..vehicles.files import json_schema as vehicle_schema
-        print(to_json((vehicle_schema if args.json_schema == "vehicle" else study_schema)()))
+        print(to_json({"vehicle": vehicle_schema, "study": study_schema,
+                       "measurements": measurements_schema}[args.json_schema]()))
+        return
+    if args.measurements:
+        print(measurements_markdown())
         return
     if not args.json:
         print(schema_markdown())
