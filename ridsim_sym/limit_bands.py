@@ -82,7 +82,7 @@ def search(job) -> dict:
                 "wall_s": time.perf_counter() - start}
 
 
-def run_limit_band(plan, out, executor, progress=None) -> dict:
+def run_limit_band(plan, out, executor, progress=None, seeds=None) -> dict:
     """Every search of `plan` not yet recorded in the archive `out`, then the band:
     {speed_kmh (the file's values), p5_kmh, p95_kmh, p5/p95 of the parameters alone, s_form,
     s_seed, the forms' speeds, searches, kept, ran, failed}. The job holds the archive from
@@ -104,14 +104,17 @@ def run_limit_band(plan, out, executor, progress=None) -> dict:
             write_job_rows(out, plan["name"], plan["digest"], list(rows.values()))
             if progress:
                 progress(len(rows), len(plan["jobs"]))
-        return summarise_band(plan, rows, kept, time.perf_counter() - start)
+        return summarise_band(plan, rows, kept, time.perf_counter() - start, seeds)
 
 
-def summarise_band(plan, rows, kept, wall_s) -> dict:
+def summarise_band(plan, rows, kept, wall_s, seeds=None) -> dict:
+    """The interval of a limit from its searches' speeds; `seeds`: the limits of further
+    samples of the course searched elsewhere (an nrmm job's own seeds), beside the plan's."""
     speed = lambda key: (rows.get(key) or {}).get("speed_kmh")
     points_ = [speed(job["key"]) for job in plan["jobs"] if job["key"].startswith("point-")]
     forms = [speed(job["key"]) for job in plan["jobs"] if job["key"].startswith("form-")]
-    seeds = [speed(job["key"]) for job in plan["jobs"] if job["key"].startswith("seed-")]
+    seeds = [speed(job["key"]) for job in plan["jobs"] if job["key"].startswith("seed-")] + \
+        list(seeds or [])
     row = widen(summarise(points_, plan["unit"], plan["problem"]),
                 {"form": forms, "seed": seeds})
     found = sum(v is not None for v in points_)
@@ -127,3 +130,53 @@ def summarise_band(plan, rows, kept, wall_s) -> dict:
             "searches": len(plan["jobs"]), "kept": kept,
             "ran": len(rows) - kept, "failed": sum(r["status"] != "ok" for r in rows.values()),
             "estimates": [e["name"] for e in plan["estimates"]], "wall_s": wall_s}
+
+
+# -- the NRMM curves with intervals (`ridsim nrmm --bands`) -----------------------------------
+
+def plan_curve_bands(nrmm_plan, samples, seed) -> list[tuple[str, float, dict]]:
+    """(kind, value in inches, the band's searches) for every point of an nrmm job's curves:
+    a ride roughness on its first course sample (the job's other samples give the course's
+    spread), a shock height on its half-round."""
+    from .speeds import STATIONARY_S
+    out = []
+    for search in nrmm_plan.searches:
+        if search.kind == "ride" and search.seed != 0:
+            continue
+        options = {"bracket": tuple(nrmm_plan.bracket), "t_end": None,
+                   "stationary_s": STATIONARY_S if search.kind == "ride" else None,
+                   "absorbed_power": nrmm_plan.absorbed_power}
+        plan = plan_searches(nrmm_plan.vehicle, search.course, search.kind, samples, seed,
+                             nrmm_plan.model, seeds=(), options=options)
+        plan["name"] = f"nrmm_band_{search.kind}_{search.value_in:g}in_{samples}_{seed}"
+        out.append((search.kind, search.value_in, plan))
+    return out
+
+
+def run_curve_bands(nrmm_plan, report, out, executor, samples, seed, progress=None) -> dict:
+    """Every curve point's interval (run_limit_band, each recorded in the archive and resumable
+    as `limits --bands` is), added to the nrmm report's rows as p5_kmh / p95_kmh (with the
+    parameters' own interval, s_form and s_seed); report["bands"] says what ran."""
+    plans = plan_curve_bands(nrmm_plan, samples, seed)
+    total, done, start = sum(len(p["jobs"]) for _, _, p in plans), 0, time.perf_counter()
+    summary = {"samples": samples, "seed": seed, "searches": total, "kept": 0, "ran": 0,
+               "failed": 0, "points": len(plans)}
+    for kind, value, plan in plans:
+        told = None if progress is None else (lambda n, _t, d=done: progress(d + n, total))
+        if kind == "ride":
+            row = next(r for r in report["ride"] if r["rms_in"] == value)
+            band = run_limit_band(plan, out, executor, told, seeds=row["by_seed"][1:])
+        else:
+            row = next(r for r in report["shock"] if r["height_in"] == value)
+            band = run_limit_band(plan, out, executor, told)
+        done += len(plan["jobs"])
+        for key in ("kept", "ran", "failed"):
+            summary[key] += band[key]
+        row.update({key: band[key] for key in (
+            "p5_kmh", "p95_kmh", "median_kmh", "p5_parameters_kmh", "p95_parameters_kmh",
+            "s_form", "s_seed", "samples_found")}, band_point_kmh=band["speed_kmh"])
+        summary.setdefault("estimates", band["estimates"])
+        summary.setdefault("forms", list(band["forms"]))
+    summary["wall_s"] = time.perf_counter() - start
+    report["bands"] = summary
+    return report

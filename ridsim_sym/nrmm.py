@@ -395,9 +395,20 @@ COLUMNS = {       # a curve table's columns (archive /nrmm/ride, /nrmm/shock): u
     "note": ("-", "a limit outside the vehicle's speed range, or a failure"),
     "height_in": ("in", "half-round obstacle height"), "height_m": ("m", "the same, in metres"),
     "outcome": ("-", "found, above range, below range or failed"),
+    # with --bands (limit_bands.run_curve_bands; docs/uncertainty.md)
+    "p5_kmh": ("km/h", "the limit's 5 % point: estimates, model forms and course samples"),
+    "p95_kmh": ("km/h", "the limit's 95 % point"),
+    "median_kmh": ("km/h", "the median over the estimates' hypercube"),
+    "p5_parameters_kmh": ("km/h", "5 % point over the estimates alone"),
+    "p95_parameters_kmh": ("km/h", "95 % point over the estimates alone"),
+    "s_form": ("-", "the model forms' log spread about the file's values"),
+    "s_seed": ("-", "the course samples' log spread"),
+    "samples_found": ("-", "hypercube points with a limit in the range"),
+    "band_point_kmh": ("km/h", "the band's search at the file's values (first course sample)"),
 }
 CSV_COLUMNS = ("curve", "value_in", "value_m", "rms_nrmm_in", "speed_kmh", "std_kmh", "min_kmh",
                "max_kmh", "seeds", "found", "measured_at", "note")
+BAND_COLUMNS = ("p5_kmh", "p95_kmh")        # the CSV's, when the curves have intervals
 
 
 def write_curves(out, plan: NrmmPlan, report) -> Path:
@@ -408,24 +419,29 @@ def write_curves(out, plan: NrmmPlan, report) -> Path:
 
     from .io.archive import write_table
     path = Path(out).with_suffix(".csv")
+    banded = "bands" in report
+    columns = CSV_COLUMNS + (BAND_COLUMNS if banded else ())
+    band = lambda r: {k: r.get(k) for k in BAND_COLUMNS} if banded else {}
     rows = [{"curve": "ride", "value_in": r["rms_in"], "value_m": r["rms_in"] * 0.0254,
              **{k: r[k] for k in ("rms_nrmm_in", "speed_kmh", "std_kmh", "min_kmh", "max_kmh",
-                                  "seeds", "found", "measured_at", "note")}}
+                                  "seeds", "found", "measured_at", "note")}, **band(r)}
             for r in report["ride"]]
     rows += [{"curve": "shock", "value_in": r["height_in"], "value_m": r["height_m"],
               "speed_kmh": r["speed_kmh"], "seeds": 1, "found": int(r["speed_kmh"] is not None),
-              "measured_at": r["measured_at"], "note": r["note"]} for r in report["shock"]]
+              "measured_at": r["measured_at"], "note": r["note"], **band(r)}
+             for r in report["shock"]]
     units = {"curve": "-", "value_in": "in", "value_m": "m", "rms_nrmm_in": "in",
              "speed_kmh": "km/h", "std_kmh": "km/h", "min_kmh": "km/h", "max_kmh": "km/h",
-             "seeds": "-", "found": "-", "measured_at": "-", "note": "-"}
+             "seeds": "-", "found": "-", "measured_at": "-", "note": "-", "p5_kmh": "km/h",
+             "p95_kmh": "km/h"}
     with written(path) as scratch, open(scratch, "w", newline="") as handle:
-        writer = csv.DictWriter(handle, CSV_COLUMNS)
+        writer = csv.DictWriter(handle, columns, extrasaction="ignore")
         writer.writeheader()
         writer.writerow(units)
         for row in rows:
-            writer.writerow({k: "" if row.get(k) is None else
+            writer.writerow({k: "" if row.get(k) is None or row[k] != row[k] else
                              (f"{row[k]:.4g}" if isinstance(row[k], float) else row[k])
-                             for k in CSV_COLUMNS})
+                             for k in columns})
     write_table(out, "nrmm", {"ride": report["ride"], "shock": report["shock"]},
                 lambda column: COLUMNS[column],
                 {"description": plan.description, "digest": plan.digest(),
@@ -433,5 +449,6 @@ def write_curves(out, plan: NrmmPlan, report) -> Path:
                                    "definition, rms_roughness); rms_nrmm_in: after removing "
                                    "wavelengths longer than 3 m (NRMM's, nrmm_roughness)",
                  "stationary_s": STATIONARY_S, "settle_s": SETTLE_S,
-                 "bracket_kmh": json.dumps(list(plan.bracket))})
+                 "bracket_kmh": json.dumps(list(plan.bracket)),
+                 **({"bands": json.dumps(report["bands"], default=str)} if banded else {})})
     return path

@@ -261,9 +261,28 @@ def test_the_nrmm_command_line(small, tmp_path, capsys):
     assert (tmp_path / "n.png").stat().st_size > 10_000 and (tmp_path / "n.csv").exists()
     for argv, message in ((["--rms", "a,b"], "not a list of inches"),
                           (["--seeds", "0"], "--seeds must be a count"),
-                          (["--rms", "-1"], "positive inches")):
+                          (["--rms", "-1"], "positive inches"),
+                          (["--bands", "--samples", "3"], "--samples must lie in 8")):
         assert main(["nrmm", small, *argv, "--out", str(tmp_path / "x.h5")]) == 2
         assert message in capsys.readouterr().err
+
+
+def test_the_nrmm_command_line_with_intervals(tmp_path, capsys):
+    from ridsim_sym.cli import main
+    from test_bands import ESTIMATES
+    path = tmp_path / "banded.toml"
+    path.write_text(SMALL.split("[[estimates]]")[0].replace(
+        'default_model = "I"', 'default_model = "I"\nmax_speed_kmh = 60.0') + ESTIMATES)
+    out = tmp_path / "b.h5"
+    assert main(["nrmm", str(path), "--rms", "none", "--heights", "4", "--workers", "1",
+                 "--bands", "--out", str(out)]) == 0
+    text = capsys.readouterr().out
+    assert "5-95 %" in text and "9 searches (0 from the archive, 9 now, 0 failed)" in text
+    assert main(["nrmm", str(path), "--rms", "none", "--heights", "4", "--workers", "1",
+                 "--bands", "--out", str(out), "--json"]) == 0
+    report = json.loads(capsys.readouterr().out)
+    assert report["bands"]["kept"] == 9 and report["shock"][0]["p5_kmh"] > 0
+    assert (tmp_path / "b.png").stat().st_size > 10_000
 
 
 def test_a_vehicle_too_fast_for_the_longest_course_is_told_what_to_set(tmp_path):
@@ -308,3 +327,40 @@ def test_an_nrmm_job_is_checked_before_any_course_is_built(small, options, fragm
     from ridsim_sym.nrmm import plan_nrmm
     with pytest.raises(InputError, match=fragment):
         plan_nrmm(small, **{"rms_in": (1.0,), "heights_in": (6.0,), "seeds": 1, **options})
+
+
+def test_nrmm_bands_give_each_limit_its_interval_and_resume_after_a_kill(tmp_path):
+    """`nrmm --bands` on the two-axle test vehicle with a sampled spring rate: each curve point
+    gets the interval of its searches over the hypercube (the search at the file's values is
+    the curve's own first-sample search, to the digit), the ride points widened by the job's
+    own course samples; the CSV and the archive's tables carry it; a job killed during the
+    band searches keeps the finished ones."""
+    from ridsim_sym.limit_bands import run_curve_bands
+    from ridsim_sym.nrmm import write_curves
+    from test_bands import ESTIMATES
+    path = tmp_path / "banded.toml"
+    path.write_text(SMALL.split("[[estimates]]")[0].replace(
+        'default_model = "I"', 'default_model = "I"\nmax_speed_kmh = 60.0') + ESTIMATES)
+    plan = lambda: plan_nrmm(str(path), rms_in=(1.5,), heights_in=(4.0,), seeds=2)
+    out = tmp_path / "bands.h5"
+    report = run_nrmm(plan(), out, InProcess())
+    with pytest.raises(KeyboardInterrupt):
+        run_curve_bands(plan(), report, out, InProcess(stop_after=4), 8, 0)
+    report = run_nrmm(plan(), out, InProcess())
+    run_curve_bands(plan(), report, out, InProcess(), 8, 0)
+    assert report["bands"]["kept"] == 4 and report["bands"]["searches"] == 18
+    write_curves(out, plan(), report)
+    ride, shock = report["ride"][0], report["shock"][0]
+    assert ride["band_point_kmh"] == pytest.approx(ride["by_seed"][0], abs=1e-9)
+    assert shock["band_point_kmh"] == pytest.approx(shock["speed_kmh"], abs=1e-9)
+    for row in (ride, shock):
+        assert row["p5_kmh"] <= row["p5_parameters_kmh"] < row["p95_parameters_kmh"] \
+            <= row["p95_kmh"]
+    assert ride["s_seed"] > 0 and shock["s_seed"] == 0          # only the ride has samples
+    assert ride["p5_kmh"] < ride["p5_parameters_kmh"]            # and they widen it
+    rows = list(csv.DictReader(open(out.with_suffix(".csv"))))
+    assert rows[0]["p5_kmh"] == "km/h" and float(rows[1]["p5_kmh"]) == pytest.approx(
+        ride["p5_kmh"], rel=1e-3)
+    with h5py.File(out) as archive:
+        assert archive["nrmm/shock/p95_kmh"].attrs["units"] == "km/h"
+        assert json.loads(archive["nrmm"].attrs["bands"])["searches"] == 18

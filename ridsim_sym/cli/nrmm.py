@@ -4,8 +4,9 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from ..errors import InputError
 from .options import (absorbed_power_option, executor_options, inches, json_option,
-                      make_executor, progress_bar, to_json, vehicle_options)
+                      make_executor, progress_bar, seed_number, to_json, vehicle_options)
 
 
 def add(sub):
@@ -28,6 +29,15 @@ def add(sub):
                       help="PNG of the two curves (default: beside the archive)")
     nrmm.add_argument("--retry-failed", action="store_true",
                       help="search again the limits whose recorded runs failed")
+    nrmm.add_argument("--bands", action="store_true",
+                      help="each limit's 5-95 %% interval: its search at every point of a Latin "
+                           "hypercube over the vehicle's estimates and on the model's other "
+                           "forms, widened by the course samples' spread (docs/uncertainty.md; "
+                           "the bands extra); resumable from --out")
+    nrmm.add_argument("--samples", type=int, default=8,
+                      help="with --bands: hypercube points per limit (default 8)")
+    nrmm.add_argument("--band-seed", type=seed_number, default=0,
+                      help="with --bands: the hypercube's seed (default 0)")
     json_option(nrmm)
     absorbed_power_option(nrmm)
 
@@ -36,6 +46,11 @@ def cmd_nrmm(args):
     from ..io.archive import check_target
     from ..nrmm import HEIGHTS_IN, RMS_IN, plan_nrmm, run_nrmm
     from ..plot import nrmm_curves
+    if args.bands:
+        from ..bands import salib
+        if not 8 <= args.samples <= 1000:
+            raise InputError(f"--samples must lie in 8 .. 1000, got {args.samples}")
+        salib()                                     # missing SALib: said before any work
     plan = plan_nrmm(args.vehicle, args.model, RMS_IN if args.rms is None else args.rms,
                      HEIGHTS_IN if args.heights is None else args.heights, args.seeds,
                      absorbed_power=args.absorbed_power)
@@ -52,6 +67,14 @@ def cmd_nrmm(args):
 
     try:
         report = run_nrmm(plan, out, executor, told, args.retry_failed)
+        if args.bands:
+            from ..limit_bands import run_curve_bands
+            from ..nrmm import write_curves
+            if bar is not None:
+                bar.reset()
+                bar.set_description("band searches")
+            run_curve_bands(plan, report, out, executor, args.samples, args.band_seed, told)
+            write_curves(out, plan, report)
     finally:
         if bar is not None:
             bar.close()
@@ -62,6 +85,7 @@ def cmd_nrmm(args):
         print(to_json(report))
         return
     top = report["bracket_kmh"][1]
+    banded = "bands" in report
     retried = f", {report['retried']} of them again" if report["retried"] else ""
     print(f"{args.vehicle}: {report['searches']} limits ({report['kept']} from the archive, "
           f"{report['ran']} searched now{retried} on {report['executor']}, {report['runs']} runs, "
@@ -70,19 +94,34 @@ def cmd_nrmm(args):
         print(f"ride-limiting speed (6 W at the {report['ride'][0]['measured_at']}), "
               f"{report['stationary_s']:g} s stationary runs:")
         print(f"  {'rms in':>7s} {'NRMM rms in':>12s} {'km/h':>7s} {'sd':>5s} {'range':>12s}"
-              "  per seed")
-        number = lambda v, form: "-" if v is None else format(v, form)
+              + (f" {'5-95 %':>12s}" if banded else "") + "  per seed")
         for r in report["ride"]:
             spread = (f"{r['min_kmh']:.1f}-{r['max_kmh']:.1f}" if r["found"] else "-")
             print(f"  {r['rms_in']:7.2f} {r['rms_nrmm_in']:12.2f} "
-                  f"{number(r['speed_kmh'], '7.1f'):>7s} {number(r['std_kmh'], '5.1f'):>5s} "
-                  f"{spread:>12s}  "
-                  + ", ".join(number(v, ".1f") for v in r["by_seed"])
+                  f"{_number(r['speed_kmh'], '7.1f'):>7s} {_number(r['std_kmh'], '5.1f'):>5s} "
+                  f"{spread:>12s}" + (f" {_interval(r):>12s}" if banded else "") + "  "
+                  + ", ".join(_number(v, ".1f") for v in r["by_seed"])
                   + (f"  ({r['note']})" if r["note"] else ""))
     if report["shock"]:
         print(f"shock-limiting speed (2.5 g at the {report['shock'][0]['measured_at']}):")
         for r in report["shock"]:
             speed = "-" if r["speed_kmh"] is None else f"{r['speed_kmh']:.1f} km/h"
-            print(f"  {r['height_in']:5.1f} in  {speed}" + (f"  ({r['note']})" if r["note"]
-                                                            else ""))
+            print(f"  {r['height_in']:5.1f} in  {speed}"
+                  + (f"  5-95 % {_interval(r)}" if banded else "")
+                  + (f"  ({r['note']})" if r["note"] else ""))
+    if banded:
+        b = report["bands"]
+        print(f"intervals: {b['points']} limits x ({b['samples']} hypercube points + the file's "
+              f"values + {len(b.get('forms', []))} model forms): {b['searches']} searches "
+              f"({b['kept']} from the archive, {b['ran']} now, {b['failed']} failed) in "
+              f"{b['wall_s']:.0f} s; estimates {', '.join(b.get('estimates', []))}")
     print(f"archive: {report['archive']}; curves: {report['csv']}; figure: {report['figure']}")
+
+
+def _number(value, form) -> str:
+    return "-" if value is None or value != value else format(value, form)
+
+
+def _interval(row) -> str:
+    low, high = row.get("p5_kmh"), row.get("p95_kmh")
+    return "-" if low is None or high is None or low != low else f"{low:.1f}-{high:.1f}"

@@ -140,8 +140,9 @@ def speed_sweep(searches, path=None, title="", fig=None, ax=None):
 def nrmm_curves(report, path=None, title="", fig=None):
     """NRMM's two curves (nrmm.curves): the ride-limiting speed (6 W) against the rms
     roughness, the mean over the course samples with their range as a band and each sample as
-    a dot; the shock-limiting speed (2.5 g) against the half-round height. A limit beyond the
-    vehicle's speed range is drawn at the range's end as an open triangle."""
+    a dot; the shock-limiting speed (2.5 g) against the half-round height; with `nrmm --bands`
+    each limit's 5-95 % interval hatched. A limit beyond the vehicle's speed range is drawn at
+    the range's end as an open triangle."""
     low, top = report["bracket_kmh"]
     fig, (ride_ax, shock_ax), own = _panels(fig, None, 1, 2, (10, 4))
     ride = report["ride"]
@@ -153,6 +154,7 @@ def nrmm_curves(report, path=None, title="", fig=None):
                              [none(r["max_kmh"]) for r in ride], color="C0", alpha=0.2,
                              label="range over samples")
         ride_ax.plot(rms, mean, "o-", color="C0", label="mean over samples")
+        _interval(ride_ax, rms, ride, "C0")
         for r in ride:
             seeds = [v for v in r["by_seed"] if v is not None]
             ride_ax.plot([r["rms_in"]] * len(seeds), seeds, ".", color="C0", ms=4)
@@ -171,6 +173,7 @@ def nrmm_curves(report, path=None, title="", fig=None):
         heights = [r["height_in"] for r in shock]
         shock_ax.plot(heights, [np.nan if r["speed_kmh"] is None else r["speed_kmh"]
                                 for r in shock], "s-", color="C1", label="limiting speed")
+        _interval(shock_ax, heights, shock, "C1")
         _beyond(shock_ax, [(r["height_in"], r["outcome"]) for r in shock], low, top)
         shock_ax.set_title(f"shock-limiting speed, 2.5 g at the {shock[0]['measured_at']}",
                            fontsize=10)
@@ -183,6 +186,16 @@ def nrmm_curves(report, path=None, title="", fig=None):
             ax.legend(fontsize=8)
     return _save(fig, shock_ax, path, title or "NRMM ride and shock curves",
                  "half-round obstacle height (in)", own)
+
+
+def _interval(ax, x, rows, color):
+    """A curve's 5-95 % intervals (`nrmm --bands`), hatched, where the rows have them."""
+    if not any(r.get("p5_kmh") is not None for r in rows):
+        return
+    value = lambda r, key: np.nan if r.get(key) is None else r[key]
+    ax.fill_between(x, [value(r, "p5_kmh") for r in rows], [value(r, "p95_kmh") for r in rows],
+                    facecolor="none", edgecolor=color, hatch="///", lw=0.0,
+                    label="5-95 % interval (estimates, forms, samples)")
 
 
 def band_chart(bands, path=None, title="", fig=None):
