@@ -278,7 +278,7 @@ def chosen_estimates(spec: dict, names, asked=None) -> list[dict]:
     out = []
     for name in chosen:
         if name not in entries:
-            raise InputError(f"--estimates: " + unknown_name_message("estimate", name, entries))
+            raise InputError("--estimates: " + unknown_name_message("estimate", name, entries))
         entry = entries[name]
         pattern = entry.get("parameters")
         if pattern is None:

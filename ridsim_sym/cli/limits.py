@@ -5,9 +5,9 @@ import math
 from pathlib import Path
 
 from ..errors import InputError
-from .options import (COURSE_HELP, StudyProgress, absorbed_power_option, executor_options,
-                      json_option, make_executor, progress_bar, seed_number, to_json,
-                      vehicle_options)
+from .options import (COURSE_HELP, StudyProgress, absorbed_power_option, band_options,
+                      check_band_options, executor_options, json_option, make_executor,
+                      progress_bar, to_json, vehicle_options)
 
 
 def add(sub):
@@ -27,15 +27,10 @@ def add(sub):
     limits.add_argument("--out", default="results/ridsim_runs.h5")
     limits.add_argument("--plot", default=None, help="PNG of the metric against speed, with "
                                                      "the limit")
-    limits.add_argument("--bands", action="store_true",
-                        help="the limit's 5-95 %% interval: the search at every point of a Latin "
-                             "hypercube over the vehicle's estimates, on the model's other forms "
-                             "and on further samples of a synthetic course (docs/uncertainty.md; "
-                             "the bands extra); resumable from --out")
-    limits.add_argument("--samples", type=int, default=32,
-                        help="with --bands: hypercube points (default 32)")
-    limits.add_argument("--band-seed", type=seed_number, default=0,
-                        help="with --bands: the hypercube's seed (default 0)")
+    band_options(limits, "the limit's 5-95 %% interval: the search at every point of a Latin "
+                         "hypercube over the vehicle's estimates, on the model's other forms and "
+                         "on further samples of a synthetic course (docs/uncertainty.md; the "
+                         "bands extra); resumable from --out", 32)
     executor_options(limits, "run the band's searches")
     json_option(limits)
     absorbed_power_option(limits)
@@ -44,14 +39,11 @@ def add(sub):
 def _band(args, course, options):
     """`limits --bands`: the band's searches on the executor, recorded in --out, then the
     interval, printed."""
-    from ..bands import salib
     from ..limit_bands import plan_searches, run_limit_band
     if args.seeds is not None:
         raise InputError("--bands takes the course's samples itself (seeds 1-4 beside 0): "
                          "drop --seeds")
-    if not 8 <= args.samples <= 1000:
-        raise InputError(f"--samples must lie in 8 .. 1000, got {args.samples}")
-    salib()                                         # missing SALib: said before any work
+    check_band_options(args)
     options = {k: v for k, v in options.items() if k in ("bracket", "t_end", "stationary_s",
                                                          "absorbed_power")}
     plan = plan_searches(args.vehicle, course, args.kind, args.samples, args.band_seed,

@@ -4,9 +4,9 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from ..errors import InputError
-from .options import (absorbed_power_option, executor_options, inches, json_option,
-                      make_executor, progress_bar, seed_number, to_json, vehicle_options)
+from .options import (absorbed_power_option, band_options, check_band_options,
+                      executor_options, inches, json_option, make_executor, progress_bar,
+                      to_json, vehicle_options)
 
 
 def add(sub):
@@ -29,15 +29,10 @@ def add(sub):
                       help="PNG of the two curves (default: beside the archive)")
     nrmm.add_argument("--retry-failed", action="store_true",
                       help="search again the limits whose recorded runs failed")
-    nrmm.add_argument("--bands", action="store_true",
-                      help="each limit's 5-95 %% interval: its search at every point of a Latin "
-                           "hypercube over the vehicle's estimates and on the model's other "
-                           "forms, widened by the course samples' spread (docs/uncertainty.md; "
-                           "the bands extra); resumable from --out")
-    nrmm.add_argument("--samples", type=int, default=8,
-                      help="with --bands: hypercube points per limit (default 8)")
-    nrmm.add_argument("--band-seed", type=seed_number, default=0,
-                      help="with --bands: the hypercube's seed (default 0)")
+    band_options(nrmm, "each limit's 5-95 %% interval: its search at every point of a Latin "
+                       "hypercube over the vehicle's estimates and on the model's other forms, "
+                       "widened by the course samples' spread (docs/uncertainty.md; the bands "
+                       "extra); resumable from --out", 8)
     json_option(nrmm)
     absorbed_power_option(nrmm)
 
@@ -47,10 +42,7 @@ def cmd_nrmm(args):
     from ..nrmm import HEIGHTS_IN, RMS_IN, plan_nrmm, run_nrmm
     from ..plot import nrmm_curves
     if args.bands:
-        from ..bands import salib
-        if not 8 <= args.samples <= 1000:
-            raise InputError(f"--samples must lie in 8 .. 1000, got {args.samples}")
-        salib()                                     # missing SALib: said before any work
+        check_band_options(args)
     plan = plan_nrmm(args.vehicle, args.model, RMS_IN if args.rms is None else args.rms,
                      HEIGHTS_IN if args.heights is None else args.heights, args.seeds,
                      absorbed_power=args.absorbed_power)

@@ -52,6 +52,24 @@ def course_options(parser, course, speed, seed_help=None):
     parser.add_argument("--speed", type=float, default=speed, help=f"km/h (default {speed:g})")
 
 
+def band_options(parser, what, samples):
+    """--bands (with `what` its help), --samples (default `samples`) and --band-seed: a
+    limit's interval over the estimates, forms and samples (limit_bands.py)."""
+    parser.add_argument("--bands", action="store_true", help=what)
+    parser.add_argument("--samples", type=int, default=samples,
+                        help=f"with --bands: hypercube points per limit (default {samples})")
+    parser.add_argument("--band-seed", type=seed_number, default=0,
+                        help="with --bands: the hypercube's seed (default 0)")
+
+
+def check_band_options(args):
+    """--samples in range and SALib importable: said before any work."""
+    from ..bands import salib
+    if not 8 <= args.samples <= 1000:
+        raise InputError(f"--samples must lie in 8 .. 1000, got {args.samples}")
+    salib()
+
+
 def executor_options(parser, what="run"):
     """--workers, --dask, --scheduler: where the job's cases run (make_executor)."""
     parser.add_argument("--workers", type=int, default=2, help="worker processes (default 2)")
