@@ -45,18 +45,15 @@ from pathlib import Path
 import numpy as np
 
 from . import pipeline
-from .bands import sampled_estimates
+from .bands import Z_5_95, sampled_estimates
 from .core.parameters import unknown_name_message
 from .errors import InputError
 from .inputs import read_text, read_toml
 from .io.files import written
-from .ride.metrics import trace_metrics
+from .ride.metrics import G, trace_metrics   # G: the library's g, 9.81 (the thesis's)
 from .schema import (NUM, POS, Checker, Custom, Schema, json_schema as json_schema_of,
                      markdown_rows)
 from .study import overrides
-
-G = 9.80665
-Z90 = 1.6449            # the standard normal's 95 % point: a 5-95 % interval is +-1.645 sigma
 
 # the metrics a run may give, and the trace channel each is computed from
 METRICS = {
@@ -502,8 +499,8 @@ def _report(estimates, x, free, covariance, bounds, unidentified) -> list[dict]:
         at_bound = min(abs(x[j] - bounds[j][0]), abs(x[j] - bounds[j][1])) < 1e-3
         out.append(row | {"identified": True, "scale": scale, "value": e["value"] * scale,
                           "se_log": se_log, "se": e["value"] * scale * se_log,
-                          "p5": e["value"] * scale * math.exp(-Z90 * se_log),
-                          "p95": e["value"] * scale * math.exp(Z90 * se_log),
+                          "p5": e["value"] * scale * math.exp(-Z_5_95 * se_log),
+                          "p95": e["value"] * scale * math.exp(Z_5_95 * se_log),
                           "at_bound": at_bound})
     return out
 
@@ -590,7 +587,7 @@ def overlay_text(fit: dict, out: Path, command: str = "") -> str:
     lines += [f"{_toml(e['parameters'])} = {e['scale']!r}" for e in fitted]
     lines += ["", "[calibration.ranges]   # estimate = its fitted 5-95 % range, as factors on "
                   "the calibrated value (what the bands sample)"]
-    lines += [f"{_toml(e['name'])} = {_toml([math.exp(-Z90 * e['se_log']), math.exp(Z90 * e['se_log'])])}"
+    lines += [f"{_toml(e['name'])} = {_toml([math.exp(-Z_5_95 * e['se_log']), math.exp(Z_5_95 * e['se_log'])])}"
               for e in fitted]
     lines += ["", "[calibration.fitted]   # estimate = [value, standard error] in its unit"]
     lines += [f"{_toml(e['name'])} = {_toml([e['value'], e['se']])}" for e in fitted]

@@ -154,7 +154,7 @@ def test_a_measured_trace_gives_the_metrics_the_models_own_trace_gives(tmp_path)
     rad/s^2 with their units in the header, gives that run's metrics."""
     case = pipeline.prepare(str(EXAMPLE_VEHICLE), "triangle-bump", speed_kmh=20.0)
     result, _, _, metrics = pipeline.run(case, 2.0)
-    g = 9.80665
+    from ridsim_sym.ride.metrics import G as g
     rows = ["t_s,seat_acc_g,pitch_acc_rad_s2"] + [
         f"{float(t)!r},{float(a) / g!r},{float(p)!r}" for t, a, p in zip(result.t, result.outputs["seat_acc_y"],
                                                    result.outputs["pitch_acc"])]
