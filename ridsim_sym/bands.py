@@ -119,11 +119,14 @@ def summarise(values, unit, problem, target=None, seed=0) -> dict:
 
 
 def run_bands(conditions, samples, seed, executor, workers, folder, model="III",
-              progress=None, frequencies_of=None, forms=(), seeds=(), other="aside") -> dict:
+              progress=None, frequency_sets=None, forms=(), seeds=(), other="aside") -> dict:
     """Bands over `conditions` [{vehicle, course, speed_kmh, t_end, label, targets: {metric:
     value}}]: one study per vehicle (archive `folder`/bands_<vehicle>.h5), then the summary.
-    `frequencies_of` (one of the conditions' vehicles, and its frequency targets) bands its
-    natural frequencies too. `forms` ((MODEL, wheel, track), None for the file's) and `seeds`
+    `frequency_sets` (validate.frequency_sets(): disclosed frequency tables, each a vehicle
+    layout and its targets) bands those natural frequencies too, each over the estimates that
+    reach its model; the coverage is counted over all rows, by table (a condition's `family`,
+    "field" by default) and over the rows whose targets no estimate was fitted to (a
+    condition's `calibrated`). `forms` ((MODEL, wheel, track), None for the file's) and `seeds`
     (further samples of a synthetic course) widen the ride metrics' bands (the module's
     docstring), each in studies of their own beside the bands'. A study archive there of
     other samples or inputs is moved aside (`other` "aside") or deleted ("delete")."""
@@ -168,17 +171,22 @@ def run_bands(conditions, samples, seed, executor, workers, folder, model="III",
                 row = summarise(values, unit, problem, condition.get("targets", {}).get(metric),
                                 seed)
                 rows.append({"condition": condition["label"], "metric": metric,
+                             "family": condition.get("family", "field"),
+                             "calibrated": condition.get("calibrated", False),
                              **widen(row, {kind: [_metric(c, metric) for c in runs]
                                            for kind, runs in alternatives[k].items()})})
-    if frequencies_of:
-        vehicle, targets = frequencies_of
-        rows += frequency_bands(vehicle, targets, per_vehicle[vehicle], problem, unit, model,
-                                seed)
+    for entry in frequency_sets or ():             # modes only: about a minute in all
+        rows += frequency_bands(entry, samples, seed)
+    families = dict.fromkeys(r["family"] for r in rows)      # "field": the runs
     return {"samples": samples, "seed": seed, "model": model,
             "estimates": {name: per_vehicle[name] for name in vehicles},
             "forms": [_form_label(*form) for form in forms], "seeds": list(seeds),
-            "rows": rows, "coverage": coverage(rows), "wall_s": time.perf_counter() - start,
-            "executor": executor.name}
+            "rows": rows, "coverage": coverage(rows),
+            "coverage_by_table": {family: coverage([r for r in rows
+                                                    if r["family"] == family])
+                                  for family in families},
+            "coverage_out_of_sample": coverage([r for r in rows if not r.get("calibrated")]),
+            "wall_s": time.perf_counter() - start, "executor": executor.name}
 
 
 def _metric(case, metric):
@@ -275,22 +283,45 @@ def coverage(rows) -> dict:
             "nominal": 0.90, "mean_half_width": float(np.mean(widths)) if widths else None}
 
 
-def frequency_bands(vehicle, targets, estimates, problem, unit, model, seed) -> list[dict]:
-    """The natural frequencies (secant, the targets' order) at every point, banded."""
+def frequency_bands(entry, samples, seed) -> list[dict]:
+    """One disclosed frequency table's natural frequencies (secant, the targets' order; sorted
+    where `entry["sort"]`, the wheeled vehicles') at every point of a hypercube over the
+    estimates that set that model's parameters, banded. `entry`: validate.frequency_sets()'s
+    {table, vehicle, model, wheel, track, targets, names, sort, calibrated}. Without an
+    estimate that reaches the model the band is the point itself (half-width 0)."""
     from . import pipeline
-    from .validate import MODE_NAMES, frequencies
     from .study import overrides
-    base = pipeline.prepare(vehicle, "flat", model=model, compile_c=False)
+    from .validate import frequencies
+    from .vehicles import vehicle_path
+    from .vehicles.files import load
+    layout = {k: entry.get(k) for k in ("model", "wheel", "track")}
+    base = pipeline.prepare(entry["vehicle"], "flat", compile_c=False, **layout)
     names = base.model.parameters.names
-    nominal, kinds = dict(zip(names, base.p)), {e["pattern"]: "scale" for e in estimates}
-    table = []
-    for point in points(estimates, problem, unit):
-        case = pipeline.prepare(vehicle, "flat", model=model, compile_c=False,
-                                overrides=overrides(point, kinds, names, nominal))
-        table.append(frequencies(case))
-    return [{"condition": f"{vehicle} MODEL {model} {mode} frequency", "metric": "f_hz",
-             **widen(summarise([row[k] for row in table], unit, problem, target, seed), {})}
-            for k, (mode, target) in enumerate(zip(MODE_NAMES, targets))]
+    estimates = sampled_estimates(load(vehicle_path(entry["vehicle"])), names)
+    order = (lambda f: sorted(f)) if entry.get("sort") else (lambda f: f)
+    if estimates:
+        problem, unit = hypercube([e["name"] for e in estimates], samples, seed)
+        nominal, kinds = dict(zip(names, base.p)), {e["pattern"]: "scale" for e in estimates}
+        table = [order(frequencies(pipeline.prepare(
+            entry["vehicle"], "flat", compile_c=False,
+            overrides=overrides(point, kinds, names, nominal), **layout)))
+            for point in points(estimates, problem, unit)]
+    else:
+        table, problem, unit = [order(frequencies(base))] * 2, None, None
+    label = (f"{entry['vehicle']} MODEL {base.vehicle.spec['model']}"
+             + (f", {entry['wheel']} wheels" if entry.get("wheel") else "")
+             + (f", track {entry['track']}" if entry.get("track") else ""))
+    rows = []
+    for k, (mode, target) in enumerate(zip(entry["names"], entry["targets"])):
+        values = [row[k] for row in table]
+        row = (summarise(values, unit, problem, target, seed) if estimates else
+               {"point": values[0], "median": values[0], "p5": values[0], "p95": values[0],
+                "failed": 0, "target": target, "inside": bool(values[0] == target),
+                "ranking": []})
+        rows.append({"condition": f"{label} {mode} frequency ({entry['table']})",
+                     "metric": "f_hz", "family": entry["table"],
+                     "calibrated": entry.get("calibrated", False), **widen(row, {})})
+    return rows
 
 
 def markdown(report) -> str:
@@ -327,6 +358,21 @@ def markdown(report) -> str:
                      f"{cover['rows_with_target']} ({100 * cover['fraction']:.0f} %; a 90 % band "
                      f"should hold about 90 %); mean half-width +-"
                      f"{100 * cover['mean_half_width']:.0f} % of the median.")
+    by_table = report.get("coverage_by_table", {})
+    if len(by_table) > 1:
+        calibrated = {r["family"] for r in report["rows"] if r.get("calibrated")}
+        lines += ["", "| disclosed data | rows | inside | mean half-width | fitted to it |",
+                  "|---|---|---|---|---|"]
+        for family, c in by_table.items():
+            if c["rows_with_target"]:
+                lines.append(f"| {family} | {c['rows_with_target']} | {c['inside']} "
+                             f"({100 * c['fraction']:.0f} %) | +-"
+                             f"{100 * (c['mean_half_width'] or 0):.1f} % | "
+                             f"{'yes (in sample)' if family in calibrated else 'no'} |")
+        out = report.get("coverage_out_of_sample") or {}
+        if out.get("rows_with_target"):
+            lines.append(f"\nOut of sample (targets no estimate was fitted to): {out['inside']} "
+                         f"of {out['rows_with_target']} ({100 * out['fraction']:.0f} %).")
     lines.append(f"\n({len(report['rows'])} rows, {report['wall_s']:.0f} s on "
                  f"{report['executor']})")
     return "\n".join(lines) + "\n"

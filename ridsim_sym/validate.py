@@ -199,13 +199,36 @@ def prediction_rows(archive=None, progress=None, absorbed_power=DEFAULT_FORM):
     return rows
 
 
+def frequency_sets() -> list[dict]:
+    """Every disclosed frequency table `validate --bands` bands: {table, vehicle, model, wheel,
+    track, targets, names, sort, calibrated}. `calibrated`: an estimate was fitted to it
+    (Table 3.5: SPRING_EQUIVALENT and I_h on config B's MODEL I bounce and pitch; Tables 6.2
+    and 6.4: the wheeled vehicles' rates), so its coverage is in sample; Tables 4.4, 4.9 and 5.3
+    were fitted to nothing (MODEL III's ARM_CG estimate is the arms' c.g., calibrated against
+    nothing)."""
+    sets = [{"table": table, "vehicle": f"m113a1-{config}", "model": model,
+             "targets": FREQUENCY_TARGETS[(model, config)], "names": MODE_NAMES,
+             "calibrated": True}
+            for model, table in (("I", "Table 3.5"), ("III", "Table 5.3")) for config in "ABCD"]
+    sets += [{"table": "Table 4.4", "vehicle": "m113a1-B", "model": "II", "wheel": wheel,
+              "targets": targets, "names": MODE_NAMES} for wheel, targets in TABLE_4_4.items()]
+    sets += [{"table": "Table 4.9", "vehicle": "m113a1-B", "model": "II", "track": track,
+              "targets": targets, "names": MODE_NAMES} for track, targets in TABLE_4_9.items()]
+    sets += [{"table": table, "vehicle": name, "targets": sorted(WHEELED_TARGETS[name]),
+              "names": [f"mode {k}" for k in range(1, len(WHEELED_TARGETS[name]) + 1)],
+              "sort": True, "calibrated": True}
+             for name, table in (("sfav", "Table 6.2"), ("m923", "Table 6.4"))]
+    return sets
+
+
 def band_conditions() -> list[dict]:
     """The conditions `validate --bands` bands: the disclosed 6" run (its field values the
     targets) and every prediction condition, MODEL III; a synthetic course as its sample 0
     (the band is over the estimates; the seeds' spread is the predictions table's)."""
     conditions = [{"vehicle": "m113a1-B", "course": "half-round-6in", "speed_kmh": 14.3,
                    "t_end": 2.5, "label": 'm113a1-B 6" at 14.3 km/h (calibration)',
-                   "targets": dict(FIELD_6IN)}]
+                   "targets": dict(FIELD_6IN), "family": 'the 6" run (field, Table 5.4)',
+                   "calibrated": True}]
     for config, course, speed, window in PREDICTIONS:
         conditions.append({"vehicle": f"m113a1-{config}", "course": course, "speed_kmh": speed,
                            "t_end": run_window(speed, window),

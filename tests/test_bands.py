@@ -207,3 +207,32 @@ def test_a_limits_interval_holds_the_estimates_and_resumes_after_a_kill(tmp_path
     assert again["ran"] == 0 and again["kept"] == 9
     assert (again["speed_kmh"], again["p5_kmh"], again["p95_kmh"]) == pytest.approx(
         (band["speed_kmh"], band["p5_kmh"], band["p95_kmh"]))
+
+
+def test_a_frequency_table_is_banded_over_the_estimates_that_reach_its_model(tmp_path):
+    """frequency_bands: the small vehicle's own secant frequencies as targets lie inside their
+    bands; the spring rates' x0.5-2 moves the bounce frequency by about x0.7-1.4 (sqrt), so
+    its band is wide; a layout no estimate reaches has the point as its band; every table
+    validate bands is there, the fitted ones marked."""
+    from ridsim_sym import pipeline
+    from ridsim_sym.bands import frequency_bands
+    from ridsim_sym.validate import frequencies, frequency_sets
+    path = tmp_path / "small.toml"
+    path.write_text(SMALL.split("[[estimates]]")[0] + ESTIMATES)
+    own = frequencies(pipeline.prepare(str(path), "flat", model="I", compile_c=False))
+    entry = {"table": "own", "vehicle": str(path), "model": "I", "targets": own[:2],
+             "names": ["bounce", "pitch"]}
+    rows = frequency_bands(entry, 16, 0)
+    assert [r["inside"] for r in rows] == [True, True] and rows[0]["family"] == "own"
+    assert 0.15 < rows[0]["half_width"] < 0.45 and rows[0]["ranking"][0][0] == "RATES"
+    bare = tmp_path / "bare.toml"
+    bare.write_text(SMALL)                             # its one estimate names no parameter
+    flat = frequency_bands(dict(entry, vehicle=str(bare)), 16, 0)
+    assert flat[0]["half_width"] == 0 and flat[0]["p5"] == flat[0]["p95"] == flat[0]["point"]
+    tables = {}
+    for e in frequency_sets():
+        tables.setdefault(e["table"], []).append(e.get("calibrated", False))
+    assert {t: len(v) for t, v in tables.items()} == {
+        "Table 3.5": 4, "Table 5.3": 4, "Table 4.4": 5, "Table 4.9": 4, "Table 6.2": 1,
+        "Table 6.4": 1}
+    assert not any(tables["Table 4.4"] + tables["Table 4.9"]) and all(tables["Table 3.5"])

@@ -95,7 +95,7 @@ if __name__ == "__main__":       # the pool's workers import this file again: no
                                          "speed_kmh": s, "t_end": 3.0, "label": f"bump {s:g}"}
                                         for s in (10.0, 15.0, 20.0, 25.0)]
     whole = bands.run_bands         # not the M113A1's frequencies, nor its model forms
-    bands.run_bands = lambda *a, **k: whole(*a, **dict(k, frequencies_of=None,
+    bands.run_bands = lambda *a, **k: whole(*a, **dict(k, frequency_sets=None,
                                                         forms=(("III", "point", None),)))
     sys.exit(main(["validate", "--bands", "--samples", "16", "--workers", "2", "--out",
                    sys.argv[2], "--json", "-q"]))

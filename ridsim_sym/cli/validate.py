@@ -67,8 +67,8 @@ def cmd_validate(args):
 
 
 def _bands(args, executor, report) -> dict:
-    """`validate --bands`: the bands of validate's conditions and config B's MODEL III
-    frequencies, into the archive, the report and a figure beside them."""
+    """`validate --bands`: the bands of validate's conditions and of every disclosed frequency
+    table (validate.frequency_sets), into the archive, the report and a figure beside them."""
     from .. import validate
     from ..bands import FORMS, SEEDS, markdown, run_bands
     from ..io import write_report
@@ -78,7 +78,7 @@ def _bands(args, executor, report) -> dict:
     try:
         bands = run_bands(validate.band_conditions(), args.samples, args.seed, executor,
                           args.workers, folder, progress=bar,
-                          frequencies_of=("m113a1-B", validate.FREQUENCY_TARGETS[("III", "B")]),
+                          frequency_sets=validate.frequency_sets(),
                           forms=FORMS, seeds=SEEDS, other="delete" if args.force else "aside")
     finally:
         bar.close()
