@@ -134,18 +134,29 @@ def summarise_band(plan, rows, kept, wall_s, seeds=None) -> dict:
 
 # -- the NRMM curves with intervals (`ridsim nrmm --bands`) -----------------------------------
 
-def plan_curve_bands(nrmm_plan, samples, seed) -> list[tuple[str, float, dict]]:
-    """(kind, value in inches, the band's searches) for every point of an nrmm job's curves:
-    a ride roughness on its first course sample (the job's other samples give the course's
-    spread), a shock height on its half-round."""
+def plan_curve_bands(nrmm_plan, report, samples, seed) -> list[tuple[str, float, dict]]:
+    """(kind, value in inches, the band's searches) for every point of an nrmm job's curves
+    (`report`, run_nrmm's): a ride roughness on its first course sample (the job's other
+    samples give the course's spread), a shock height on its half-round. Every search starts
+    where the curve's own search on that course ended (speed_search's `start`: its speed, or
+    the range's end it left by), so a sample near it takes a few runs, not the scan."""
     from .speeds import STATIONARY_S
+    low, top = nrmm_plan.bracket
+    found = {}
+    for row in report["ride"]:
+        found[("ride", row["rms_in"])] = (row["by_seed"][0], row["outcomes"][0])
+    for row in report["shock"]:
+        found[("shock", row["height_in"])] = (row["speed_kmh"], row["outcome"])
     out = []
     for search in nrmm_plan.searches:
         if search.kind == "ride" and search.seed != 0:
             continue
+        speed, outcome = found[(search.kind, search.value_in)]
+        start = speed if speed is not None else {"above range": top, "below range": low}.get(
+            outcome)
         options = {"bracket": tuple(nrmm_plan.bracket), "t_end": None,
                    "stationary_s": STATIONARY_S if search.kind == "ride" else None,
-                   "absorbed_power": nrmm_plan.absorbed_power}
+                   "absorbed_power": nrmm_plan.absorbed_power, "start_kmh": start}
         plan = plan_searches(nrmm_plan.vehicle, search.course, search.kind, samples, seed,
                              nrmm_plan.model, seeds=(), options=options)
         plan["name"] = f"nrmm_band_{search.kind}_{search.value_in:g}in_{samples}_{seed}"
@@ -157,7 +168,7 @@ def run_curve_bands(nrmm_plan, report, out, executor, samples, seed, progress=No
     """Every curve point's interval (run_limit_band, each recorded in the archive and resumable
     as `limits --bands` is), added to the nrmm report's rows as p5_kmh / p95_kmh (with the
     parameters' own interval, s_form and s_seed); report["bands"] says what ran."""
-    plans = plan_curve_bands(nrmm_plan, samples, seed)
+    plans = plan_curve_bands(nrmm_plan, report, samples, seed)
     total, done, start = sum(len(p["jobs"]) for _, _, p in plans), 0, time.perf_counter()
     summary = {"samples": samples, "seed": seed, "searches": total, "kept": 0, "ran": 0,
                "failed": 0, "points": len(plans)}

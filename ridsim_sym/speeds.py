@@ -69,11 +69,20 @@ def scan_speeds(low, high, ratio=SCAN_RATIO) -> list[float]:
     return [float(v) for v in np.geomspace(low, high, count)]
 
 
-def speed_search(low, high, limit, tol_kmh=0.2):
+def speed_search(low, high, limit, tol_kmh=0.2, start=None):
     """Generator of the search for the first speed in [low, high] km/h at which a metric reaches
     `limit`: it yields each speed to evaluate, is sent its metric value (None for a run that
     failed), and returns (speed or None, note).
-    Deterministic in the values it is sent, so a search can be replayed from recorded runs."""
+    Deterministic in the values it is sent, so a search can be replayed from recorded runs.
+
+    `start`: where the limit is expected (a neighbouring search's answer, `high` for one that
+    stayed below): the search begins there and steps by HINT_RATIO towards the crossing, down
+    while the metric is at or above the limit, up while below, so a limit near the hint takes
+    a few runs instead of the scan from `low`. It finds the crossing next to the hint: where
+    the metric crosses the limit more than once (a shock peak against speed need not rise
+    monotonically), that is not always the first one the upward scan finds."""
+    if start is not None:
+        return (yield from _hinted(low, high, limit, tol_kmh, min(max(start, low), high)))
     speeds, values = scan_speeds(low, high), []
     for v in speeds:                     # upwards, one at a time: the runs past the crossing
         m = yield v                      # (the fastest and hardest) are not needed
@@ -86,8 +95,37 @@ def speed_search(low, high, limit, tol_kmh=0.2):
         return None, f"stays below {limit:g} up to {high:g} km/h"
     if len(values) == 1:
         return None, f"exceeds {limit:g} already at {low:g} km/h"
+    return (yield from _refine(speeds[len(values) - 2], values[-2], v, m, limit, tol_kmh))
+
+
+HINT_RATIO = 1.2           # a hinted search's steps from its start towards the crossing
+
+
+def _hinted(low, high, limit, tol_kmh, start):
+    v = start
+    m = yield v
+    if m is None:
+        return None, f"the run at {v:.2f} km/h failed"
+    step = 1 / HINT_RATIO if m >= limit else HINT_RATIO
+    while True:
+        if (m >= limit and v <= low) or (m < limit and v >= high):
+            return None, (f"exceeds {limit:g} already at {low:g} km/h" if m >= limit
+                          else f"stays below {limit:g} up to {high:g} km/h")
+        u = min(max(v * step, low), high)
+        n = yield u
+        if n is None:
+            return None, f"the run at {u:.2f} km/h failed"
+        if (n >= limit) != (m >= limit):          # bracketed: below at the lower speed
+            a, fa, b, fb = (u, n, v, m) if u < v else (v, m, u, n)
+            return (yield from _refine(a, fa, b, fb, limit, tol_kmh))
+        v, m = u, n
+
+
+def _refine(a, value_a, b, value_b, limit, tol_kmh):
+    """Regula falsi (Illinois) on log(metric / limit) between a speed below the limit, a, and
+    one at or above it, b."""
     f = lambda value: math.log(max(value, 1e-300) / limit)
-    a, fa, b, fb = speeds[len(values) - 2], f(values[-2]), v, f(m)
+    fa, fb = f(value_a), f(value_b)
     if fb <= LOG_TOL:
         return b, "found"
     side = 0
@@ -194,7 +232,7 @@ class RunPlan:
 def limiting_speed(vehicle, course, kind="shock", bracket=(5.0, 60.0), t_end=None,
                    distance_m=None, tol_kmh=0.2, model=None, wheel=None, track=None, seed=None,
                    progress=None, stationary_s=None, absorbed_power=DEFAULT_FORM,
-                   overrides=None):
+                   overrides=None, start_kmh=None):
     """The first speed in `bracket` (km/h) at which the metric of `kind` reaches its limit.
 
     A shock run covers the whole crossing at the speed being tried (the course's length plus
@@ -204,7 +242,8 @@ def limiting_speed(vehicle, course, kind="shock", bracket=(5.0, 60.0), t_end=Non
     (max_speed_kmh). A vehicle without a seat is judged at the hull c.g. (hull_peak_g,
     hull_absorbed_power_w), and the note says so. `seed`: the sample of a synthetic random
     course. `progress(speed_kmh, value)` is told of every run. `absorbed_power`: the form of
-    a ride limit's absorbed power (RunPlan.make). `overrides`: {parameter: value} (SI)."""
+    a ride limit's absorbed power (RunPlan.make). `overrides`: {parameter: value} (SI).
+    `start_kmh`: where the limit is expected (speed_search's `start`)."""
     prepared = pipeline.prepare(vehicle, course, model=model, wheel=wheel, track=track,
                                 speed_kmh=bracket[0], overrides=overrides, seed=seed)
     plan = RunPlan.make(prepared.vehicle.spec, prepared.course, kind, bracket, t_end,
@@ -218,7 +257,7 @@ def limiting_speed(vehicle, course, kind="shock", bracket=(5.0, 60.0), t_end=Non
             progress(float(v_kmh), value)
         return value
 
-    speed, note = drive(speed_search(*plan.bracket, plan.limit, tol_kmh), evaluate)
+    speed, note = drive(speed_search(*plan.bracket, plan.limit, tol_kmh, start_kmh), evaluate)
     return LimitingSpeed(kind, plan.metric, plan.limit, speed, "; ".join([note, *plan.notes]),
                          curve)
 

@@ -331,8 +331,8 @@ def test_an_nrmm_job_is_checked_before_any_course_is_built(small, options, fragm
 
 def test_nrmm_bands_give_each_limit_its_interval_and_resume_after_a_kill(tmp_path):
     """`nrmm --bands` on the two-axle test vehicle with a sampled spring rate: each curve point
-    gets the interval of its searches over the hypercube (the search at the file's values is
-    the curve's own first-sample search, to the digit), the ride points widened by the job's
+    gets the interval of its searches over the hypercube (the search at the file's values
+    agrees with the curve's own first-sample search), the ride points widened by the job's
     own course samples; the CSV and the archive's tables carry it; a job killed during the
     band searches keeps the finished ones."""
     from ridsim_sym.limit_bands import run_curve_bands
@@ -351,11 +351,15 @@ def test_nrmm_bands_give_each_limit_its_interval_and_resume_after_a_kill(tmp_pat
     assert report["bands"]["kept"] == 4 and report["bands"]["searches"] == 18
     write_curves(out, plan(), report)
     ride, shock = report["ride"][0], report["shock"][0]
-    assert ride["band_point_kmh"] == pytest.approx(ride["by_seed"][0], abs=1e-9)
-    assert shock["band_point_kmh"] == pytest.approx(shock["speed_kmh"], abs=1e-9)
-    for row in (ride, shock):
-        assert row["p5_kmh"] <= row["p5_parameters_kmh"] < row["p95_parameters_kmh"] \
-            <= row["p95_kmh"]
+    # the band's search at the file's values starts where the curve's ended, and ends within
+    # the search's tolerance of it
+    assert ride["band_point_kmh"] == pytest.approx(ride["by_seed"][0], abs=0.3, rel=0.01)
+    assert ride["p5_kmh"] <= ride["p5_parameters_kmh"] < ride["p95_parameters_kmh"] \
+        <= ride["p95_kmh"]
+    # the 4 in half-round limits the file's vehicle below 3 km/h (its point contact wheels),
+    # and so does the band's search at its values; softer samples are limited above it
+    assert shock["outcome"] == "below range" and shock["band_point_kmh"] is None
+    assert 3.0 < shock["p5_kmh"] < shock["p95_kmh"] and 0 < shock["samples_found"] < 9
     assert ride["s_seed"] > 0 and shock["s_seed"] == 0          # only the ride has samples
     assert ride["p5_kmh"] < ride["p5_parameters_kmh"]            # and they widen it
     rows = list(csv.DictReader(open(out.with_suffix(".csv"))))

@@ -124,3 +124,32 @@ def test_a_vehicle_without_a_seat_is_judged_at_the_hull(tmp_path):
     found = limiting_speed(str(path), "triangle-bump", "shock", bracket=(5.0, 10.0))
     assert found.metric == "hull_peak_g" and "no seat: hull_peak_g at the hull c.g." in found.note
     assert all(np.isfinite(value) and value > 0 for _, value in found.curve)
+
+
+@pytest.mark.parametrize("start", [14.0, 20.0, 27.0, None])
+def test_a_search_started_at_a_hint_finds_the_same_crossing_in_fewer_runs(start):
+    """speed_search on metric = (v / 20)^2, limit 1 (crossing at 20 km/h) in 3-64 km/h: from
+    any hint it ends within the tolerance of 20 km/h, and from a hint near it in fewer runs
+    than the scan from 3 km/h; a metric below the limit everywhere, hinted at the top, is told
+    in one run; one above it everywhere, hinted at the bottom, too."""
+    from ridsim_sym.speeds import drive, speed_search
+    calls = []
+
+    def metric(v):
+        calls.append(v)
+        return (v / 20.0) ** 2
+
+    speed, note = drive(speed_search(3.0, 64.0, 1.0, 0.2, start), metric)
+    assert note == "found" and speed == pytest.approx(20.0, abs=0.2)
+    hinted = len(calls)
+    calls.clear()
+    drive(speed_search(3.0, 64.0, 1.0, 0.2), metric)
+    if start is None:
+        assert hinted == len(calls) >= 6                     # the scan from 3 km/h
+    else:
+        assert hinted < len(calls)
+    for limit, hint, told in ((100.0, 64.0, "stays below 100 up to 64 km/h"),
+                              (0.1, 3.0, "exceeds 0.1 already at 3 km/h")):
+        calls.clear()
+        assert drive(speed_search(3.0, 64.0, limit, 0.2, hint),
+                     lambda v: calls.append(v) or 0.5) == (None, told) and len(calls) == 1
