@@ -83,7 +83,9 @@ def search(job) -> dict:
 
 
 def run_limit_band(plan, out, executor, progress=None, seeds=None) -> dict:
-    """Every search of `plan` not yet recorded in the archive `out`, then the band:
+    """Every search of `plan` not yet recorded in the archive `out`, then the band: the search
+    at the file's values first, then the others from its answer (speed_search's `start`; an
+    nrmm band's plan brings its own start), so that a sample near it takes a few runs. Returns
     {speed_kmh (the file's values), p5_kmh, p95_kmh, p5/p95 of the parameters alone, s_form,
     s_seed, the forms' speeds, searches, kept, ran, failed}. The job holds the archive from
     start to end (io.archive.job_lock)."""
@@ -97,14 +99,36 @@ def run_limit_band(plan, out, executor, progress=None, seeds=None) -> dict:
                         options=plan["options"])
                    for job in plan["jobs"] if job["key"] not in rows]
         start = time.perf_counter()
-        for _, row in executor.map_unordered(search, pending):
-            if not isinstance(row, dict):           # a worker that died (WorkerDied)
-                continue
-            rows[row["key"]] = row
-            write_job_rows(out, plan["name"], plan["digest"], list(rows.values()))
-            if progress:
-                progress(len(rows), len(plan["jobs"]))
+        hinted = "start_kmh" in plan["options"]
+        first = [] if hinted else [job for job in pending if job["key"] == POINT_KEY]
+        for batch in (first, [job for job in pending if job not in first]):
+            if batch and not hinted and batch is not first:
+                hint = _hint(rows.get(POINT_KEY), plan["options"].get("bracket"))
+                batch = [dict(job, options=dict(job["options"], start_kmh=hint))
+                         for job in batch]
+            for _, row in executor.map_unordered(search, batch):
+                if not isinstance(row, dict):       # a worker that died (WorkerDied)
+                    continue
+                rows[row["key"]] = row
+                write_job_rows(out, plan["name"], plan["digest"], list(rows.values()))
+                if progress:
+                    progress(len(rows), len(plan["jobs"]))
         return summarise_band(plan, rows, kept, time.perf_counter() - start, seeds)
+
+
+POINT_KEY = "point-000"       # the search at the file's values: the others start from its answer
+
+
+def _hint(point, bracket):
+    """Where the other searches start: the point search's limit, or the end of the range it
+    left by; None (the scan from the bottom) when it failed."""
+    if point is None or point["status"] != "ok":
+        return None
+    if point["speed_kmh"] is not None:
+        return point["speed_kmh"]
+    low, high = bracket or (None, None)
+    return high if point["note"].startswith("stays below") else \
+        low if point["note"].startswith("exceeds") else None
 
 
 def summarise_band(plan, rows, kept, wall_s, seeds=None) -> dict:

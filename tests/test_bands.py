@@ -193,7 +193,8 @@ def test_a_limits_interval_holds_the_estimates_and_resumes_after_a_kill(tmp_path
     with pytest.raises(KeyboardInterrupt):
         run_limit_band(plan, tmp_path / "a.h5", InProcess(stop_after=3))
     band = run_limit_band(plan, tmp_path / "a.h5", InProcess())
-    assert band["kept"] == 3 and band["ran"] == 6 and band["failed"] == 0
+    # the search at the file's values ran first (alone), then three of the others
+    assert band["kept"] == 4 and band["ran"] == 5 and band["failed"] == 0
     assert band["samples_found"] == 9
     assert band["p5_kmh"] <= band["p5_parameters_kmh"] < band["p95_parameters_kmh"] <= \
         band["p95_kmh"]
