@@ -73,7 +73,7 @@ def spectral_ride(linear, profile, speed, output="seat_acc_y", psd=None,
     n, Gd = profile_psd(profile) if psd is None else psd
     f = n * speed
     Gz = Gd / speed
-    response = linear.profile_response(2 * np.pi * f, speed)[linear.outputs.index(output)]
+    response = linear.select([output]).profile_response(2 * np.pi * f, speed)[0]
     Ga = np.abs(response) ** 2 * Gz
     integral = lambda weight: float(np.trapezoid(weight * Ga, f))
     return {"rms_g": np.sqrt(integral(lowpass_power_gain(f))) / G,

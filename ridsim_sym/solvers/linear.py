@@ -24,6 +24,9 @@ from ..errors import InputError
 from ..io.files import written
 
 
+FRF_BATCH = 256       # frequencies solved at once by frf (bounds the stacked matrices' memory)
+
+
 @dataclass
 class StateSpace:
     A: np.ndarray
@@ -52,8 +55,10 @@ class StateSpace:
         n = self.A.shape[0]
         E = np.eye(n) if self.E is None else self.E
         H = np.empty((self.C.shape[0], self.B.shape[1], omega.size), dtype=complex)
-        for k, w in enumerate(omega):
-            H[:, :, k] = self.C @ np.linalg.solve(1j * w * E - self.A, self.B) + self.D
+        for start in range(0, omega.size, FRF_BATCH):     # one LAPACK call per batch
+            w = omega[start:start + FRF_BATCH]
+            X = np.linalg.solve(1j * w[:, None, None] * E - self.A, self.B)
+            H[:, :, start:start + w.size] = np.moveaxis(self.C @ X + self.D, 0, -1)
         return H
 
     def select(self, outputs) -> "StateSpace":
