@@ -34,8 +34,8 @@ from .errors import InputError
 from .io.files import written
 from .ride.absorbed_power import DEFAULT_FORM, FORMS, response
 from .ride.metrics import power_key
-from .speeds import (STATIONARY_S, SETTLE_S, TOP_SPEED_KMH, RunPlan, drive, run_at,
-                     speed_search)
+from .speeds import (RIDE_LIMIT_W, STATIONARY_S, SETTLE_S, TOP_SPEED_KMH, RunPlan, drive,
+                     run_at, speed_search)
 from .study import inputs_fingerprint, job_digest, recorded_job
 
 RMS_IN = (0.5, 1.0, 1.5, 2.0, 2.5, 3.0, 3.5)       # NRMM's roughness range (thesis sec 1.2)
@@ -59,6 +59,7 @@ class Search:
     value_in: float            # rms roughness or obstacle height, inches
     seed: int | None
     course: str
+    start_kmh: float | None = None   # where the search begins (speed_search's start), if set
 
     @cached_property
     def profile(self):
@@ -69,7 +70,7 @@ class Search:
         return {"vehicle": plan.vehicle, "model": plan.model, "kind": self.kind,
                 "course": self.course, "bracket": plan.bracket, "tol_kmh": plan.tol_kmh,
                 "stationary_s": STATIONARY_S if self.kind == "ride" else None,
-                "absorbed_power": plan.absorbed_power}
+                "absorbed_power": plan.absorbed_power, "start_kmh": self.start_kmh}
 
 
 @dataclass
@@ -113,6 +114,8 @@ class NrmmPlan:
                 "tol": self.tol_kmh, "settle": SETTLE_S, "stationary": STATIONARY_S,
                 **({} if self.absorbed_power == DEFAULT_FORM
                    else {"absorbed_power": self.absorbed_power}),
+                **({"starts": [s.start_kmh for s in self.searches]}
+                   if any(s.start_kmh is not None for s in self.searches) else {}),
                 "inputs": inputs_fingerprint(self.vehicle, [s.profile for s in self.searches])})
         return self._digest
 
@@ -123,10 +126,12 @@ class NrmmPlan:
 
 
 def plan_nrmm(vehicle, model=None, rms_in=RMS_IN, heights_in=HEIGHTS_IN, seeds=3,
-              tol_kmh=TOL_KMH, absorbed_power=DEFAULT_FORM) -> NrmmPlan:
+              tol_kmh=TOL_KMH, absorbed_power=DEFAULT_FORM, spectral=True) -> NrmmPlan:
     """The searches for `vehicle`: every roughness x seed (ride) and every height (shock), over
     the vehicle's speed range; the random courses long enough for a stationary run at its top
-    speed. `absorbed_power`: the form the ride limits take (ride.absorbed_power.FORMS)."""
+    speed. `absorbed_power`: the form the ride limits take (ride.absorbed_power.FORMS).
+    `spectral`: each ride search starts at the spectral estimate of its limit
+    (spectral_starts) instead of scanning up from the bottom of the range."""
     response(absorbed_power)                               # an unknown form: one line
     from .vehicles import vehicle_path
     from .vehicles.files import load
@@ -168,7 +173,52 @@ def plan_nrmm(vehicle, model=None, rms_in=RMS_IN, heights_in=HEIGHTS_IN, seeds=3
                                     f"half-round:{height:g}in"))
     for search in plan.searches:                  # built now: a bad course fails before any run
         _ = search.profile
+    if spectral and plan.rms_in:
+        starts = spectral_starts(plan)
+        for search in plan.searches:
+            if search.kind == "ride":
+                search.start_kmh = starts[search.value_in]
     return plan
+
+
+SPECTRAL_SPEEDS = 24          # the speeds the spectral estimate is evaluated at, over the range
+
+
+def spectral_starts(plan: NrmmPlan) -> dict:
+    """{rms in: km/h} where each roughness's ride limit is expected: the speed at which the
+    spectral estimate of the ride metric (ride/spectral.py: the linearised model at static
+    equilibrium through the first course sample's PSD) reaches the limit, interpolated on log
+    scales between the SPECTRAL_SPEEDS geometric speeds that bracket it; the range's end where
+    it does not cross inside. The estimate is linear (docs/spectral_vs_time.md: 0.7-2x the
+    runs' absorbed power on LETE48), so it only says where to begin: the search itself runs
+    the model."""
+    from .ride.spectral import profile_psd, spectral_ride
+    from .solvers.linear import linearize
+    case = pipeline.prepare(plan.vehicle, "flat", model=plan.model, compile_c=False)
+    settled = pipeline.equilibrium(case)
+    linear = linearize(case.model, case.p, settled.q)
+    seated = "seat_acc_y" in linear.outputs
+    output = "seat_acc_y" if seated else "hull_acc_y"
+    limit = RIDE_LIMIT_W
+    low, top = plan.bracket
+    speeds = np.geomspace(low, top, SPECTRAL_SPEEDS)
+    starts = {}
+    for rms in plan.rms_in:
+        first = next(s for s in plan.searches if s.kind == "ride" and s.value_in == rms)
+        psd = profile_psd(first.profile)
+        power = np.array([spectral_ride(linear, first.profile, v * pipeline.KMH, output, psd,
+                                        plan.absorbed_power)["absorbed_power_w"]
+                          for v in speeds])
+        above = np.flatnonzero(power >= limit)
+        if not above.size:
+            starts[rms] = top
+        elif above[0] == 0:
+            starts[rms] = low
+        else:
+            k = above[0]
+            w = math.log(limit / power[k - 1]) / math.log(power[k] / power[k - 1])
+            starts[rms] = float(speeds[k - 1] * (speeds[k] / speeds[k - 1]) ** w)
+    return starts
 
 
 def run_search(job) -> dict:
@@ -200,7 +250,8 @@ def run_search(job) -> dict:
                      "wall_s": time.perf_counter() - began})
         return metrics[plan.metric]
 
-    speed, note = drive(speed_search(*plan.bracket, plan.limit, job["tol_kmh"]), evaluate)
+    speed, note = drive(speed_search(*plan.bracket, plan.limit, job["tol_kmh"],
+                                     job["start_kmh"]), evaluate)
     return {"metric": plan.metric, "limit": plan.limit, "speed_kmh": speed,
             "note": "; ".join([note, *plan.notes]), "runs": runs,
             "wall_s": time.perf_counter() - start}
@@ -233,8 +284,8 @@ def replay(search: Search, plan: NrmmPlan, recorded: dict) -> dict | None:
         return row["metrics"][limit_plan.metric] if row["status"] == "ok" else None
 
     try:
-        speed, note = drive(speed_search(*plan.bracket, limit_plan.limit, plan.tol_kmh),
-                            evaluate)
+        speed, note = drive(speed_search(*plan.bracket, limit_plan.limit, plan.tol_kmh,
+                                         search.start_kmh), evaluate)
     except _Missing:
         return None
     return {"metric": limit_plan.metric, "limit": limit_plan.limit, "speed_kmh": speed,

@@ -368,3 +368,25 @@ def test_nrmm_bands_give_each_limit_its_interval_and_resume_after_a_kill(tmp_pat
     with h5py.File(out) as archive:
         assert archive["nrmm/shock/p95_kmh"].attrs["units"] == "km/h"
         assert json.loads(archive["nrmm"].attrs["bands"])["searches"] == 18
+
+
+def test_ride_searches_begun_at_the_spectral_estimate_agree_with_the_scan_in_fewer_runs(
+        small, tmp_path):
+    """plan_nrmm's ride searches start at the speed where the linearised model's spectral
+    absorbed power reaches 6 W (spectral_starts); the limit found is the scan's within the
+    search's tolerance, in fewer runs; the digest tells the two jobs apart."""
+    slower = small.replace(".toml", "-60.toml")
+    Path(slower).write_text(Path(small).read_text().replace("max_speed_kmh = 120.0",
+                                                            "max_speed_kmh = 60.0"))
+    hinted = plan_nrmm(slower, rms_in=(1.5,), heights_in=(), seeds=1)
+    scanned = plan_nrmm(slower, rms_in=(1.5,), heights_in=(), seeds=1, spectral=False)
+    assert hinted.searches[0].start_kmh is not None and scanned.searches[0].start_kmh is None
+    assert hinted.digest() != scanned.digest()
+    a = run_nrmm(hinted, tmp_path / "hinted.h5", InProcess())
+    b = run_nrmm(scanned, tmp_path / "scanned.h5", InProcess())
+    assert a["ride"][0]["speed_kmh"] == pytest.approx(b["ride"][0]["speed_kmh"], abs=0.3,
+                                                      rel=0.01)
+    assert a["runs"] < b["runs"]
+    # the estimate is where the limit is, roughly (linear: the two-axle example's stops and
+    # lift-off make the runs rougher than the estimate, docs/spectral_vs_time.md)
+    assert 0.4 < hinted.searches[0].start_kmh / a["ride"][0]["speed_kmh"] < 2.5

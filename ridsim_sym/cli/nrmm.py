@@ -29,6 +29,10 @@ def add(sub):
                       help="PNG of the two curves (default: beside the archive)")
     nrmm.add_argument("--retry-failed", action="store_true",
                       help="search again the limits whose recorded runs failed")
+    nrmm.add_argument("--scan", action="store_true",
+                      help="begin every ride search at the bottom of the speed range, not at "
+                           "the spectral estimate of its limit (the answers agree within the "
+                           "search's tolerance; the scan takes more runs)")
     band_options(nrmm, "each limit's 5-95 %% interval: its search at every point of a Latin "
                        "hypercube over the vehicle's estimates and on the model's other forms, "
                        "widened by the course samples' spread (docs/uncertainty.md; the bands "
@@ -45,7 +49,7 @@ def cmd_nrmm(args):
         check_band_options(args)
     plan = plan_nrmm(args.vehicle, args.model, RMS_IN if args.rms is None else args.rms,
                      HEIGHTS_IN if args.heights is None else args.heights, args.seeds,
-                     absorbed_power=args.absorbed_power)
+                     absorbed_power=args.absorbed_power, spectral=not args.scan)
     out = Path(args.out or f"results/{plan.name}.h5")
     check_target(out)
     figure = Path(args.plot or out.with_suffix(".png"))
