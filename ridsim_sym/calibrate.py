@@ -587,8 +587,8 @@ def overlay_text(fit: dict, out: Path, command: str = "") -> str:
     lines += [f"{_toml(e['parameters'])} = {e['scale']!r}" for e in fitted]
     lines += ["", "[calibration.ranges]   # estimate = its fitted 5-95 % range, as factors on "
                   "the calibrated value (what the bands sample)"]
-    lines += [f"{_toml(e['name'])} = {_toml([math.exp(-Z_5_95 * e['se_log']), math.exp(Z_5_95 * e['se_log'])])}"
-              for e in fitted]
+    spread = lambda e: [math.exp(-Z_5_95 * e["se_log"]), math.exp(Z_5_95 * e["se_log"])]
+    lines += [f"{_toml(e['name'])} = {_toml(spread(e))}" for e in fitted]
     lines += ["", "[calibration.fitted]   # estimate = [value, standard error] in its unit"]
     lines += [f"{_toml(e['name'])} = {_toml([e['value'], e['se']])}" for e in fitted]
     return "\n".join(lines) + "\n"

@@ -351,7 +351,8 @@ def _run_nrmm(plan: NrmmPlan, out, executor, progress, retry_failed) -> dict:
             progress(len(answers), len(plan.searches))
     report = curves(plan, answers)
     report.update(vehicle=plan.vehicle, model=plan.model, archive=str(out),
-                  searches=len(plan.searches), kept=kept, ran=len(pending), retried=len(retried),
+                  tol_kmh=plan.tol_kmh, searches=len(plan.searches), kept=kept,
+                  ran=len(pending), retried=len(retried),
                   runs=sum(len(a["runs"]) for a in answers.values()),
                   executor=executor.name, wall_s=time.perf_counter() - start)
     report["csv"] = str(write_curves(out, plan, report))
@@ -392,7 +393,9 @@ def curves(plan: NrmmPlan, answers: dict) -> dict:
                "outcomes": outcomes, "metric": answers[searches[0].index]["metric"],
                "speed_kmh": float(np.mean(found)) if found else None,
                "std_kmh": float(np.std(found, ddof=1)) if len(found) > 1 else None,
-               "min_kmh": min(found) if found else None, "max_kmh": max(found) if found else None}
+               "min_kmh": min(found) if found else None, "max_kmh": max(found) if found else None,
+               "starts_kmh": [s.start_kmh for s in searches],
+               "runs_by_seed": [len(answers[s.index]["runs"]) for s in searches]}
         row["measured_at"] = at(row["metric"])
         row["note"] = _range_note("ride", outcomes, low, top,
                                   [answers[s.index]["note"] for s in searches])
@@ -438,6 +441,9 @@ COLUMNS = {       # a curve table's columns (archive /nrmm/ride, /nrmm/shock): u
                           "mean over seeds"),
     "seeds": ("-", "course samples searched"), "found": ("-", "samples with a limit found"),
     "by_seed": ("km/h", "limiting speed of each sample (NaN: none in the range)"),
+    "starts_kmh": ("km/h", "where each sample's search began (the spectral estimate; NaN: the "
+                           "scan from the bottom)"),
+    "runs_by_seed": ("-", "the runs each sample's search took"),
     "outcomes": ("-", "each sample's outcome: found, above range, below range, failed"),
     "metric": ("-", "the metric judged"), "measured_at": ("-", "where: driver's seat or hull c.g."),
     "speed_kmh": ("km/h", "limiting speed (ride: mean over the samples that found one)"),

@@ -2,7 +2,8 @@
 docs/nrmm_m113a1.md gives them. Runs `ridsim nrmm` for each (as a user would, each timed from
 the command line), then writes the document and copies the figures beside it:
 
-    .venv/bin/python scripts/nrmm_m113a1.py [--seeds 3] [--workers 2] [--write docs/nrmm_m113a1.md]
+    .venv/bin/python scripts/nrmm_m113a1.py [--seeds 3] [--workers 2] [--compare-scan]
+        [--write docs/nrmm_m113a1.md]
 
 The archives and CSVs stay under results/ (not committed); a second run resumes from them.
 """
@@ -49,10 +50,11 @@ READING = """How to read them:
 """
 
 
-def run(config, seeds, workers):
-    out = ROOT / "results" / f"nrmm_m113a1-{config}.h5"
+def run(config, seeds, workers, scan=False):
+    out = ROOT / "results" / f"nrmm_m113a1-{config}{'-scan' if scan else ''}.h5"
     command = [sys.executable, "-m", "ridsim_sym", "nrmm", f"m113a1-{config}",
-               "--seeds", str(seeds), "--workers", str(workers), "--out", str(out), "--json"]
+               "--seeds", str(seeds), "--workers", str(workers), "--out", str(out), "--json",
+               *(["--scan"] if scan else [])]
     start = time.perf_counter()
     done = subprocess.run(command, cwd=ROOT, capture_output=True, text=True,
                           env={**os.environ, "PYTHONPATH": str(ROOT)})
@@ -87,16 +89,57 @@ def table(config, report, wall, command) -> list[str]:
     return lines
 
 
+def compared(config, hinted, scanned) -> list[str]:
+    """Every limit of the two jobs side by side: the ride searches begun at the spectral
+    estimate against the scan from 3 km/h (the commit before them searched so)."""
+    (a, wall_a, _), (b, wall_b, command) = hinted, scanned
+    tol = a["tol_kmh"]
+    lines = [f"### m113a1-{config}: the spectral starts against the scan", "",
+             f"`{command}` (every ride search from 3 km/h): {wall_b / 60:.1f} min, "
+             f"{b['runs']} runs; begun at the spectral estimate: {wall_a / 60:.1f} min, "
+             f"{a['runs']} runs (x{wall_b / wall_a:.2f} in time, x{b['runs'] / a['runs']:.2f} "
+             "in runs).", "",
+             "| limit | sample | spectral start km/h | limit km/h | scan's km/h | difference |",
+             "|---|---|---|---|---|---|"]
+    worst = 0.0
+    for ra, rb in zip(a["ride"], b["ride"]):
+        for seed, (va, vb) in enumerate(zip(ra["by_seed"], rb["by_seed"])):
+            start = ra.get("starts_kmh", [None] * len(ra["by_seed"]))[seed]
+            diff = "-" if va is None or vb is None else f"{va - vb:+.2f} km/h"
+            if va is not None and vb is not None:
+                worst = max(worst, abs(va - vb) / max(tol, 0.01 * vb))
+            elif (va is None) != (vb is None):
+                worst = float("inf")
+            number = lambda v: "-" if v is None else f"{v:.2f}"
+            lines.append(f"| ride {ra['rms_in']:g} in | {seed} | {number(start)} | "
+                         f"{number(va)} | {number(vb)} | {diff} |")
+    for ra, rb in zip(a["shock"], b["shock"]):
+        same = ra["speed_kmh"] == rb["speed_kmh"]
+        lines.append(f"| shock {ra['height_in']:g} in | - | (scanned) | "
+                     f"{'-' if ra['speed_kmh'] is None else format(ra['speed_kmh'], '.2f')} | "
+                     f"{'-' if rb['speed_kmh'] is None else format(rb['speed_kmh'], '.2f')} | "
+                     f"{'same' if same else 'differs'} |")
+    lines += ["", f"Largest difference over the search tolerance (0.2 km/h or 1 %): "
+                  f"{worst:.2f} of it.", ""]
+    return lines
+
+
 def main():
     parser = argparse.ArgumentParser()
     parser.add_argument("--seeds", type=int, default=3)
     parser.add_argument("--workers", type=int, default=2)
     parser.add_argument("--write", default=str(ROOT / "docs" / "nrmm_m113a1.md"))
+    parser.add_argument("--compare-scan", action="store_true",
+                        help="run every job again with `--scan` (ride searches from 3 km/h) "
+                             "and compare every limit")
     args = parser.parse_args()
     lines = ["# NRMM ride and shock curves of the M113A1 (scripts/nrmm_m113a1.py)", "",
              (__doc__ or "").strip(), ""]
     for config in CONFIGS:
-        lines += table(config, *run(config, args.seeds, args.workers))
+        hinted = run(config, args.seeds, args.workers)
+        lines += table(config, *hinted)
+        if args.compare_scan:
+            lines += compared(config, hinted, run(config, args.seeds, args.workers, scan=True))
     Path(args.write).write_text("\n".join(lines) + "\n" + READING)
     print(f"wrote {args.write}")
 
