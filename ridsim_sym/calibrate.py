@@ -10,10 +10,13 @@ before peak and rms, ride/metrics.py). The fit is weighted least squares on log 
 over x_j = ln(scale_j), each estimate's factor on its parameters (the estimate's `parameters`
 pattern, as `validate --bands` varies it), bounded by the estimate's own range (scipy's
 least_squares, trust-region reflective). The Jacobian is central differences of whole runs
-(`step` on the log scale): over a course a wheel crossing a vertex switches its force law, and
-the AD derivative through IDAS then misses the jump term (sensitivities.py measured 13-21 % on
-a bump), which would bias the fitted point, not only slow the iterations; `jacobian="ad"`
-offers it for runs on smooth ground, where the two agree.
+(`step` on the log scale). Not the AD sensitivities through IDAS (sensitivities.py): over a
+course a wheel crossing a vertex switches its force law, and the AD derivative misses the
+jump term. Measured on the two-axle example's synthetic test (rates x1.25, dampers x0.8, two
+runs over the triangular bump, 2 % noise): differences recover 49 300 +- 4 000 N/m and
+1 609 +- 126 N s/m (truth 50 000 and 1 600) in 6 s; the AD Jacobian gave 42 800 +- 1 400 and
+1 339 +- 52, biased by 14-16 % with standard errors that do not cover it, in 5 min. No run a
+user measures is smooth in that sense, so the differences are the only Jacobian offered.
 
 Reported: each estimate's fitted value with its standard error (from the Jacobian at the fit,
 (J^T J)^-1 times the reduced chi-square when that exceeds 1: the stated uncertainty is a floor,
@@ -357,33 +360,7 @@ def _jacobian(runs: _Runs, x, free, step, left_out=None) -> np.ndarray:
     return np.array(columns).T
 
 
-def _ad_jacobian(runs: _Runs, x, free, left_out=None) -> np.ndarray:
-    """d r / d x by CasADi's forward sensitivities through IDAS (whole-run metrics only)."""
-    from .sensitivities import metric_sensitivities
-    blocks = []
-    for run in runs.runs:
-        if run["name"] == left_out:
-            continue
-        if "window_s" in run:
-            raise InputError(f"--jacobian ad: run {run['name']} has a window_s; the AD "
-                             "derivatives are of whole runs: use --jacobian fd")
-        runs.metrics(run, x)                              # sets the case's p at x
-        case = runs.cases[run["name"]]
-        names = case.model.parameters.names
-        gradients, metrics = metric_sensitivities(case, names, run["duration_s"], method="ad")
-        value = dict(zip(names, case.p))
-        for metric in run["fit"]:
-            row = []
-            for j in free:
-                pattern = runs.estimates[j]["pattern"]
-                row.append(sum(gradients[metric][n] * value[n] for n in names
-                               if fnmatch.fnmatchcase(n, pattern))
-                           / metrics[metric] / run["uncertainty"])
-            blocks.append(row)
-    return np.array(blocks)
-
-
-def _solve(runs: _Runs, x0, free, bounds, step, jacobian, left_out=None):
+def _solve(runs: _Runs, x0, free, bounds, step, left_out=None):
     from scipy.optimize import least_squares
 
     def full(z):
@@ -392,8 +369,7 @@ def _solve(runs: _Runs, x0, free, bounds, step, jacobian, left_out=None):
         return x
 
     def jac(z):
-        return (_ad_jacobian(runs, full(z), free, left_out) if jacobian == "ad"
-                else _jacobian(runs, full(z), free, step, left_out))
+        return _jacobian(runs, full(z), free, step, left_out)
 
     low = np.array([bounds[j][0] for j in free])
     high = np.array([bounds[j][1] for j in free])
@@ -420,13 +396,11 @@ def _identification(J, free, estimates, bounds):
     return covariance, [n for n in names if n in bad]
 
 
-def calibrate(vehicle, measurements_path, estimate_names=None, step=0.02, jacobian="fd",
+def calibrate(vehicle, measurements_path, estimate_names=None, step=0.02,
               progress=None) -> dict:
     """The fit of the vehicle's estimates to the measured runs (see the module's text)."""
     from .vehicles import vehicle_path
     from .vehicles.files import load
-    if jacobian not in ("fd", "ad"):
-        raise InputError(f"--jacobian must be fd or ad, got {jacobian!r}")
     if not (math.isfinite(step) and 1e-4 <= step <= 0.2):
         raise InputError(f"--step must lie in 1e-4 .. 0.2 (on the log scale), got {step}")
     start = time.perf_counter()
@@ -448,7 +422,7 @@ def calibrate(vehicle, measurements_path, estimate_names=None, step=0.02, jacobi
     file_rows = runs.rows(zero)
     free = list(range(n))
     runs._tell(f"fitting {n} estimates to {file_rows.size} measured metrics")
-    x, solution = _solve(runs, zero, free, bounds, step, jacobian)
+    x, solution = _solve(runs, zero, free, bounds, step)
     J = np.atleast_2d(solution.jac)
     covariance, unidentified = _identification(J, free, estimates, bounds)
     if unidentified:
@@ -456,7 +430,7 @@ def calibrate(vehicle, measurements_path, estimate_names=None, step=0.02, jacobi
         held = np.array([0.0 if estimates[j]["name"] in unidentified else x[j] for j in range(n)])
         if free:
             runs._tell(f"refitting without {', '.join(unidentified)} (not identified)")
-            x, solution = _solve(runs, held, free, bounds, step, jacobian)
+            x, solution = _solve(runs, held, free, bounds, step)
             J = np.atleast_2d(solution.jac)
             covariance = np.linalg.pinv(J.T @ J)
         else:
@@ -468,13 +442,13 @@ def calibrate(vehicle, measurements_path, estimate_names=None, step=0.02, jacobi
     if covariance is not None:
         covariance = covariance * inflation
     report = _report(estimates, x, free, covariance, bounds, unidentified)
-    loo = _leave_one_out(runs, x, free, bounds, step, jacobian)
+    loo = _leave_one_out(runs, x, free, bounds, step)
     return {"vehicle": spec["name"], "vehicle_file": spec["file"],
             "measurements": str(measurements_path),
             "measurements_sha256": hashlib.sha256(
                 read_text(measurements_path, "measurements file").encode()).hexdigest(),
             "models": sorted({c.vehicle.spec["model"] for c in runs.cases.values()}),
-            "jacobian": jacobian, "step": step, "estimates": report,
+            "step": step, "estimates": report,
             "correlations": _correlations(covariance, [estimates[j]["name"] for j in free]),
             "unidentified": unidentified,
             "chi2": chi2, "metrics_fitted": m, "dof": m - k, "se_inflation": math.sqrt(inflation),
@@ -513,14 +487,14 @@ def _correlations(covariance, names) -> dict:
     return {a: {b: float(r[i, k]) for k, b in enumerate(names)} for i, a in enumerate(names)}
 
 
-def _leave_one_out(runs: _Runs, x, free, bounds, step, jacobian) -> dict:
+def _leave_one_out(runs: _Runs, x, free, bounds, step) -> dict:
     """Each run's metrics predicted by the fit refitted without it (from the full fit)."""
     if len(runs.runs) < 2 or not free:
         return {}
     out = {}
     for run in runs.runs:
         runs._tell(f"leave-one-out: without {run['name']}")
-        refit, _ = _solve(runs, x, free, bounds, step, jacobian, left_out=run["name"])
+        refit, _ = _solve(runs, x, free, bounds, step, left_out=run["name"])
         out[run["name"]] = runs.metrics(run, refit)
     return out
 

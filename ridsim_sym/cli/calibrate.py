@@ -22,10 +22,6 @@ def add(sub):
                      help="the overlay vehicle file written (default: beside the measurements, "
                           "MEASUREMENTS-calibrated.toml); an existing one is kept unless --force")
     cal.add_argument("--force", action="store_true", help="replace an existing overlay file")
-    cal.add_argument("--jacobian", default="fd", choices=["fd", "ad"],
-                     help="central differences of whole runs (default; right over courses, "
-                          "where a wheel crossing a vertex switches its force law) or AD "
-                          "through IDAS (smooth ground only)")
     cal.add_argument("--step", type=float, default=0.02,
                      help="the difference step on each estimate's log scale (default 0.02)")
     json_option(cal)
@@ -48,8 +44,7 @@ def cmd_calibrate(args):
     bar = progress_bar(args, total=None, bar_format="{desc} [{elapsed}]")
     tell = None if bar is None else (lambda text: bar.set_description_str(text))
     try:
-        fit = calibrate(args.vehicle, measurements, names, step=args.step,
-                        jacobian=args.jacobian, progress=tell)
+        fit = calibrate(args.vehicle, measurements, names, step=args.step, progress=tell)
     finally:
         if bar is not None:
             bar.close()
