@@ -34,8 +34,8 @@ from .errors import InputError
 from .io.files import written
 from .ride.absorbed_power import DEFAULT_FORM, FORMS, response
 from .ride.metrics import power_key
-from .speeds import (RIDE_LIMIT_W, STATIONARY_S, SETTLE_S, TOP_SPEED_KMH, RunPlan, drive,
-                     run_at, speed_search)
+from .speeds import (STATIONARY_S, SETTLE_S, TOP_SPEED_KMH, RunPlan, drive, run_at,
+                     spectral_start, speed_search)
 from .study import inputs_fingerprint, job_digest, recorded_job
 
 RMS_IN = (0.5, 1.0, 1.5, 2.0, 2.5, 3.0, 3.5)       # NRMM's roughness range (thesis sec 1.2)
@@ -181,44 +181,15 @@ def plan_nrmm(vehicle, model=None, rms_in=RMS_IN, heights_in=HEIGHTS_IN, seeds=3
     return plan
 
 
-SPECTRAL_SPEEDS = 24          # the speeds the spectral estimate is evaluated at, over the range
-
-
 def spectral_starts(plan: NrmmPlan) -> dict:
-    """{rms in: km/h} where each roughness's ride limit is expected: the speed at which the
-    spectral estimate of the ride metric (ride/spectral.py: the linearised model at static
-    equilibrium through the first course sample's PSD) reaches the limit, interpolated on log
-    scales between the SPECTRAL_SPEEDS geometric speeds that bracket it; the range's end where
-    it does not cross inside. The estimate is linear (docs/spectral_vs_time.md: 0.7-2x the
-    runs' absorbed power on LETE48), so it only says where to begin: the search itself runs
-    the model."""
-    from .ride.spectral import profile_psd, spectral_ride
-    from .solvers.linear import linearize
+    """{rms in: km/h} where each roughness's ride limit is expected (speeds.spectral_start on
+    the first course sample's PSD), from one linearisation of the vehicle."""
     case = pipeline.prepare(plan.vehicle, "flat", model=plan.model, compile_c=False)
-    settled = pipeline.equilibrium(case)
-    linear = linearize(case.model, case.p, settled.q)
-    seated = "seat_acc_y" in linear.outputs
-    output = "seat_acc_y" if seated else "hull_acc_y"
-    limit = RIDE_LIMIT_W
-    low, top = plan.bracket
-    speeds = np.geomspace(low, top, SPECTRAL_SPEEDS)
-    starts = {}
-    for rms in plan.rms_in:
-        first = next(s for s in plan.searches if s.kind == "ride" and s.value_in == rms)
-        psd = profile_psd(first.profile)
-        power = np.array([spectral_ride(linear, first.profile, v * pipeline.KMH, output, psd,
-                                        plan.absorbed_power)["absorbed_power_w"]
-                          for v in speeds])
-        above = np.flatnonzero(power >= limit)
-        if not above.size:
-            starts[rms] = top
-        elif above[0] == 0:
-            starts[rms] = low
-        else:
-            k = above[0]
-            w = math.log(limit / power[k - 1]) / math.log(power[k] / power[k - 1])
-            starts[rms] = float(speeds[k - 1] * (speeds[k] / speeds[k - 1]) ** w)
-    return starts
+    linear = pipeline.linearize(case)
+    return {rms: spectral_start(linear, next(s for s in plan.searches if s.kind == "ride"
+                                              and s.value_in == rms).profile,
+                                plan.bracket, plan.absorbed_power)
+            for rms in plan.rms_in}
 
 
 def run_search(job) -> dict:

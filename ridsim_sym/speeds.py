@@ -99,6 +99,32 @@ def speed_search(low, high, limit, tol_kmh=0.2, start=None):
 
 
 HINT_RATIO = 1.2           # a hinted search's steps from its start towards the crossing
+SPECTRAL_SPEEDS = 24       # the speeds a spectral start is estimated at, over the bracket
+
+
+def spectral_start(linear, profile, bracket, absorbed_power=DEFAULT_FORM) -> float:
+    """Where a ride limit on `profile` is expected: the speed at which the spectral estimate
+    of the ride metric (ride/spectral.py: the StateSpace `linear` at static equilibrium
+    through the profile's PSD; the driver's seat, or the hull c.g. without a seat) reaches
+    RIDE_LIMIT_W, interpolated on log scales between the SPECTRAL_SPEEDS geometric speeds of
+    the bracket that enclose it; the bracket's end where it does not cross inside. The
+    estimate is linear (docs/spectral_vs_time.md: 0.7-2x the runs' absorbed power on LETE48),
+    so it only says where a search begins: the search itself runs the model."""
+    from .ride.spectral import profile_psd, spectral_ride
+    output = "seat_acc_y" if "seat_acc_y" in linear.outputs else "hull_acc_y"
+    low, high = bracket
+    speeds = np.geomspace(low, high, SPECTRAL_SPEEDS)
+    psd = profile_psd(profile)
+    power = np.array([spectral_ride(linear, profile, v * pipeline.KMH, output, psd,
+                                    absorbed_power)["absorbed_power_w"] for v in speeds])
+    above = np.flatnonzero(power >= RIDE_LIMIT_W)
+    if not above.size:
+        return float(high)
+    k = above[0]
+    if k == 0:
+        return float(low)
+    w = math.log(RIDE_LIMIT_W / power[k - 1]) / math.log(power[k] / power[k - 1])
+    return float(speeds[k - 1] * (speeds[k] / speeds[k - 1]) ** w)
 
 
 def _hinted(low, high, limit, tol_kmh, start):
@@ -232,7 +258,7 @@ class RunPlan:
 def limiting_speed(vehicle, course, kind="shock", bracket=(5.0, 60.0), t_end=None,
                    distance_m=None, tol_kmh=0.2, model=None, wheel=None, track=None, seed=None,
                    progress=None, stationary_s=None, absorbed_power=DEFAULT_FORM,
-                   overrides=None, start_kmh=None):
+                   overrides=None, start_kmh="spectral"):
     """The first speed in `bracket` (km/h) at which the metric of `kind` reaches its limit.
 
     A shock run covers the whole crossing at the speed being tried (the course's length plus
@@ -243,7 +269,9 @@ def limiting_speed(vehicle, course, kind="shock", bracket=(5.0, 60.0), t_end=Non
     hull_absorbed_power_w), and the note says so. `seed`: the sample of a synthetic random
     course. `progress(speed_kmh, value)` is told of every run. `absorbed_power`: the form of
     a ride limit's absorbed power (RunPlan.make). `overrides`: {parameter: value} (SI).
-    `start_kmh`: where the limit is expected (speed_search's `start`)."""
+    `start_kmh`: where the search begins (speed_search's `start`): a speed; "spectral", a ride
+    search at the spectral estimate of its limit (spectral_start) and a shock search at the
+    bracket's bottom; None, the scan from the bottom."""
     prepared = pipeline.prepare(vehicle, course, model=model, wheel=wheel, track=track,
                                 speed_kmh=bracket[0], overrides=overrides, seed=seed)
     plan = RunPlan.make(prepared.vehicle.spec, prepared.course, kind, bracket, t_end,
@@ -257,6 +285,9 @@ def limiting_speed(vehicle, course, kind="shock", bracket=(5.0, 60.0), t_end=Non
             progress(float(v_kmh), value)
         return value
 
+    if start_kmh == "spectral":
+        start_kmh = (spectral_start(pipeline.linearize(prepared), prepared.course, plan.bracket,
+                                    absorbed_power) if kind == "ride" else None)
     speed, note = drive(speed_search(*plan.bracket, plan.limit, tol_kmh, start_kmh), evaluate)
     return LimitingSpeed(kind, plan.metric, plan.limit, speed, "; ".join([note, *plan.notes]),
                          curve)

@@ -153,3 +153,23 @@ def test_a_search_started_at_a_hint_finds_the_same_crossing_in_fewer_runs(start)
         calls.clear()
         assert drive(speed_search(3.0, 64.0, limit, 0.2, hint),
                      lambda v: calls.append(v) or 0.5) == (None, told) and len(calls) == 1
+
+
+def test_a_ride_search_begins_at_the_spectral_estimate_and_ends_where_the_scan_does():
+    """limiting_speed's ride search starts at speeds.spectral_start (the linearised model's
+    absorbed power over the course's PSD reaching 6 W): the two-axle example over LETE48 gets
+    the scan's limit within the tolerance. Its estimate is 50 % high there (12.6 km/h against
+    8.4: stops and lift-off make the runs rougher than the linear model,
+    docs/spectral_vs_time.md), so it saves no run here; nearer, it does (the nrmm test)."""
+    from ridsim_sym import pipeline
+    from ridsim_sym.components import course
+    from ridsim_sym.speeds import limiting_speed, spectral_start
+    vehicle = str(EXAMPLES / "two-axle.toml")
+    hinted = limiting_speed(vehicle, "lete48", "ride", bracket=(3.0, 60.0))
+    scanned = limiting_speed(vehicle, "lete48", "ride", bracket=(3.0, 60.0), start_kmh=None)
+    assert hinted.speed_kmh == pytest.approx(scanned.speed_kmh, abs=0.3, rel=0.01)
+    assert len(hinted.curve) <= len(scanned.curve) and scanned.curve[0][0] == 3.0
+    linear = pipeline.linearize(pipeline.prepare(vehicle, "lete48", compile_c=False))
+    assert hinted.curve[0][0] == pytest.approx(spectral_start(linear, course("lete48"),
+                                                              (3.0, 60.0)), rel=1e-6)
+    assert 1.2 < hinted.curve[0][0] / hinted.speed_kmh < 1.8

@@ -27,6 +27,10 @@ def add(sub):
     limits.add_argument("--out", default="results/ridsim_runs.h5")
     limits.add_argument("--plot", default=None, help="PNG of the metric against speed, with "
                                                      "the limit")
+    limits.add_argument("--scan", action="store_true",
+                        help="begin every search at the bracket's bottom (default: a ride search "
+                             "at the spectral estimate of its limit, a band's other searches at "
+                             "the file's values' limit)")
     band_options(limits, "the limit's 5-95 %% interval: the search at every point of a Latin "
                          "hypercube over the vehicle's estimates, on the model's other forms and "
                          "on further samples of a synthetic course (docs/uncertainty.md; the "
@@ -45,7 +49,7 @@ def _band(args, course, options):
                          "drop --seeds")
     check_band_options(args)
     options = {k: v for k, v in options.items() if k in ("bracket", "t_end", "stationary_s",
-                                                         "absorbed_power")}
+                                                         "absorbed_power", "start_kmh")}
     plan = plan_searches(args.vehicle, course, args.kind, args.samples, args.band_seed,
                          args.model, options=options)
     bar = StudyProgress(args)
@@ -98,7 +102,8 @@ def cmd_limits(args):
     options = {"kind": args.kind, "bracket": (low, high), "t_end": args.t_end,
                "model": args.model, "progress": told,
                "stationary_s": STATIONARY_S if parametric and args.kind == "ride" else None,
-               "absorbed_power": args.absorbed_power}
+               "absorbed_power": args.absorbed_power, **({"start_kmh": None} if args.scan
+                                                         else {})}
     if args.bands:
         _band(args, course, options)
         return
