@@ -14,10 +14,12 @@ from __future__ import annotations
 
 import hashlib
 import json
+import math
 import time
 
 from .bands import FORMS, SEEDS, hypercube, points, sampled_estimates, summarise, widen
 from .errors import InputError
+from .speeds import TOP_SPEED_KMH
 
 
 def plan_searches(vehicle, course, kind, samples, seed, model=None, forms=FORMS,
@@ -49,10 +51,12 @@ def plan_searches(vehicle, course, kind, samples, seed, model=None, forms=FORMS,
                        "course": course, "kind": kind, "samples": samples, "seed": seed,
                        "jobs": jobs, "options": options}, sort_keys=True, default=str)
     digest = hashlib.sha256(text.encode()).hexdigest()[:16]
+    low, high = options.get("bracket", (5.0, 60.0))
+    top = float(spec.get("max_speed_kmh", TOP_SPEED_KMH))
     return {"name": f"{kind}_{course}_{samples}_{seed}".replace(":", "_"), "digest": digest,
             "vehicle": str(vehicle), "course": course, "kind": kind, "jobs": jobs,
             "estimates": estimates, "problem": problem, "unit": unit, "options": options,
-            "forms": forms, "model": model}
+            "forms": forms, "model": model, "range_kmh": (float(low), min(float(high), top))}
 
 
 def search(job) -> dict:
@@ -73,7 +77,7 @@ def search(job) -> dict:
                                model=job["model"], wheel=job["wheel"], track=job["track"],
                                seed=job["seed"], overrides=values or None, **job["options"])
         return {"key": job["key"], "status": "ok", "speed_kmh": found.speed_kmh,
-                "note": found.note, "runs": len(found.curve),
+                "note": found.note, "runs": len(found.curve), "bound_kmh": _bound(found),
                 "wall_s": time.perf_counter() - start}
     except Exception as error:                     # the band goes on without this search
         first = (str(error).strip().splitlines() or [type(error).__name__])[0]
@@ -103,7 +107,7 @@ def run_limit_band(plan, out, executor, progress=None, seeds=None) -> dict:
         first = [] if hinted else [job for job in pending if job["key"] == POINT_KEY]
         for batch in (first, [job for job in pending if job not in first]):
             if batch and not hinted and batch is not first:
-                hint = _hint(rows.get(POINT_KEY), plan["options"].get("bracket"))
+                hint = _hint(rows.get(POINT_KEY))
                 batch = [dict(job, options=dict(job["options"], start_kmh=hint))
                          for job in batch]
             for _, row in executor.map_unordered(search, batch):
@@ -119,32 +123,51 @@ def run_limit_band(plan, out, executor, progress=None, seeds=None) -> dict:
 POINT_KEY = "point-000"       # the search at the file's values: the others start from its answer
 
 
-def _hint(point, bracket):
+def _bound(found):
+    """The end of the speed range a search left by without a limit (its last speed when the
+    metric stayed below, its first when it already exceeded); None when it found one."""
+    if found.speed_kmh is not None or not found.curve:
+        return None
+    return (found.curve[-1][0] if found.note.startswith("stays below")
+            else found.curve[0][0] if found.note.startswith("exceeds") else None)
+
+
+def _hint(point):
     """Where the other searches start: the point search's limit, or the end of the range it
     left by; None (the scan from the bottom) when it failed."""
     if point is None or point["status"] != "ok":
         return None
-    if point["speed_kmh"] is not None:
-        return point["speed_kmh"]
-    low, high = bracket or (None, None)
-    return high if point["note"].startswith("stays below") else \
-        low if point["note"].startswith("exceeds") else None
+    return point["speed_kmh"] if point["speed_kmh"] is not None else point.get("bound_kmh")
 
 
 def summarise_band(plan, rows, kept, wall_s, seeds=None) -> dict:
     """The interval of a limit from its searches' speeds; `seeds`: the limits of further
-    samples of the course searched elsewhere (an nrmm job's own seeds), beside the plan's."""
-    speed = lambda key: (rows.get(key) or {}).get("speed_kmh")
+    samples of the course searched elsewhere (an nrmm job's own seeds), beside the plan's.
+
+    A search that found no limit in the range is censored, not dropped: it counts at the
+    range's end it left by (a sample never limited below the top speed is at least that
+    fast), so the interval of a limit near the range's end is not that of the samples that
+    happened to cross it. The interval is clipped to the range, and `p5_at_range_end` /
+    `p95_at_range_end` say where it reaches an end: beyond it the model says nothing."""
+    def speed(key):
+        row = rows.get(key) or {}
+        return row.get("speed_kmh") if row.get("speed_kmh") is not None else \
+            row.get("bound_kmh")
     points_ = [speed(job["key"]) for job in plan["jobs"] if job["key"].startswith("point-")]
     forms = [speed(job["key"]) for job in plan["jobs"] if job["key"].startswith("form-")]
     seeds = [speed(job["key"]) for job in plan["jobs"] if job["key"].startswith("seed-")] + \
         list(seeds or [])
     row = widen(summarise(points_, plan["unit"], plan["problem"]),
                 {"form": forms, "seed": seeds})
-    found = sum(v is not None for v in points_)
+    low, high = plan.get("range_kmh", (-math.inf, math.inf))
+    clip = lambda v: v if v is None or not math.isfinite(v) else min(max(v, low), high)
+    ends = {"p5_at_range_end": bool(row["p5"] <= low), "p95_at_range_end": bool(row["p95"] >= high)}
+    point = (rows.get(POINT_KEY) or {}).get("speed_kmh")
+    found = sum((rows.get(job["key"]) or {}).get("speed_kmh") is not None
+                for job in plan["jobs"] if job["key"].startswith("point-"))
     return {"vehicle": plan["vehicle"], "course": plan["course"], "kind": plan["kind"],
-            "model": plan["model"], "speed_kmh": row["point"], "p5_kmh": row["p5"],
-            "p95_kmh": row["p95"], "median_kmh": row["median"],
+            "model": plan["model"], "speed_kmh": point, "p5_kmh": clip(row["p5"]),
+            "p95_kmh": clip(row["p95"]), "median_kmh": clip(row["median"]), **ends,
             "p5_parameters_kmh": row["p5_parameters"],
             "p95_parameters_kmh": row["p95_parameters"], "s_form": row["s_form"],
             "s_seed": row["s_seed"], "half_width": row["half_width"],
@@ -200,7 +223,10 @@ def run_curve_bands(nrmm_plan, report, out, executor, samples, seed, progress=No
         told = None if progress is None else (lambda n, _t, d=done: progress(d + n, total))
         if kind == "ride":
             row = next(r for r in report["ride"] if r["rms_in"] == value)
-            band = run_limit_band(plan, out, executor, told, seeds=row["by_seed"][1:])
+            ends = {"above range": plan["range_kmh"][1], "below range": plan["range_kmh"][0]}
+            seeds_ = [v if v is not None else ends.get(outcome)        # censored, as above
+                      for v, outcome in zip(row["by_seed"][1:], row["outcomes"][1:])]
+            band = run_limit_band(plan, out, executor, told, seeds=seeds_)
         else:
             row = next(r for r in report["shock"] if r["height_in"] == value)
             band = run_limit_band(plan, out, executor, told)
@@ -209,7 +235,8 @@ def run_curve_bands(nrmm_plan, report, out, executor, samples, seed, progress=No
             summary[key] += band[key]
         row.update({key: band[key] for key in (
             "p5_kmh", "p95_kmh", "median_kmh", "p5_parameters_kmh", "p95_parameters_kmh",
-            "s_form", "s_seed", "samples_found")}, band_point_kmh=band["speed_kmh"])
+            "s_form", "s_seed", "samples_found", "p5_at_range_end", "p95_at_range_end")},
+            band_point_kmh=band["speed_kmh"])
         summary.setdefault("estimates", band["estimates"])
         summary.setdefault("forms", list(band["forms"]))
     summary["wall_s"] = time.perf_counter() - start

@@ -433,10 +433,16 @@ COLUMNS = {       # a curve table's columns (archive /nrmm/ride, /nrmm/shock): u
     "s_seed": ("-", "the course samples' log spread"),
     "samples_found": ("-", "hypercube points with a limit in the range"),
     "band_point_kmh": ("km/h", "the band's search at the file's values (first course sample)"),
+    "p5_at_range_end": ("-", "1: the 5 % point is the speed range's bottom (the limit lies "
+                             "below it there)"),
+    "p95_at_range_end": ("-", "1: the 95 % point is the speed range's top (the limit lies "
+                              "beyond it there)"),
 }
 CSV_COLUMNS = ("curve", "value_in", "value_m", "rms_nrmm_in", "speed_kmh", "std_kmh", "min_kmh",
                "max_kmh", "seeds", "found", "measured_at", "note")
-BAND_COLUMNS = ("p5_kmh", "p95_kmh")        # the CSV's, when the curves have intervals
+# the CSV's, when the curves have intervals (an end at 1: the interval reaches the speed range's
+# end there, and says only that the limit lies beyond it)
+BAND_COLUMNS = ("p5_kmh", "p95_kmh", "p5_at_range_end", "p95_at_range_end")
 
 
 def write_curves(out, plan: NrmmPlan, report) -> Path:
@@ -461,13 +467,14 @@ def write_curves(out, plan: NrmmPlan, report) -> Path:
     units = {"curve": "-", "value_in": "in", "value_m": "m", "rms_nrmm_in": "in",
              "speed_kmh": "km/h", "std_kmh": "km/h", "min_kmh": "km/h", "max_kmh": "km/h",
              "seeds": "-", "found": "-", "measured_at": "-", "note": "-", "p5_kmh": "km/h",
-             "p95_kmh": "km/h"}
+             "p95_kmh": "km/h", "p5_at_range_end": "-", "p95_at_range_end": "-"}
     with written(path) as scratch, open(scratch, "w", newline="") as handle:
         writer = csv.DictWriter(handle, columns, extrasaction="ignore")
         writer.writeheader()
         writer.writerow(units)
         for row in rows:
             writer.writerow({k: "" if row.get(k) is None or row[k] != row[k] else
+                             int(row[k]) if isinstance(row[k], bool) else
                              (f"{row[k]:.4g}" if isinstance(row[k], float) else row[k])
                              for k in columns})
     write_table(out, "nrmm", {"ride": report["ride"], "shock": report["shock"]},

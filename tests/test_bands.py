@@ -237,3 +237,26 @@ def test_a_frequency_table_is_banded_over_the_estimates_that_reach_its_model(tmp
         "Table 3.5": 4, "Table 5.3": 4, "Table 4.4": 5, "Table 4.9": 4, "Table 6.2": 1,
         "Table 6.4": 1}
     assert not any(tables["Table 4.4"] + tables["Table 4.9"]) and all(tables["Table 3.5"])
+
+
+def test_a_search_without_a_limit_in_the_range_counts_at_its_end_and_the_interval_stops_there():
+    """summarise_band censors: samples never limited below the top count at the top (not
+    dropped, which would leave the interval of the few that crossed), and an interval that
+    quadrature widening pushes past the range is clipped there and says so."""
+    from ridsim_sym.bands import hypercube
+    from ridsim_sym.limit_bands import summarise_band
+    problem, unit = hypercube(["X"], 8, 0)
+    jobs = [{"key": f"point-{k:03d}"} for k in range(9)] + [{"key": "form-II-file-file"}]
+    speeds = [40.0, 30.0, 35.0, None, None, None, None, None, 45.0]
+    rows = {f"point-{k:03d}": {"status": "ok", "speed_kmh": v, "runs": 1,
+                               "bound_kmh": None if v is not None else 64.0}
+            for k, v in enumerate(speeds)}
+    rows["form-II-file-file"] = {"status": "ok", "speed_kmh": 20.0, "runs": 1}
+    plan = {"vehicle": "v", "course": "c", "kind": "ride", "model": "III", "jobs": jobs,
+            "unit": unit, "problem": problem, "forms": [("II", None, None)],
+            "estimates": [{"name": "X"}], "range_kmh": (3.0, 64.0)}
+    band = summarise_band(plan, rows, 0, 0.0)
+    assert band["speed_kmh"] == 40.0 and band["samples_found"] == 4
+    assert band["p95_kmh"] == 64.0 and band["p95_at_range_end"]       # half never limited
+    assert band["median_kmh"] == 64.0 and not band["p5_at_range_end"]
+    assert 3.0 < band["p5_kmh"] < 30.0                              # MODEL II's 20 widens it

@@ -357,9 +357,11 @@ def test_nrmm_bands_give_each_limit_its_interval_and_resume_after_a_kill(tmp_pat
     assert ride["p5_kmh"] <= ride["p5_parameters_kmh"] < ride["p95_parameters_kmh"] \
         <= ride["p95_kmh"]
     # the 4 in half-round limits the file's vehicle below 3 km/h (its point contact wheels),
-    # and so does the band's search at its values; softer samples are limited above it
+    # and so does the band's search at its values; softer samples are limited above it: the
+    # interval starts at the range's bottom, and says so
     assert shock["outcome"] == "below range" and shock["band_point_kmh"] is None
-    assert 3.0 < shock["p5_kmh"] < shock["p95_kmh"] and 0 < shock["samples_found"] < 9
+    assert shock["p5_kmh"] == 3.0 and shock["p5_at_range_end"]
+    assert 3.0 < shock["p95_kmh"] and 0 < shock["samples_found"] < 9
     assert ride["s_seed"] > 0 and shock["s_seed"] == 0          # only the ride has samples
     assert ride["p5_kmh"] < ride["p5_parameters_kmh"]            # and they widen it
     rows = list(csv.DictReader(open(out.with_suffix(".csv"))))

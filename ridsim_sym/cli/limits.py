@@ -66,7 +66,8 @@ def _band(args, course, options):
     number = lambda v: "none in the bracket" if v is None or not math.isfinite(v) \
         else f"{v:.1f} km/h"
     print(f"{args.vehicle} on {course}: {args.kind}-limiting speed {number(report['speed_kmh'])}"
-          f" at the file's values; 5-95 %: {number(report['p5_kmh'])} - "
+          f" at the file's values; 5-95 %: {'<= ' if report['p5_at_range_end'] else ''}"
+          f"{number(report['p5_kmh'])} - {'>= ' if report['p95_at_range_end'] else ''}"
           f"{number(report['p95_kmh'])} (the estimates alone "
           f"{number(report['p5_parameters_kmh'])} - {number(report['p95_parameters_kmh'])}; "
           f"model forms s = {report['s_form']:.3f}, course samples s = {report['s_seed']:.3f})")

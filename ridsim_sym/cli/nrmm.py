@@ -119,5 +119,9 @@ def _number(value, form) -> str:
 
 
 def _interval(row) -> str:
+    """"12.7-21.1", with an end at the speed range's written <=3.0 or >=64.0."""
     low, high = row.get("p5_kmh"), row.get("p95_kmh")
-    return "-" if low is None or high is None or low != low else f"{low:.1f}-{high:.1f}"
+    if low is None or high is None or low != low:
+        return "-"
+    return (f"{'<=' if row.get('p5_at_range_end') else ''}{low:.1f}-"
+            f"{'>=' if row.get('p95_at_range_end') else ''}{high:.1f}")
