@@ -22,6 +22,11 @@ from .errors import InputError
 from .speeds import TOP_SPEED_KMH
 
 
+# The recorded rows' format: 2 keeps where a search without a limit left the range (bound_kmh,
+# censored at it); rows of format 1 lack it, and a plan of format 2 does not reuse them.
+ROWS_FORMAT = 2
+
+
 def plan_searches(vehicle, course, kind, samples, seed, model=None, forms=FORMS,
                   seeds=SEEDS, options=None) -> dict:
     """The searches of a limit's band: {name, digest, jobs: [{key, point, model, wheel,
@@ -49,7 +54,8 @@ def plan_searches(vehicle, course, kind, samples, seed, model=None, forms=FORMS,
     options = dict(options or {})
     text = json.dumps({"vehicle": str(vehicle), "file": spec,
                        "course": course, "kind": kind, "samples": samples, "seed": seed,
-                       "jobs": jobs, "options": options}, sort_keys=True, default=str)
+                       "jobs": jobs, "options": options, "rows": ROWS_FORMAT},
+                      sort_keys=True, default=str)
     digest = hashlib.sha256(text.encode()).hexdigest()[:16]
     low, high = options.get("bracket", (5.0, 60.0))
     top = float(spec.get("max_speed_kmh", TOP_SPEED_KMH))

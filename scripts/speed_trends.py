@@ -19,7 +19,9 @@ What is measured:
     on its own: its trend ratios, the disclosed run's errors, and the 8" sprocket gap and force
     (scripts/sprocket_ground.py's crossing);
   * seat peak, seat rms and pitch rms against speed, 10-35 km/h, both obstacles, configs B, C
-    and D, MODEL II and III (the figure), and the sine course's pitch rms.
+    and D, MODEL II and III (the figure), and the sine course's pitch rms;
+  * the pitch energy against the record windows, and the seat peak through a cushion filter
+    (the measured channel is the driver-seat interface).
 """
 from __future__ import annotations
 
@@ -180,6 +182,51 @@ def force_table(vehicle):
     return table, peaks
 
 
+def windows_and_interface(vehicle) -> list[str]:
+    """Two readings of the 6" trend that no parameter expresses, on config B's Table 3.3 runs:
+    (1) the pitch acceleration's energy (its square integrated over the record) against the
+    record window, which shortens with speed (3.0, 2.5, 1.8 s): an rms over a shorter record
+    of the same transient is higher by sqrt(T1 / T2); (2) the measured channel is the
+    driver-seat interface (sec 3.5), not the seat base the model (seat option (b)) gives:
+    the seat's vertical acceleration through a cushion-and-occupant base-excitation filter
+    (natural frequency f_n, damping ratio z) before the 25 Hz low-pass."""
+    import scipy.signal
+    runs = TABLE_3_3["B"]
+    traces = []
+    for v, w in runs:
+        _, result, m = metrics(vehicle, "half-round-6in", v, w, {})
+        t = np.asarray(result.t)
+        traces.append((t, np.asarray(result.outputs["seat_acc_y"]),
+                       lowpass(np.asarray(result.outputs["pitch_acc"]), 150.0), m))
+    lines = ["## The record windows, and the seat interface (config B)", "",
+             "| km/h | window s | pitch rms rad/s² | pitch energy (rad/s²)² s | the rms the "
+             "14.3 km/h energy would give over this window |", "|---|---|---|---|---|"]
+    energy0 = None
+    for (v, w), (t, _, pitch, m) in zip(runs, traces):
+        energy = float(np.sum(pitch ** 2) * (t[1] - t[0]))
+        energy0 = energy if energy0 is None else energy0
+        lines.append(f"| {v:g} | {w:g} | {m['pitch_rms_rad_s2']:.3f} | {energy:.2f} | "
+                     f"{np.sqrt(energy0 / w):.3f} |")
+
+    def peak_through(t, a, fn, z):
+        wn = 2 * np.pi * fn
+        _, y, _ = scipy.signal.lsim(([2 * z * wn, wn ** 2], [1, 2 * z * wn, wn ** 2]), a, t)
+        return float(np.max(np.abs(lowpass(y, 150.0)))) / 9.81
+
+    lines += ["", "The seat peak through a cushion-and-occupant filter (base excitation): the "
+              "14.3 km/h peak's error against the field, and the ratio 29.4 / 20.1 km/h (the "
+              "field: within 1.10; as run, rigid: "
+              f"x{traces[2][3]['seat_peak_g'] / traces[1][3]['seat_peak_g']:.2f})", "",
+              "| f_n Hz | damping ratio | 14.3 km/h peak % | 29.4 / 20.1 km/h |",
+              "|---|---|---|---|"]
+    for fn in (4.0, 5.0, 6.0, 8.0, 10.0):
+        for z in (0.2, 0.3, 0.5):
+            p = [peak_through(t, a, fn, z) for t, a, _, _ in traces]
+            lines.append(f"| {fn:g} | {z:g} | {100 * (p[0] / FIELD_6IN['seat_peak_g'] - 1):+.0f}"
+                         f" | x{p[2] / p[1]:.2f} |")
+    return lines + [""]
+
+
 def sweep(vehicles, model, changes=None):
     """{(config, course): [(speed, peak, rms, pitch)]} over SWEEP_KMH."""
     out = {}
@@ -263,6 +310,9 @@ def main():
                      + " | ".join(f"{b:.2f}" for _, b in cells) + " |")
     lines.append("")
 
+    log("windows and the seat interface")
+    lines += windows_and_interface(plain["B"])
+
     log("mechanisms")
     lines += ["## Each mechanism on its own (MODEL III)", "",
               "Trend: seat peak and pitch rms at 28-29 over 20-22 km/h, Table 3.3's runs; the "
@@ -340,6 +390,25 @@ READING = """## Reading
   ground there, and nothing static moves). Any depth from about 28 to 64 mm gives the same
   pattern (25 mm misses 12.8 km/h by 2 mm; 45 mm strikes harder). It raises the 8" seat peak
   at 12.8 and 18.9 km/h (docs/sprocket_ground.md) but not to the field's level above 2.5 g.
+- **The pitch rms's growth is the record window's.** Config B's pitch energy over the record
+  is nearly the same at 14.3, 20.1 and 29.4 km/h (the table above): the model's pitch rms
+  rises because Table 3.3's windows shorten (3.0 -> 2.5 -> 1.8 s; sqrt(2.5 / 1.8) = 1.18, the
+  x1.17 it rises). For the field's pitch rms not to rise over the same windows, the field's
+  pitch energy must fall by about 15 % from 20 to 29 km/h: the transient the hull receives
+  shrinks with speed, which a damper force that stops growing with the impact's rate (a
+  blow-off) would do, had the stops room for what the dampers then leave.
+- **The seat interface is not it.** The field channel is the driver-seat interface (sec
+  3.5), the model's the seat base. A cushion and its occupant filter the shorter impulse of
+  a faster crossing more, but over f_n 4-10 Hz and damping ratios 0.2-0.5 the ratio 29.4 /
+  20.1 km/h stays x1.19-1.48 (the table above): the trend lives below the cushion's
+  frequencies, in the hull.
+- **The track's moving mass is not it either.** The belt runs round the wheels at the
+  vehicle's speed relative to the hull, so the load it puts on a wheel it wraps is (T - m v^2)
+  times the wrap's geometry (an axially moving belt: m = 670 N/m / g = 68.3 kg/m; m v^2 is 1.1
+  kN at 14.3 km/h and 4.6 kN at 29.4, against T0 = 10 kN). Tried in a branch (the track's
+  forces of models 1-3 times that; not kept, so not in the table): B peak x1.27, pitch x1.20
+  (C x1.22 / x1.20, D x1.15 / x1.12), and the disclosed run's pitch rms -7.6 % (beyond 5 %):
+  the pitch ratio moves the wrong way.
 - **What is left to try** (not expressible as a parameter or an overlay, so not in the
   table): the track between the road wheels and the obstacle (the wheels roll on shoes laid
   over it, and at speed the belt bridges it: the contact models see the bare profile); a
