@@ -266,7 +266,8 @@ def trace_file_metrics(path: Path, where: str) -> dict:
 def chosen_estimates(spec: dict, names, asked=None) -> list[dict]:
     """The estimates fitted: those asked for by name (each must set parameters of the
     model), or every estimate with a range that `validate --bands` samples. Each gets its
-    bounds (its range, or the fitted range of an earlier calibration) and file value."""
+    bounds (its range, divided by an earlier calibration's scale) and value (the file's, times
+    that scale)."""
     entries = {e["name"]: e for e in spec.get("estimates", [])}
     if asked is None:
         chosen = [e["name"] for e in sampled_estimates(spec, names)]
@@ -289,8 +290,11 @@ def chosen_estimates(spec: dict, names, asked=None) -> list[dict]:
             raise InputError(f"--estimates: {name} ({pattern}) sets no parameter of this "
                              "model")
         low, high = entry.get("range", (0.5, 2.0))
-        out.append({"name": name, "pattern": pattern, "value": entry["value"],
-                    "unit": entry["unit"], "bounds": (float(low), float(high)),
+        # a calibrated vehicle's parameters already carry an earlier fit's scale: the bounds
+        # keep the total within the estimate's own range
+        earlier = spec.get("calibration", {}).get("scales", {}).get(pattern, 1.0)
+        out.append({"name": name, "pattern": pattern, "value": entry["value"] * earlier,
+                    "unit": entry["unit"], "bounds": (low / earlier, high / earlier),
                     "bounded_by": "its range" if "range" in entry
                     else "0.5-2x (the estimate states no range)"})
     return out
@@ -407,7 +411,9 @@ def calibrate(vehicle, measurements_path, estimate_names=None, step=0.02,
     measured = load_measurements(measurements_path)
     spec = load(vehicle_path(vehicle))
     said = measured.get("vehicle")
-    if said is not None and said not in (spec["name"], Path(str(vehicle)).stem):
+    calibrated_from = spec.get("calibration", {}).get("vehicle")    # an overlay's vehicle
+    if said is not None and said not in (spec["name"], Path(str(vehicle)).stem,
+                                         calibrated_from):
         raise InputError(f"{measurements_path}: vehicle = {said!r}, but the vehicle calibrated "
                          f"is {spec['name']!r}")
     from .components import course
@@ -444,6 +450,8 @@ def calibrate(vehicle, measurements_path, estimate_names=None, step=0.02,
     report = _report(estimates, x, free, covariance, bounds, unidentified)
     loo = _leave_one_out(runs, x, free, bounds, step)
     return {"vehicle": spec["name"], "vehicle_file": spec["file"],
+            "earlier_scales": dict(spec.get("calibration", {}).get("scales", {})),
+            "measured_vehicle": said or calibrated_from or spec["name"],
             "measurements": str(measurements_path),
             "measurements_sha256": hashlib.sha256(
                 read_text(measurements_path, "measurements file").encode()).hexdigest(),
@@ -550,6 +558,7 @@ def overlay_text(fit: dict, out: Path, command: str = "") -> str:
              f"name = {_toml(fit['vehicle'] + ' (calibrated)')}",
              f"description = {_toml('calibrated to ' + Path(fit['measurements']).name)}",
              "", "[calibration]",
+             f"vehicle = {_toml(fit['measured_vehicle'])}",
              f"source = {_toml(command or 'ridsim calibrate')}",
              f"measurements = {_toml(str(Path(fit['measurements']).resolve()))}",
              f"measurements_sha256 = {_toml(fit['measurements_sha256'])}",
@@ -558,7 +567,11 @@ def overlay_text(fit: dict, out: Path, command: str = "") -> str:
              f"unidentified = {_toml(fit['unidentified'])}",
              f"chi2 = {fit['chi2']!r}", f"metrics_fitted = {fit['metrics_fitted']}",
              "", "[calibration.scales]   # parameter pattern = factor on the file's value"]
-    lines += [f"{_toml(e['parameters'])} = {e['scale']!r}" for e in fitted]
+    # tables merge key by key over the file extended: a pattern an earlier calibration scaled
+    # gets the product (the scales apply to the original file's values)
+    earlier = fit.get("earlier_scales", {})
+    lines += [f"{_toml(e['parameters'])} = {e['scale'] * earlier.get(e['parameters'], 1.0)!r}"
+              for e in fitted]
     lines += ["", "[calibration.ranges]   # estimate = its fitted 5-95 % range, as factors on "
                   "the calibrated value (what the bands sample)"]
     spread = lambda e: [math.exp(-Z_5_95 * e["se_log"]), math.exp(Z_5_95 * e["se_log"])]

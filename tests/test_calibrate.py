@@ -218,3 +218,26 @@ def test_the_measurements_reference_and_its_json_schema_are_generated(capsys):
     with pytest.raises(jsonschema.ValidationError):
         jsonschema.validate({"runs": [{"name": "a"}]}, json_schema())
     assert set(MEASUREMENTS.keys) == {"vehicle", "description", "runs"}
+
+
+def test_calibrating_a_calibrated_vehicle_keeps_the_earlier_scale(small, capsys):
+    """The overlay of an overlay: tables merge key by key, so the second fit writes the product
+    of both scales (they apply to the original file's values); refitting the same runs then
+    lands where the first fit did, not back at the file's values times the small second scale."""
+    import json
+    folder, vehicle, measurements = small
+    first, second = folder / "first.toml", folder / "second.toml"
+    for source, out in ((vehicle, first), (first, second)):
+        assert main(["calibrate", str(source), str(measurements), "--estimates",
+                     "RATES,DAMPING", "--overlay", str(out), "--json"]) == 0
+        fit = json.loads(capsys.readouterr().out)
+    once = {e["name"]: e for e in calibrate(str(vehicle), measurements,
+                                            ["RATES", "DAMPING"])["estimates"]}
+    from ridsim_sym.components import course
+    from ridsim_sym.vehicles import vehicle as build
+    twice = build(str(second), course("flat")).model.parameters
+    plain = build(str(vehicle), course("flat")).model.parameters
+    assert twice["susp1_k"].default / plain["susp1_k"].default == pytest.approx(
+        once["RATES"]["scale"], rel=0.02)
+    assert {e["name"]: e["scale"] for e in fit["estimates"]} == pytest.approx(
+        {"RATES": 1.0, "DAMPING": 1.0}, abs=0.02)            # the second fit moves nothing

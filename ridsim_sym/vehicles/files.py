@@ -109,6 +109,8 @@ CALIBRATION = Schema({
                "estimate name = its fitted 5-95 % range as factors on the calibrated value: "
                "what the bands sample instead of the estimate's own range"),
     "fitted": ("any", None, False, "estimate name = [value, standard error] in its unit"),
+    "vehicle": ("str", None, False, "the vehicle the runs were measured on (a measurements "
+                                    "file's `vehicle` names it, or this overlay)"),
     "source": ("str", None, True, "the command that wrote it"),
     "measurements": ("str", None, False, "the measurements file fitted to"),
     "measurements_sha256": ("str", None, False, "its digest"),
