@@ -400,7 +400,7 @@ READING = """## Reading
 - **The seat interface is not it.** The field channel is the driver-seat interface (sec
   3.5), the model's the seat base. A cushion and its occupant filter the shorter impulse of
   a faster crossing more, but over f_n 4-10 Hz and damping ratios 0.2-0.5 the ratio 29.4 /
-  20.1 km/h stays x1.19-1.48 (the table above): the trend lives below the cushion's
+  20.1 km/h stays x1.24-1.48 (the table above): the trend lives below the cushion's
   frequencies, in the hull.
 - **The track's moving mass is not it either.** The belt runs round the wheels at the
   vehicle's speed relative to the hull, so the load it puts on a wheel it wraps is (T - m v^2)
