@@ -5,7 +5,10 @@ track 2, 6" half-round at 14.3 km/h, 2.5 s) and `lete48` (the same vehicle on th
 LETE48 course at 13.5 km/h, 20 s). For each: cold compile into an empty cache, then every
 integrator on the same compiled model (warm, median of repeats): wall time, steps, right-hand
 side or residual evaluations, Jacobians, error-test failures, the cost of one evaluation and of
-one Jacobian (in compiled code, mapped: no Python between evaluations) and their ratio, and three
+one Jacobian (in compiled code, mapped: no Python between evaluations) and their ratio, where
+the default integrator's wall time goes (`where`: the compiled right-hand sides and Jacobians,
+the Python callbacks around them, the integrator itself; steps and error-test failures are not
+reported by scikit-sundae's CVODE, so they stay null there), and three
 ratios: against scipy.integrate.solve_ivp (BDF, same tolerances, step bound and output grid,
 driven by the same compiled right-hand side and Jacobian through CasADi function buffers),
 against the default integrator, and against the thesis's MicroVAX run times
@@ -123,10 +126,53 @@ def _integrator_row(case, t_end, name, repeats):
     for _ in range(repeats + 1):          # the first builds the integrator (and IDAS's library)
         result, _, _, metrics = pipeline.run(case, t_end, integrator=name)
         walls.append(result.wall_s)
-    stats = {key: result.stats[key] for key in ("nsteps", "nfevals", "njevals", "netfails")}
+    stats = {key: result.stats.get(key) for key in ("nsteps", "nfevals", "njevals", "netfails",
+                                                     "residual_wall_s", "jacobian_wall_s")}
     return {"integrator": name, "wall_s": statistics.median(walls[1:]), "walls_s": walls[1:],
             **stats, "metrics": {key: metrics[key] for key in
                                  ("seat_peak_g", "seat_rms_g", "pitch_rms_rad_s2")}}, result
+
+
+def run_costs(case, result, repeats=5):
+    """(s per right-hand side, s per Jacobian) in compiled code, averaged over the states the
+    run passed through (its output grid, one mapped call each): the cost at the static state
+    is not the run's, for the contact gates skip the rays far from the ground."""
+    ode = case.model.system("cvodes")
+    count = result.t.size
+    t = np.reshape(result.t, (1, -1))
+    x = np.vstack([np.asarray(result.q).T, np.asarray(result.qd).T])
+    p = np.tile(np.append(case.p, 0.0)[:, None], (1, count))
+    empty = np.zeros((0, count))
+    best = lambda f, args: min(_timed(f, args) for _ in range(repeats)) / count
+    rhs = best(ode.map(count, "serial"), (t, x, empty, p, empty))
+    outs = [np.array(o) for o in ode.map(count, "serial")(t, x, empty, p, empty)]
+    jacobian = ode.jacobian().map(count, "serial")
+    return rhs, best(jacobian, (t, x, empty, p, empty, *outs))
+
+
+def _timed(function, args) -> float:
+    start = time.perf_counter()
+    function(*args)
+    return time.perf_counter() - start
+
+
+def where_the_time_goes(row, rhs_s, jac_s) -> dict:
+    """One run of an integrator (its row) split: the compiled right-hand sides and Jacobians
+    (their counts times the cost of one evaluation in compiled code over the run's states,
+    run_costs), the Python callbacks around them (the callbacks' measured wall time less
+    that), and the integrator itself (the rest). None where the integrator does not call back
+    into Python (CasADi's own)."""
+    compiled_rhs, compiled_jac = row["nfevals"] * rhs_s, row["njevals"] * jac_s
+    inside = (row.get("residual_wall_s") or 0.0) + (row.get("jacobian_wall_s") or 0.0)
+    if not inside:
+        return {"rhs_s": compiled_rhs, "jacobian_s": compiled_jac, "callbacks_s": None,
+                "callback_overhead_s": None, "integrator_s": None}
+    # the callbacks and the integrator are measured in the same run; the compiled costs in
+    # their own calls just after it, so on a machine whose speed swings between calls the
+    # overhead can come out below zero: it is then given as such, not hidden
+    return {"rhs_s": compiled_rhs, "jacobian_s": compiled_jac, "callbacks_s": inside,
+            "callback_overhead_s": inside - compiled_rhs - compiled_jac,
+            "integrator_s": row["wall_s"] - inside}
 
 
 def bench_case(name, repeats=3, ivp_window_s=2.5, integrators=INTEGRATORS, ivp_repeats=3):
@@ -160,6 +206,7 @@ def bench_case(name, repeats=3, ivp_window_s=2.5, integrators=INTEGRATORS, ivp_r
         archive_mb = archive.stat().st_size / 1e6
     wall = default["wall_s"]
     return {"name": name, "sim_time_s": t_end, "wall_s": wall, "compile_s": compile_s,
+            "where": where_the_time_goes(default, *run_costs(case, default_result)),
             "realtime_factor": t_end / wall, "integrator": DEFAULT,
             "speedup_vs_solve_ivp": ivp_wall / default_window_s,
             "speedup_vs_microvax": MICROVAX_S[name] / wall, "nsteps": default["nsteps"],

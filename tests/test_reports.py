@@ -5,6 +5,7 @@ from types import SimpleNamespace
 
 import h5py
 import numpy as np
+from pytest import approx
 
 from models import quarter_car
 from ridsim_sym.bench import solve_ivp_run
@@ -67,3 +68,24 @@ def test_calibration_tangent_column_is_the_same_mode_not_the_same_rank(monkeypat
                                [of["y_h"], of["theta_h"], of["theta_w5"]], rtol=1e-9)
     assert of["theta_w5"] < max(exact.f_hz) - 0.5
     assert secant[0] > secant[1] and all(t > s for s, t in zip(secant, tangent))
+
+
+def test_the_run_cost_split_adds_up_and_its_compiled_part_is_the_run_states():
+    """bench.where_the_time_goes: integrator + callbacks = the run's wall; callbacks = the
+    compiled evaluations + the Python around them. run_costs times the compiled right-hand
+    side over the run's own states (on the quarter-car: positive, and each state counted)."""
+    from ridsim_sym.bench import run_costs, where_the_time_goes
+    model = build(quarter_car())
+    p = model.p()
+    q0 = static_equilibrium(model, p).q + np.array([0.02, 0.0])
+    result = simulate(model, p, q0, 1.0)
+    rhs_s, jac_s = run_costs(SimpleNamespace(model=model, p=p), result)
+    assert 0 < rhs_s < 1e-3 and 0 < jac_s < 1e-3
+    row = {"wall_s": result.wall_s, **result.stats}
+    split = where_the_time_goes(row, rhs_s, jac_s)
+    assert split["integrator_s"] + split["callbacks_s"] == approx(result.wall_s)
+    assert split["rhs_s"] + split["jacobian_s"] + split["callback_overhead_s"] == approx(
+        split["callbacks_s"])
+    assert split["rhs_s"] == approx(result.stats["nfevals"] * rhs_s)
+    assert where_the_time_goes(dict(row, residual_wall_s=None, jacobian_wall_s=None), rhs_s,
+                               jac_s)["integrator_s"] is None        # CasADi's own integrators

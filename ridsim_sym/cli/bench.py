@@ -33,6 +33,15 @@ def cmd_bench(args):
                   f"{row['nfevals']:7d}{row['njevals']:6d}{count(row['netfails']):>6s}"
                   f"{row['speedup_vs_default']:11.2f}{m['seat_peak_g']:8.3f}"
                   f"{m['seat_rms_g']:7.3f}{m['pitch_rms_rad_s2']:7.3f}")
+        w = c["where"]
+        if w["integrator_s"] is not None:
+            print(f"  {c['integrator']}'s {c['wall_s'] * 1e3:.1f} ms: the integrator "
+                  f"{w['integrator_s'] * 1e3:.1f} ms, its callbacks {w['callbacks_s'] * 1e3:.1f}"
+                  f" ms (compiled right-hand sides {w['rhs_s'] * 1e3:.1f} ms and Jacobians "
+                  f"{w['jacobian_s'] * 1e3:.1f} ms at the run's states, the Python around them "
+                  f"{w['callback_overhead_s'] * 1e3:.1f} ms"
+                  + (": below zero, the machine's speed swung between the calls)"
+                     if w["callback_overhead_s"] < 0 else ")"))
         ivp = c["solve_ivp"]
         print(f"  {c['integrator']} is {c['speedup_vs_solve_ivp']:.1f}x solve_ivp BDF on the same "
               f"compiled functions (first {ivp['window_s']:g} s: {ivp['wall_s']:.2f} s, "
