@@ -41,7 +41,6 @@ import hashlib
 import json
 import math
 import os
-import re
 import time
 from pathlib import Path
 
@@ -595,7 +594,7 @@ def write_overlay(fit: dict, out, command: str = "", force=False) -> Path:
     if out.exists() and not force:
         raise InputError(f"{out} exists (an earlier calibration?): give another --out, or "
                          "--force to replace it")
-    if not re.search(r"\.toml$", out.name):
+    if not out.name.endswith(".toml"):
         raise InputError(f"--out {out}: an overlay vehicle file ends in .toml")
     with written(out) as scratch:
         scratch.write_text(overlay_text(fit, out, command))

@@ -19,7 +19,7 @@ import time
 
 from .bands import FORMS, SEEDS, hypercube, points, sampled_estimates, summarise, widen
 from .errors import InputError
-from .speeds import TOP_SPEED_KMH
+from .speeds import TOP_SPEED_KMH, outcome
 
 
 # The recorded rows' format: 2 keeps where a search without a limit left the range (bound_kmh,
@@ -132,10 +132,10 @@ POINT_KEY = "point-000"       # the search at the file's values: the others star
 def _bound(found):
     """The end of the speed range a search left by without a limit (its last speed when the
     metric stayed below, its first when it already exceeded); None when it found one."""
-    if found.speed_kmh is not None or not found.curve:
+    if not found.curve:
         return None
-    return (found.curve[-1][0] if found.note.startswith("stays below")
-            else found.curve[0][0] if found.note.startswith("exceeds") else None)
+    return {"above range": found.curve[-1][0], "below range": found.curve[0][0]}.get(
+        outcome(found.speed_kmh, found.note))
 
 
 def _hint(point):

@@ -34,7 +34,7 @@ from .errors import InputError
 from .io.files import written
 from .ride.absorbed_power import DEFAULT_FORM, FORMS, response
 from .ride.metrics import power_key
-from .speeds import (STATIONARY_S, SETTLE_S, TOP_SPEED_KMH, RunPlan, drive, run_at,
+from .speeds import (STATIONARY_S, SETTLE_S, TOP_SPEED_KMH, RunPlan, drive, outcome, run_at,
                      spectral_start, speed_search)
 from .study import inputs_fingerprint, job_digest, recorded_job
 
@@ -335,14 +335,7 @@ def _case(row) -> dict:
 
 
 def _outcome(answer) -> str:
-    note = answer["note"]
-    if answer["speed_kmh"] is not None:
-        return "found"
-    if note.startswith("stays below"):
-        return "above range"
-    if note.startswith("exceeds"):
-        return "below range"
-    return "failed"
+    return outcome(answer["speed_kmh"], answer["note"])
 
 
 def curves(plan: NrmmPlan, answers: dict) -> dict:

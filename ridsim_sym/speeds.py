@@ -98,6 +98,17 @@ def speed_search(low, high, limit, tol_kmh=0.2, start=None):
     return (yield from _refine(speeds[len(values) - 2], values[-2], v, m, limit, tol_kmh))
 
 
+def outcome(speed_kmh, note) -> str:
+    """A search's outcome from its answer (speed_search's notes): "found", "above range" (the
+    metric stayed below the limit up to the top), "below range" (it exceeded it at the
+    bottom) or "failed"."""
+    if speed_kmh is not None:
+        return "found"
+    if note.startswith("stays below"):
+        return "above range"
+    return "below range" if note.startswith("exceeds") else "failed"
+
+
 HINT_RATIO = 1.2           # a hinted search's steps from its start towards the crossing
 SPECTRAL_SPEEDS = 24       # the speeds a spectral start is estimated at, over the bracket
 

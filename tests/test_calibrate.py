@@ -198,12 +198,15 @@ def test_a_bad_measurements_file_gives_one_line_and_exit_2(tmp_path, capsys, tex
     assert fragment in err and len(err.strip().splitlines()) == 1, err
 
 
-@pytest.mark.parametrize("names, fragment", [("NOPE", "unknown estimate 'NOPE'"),
-                                             (",", "give estimate names")])
-def test_an_unknown_estimate_is_one_line(tmp_path, capsys, names, fragment):
+@pytest.mark.parametrize("extra, fragment", [
+    (["--estimates", "NOPE"], "unknown estimate 'NOPE'"),
+    (["--estimates", ","], "give estimate names"),
+    (["--overlay", "fit.txt"], "ends in .toml")])
+def test_an_unknown_estimate_or_a_bad_overlay_name_is_one_line(tmp_path, capsys, extra,
+                                                                fragment):
     path = tmp_path / "m.toml"
     path.write_text(GOOD_RUN)
-    assert main(["calibrate", str(EXAMPLE_VEHICLE), str(path), "--estimates", names]) == 2
+    assert main(["calibrate", str(EXAMPLE_VEHICLE), str(path), *extra]) == 2
     err = capsys.readouterr().err
     assert fragment in err and len(err.strip().splitlines()) == 1, err
 

@@ -33,7 +33,9 @@ def cmd_calibrate(args):
     measurements = Path(args.measurements)
     overlay = Path(args.overlay) if args.overlay else measurements.with_name(
         measurements.stem + "-calibrated.toml")
-    if overlay.exists() and not args.force:             # said before minutes of runs
+    if not overlay.name.endswith(".toml"):              # said before minutes of runs
+        raise InputError(f"--overlay {overlay}: an overlay vehicle file ends in .toml")
+    if overlay.exists() and not args.force:
         raise InputError(f"{overlay} exists (an earlier calibration?): give another "
                          "--overlay, or --force to replace it")
     names = None
