@@ -20,7 +20,7 @@ FLOORS = [
     ("plot",),                         # figures of runs and archives
     ("solvers",),                      # equilibrium, modes, integration of any assembled model
     ("pipeline",),                     # a vehicle's jobs end to end
-    ("speeds", "sensitivities", "study", "validate"),
+    ("speeds", "sensitivities", "study", "validate", "fmi"),
     ("nrmm", "bands", "bench"),
     ("limit_bands", "calibrate"),      # a limit's interval; a fit to the user's runs
     ("cli",),                          # the command line: one module per command

@@ -11,6 +11,7 @@ small family of commands, each with its options beside its handler:
   study          sweep, report
   sensitivities  sensitivities
   calibrate      calibrate
+  fmu            fmu
   bench          bench
   options        the option groups, types, JSON printer and progress displays they share
   main           the parser assembled from them, and the error and exit-code policy
@@ -20,6 +21,7 @@ main() finds a command's handler here by name (`cmd_NAME`).
 from .bench import cmd_bench
 from .calibrate import cmd_calibrate
 from .export import cmd_export
+from .fmu import cmd_fmu
 from .info import cmd_courses, cmd_params, cmd_schema, cmd_vehicles
 from .limits import cmd_limits
 from .linear import cmd_frf, cmd_linearize, cmd_modes, cmd_spectral

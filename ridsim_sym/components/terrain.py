@@ -188,7 +188,7 @@ def _run_time(part: str):
     found = compiler() if _RUN_TIME["table"] is None else None
     if _RUN_TIME["table"] is None and _RUN_TIME["tried"] != (found,):
         _RUN_TIME["tried"] = (found,)
-        source = "\n".join([*_NUMBER_TYPES, "#define TERRAIN_TABLE", PIECES_C.read_text()])
+        source = table_source()
         name = "terrain_table_" + hashlib.sha1(source.encode()).hexdigest()[:10]
         library = c_library(name, source) if found is not None else None
         if library is not None:
@@ -198,6 +198,12 @@ def _run_time(part: str):
             if kernels is not None:
                 _RUN_TIME.update(table=table, surface=kernels[0], top=kernels[1])
     return _RUN_TIME[part]
+
+
+def table_source() -> str:
+    """The C source that defines the terrain table (ridsim_terrain_v1) the kernels read: the
+    process's own library, and an FMU's (fmi/)."""
+    return "\n".join([*_NUMBER_TYPES, "#define TERRAIN_TABLE", PIECES_C.read_text()])
 
 
 def _table() -> _TerrainTable | None:

@@ -205,16 +205,8 @@ def compile_functions(functions: list[ca.Function], jacobians: list[ca.Function]
         start = time.perf_counter()
         if _announce is not None:
             _announce(f"compiling {label or key} — first time only, cached in {cache_dir()}")
-        generator = ca.CodeGenerator(f"{key}.c", {"with_header": False})
-        for f in [*functions, *jacobians]:
-            generator.add(f)
-        code = generator.dump()
-        # the C externals the code calls (CasADi declares each one it calls by name)
-        called = {source for name, source in _c_sources.items()
-                  if f"int {name}(const casadi_real** arg" in code}
         try:
-            _build(library, {f"{key}.c": code,
-                             **{f"external_{k}.c": src for k, src in enumerate(sorted(called))}})
+            _build(library, generated_sources([*functions, *jacobians], key))
         except RuntimeError as error:
             log.warning("%s; running %s on CasADi's virtual machine", error, label or key)
             return compile_functions(functions, jacobians, label, vm=True)
@@ -228,8 +220,33 @@ def compile_functions(functions: list[ca.Function], jacobians: list[ca.Function]
     return loaded, info
 
 
-def _build(library: Path, sources: dict[str, str]):
-    """Compile C `sources` (file name -> text) into the shared library `library`, its SHA-256
+def generated_sources(functions: list[ca.Function], key: str) -> dict[str, str]:
+    """The C sources (file name -> text) of `functions` in one file `<key>.c`, their symbols
+    prefixed by `key` (a C identifier), and of the C externals their code calls (CasADi
+    declares each one it calls by name): what a model library is built from, and what an FMU
+    embeds (fmi/)."""
+    generator = ca.CodeGenerator(f"{key}.c", {"with_header": False})
+    for f in functions:
+        generator.add(f)
+    code = generator.dump()
+    called = {source for name, source in _c_sources.items()
+              if f"int {name}(const casadi_real** arg" in code}
+    return {f"{key}.c": code,
+            **{f"external_{k}.c": src for k, src in enumerate(sorted(called))}}
+
+
+def build_library(library: Path, sources: dict[str, str], flags=()):
+    """Compile C `sources` (file name -> text) with the compile's flags and `flags` into the
+    shared library `library` (an FMU's binary: fmi/), its SHA-256 recorded beside it; an
+    InputError without a working C compiler, a RuntimeError if the build fails."""
+    if compiler() is None:
+        raise InputError("no working C compiler (set CC, or unset RIDSIM_COMPILE=0): the "
+                         "library cannot be built")
+    _build(Path(library), sources, flags)
+
+
+def _build(library: Path, sources: dict[str, str], flags=()):
+    """Compile C `sources` (file name -> text: .c files and the headers they include) into the shared library `library`, its SHA-256
     recorded beside it first (a reader that sees the library finds its record)."""
     global _compile_count, _compile_seconds
     start = time.perf_counter()
@@ -241,8 +258,9 @@ def _build(library: Path, sources: dict[str, str]):
                 Path(work, name).write_text(text)
             built = Path(work) / library.name
             try:
-                run = subprocess.run([compiler(), *CFLAGS, *sources, "-o", str(built), "-lm"],
-                                     cwd=work, capture_output=True, text=True)
+                units = [name for name in sources if name.endswith(".c")]   # (not headers)
+                run = subprocess.run([compiler(), *CFLAGS, *flags, *units, "-o", str(built),
+                                      "-lm"], cwd=work, capture_output=True, text=True)
             except OSError as error:
                 raise RuntimeError(f"C compilation failed: {error}") from None
             if run.returncode != 0 or not built.is_file():
