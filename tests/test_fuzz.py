@@ -368,7 +368,7 @@ OPTIONS = {"--model": st.sampled_from(["I", "II", "III", "IV", "", "x" * 50]),
                                         "half-round:3", "random:1in:2"]),
            "--speed": numbers.map(repr), "--t-end": numbers.map(repr),
            "--set": st.sampled_from(["m_h=1", "m_h=-1", "m_h=nan", "x=1", "=", "m_h"]),
-           "--out": st.sampled_from(["", "/", "a.txt", "x/"]),
+           "--out": st.sampled_from(["", "/", "a.txt", "x/", "x.fmu"]),
            "--plot": st.sampled_from(["a.xyz", "", "/"]), "--rtol": numbers.map(repr),
            "--seed": st.integers(-5, 5).map(str), "--bracket": st.just("5 1"),
            "--workers": st.integers(-2, 3).map(str), "--wheel": st.text(max_size=5),
@@ -380,7 +380,7 @@ def test_command_lines_are_refused_or_reach_the_work(monkeypatch, capsys, small_
     """The command line's checks and the real prepare (on the VM): a command that passes them
     reaches the first long piece of work (stubbed here: it stands for minutes of computing),
     one that does not gets one line and exit 2."""
-    from ridsim_sym import pipeline, sensitivities, speeds, study, validate
+    from ridsim_sym import fmi, pipeline, sensitivities, speeds, study, validate
 
     class Reached(BaseException):          # past the CLI's guard for bugs
         pass
@@ -389,12 +389,12 @@ def test_command_lines_are_refused_or_reach_the_work(monkeypatch, capsys, small_
         raise Reached
     for module, name in ((pipeline, "run"), (speeds, "limiting_speed"),
                          (speeds, "limiting_speeds"), (study, "run_study"), (validate, "run"),
-                         (sensitivities, "metric_sensitivities")):
+                         (sensitivities, "metric_sensitivities"), (fmi, "export_fmu")):
         monkeypatch.setattr(module, name, work)
     monkeypatch.setenv("RIDSIM_COMPILE", "0")
 
     @given(st.sampled_from(["simulate", "modes", "limits", "sweep", "report", "courses",
-                            "validate", "sensitivities", "frobnicate"]),
+                            "validate", "sensitivities", "fmu", "frobnicate"]),
            st.sampled_from([str(small_file), "nope", "", "/dev/zero"]),
            st.lists(st.sampled_from(sorted(OPTIONS)).flatmap(
                lambda o: OPTIONS[o].map(lambda v: [o, *v.split(" ")])), max_size=4))

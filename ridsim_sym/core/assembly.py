@@ -21,11 +21,12 @@ costs about three.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
+import copy
+from dataclasses import dataclass, replace
 
 import casadi as ca
 
-from .model import Call, Model, given_jacobian, inlinable, stacked
+from .model import Call, Model, Output, given_jacobian, inlinable, stacked
 
 
 @dataclass
@@ -256,6 +257,20 @@ class Equations:
         return ca.Function("inputs", [self.t, self.q, self.qd, self.qdd, self.p],
                            [by_input[:n, :], by_input[n:, :], by_state, where],
                            ["t", "q", "qd", "qdd", "p"], ["F_u", "Y_u", "Y_x", "x"])
+
+    def with_input_positions(self) -> "Equations":
+        """These equations with one more output per input (CallInput): `<name>_x`, the
+        abscissa where it acts (its call argument's first component: a contact's centre), for
+        a program that gives the terrain under each contact while the model runs (an FMU with
+        its terrain as inputs). The model itself is not changed."""
+        model = copy.copy(self.model)
+        model.outputs = dict(self.model.outputs)
+        for entry in self.model.inputs:
+            name = f"{entry.name}_x"
+            where = ca.SX(self.model.calls[entry.call].args[entry.arg])[0]
+            model.outputs[name] = Output(name, where, "m",
+                                         f"the abscissa where input {entry.name} acts")
+        return replace(self, model=model)
 
     def outputs_function(self) -> ca.Function:
         exprs = [o.expr for o in self.model.outputs.values()]

@@ -22,6 +22,7 @@ from __future__ import annotations
 import hashlib
 import sys
 import tempfile
+import time
 import uuid
 import zipfile
 from pathlib import Path
@@ -30,6 +31,7 @@ from xml.sax.saxutils import quoteattr
 import numpy as np
 
 from .. import __version__, pipeline
+from ..components.hull import HULL_CONTACT_PARAMETERS
 from ..core.compile import build_library, compiler, generated_sources
 from ..errors import InputError
 from ..io.files import written
@@ -71,10 +73,13 @@ def check_target(path, force=False):
         raise InputError(f"--out {path} exists: give --force to replace it")
 
 
-def export_fmu(case, path, cs=False, force=False) -> dict:
+def export_fmu(case, path, cs=False, force=False, terrain_input=False) -> dict:
     """Write `case` (a pipeline.Case: vehicle, course, parameters, speed) as the FMU `path`
-    (Model Exchange; with `cs` Co-Simulation too). Refuses to replace an existing file unless
-    `force`. Returns what it wrote (the CLI's JSON)."""
+    (Model Exchange; with `cs` Co-Simulation too). With `terrain_input` the ground is no
+    course but inputs, the elevation and slope under each contact (the linearisation's
+    contacts, Model.inputs; fmi2.c's build_ground), each contact's abscissa an output
+    `<name>_x`. Refuses to replace an existing file unless `force`. Returns what it wrote
+    (the CLI's JSON)."""
     path = Path(path)
     check_target(path, force)
     if compiler() is None:
@@ -88,7 +93,14 @@ def export_fmu(case, path, cs=False, force=False) -> dict:
         raise InputError(f"{case.vehicle.name}: the FMU moves the hull by its speed V and start "
                          "X_cg0, which this model has not")
     speed = float(case.p[names.index("V")])
-    equations = model.equations
+    equations = model.equations.with_input_positions() if terrain_input else model.equations
+    terrain = [entry.name for entry in model.equations.model.inputs] if terrain_input else []
+    if terrain_input and not terrain:
+        raise InputError(f"{case.vehicle.name}: the model has no contacts to take the terrain "
+                         "inputs")
+    if terrain_input and np.ptp(case.course.y) > 0:
+        raise InputError(f"--terrain-input: the ground is the inputs, not course "
+                         f"{case.course.name}: give one or the other")
     sources = generated_sources([equations.ode_function(), equations.outputs_function(),
                                  equations.ode_jacobian()], "ridsim_fmu_model")
     if not any("ridsim_terrain_v1" in text for text in sources.values()):
@@ -96,12 +108,12 @@ def export_fmu(case, path, cs=False, force=False) -> dict:
                          "virtual machine?): the FMU needs the compiled kernels")
     from ..components.terrain import table_source
     identifier = model_identifier(case)
-    variables = _variables(case, settled.q, speed, cs)
+    variables = _variables(case, equations, terrain, settled.q, speed, cs)
     guid = "{" + str(uuid.UUID(hashlib.sha256(repr(variables).encode()).hexdigest()[:32])) + "}"
     sources.update({"terrain_table.c": table_source(), "fmi2.c": FMI2_C.read_text(),
-                    "config.h": _config(case, settled.q, speed, guid)})
+                    "config.h": _config(case, equations, terrain, settled.q, speed, guid)})
     description = _model_description(case, identifier, guid, variables, cs, sorted(sources))
-    terrain = _terrain_resource(case)
+    table = _terrain_resource(case)
     with tempfile.TemporaryDirectory() as work:
         binary = Path(work) / f"{identifier}{suffix}"
         flags = FLAGS + ([] if sys.platform == "darwin" else ["-Wl,-Bsymbolic"])
@@ -114,20 +126,23 @@ def export_fmu(case, path, cs=False, force=False) -> dict:
                                                        zipfile.ZIP_DEFLATED) as archive:
             archive.writestr("modelDescription.xml", description)
             archive.write(binary, f"binaries/{folder}/{identifier}{suffix}")
-            archive.writestr("resources/terrain.txt", terrain)
+            if not terrain:
+                archive.writestr("resources/terrain.txt", table)
             for name, text in sorted(sources.items()):
                 archive.writestr(f"sources/{name}", text)
     return {"fmu": str(path), "fmi_version": "2.0", "model_identifier": identifier,
             "guid": guid, "kinds": ["ModelExchange"] + (["CoSimulation"] if cs else []),
-            "states": 2 * model.n + 1, "outputs": len(model.output_names),
-            "parameters": len(names) - 1 + (2 if cs else 0), "inputs": [SPEED],
+            "states": 2 * model.n + 1, "outputs": len(equations.output_names),
+            "parameters": len(names) - 1 + (2 if cs else 0),
+            "inputs": [SPEED, *terrain, *(f"{name}_slope" for name in terrain)],
             "speed_m_s": speed, "course": case.course.name, "platform": folder}
 
 
-def _variables(case, q, speed, cs) -> list[dict]:
+def _variables(case, equations, terrain, q, speed, cs) -> list[dict]:
     """The FMU's variables in value-reference order (config.h's VR_* follow it)."""
     model = case.model
     info = described(model)
+    info.update({o.name: (o.unit, o.doc) for o in equations.model.outputs.values()})
     rows = []
     coordinates = model.coordinate_names
     for name in coordinates:
@@ -147,7 +162,15 @@ def _variables(case, q, speed, cs) -> list[dict]:
                          state=k))
     rows.append(dict(name=SPEED, kind="input", unit="m/s", start=speed,
                      doc="forward speed (the model's V)"))
-    for name in model.output_names:
+    for name in terrain:
+        rows.append(dict(name=name, kind="input", unit="m", start=0.0,
+                         doc=f"the ground's elevation at {name}_x, the contact's abscissa "
+                             "when it was set"))
+    for name in terrain:
+        rows.append(dict(name=f"{name}_slope", kind="input", unit="-", start=0.0,
+                         doc=f"the ground's slope there: about the contact the ground is the "
+                             f"plane of {name} and this, to halfway to the next contact"))
+    for name in equations.output_names:
         unit, doc = info.get(name, ("-", ""))
         rows.append(dict(name=name, kind="output", unit=unit, doc=doc))
     p = case.p
@@ -178,21 +201,30 @@ def _c_list(kind, label, values) -> str:
         ", ".join(values) if values else "0") + "};"
 
 
-def _config(case, q, speed, guid) -> str:
+def _c_number(value: float) -> str:
+    return repr(float(value)) if np.isfinite(value) else ("HUGE_VAL" if value > 0
+                                                          else "-HUGE_VAL")
+
+
+def _config(case, equations, terrain, q, speed, guid) -> str:
     model = case.model
     names = model.parameters.names
-    n, n_p, n_y = model.n, len(names), len(model.output_names)
+    n, n_p, n_y = model.n, len(names), len(equations.output_names)
     n_x = 2 * n + 1
     fmi_parameters = [k for k, name in enumerate(names) if name != "V"]
     x_start = [*map(float, q), *([0.0] * n), 0.0]
-    vr_parameters = 2 * n_x + 1 + n_y
+    vr_outputs = 2 * n_x + 1 + 2 * len(terrain)
+    vr_parameters = vr_outputs + n_y
     return "\n".join([
         "/* written by ridsim_sym.fmi: this FMU's sizes, value references and start values */",
         f"#define GUID \"{guid}\"",
         f"#define N_Q {n}", f"#define N_P {n_p}", f"#define N_Y {n_y}",
         f"#define I_SPEED {names.index('V')}", f"#define I_XCG0 {names.index('X_cg0')}",
         "#define VR_STATES 0", f"#define VR_DERIVATIVES {n_x}", f"#define VR_SPEED {2 * n_x}",
-        f"#define VR_OUTPUTS {2 * n_x + 1}", f"#define VR_PARAMETERS {vr_parameters}",
+        f"#define N_TERRAIN {len(terrain)}", f"#define VR_TERRAIN {2 * n_x + 1}",
+        _c_list("int", "ANCHOR_OUTPUT",
+                [str(equations.output_names.index(f"{name}_x")) for name in terrain]),
+        f"#define VR_OUTPUTS {vr_outputs}", f"#define VR_PARAMETERS {vr_parameters}",
         f"#define VR_CS_RTOL {vr_parameters + len(fmi_parameters)}",
         f"#define VR_CS_MAX_STEP {vr_parameters + len(fmi_parameters) + 1}",
         f"#define SPEED_START {speed!r}",
@@ -201,8 +233,43 @@ def _config(case, q, speed, guid) -> str:
         _c_list("double", "X_START", [repr(v) for v in x_start]),
         _c_list("double", "P_START", [repr(float(v)) for v in case.p]),
         _c_list("int", "PARAMETER_INDEX", [str(k) for k in fmi_parameters]),
+        _c_list("char*", "PARAMETER_NAMES", [f"\"{names[k]}\"" for k in fmi_parameters]),
+        _c_list("double", "PARAMETER_MIN", [_c_number(model.parameters[names[k]].lower)
+                                            for k in fmi_parameters]),
+        _c_list("double", "PARAMETER_MAX", [_c_number(model.parameters[names[k]].upper)
+                                            for k in fmi_parameters]),
         _c_list("char*", "STATE_NAMES", [f"\"{name}\"" for name in model.coordinate_names]),
+        *_set_up_tables(case),
         ""])
+
+
+# the static solution's tolerances in C: the accelerations (m/s^2, rad/s^2) at rest, and the
+# set-up's targets (pipeline.equilibrium's 1e-9 in the output's unit)
+STATIC_TOL, SETUP_TOL = 1e-10, 1e-9
+
+
+def _set_up_tables(case) -> list[str]:
+    """config.h's description of pipeline.equilibrium for this vehicle: the parameters held at
+    zero (the hull's terrain contacts), the targets and the references."""
+    names = case.model.parameters.names
+    outputs = case.model.output_names
+    held = [names.index(n) for n in HULL_CONTACT_PARAMETERS if n in names]
+    targets = case.vehicle.targets
+    references = case.vehicle.references
+    return [f"#define STATIC_TOL {STATIC_TOL!r}", f"#define SETUP_TOL {SETUP_TOL!r}",
+            f"#define N_HELD {len(held)}", _c_list("int", "HELD", [str(k) for k in held]),
+            f"#define N_TARGETS {len(targets)}",
+            _c_list("int", "TARGET_PARAMETER", [str(names.index(p)) for p, _, _ in targets]),
+            _c_list("int", "TARGET_OUTPUT", [str(outputs.index(o)) for _, o, _ in targets]),
+            _c_list("double", "TARGET_VALUE", [repr(float(v)) for _, _, v in targets]),
+            f"#define N_REFERENCES {len(references)}",
+            _c_list("int", "REFERENCE_PARAMETER",
+                    [str(names.index(p)) for p, _, _, _ in references]),
+            _c_list("int", "REFERENCE_OUTPUT",
+                    [str(outputs.index(o)) for _, o, _, _ in references]),
+            _c_list("int", "REFERENCE_SWITCH",
+                    [str(names.index(s)) if s else "-1" for _, _, s, _ in references]),
+            _c_list("double", "REFERENCE_OFFSET", [repr(float(o)) for _, _, _, o in references])]
 
 
 def _terrain_resource(case) -> str:
@@ -231,12 +298,14 @@ def _model_description(case, identifier, guid, variables, cs, files) -> str:
                      'providesDirectionalDerivative="true" canHandleVariableCommunicationStepSize'
                      '="true" canGetAndSetFMUstate="false" canSerializeFMUstate="false">'
                      f'<SourceFiles>{sources}</SourceFiles></CoSimulation>')
+    stamp = time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime())
     description = (f"{spec['name']} MODEL {spec['model']} ({spec['wheel']}, track "
                    f"{spec['track']}) over {case.course.name}: ridsim_sym ride model")
     lines = ['<?xml version="1.0" encoding="UTF-8"?>',
              f'<fmiModelDescription fmiVersion="2.0" modelName={quoteattr(identifier)} '
              f'guid="{guid}" description={quoteattr(description)} '
-             f'generationTool="ridsim_sym {__version__}" variableNamingConvention="flat" '
+             f'generationTool="ridsim_sym {__version__}" generationDateAndTime="{stamp}" '
+             'variableNamingConvention="flat" '
              f'numberOfEventIndicators="0">', *kinds, "  <UnitDefinitions>",
              *(f"    <Unit name={quoteattr(unit)}/>" for unit in units), "  </UnitDefinitions>",
              f'  <DefaultExperiment startTime="0" stopTime="{_attribute(pipeline.crossing_time(case))}" '

@@ -12,6 +12,10 @@
    V's (the model reads the time nowhere else; its rheonomic rates are V's). The fore-aft
    acceleration of a varying speed is not in the ride model.
 
+   Terrain inputs (N_TERRAIN > 0, `ridsim fmu --terrain-input`): the ground is no resource but
+   the elevation and slope under each contact, as planes (build_ground); each contact's
+   abscissa is an output, so an importer samples its terrain there.
+
    Derivatives: the state Jacobian of the accelerations is the model's exact one (jac_ode);
    the derivatives with respect to s, the speed and the parameters, and every output's, are
    central differences (fmi2GetDirectionalDerivative).
@@ -99,8 +103,13 @@ typedef struct {
   double x[N_X], dx[N_X], y[N_Y];
   double p[N_P];                   /* the model's parameters (V's and X_cg0's slots: see top) */
   double p_dae[N_P + 1];           /* what the equations are evaluated with (+ t_offset 0) */
+  double terrain[2 * N_TERRAIN + 1];  /* the terrain inputs: elevations, then slopes */
+  double anchor[N_TERRAIN + 1];    /* each contact's abscissa when its inputs were set */
+  double pieces[4][N_TERRAIN + 2]; /* the ground they make: start, a, b, c (terrain_pieces.c) */
+  int anchor_pending, table_dirty; /* inputs were set: anchor them; or rebuild the table */
   double speed, cs_rtol, cs_max_step, h_next;
   int evaluated;                   /* dx and y hold the current x, speed and p */
+  int states_set;                  /* a state was set before initialization ended: keep it */
   const casadi_real** arg;
   casadi_real** res;
   casadi_int* iw;
@@ -204,8 +213,86 @@ static void set_point(Instance* m) {
   m->p_dae[N_P] = 0.0;                                     /* t_offset */
 }
 
+#if N_TERRAIN > 0
+/* The ground of the terrain inputs (--terrain-input): about each contact, the plane of its
+   elevation and slope through its abscissa when they were set (anchor), out to halfway to the
+   next contact; beyond the outer contacts, half a mean spacing further, then level. The table
+   the kernels read is this instance's (an FMU's instances share the kernels' one table). */
+static void build_ground(Instance* m) {
+  int order[N_TERRAIN], i, j, k;
+  double half = 1.0, top = -HUGE_VAL;
+  double* start = m->pieces[0], *a = m->pieces[1], *b = m->pieces[2], *c = m->pieces[3];
+  for (i = 0; i < N_TERRAIN; ++i) order[i] = i;
+  for (i = 1; i < N_TERRAIN; ++i)                    /* by abscissa, rear first */
+    for (j = i; j > 0 && m->anchor[order[j - 1]] > m->anchor[order[j]]; --j) {
+      k = order[j]; order[j] = order[j - 1]; order[j - 1] = k;
+    }
+  if (N_TERRAIN > 1)
+    half = (m->anchor[order[N_TERRAIN - 1]] - m->anchor[order[0]]) / (2.0 * (N_TERRAIN - 1));
+  if (!(half > 0)) half = 1.0;
+  for (k = 0; k < N_TERRAIN; ++k) {
+    i = order[k];
+    start[k + 1] = k == 0 ? m->anchor[i] - half
+                          : 0.5 * (m->anchor[order[k - 1]] + m->anchor[i]);
+    b[k + 1] = m->terrain[N_TERRAIN + i];
+    a[k + 1] = m->terrain[i] + b[k + 1] * (start[k + 1] - m->anchor[i]);
+    c[k + 1] = 0.0;
+  }
+  start[0] = -1000.0;                                /* level behind and ahead */
+  a[0] = a[1]; b[0] = 0.0; c[0] = 0.0;
+  i = order[N_TERRAIN - 1];
+  start[N_TERRAIN + 1] = m->anchor[i] + half;
+  a[N_TERRAIN + 1] = m->terrain[i] + m->terrain[N_TERRAIN + i] * half;
+  b[N_TERRAIN + 1] = 0.0; c[N_TERRAIN + 1] = 0.0;
+  for (k = 1; k <= N_TERRAIN; ++k) {                 /* a plane is highest at an end */
+    double end = a[k] + b[k] * (start[k + 1] - start[k]);
+    if (a[k] > top) top = a[k];
+    if (end > top) top = end;
+  }
+  ridsim_terrain_v1.n = 0;
+  ridsim_terrain_v1.start = start; ridsim_terrain_v1.a = a;
+  ridsim_terrain_v1.b = b; ridsim_terrain_v1.c = c;
+  ridsim_terrain_v1.top = top;
+  ridsim_terrain_v1.n = N_TERRAIN + 2;
+  m->table_dirty = 0;
+}
+#endif
+
+static int evaluate_at(Instance* m);
+
+/* The contacts' abscissae now (they depend on the state only): where the inputs just set were
+   sampled by the importer, which sets them at the state it has set (FMI 2.0: the inputs of the
+   current time and states). 0, or -1 if the equations cannot be evaluated (then the anchors
+   are taken at the next evaluation). */
+static int anchor_now(Instance* m) {
+#if N_TERRAIN > 0
+  int k;
+  m->evaluated = 0;
+  build_ground(m);
+  if (evaluate_at(m)) { m->anchor_pending = 1; return -1; }
+  for (k = 0; k < N_TERRAIN; ++k) m->anchor[k] = m->y[ANCHOR_OUTPUT[k]];
+  m->anchor_pending = 0;
+  m->table_dirty = 1;
+  m->evaluated = 0;
+#else
+  (void)m;
+#endif
+  return 0;
+}
+
 /* dx and y at the current point; -1 if the model's code fails or gives a non-finite value */
 static int evaluate(Instance* m) {
+#if N_TERRAIN > 0
+  if (m->anchor_pending && anchor_now(m)) return -1;
+  if (m->table_dirty || ridsim_terrain_v1.start != m->pieces[0]) {
+    build_ground(m);
+    m->evaluated = 0;
+  }
+#endif
+  return evaluate_at(m);
+}
+
+static int evaluate_at(Instance* m) {
   static const double zero = 0.0;
   int i;
   if (m->evaluated) return 0;
@@ -240,12 +327,125 @@ static fmi2Status evaluated(Instance* m) {
   return evaluate(m) == 0 ? fmi2OK : failure(m);
 }
 
+/* jac_ode_x's nonzeros at the current point into m->jac_nz (after evaluate) */
+static int state_jacobian(Instance* m) {
+  static const double zero = 0.0;
+  int j;
+  set_point(m);
+  m->arg[0] = &zero; m->arg[1] = m->x; m->arg[2] = 0; m->arg[3] = m->p_dae; m->arg[4] = 0;
+  m->arg[5] = m->dx; m->arg[6] = 0; m->arg[7] = 0; m->arg[8] = 0;
+  for (j = 0; j < 20; ++j) m->res[j] = 0;
+  m->res[JAC_X_OUT] = m->jac_nz;
+  return jac_ode(m->arg, m->res, m->iw, m->w, 0);
+}
+
+/* ---- the static equilibrium and the set-up (pipeline.equilibrium, in C) ------------------- */
+static double acceleration_norm(Instance* m) {
+  double norm = 0.0;
+  int i;
+  for (i = N_Q; i < 2 * N_Q; ++i) if (fabs(m->dx[i]) > norm) norm = fabs(m->dx[i]);
+  return norm;
+}
+
+/* solve A z = b in place (A n x n row-major, partial pivoting); -1 if singular */
+static int solve_dense(double* A, double* b, int n) {
+  int i, j, k, pivot;
+  for (k = 0; k < n; ++k) {
+    double big = 0.0, t;
+    pivot = k;
+    for (i = k; i < n; ++i) if (fabs(A[i * n + k]) > big) { big = fabs(A[i * n + k]); pivot = i; }
+    if (big == 0.0) return -1;
+    if (pivot != k) {
+      for (j = 0; j < n; ++j) { t = A[k * n + j]; A[k * n + j] = A[pivot * n + j]; A[pivot * n + j] = t; }
+      t = b[k]; b[k] = b[pivot]; b[pivot] = t;
+    }
+    for (i = k + 1; i < n; ++i) {
+      double f = A[i * n + k] / A[k * n + k];
+      for (j = k; j < n; ++j) A[i * n + j] -= f * A[k * n + j];
+      b[i] -= f * b[k];
+    }
+  }
+  for (k = n - 1; k >= 0; --k) {
+    for (j = k + 1; j < n; ++j) b[k] -= A[k * n + j] * b[j];
+    b[k] /= A[k * n + k];
+  }
+  return 0;
+}
+
+/* the coordinates at rest (qd = 0) where the accelerations vanish, from the current ones:
+   Newton with the exact Jacobian d qdd / d q and a backtracking line search on the largest
+   acceleration (solvers/equilibrium.py's method on M^-1 F); -1 if it does not converge */
+static int settle(Instance* m) {
+  const casadi_int* sp = jac_ode_sparsity_out(JAC_X_OUT);
+  double J[N_Q * N_Q], step[N_Q], q0[N_Q], norm, alpha;
+  int i, iteration;
+  casadi_int col, nz;
+  for (i = 0; i < N_Q; ++i) m->x[N_Q + i] = 0.0;
+  m->evaluated = 0;
+  if (evaluate(m)) return -1;
+  for (iteration = 0; iteration < 100; ++iteration) {
+    norm = acceleration_norm(m);
+    if (norm < STATIC_TOL) return 0;
+    if (state_jacobian(m)) return -1;
+    memset(J, 0, sizeof J);
+    for (col = 0; col < N_Q; ++col)
+      for (nz = sp[2 + col]; nz < sp[3 + col]; ++nz) {
+        casadi_int row = sp[2 + sp[1] + 1 + nz];
+        if (row >= N_Q) J[(row - N_Q) * N_Q + col] = m->jac_nz[nz];
+      }
+    for (i = 0; i < N_Q; ++i) step[i] = -m->dx[N_Q + i];
+    if (solve_dense(J, step, N_Q)) return -1;
+    memcpy(q0, m->x, sizeof q0);
+    for (alpha = 1.0; ; alpha *= 0.5) {
+      for (i = 0; i < N_Q; ++i) m->x[i] = q0[i] + alpha * step[i];
+      m->evaluated = 0;
+      if (evaluate(m) == 0 && acceleration_norm(m) < (1 - 1e-4 * alpha) * norm) break;
+      if (alpha < 1e-6) break;
+    }
+    if (!m->evaluated) return -1;
+  }
+  return acceleration_norm(m) < STATIC_TOL ? 0 : -1;
+}
+
+/* pipeline.equilibrium for the current parameters: the hull's terrain contacts held off, the
+   targets met (a parameter moved by its output's miss until the static output is the value),
+   the references set from the static position (switches on, then off), settled again */
+static int set_up(Instance* m) {
+  double held[N_HELD + 1];
+  int k, round, met = 0;
+  for (k = 0; k < N_HELD; ++k) { held[k] = m->p[HELD[k]]; m->p[HELD[k]] = 0.0; }
+  for (k = 0; k < N_REFERENCES; ++k) if (REFERENCE_SWITCH[k] >= 0) m->p[REFERENCE_SWITCH[k]] = 1.0;
+  for (round = 0; round < 20 && !met; ++round) {
+    if (settle(m)) break;
+    met = 1;
+    for (k = 0; k < N_TARGETS; ++k) {
+      double miss = TARGET_VALUE[k] - m->y[TARGET_OUTPUT[k]];
+      m->p[TARGET_PARAMETER[k]] += miss;
+      if (!(fabs(miss) < SETUP_TOL)) met = 0;
+    }
+    m->evaluated = 0;
+  }
+  if (met && evaluate(m) == 0) {
+    for (k = 0; k < N_REFERENCES; ++k)
+      m->p[REFERENCE_PARAMETER[k]] = m->y[REFERENCE_OUTPUT[k]] + REFERENCE_OFFSET[k];
+    for (k = 0; k < N_REFERENCES; ++k) if (REFERENCE_SWITCH[k] >= 0) m->p[REFERENCE_SWITCH[k]] = 0.0;
+    m->evaluated = 0;
+    met = settle(m) == 0;
+  } else {
+    met = 0;
+  }
+  for (k = 0; k < N_HELD; ++k) m->p[HELD[k]] = held[k];
+  m->evaluated = 0;
+  return met ? 0 : -1;
+}
+
 /* ---- value references (config.h: VR_*) --------------------------------------------------- */
 static double* real_slot(Instance* m, fmi2ValueReference vr, int* settable) {
   *settable = 1;
   if (vr < VR_DERIVATIVES) return &m->x[vr - VR_STATES];
   if (vr < VR_SPEED) { *settable = 0; return &m->dx[vr - VR_DERIVATIVES]; }
   if (vr == VR_SPEED) return &m->speed;
+  if (vr < VR_OUTPUTS) return &m->terrain[vr - VR_TERRAIN];
   if (vr < VR_PARAMETERS) { *settable = 0; return &m->y[vr - VR_OUTPUTS]; }
   if (vr < VR_CS_RTOL) return &m->p[PARAMETER_INDEX[vr - VR_PARAMETERS]];
   if (vr == VR_CS_RTOL) return &m->cs_rtol;
@@ -268,11 +468,14 @@ static void reset_values(Instance* m) {
   memcpy(m->x, X_START, sizeof m->x);
   memcpy(m->p, P_START, sizeof m->p);
   m->speed = SPEED_START;
+  memset(m->terrain, 0, sizeof m->terrain);
+  m->anchor_pending = 1;
   m->cs_rtol = CS_RTOL_START;
   m->cs_max_step = CS_MAX_STEP_START;
   m->h_next = 0.0;
   m->time = 0.0;
   m->evaluated = 0;
+  m->states_set = 0;
 }
 
 EXPORT fmi2Component fmi2Instantiate(fmi2String name, fmi2Type type, fmi2String guid,
@@ -297,7 +500,7 @@ EXPORT fmi2Component fmi2Instantiate(fmi2String name, fmi2Type type, fmi2String 
     cb->freeMemory(m);
     return 0;
   }
-  if (load_terrain(m, resources)) { cb->freeMemory(m); return 0; }
+  if (N_TERRAIN == 0 && load_terrain(m, resources)) { cb->freeMemory(m); return 0; }
   for (k = 0; k < 3; ++k) {
     work[k](&a, &r, &i, &w);
     if (a > sz_arg) sz_arg = a;
@@ -319,7 +522,8 @@ EXPORT void fmi2FreeInstance(fmi2Component c) {
   Instance* m = (Instance*)c;
   if (!m) return;
   free(m->arg); free(m->res); free(m->iw); free(m->w); free(m->jac_nz);
-  release_terrain();
+  if (N_TERRAIN == 0) release_terrain();
+  else if (ridsim_terrain_v1.start == m->pieces[0]) ridsim_terrain_v1.n = 0;
   m->cb.freeMemory(m);
 }
 
@@ -334,8 +538,20 @@ EXPORT fmi2Status fmi2SetupExperiment(fmi2Component c, fmi2Boolean tolerance_def
 }
 
 EXPORT fmi2Status fmi2EnterInitializationMode(fmi2Component c) { (void)c; return fmi2OK; }
+/* The start values are the exported parameters' static equilibrium; parameters set since are
+   given theirs, as `--set` would (the set-up parameters found again), unless a state was set. */
 EXPORT fmi2Status fmi2ExitInitializationMode(fmi2Component c) {
-  return evaluated((Instance*)c);
+  Instance* m = (Instance*)c;
+  double distance = m->x[I_S];
+  if (!m->states_set) {
+    if (set_up(m)) {
+      say(m, fmi2Error, "logStatusError", "the static equilibrium for the parameters set was "
+          "not found (the vehicle cannot stand on flat ground?)");
+      return failure(m);
+    }
+    m->x[I_S] = distance;
+  }
+  return evaluated(m);
 }
 EXPORT fmi2Status fmi2Terminate(fmi2Component c) { (void)c; return fmi2OK; }
 EXPORT fmi2Status fmi2Reset(fmi2Component c) { reset_values((Instance*)c); return fmi2OK; }
@@ -368,9 +584,21 @@ EXPORT fmi2Status fmi2SetReal(fmi2Component c, const fmi2ValueReference vr[], si
       say(m, fmi2Error, "logStatusError", "value reference %u cannot be set", vr[j]);
       return fmi2Error;
     }
+    if (vr[j] >= VR_PARAMETERS && vr[j] < VR_CS_RTOL
+        && !(value[j] >= PARAMETER_MIN[vr[j] - VR_PARAMETERS]
+             && value[j] <= PARAMETER_MAX[vr[j] - VR_PARAMETERS])) {
+      say(m, fmi2Error, "logStatusError", "parameter %s = %g is outside its range [%g, %g]",
+          PARAMETER_NAMES[vr[j] - VR_PARAMETERS], value[j], PARAMETER_MIN[vr[j] - VR_PARAMETERS],
+          PARAMETER_MAX[vr[j] - VR_PARAMETERS]);
+      return fmi2Error;
+    }
     *slot = value[j];
+    if (vr[j] < VR_DERIVATIVES && vr[j] != VR_STATES + I_S && value[j] != X_START[vr[j]])
+      m->states_set = 1;
+    if (vr[j] >= VR_TERRAIN && vr[j] < VR_OUTPUTS) m->anchor_pending = 1;
   }
   m->evaluated = 0;
+  if (m->anchor_pending) anchor_now(m);
   return fmi2OK;
 }
 
@@ -433,6 +661,10 @@ static Known known_of(Instance* m, fmi2ValueReference vr) {
   Known k = {0, -1};
   if (vr < VR_DERIVATIVES) { k.value = &m->x[vr - VR_STATES]; k.state = (int)(vr - VR_STATES); }
   else if (vr == VR_SPEED) k.value = &m->speed;
+  else if (vr >= VR_TERRAIN && vr < VR_OUTPUTS) {
+    k.value = &m->terrain[vr - VR_TERRAIN];
+    k.state = -2;                                    /* (the ground is rebuilt) */
+  }
   else if (vr >= VR_PARAMETERS && vr < VR_CS_RTOL)
     k.value = &m->p[PARAMETER_INDEX[vr - VR_PARAMETERS]];
   return k;
@@ -461,6 +693,7 @@ static int central_difference(Instance* m, Known* known, const fmi2Real seed[], 
     for (j = 0; j < n_known; ++j)
       if (take[j] && known[j].value) *known[j].value = kept[j] + side * h * seed[j];
     m->evaluated = 0;
+    m->table_dirty = 1;
     if (evaluate(m)) {
       for (j = 0; j < n_known; ++j) if (known[j].value) *known[j].value = kept[j];
       m->evaluated = 0;
@@ -472,6 +705,7 @@ static int central_difference(Instance* m, Known* known, const fmi2Real seed[], 
   for (i = 0; i < N_Y; ++i) d_y[i] = (plus_y[i] - m->y[i]) / (2 * h);
   for (j = 0; j < n_known; ++j) if (known[j].value) *known[j].value = kept[j];
   m->evaluated = 0;
+  m->table_dirty = 1;
   return 0;
 }
 
@@ -479,7 +713,6 @@ EXPORT fmi2Status fmi2GetDirectionalDerivative(fmi2Component c, const fmi2ValueR
                                                size_t n_unknown, const fmi2ValueReference known_vr[],
                                                size_t n_known, const fmi2Real seed[],
                                                fmi2Real out[]) {
-  static const double zero = 0.0;
   Instance* m = (Instance*)c;
   Known known[64];
   int exact[64], rest[64], all[64];
@@ -500,12 +733,7 @@ EXPORT fmi2Status fmi2GetDirectionalDerivative(fmi2Component c, const fmi2ValueR
   if (evaluated(m) != fmi2OK) return fmi2Error;
   /* the accelerations' exact state Jacobian along the state part of the seed */
   memset(exact_dx, 0, sizeof exact_dx);
-  set_point(m);
-  m->arg[0] = &zero; m->arg[1] = m->x; m->arg[2] = 0; m->arg[3] = m->p_dae; m->arg[4] = 0;
-  m->arg[5] = m->dx; m->arg[6] = 0; m->arg[7] = 0; m->arg[8] = 0;
-  for (j = 0; j < 20; ++j) m->res[j] = 0;
-  m->res[JAC_X_OUT] = m->jac_nz;
-  if (jac_ode(m->arg, m->res, m->iw, m->w, 0)) return failure(m);
+  if (state_jacobian(m)) return failure(m);
   for (j = 0; j < n_known; ++j) {
     if (!exact[j]) continue;
     col = known[j].state;
