@@ -299,6 +299,7 @@ def _model_description(case, identifier, guid, variables, cs, files) -> str:
                      '="true" canGetAndSetFMUstate="false" canSerializeFMUstate="false">'
                      f'<SourceFiles>{sources}</SourceFiles></CoSimulation>')
     stamp = time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime())
+    stop = _attribute(pipeline.crossing_time(case))
     description = (f"{spec['name']} MODEL {spec['model']} ({spec['wheel']}, track "
                    f"{spec['track']}) over {case.course.name}: ridsim_sym ride model")
     lines = ['<?xml version="1.0" encoding="UTF-8"?>',
@@ -308,7 +309,7 @@ def _model_description(case, identifier, guid, variables, cs, files) -> str:
              'variableNamingConvention="flat" '
              f'numberOfEventIndicators="0">', *kinds, "  <UnitDefinitions>",
              *(f"    <Unit name={quoteattr(unit)}/>" for unit in units), "  </UnitDefinitions>",
-             f'  <DefaultExperiment startTime="0" stopTime="{_attribute(pipeline.crossing_time(case))}" '
+             f'  <DefaultExperiment startTime="0" stopTime="{stop}" '
              f'tolerance="{pipeline.RIDE_RTOL!r}" stepSize="{1 / 150!r}"/>',
              "  <ModelVariables>"]
     for vr, row in enumerate(variables):

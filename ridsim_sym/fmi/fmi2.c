@@ -356,7 +356,9 @@ static int solve_dense(double* A, double* b, int n) {
     for (i = k; i < n; ++i) if (fabs(A[i * n + k]) > big) { big = fabs(A[i * n + k]); pivot = i; }
     if (big == 0.0) return -1;
     if (pivot != k) {
-      for (j = 0; j < n; ++j) { t = A[k * n + j]; A[k * n + j] = A[pivot * n + j]; A[pivot * n + j] = t; }
+      for (j = 0; j < n; ++j) {
+        t = A[k * n + j]; A[k * n + j] = A[pivot * n + j]; A[pivot * n + j] = t;
+      }
       t = b[k]; b[k] = b[pivot]; b[pivot] = t;
     }
     for (i = k + 1; i < n; ++i) {
@@ -428,7 +430,8 @@ static int set_up(Instance* m) {
   if (met && evaluate(m) == 0) {
     for (k = 0; k < N_REFERENCES; ++k)
       m->p[REFERENCE_PARAMETER[k]] = m->y[REFERENCE_OUTPUT[k]] + REFERENCE_OFFSET[k];
-    for (k = 0; k < N_REFERENCES; ++k) if (REFERENCE_SWITCH[k] >= 0) m->p[REFERENCE_SWITCH[k]] = 0.0;
+    for (k = 0; k < N_REFERENCES; ++k)
+      if (REFERENCE_SWITCH[k] >= 0) m->p[REFERENCE_SWITCH[k]] = 0.0;
     m->evaluated = 0;
     met = settle(m) == 0;
   } else {
@@ -638,9 +641,15 @@ static fmi2Status no_fmu_state(fmi2Component c) {
       "canGetAndSetFMUstate is false: the FMU state is not kept");
   return fmi2Error;
 }
-EXPORT fmi2Status fmi2GetFMUstate(fmi2Component c, fmi2FMUstate* s) { (void)s; return no_fmu_state(c); }
-EXPORT fmi2Status fmi2SetFMUstate(fmi2Component c, fmi2FMUstate s) { (void)s; return no_fmu_state(c); }
-EXPORT fmi2Status fmi2FreeFMUstate(fmi2Component c, fmi2FMUstate* s) { (void)s; return no_fmu_state(c); }
+EXPORT fmi2Status fmi2GetFMUstate(fmi2Component c, fmi2FMUstate* s) {
+  (void)s; return no_fmu_state(c);
+}
+EXPORT fmi2Status fmi2SetFMUstate(fmi2Component c, fmi2FMUstate s) {
+  (void)s; return no_fmu_state(c);
+}
+EXPORT fmi2Status fmi2FreeFMUstate(fmi2Component c, fmi2FMUstate* s) {
+  (void)s; return no_fmu_state(c);
+}
 EXPORT fmi2Status fmi2SerializedFMUstateSize(fmi2Component c, fmi2FMUstate s, size_t* n) {
   (void)s; (void)n; return no_fmu_state(c);
 }
@@ -815,7 +824,7 @@ EXPORT fmi2Status fmi2GetNominalsOfContinuousStates(fmi2Component c, fmi2Real no
 }
 
 /* ---- Co-Simulation: Dormand-Prince 5(4) ---------------------------------------------------- */
-static const double DP_C[7] = {0.0, 1.0 / 5, 3.0 / 10, 4.0 / 5, 8.0 / 9, 1.0, 1.0};
+/* (the stages' times are not needed: the equations do not read the time, see the top) */
 static const double DP_A[7][6] = {
   {0},
   {1.0 / 5},
