@@ -22,7 +22,8 @@ FLOORS = [
     ("pipeline",),                     # a vehicle's jobs end to end
     ("speeds", "sensitivities", "study", "validate", "fmi"),
     ("nrmm", "bands", "bench"),
-    ("limit_bands", "calibrate"),      # a limit's interval; a fit to the user's runs
+    ("limit_bands", "calibrate", "optimize"),   # a limit's interval; a fit to the user's
+                                                # runs; a design by optimisation
     ("cli",),                          # the command line: one module per command
     ("__main__",),
 ]

@@ -11,6 +11,7 @@ small family of commands, each with its options beside its handler:
   study          sweep, report
   sensitivities  sensitivities
   calibrate      calibrate
+  optimize       optimize
   fmu            fmu
   bench          bench
   options        the option groups, types, JSON printer and progress displays they share
@@ -27,6 +28,7 @@ from .limits import cmd_limits
 from .linear import cmd_frf, cmd_linearize, cmd_modes, cmd_spectral
 from .main import main, one_line
 from .nrmm import cmd_nrmm
+from .optimize import cmd_optimize
 from .options import to_json as _json          # the name scripts and tests import
 from .sensitivities import cmd_sensitivities
 from .simulate import cmd_simulate

@@ -56,6 +56,11 @@ class ParameterSet:
         self._items[name] = replace(parameter, default=parameter.check(parameter.default
                                                                        * factor))
 
+    def set_default(self, name, value):
+        """The parameter's default replaced by `value` (a design's), range-checked."""
+        parameter = self[name]
+        self._items[name] = replace(parameter, default=parameter.check(value))
+
     def __getitem__(self, name) -> Parameter:
         try:
             return self._items[name]

@@ -13,6 +13,7 @@ import os
 import threading
 import time
 from concurrent.futures import ProcessPoolExecutor, as_completed
+from contextlib import contextmanager, nullcontext
 from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass
 
@@ -41,13 +42,29 @@ class LocalPool:
             raise InputError(f"--workers must be at least 1, got {workers}")
         self.workers = workers
         self.name = f"local pool, {workers} worker{'s' if workers > 1 else ''}"
+        self._kept = None          # the pool kept open between maps (kept_open), if any
+
+    @contextmanager
+    def kept_open(self):
+        """Within the block, every map runs on one pool whose workers (and what they loaded)
+        last from map to map: for a job of many small maps (an optimisation's designs), which
+        would otherwise start fresh workers for each."""
+        self._kept = _new_pool(self.workers)
+        try:
+            yield self
+        finally:
+            self._kept.shutdown(cancel_futures=True)
+            self._kept = None
 
     def map_unordered(self, function, jobs):
         jobs = dict(enumerate(jobs))
         unfinished = set(jobs)
-        for index, result in _pool(function, jobs, self.workers):
+        for index, result in _pool(function, jobs, self.workers, self._kept):
             unfinished.discard(index)
             yield index, result
+        if unfinished and self._kept is not None:   # it broke: the next map gets a new one
+            self._kept.shutdown(cancel_futures=True)
+            self._kept = _new_pool(self.workers)
         for index in sorted(unfinished):                     # the pool broke: one by one
             for _ in range(self.TRIES):
                 done = list(_pool(function, {index: jobs[index]}, 1))
@@ -59,12 +76,20 @@ class LocalPool:
                                         "tries (a signal, out of memory, or a crash)")
 
 
-def _pool(function, jobs: dict, workers: int):
-    """(index, result) of `jobs` run on a fresh pool, as they finish, until all are done or a
-    worker dies (the pool is then broken: the rest are not yielded)."""
-    with ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn"),
-                             initializer=_end_with_parent, initargs=(os.getpid(),)) as pool:
-        futures = {pool.submit(function, job): index for index, job in jobs.items()}
+def _new_pool(workers: int) -> ProcessPoolExecutor:
+    return ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn"),
+                               initializer=_end_with_parent, initargs=(os.getpid(),))
+
+
+def _pool(function, jobs: dict, workers: int, kept=None):
+    """(index, result) of `jobs` run on a fresh pool (or on `kept`, left open), as they
+    finish, until all are done or a worker dies (the pool is then broken: the rest are not
+    yielded)."""
+    with (nullcontext(kept) if kept is not None else _new_pool(workers)) as pool:
+        try:
+            futures = {pool.submit(function, job): index for index, job in jobs.items()}
+        except BrokenProcessPool:
+            return
         for future in as_completed(futures):
             try:
                 result = future.result()
@@ -100,8 +125,33 @@ class DaskCluster:
         self.name = (f"Dask scheduler {address}" if address
                      else f"local Dask cluster, {workers} worker{'s' if workers > 1 else ''}")
 
+    @contextmanager
+    def kept_open(self):
+        """Within the block, one client (and local cluster) serves every map."""
+        from distributed import Client, LocalCluster
+        cluster = None
+        if self.address is None:
+            cluster = LocalCluster(n_workers=self.workers, threads_per_worker=1, processes=True,
+                                   dashboard_address=":0", silence_logs=logging.ERROR)
+        try:
+            with Client(self.address or cluster, timeout="30s") as client:
+                self._client = client
+                yield self
+        except OSError as error:
+            raise InputError(f"cannot reach the Dask scheduler {self.address}: {error}") from None
+        finally:
+            self._client = None
+            if cluster is not None:
+                cluster.close()
+
     def map_unordered(self, function, jobs):
         from distributed import Client, LocalCluster, as_completed as dask_completed
+        if getattr(self, "_client", None) is not None:
+            futures = {self._client.submit(function, job, pure=False): index
+                       for index, job in enumerate(jobs)}
+            for future in dask_completed(futures):
+                yield futures[future], future.result()
+            return
         cluster = None
         if self.address is None:
             cluster = LocalCluster(n_workers=self.workers, threads_per_worker=1, processes=True,

@@ -123,6 +123,41 @@ CALIBRATION = Schema({
 }, title="[calibration]", name="calibration")
 
 
+def _design_table(check, where, value, factors):
+    if not isinstance(value, dict):
+        check.fail(where, "must be a table of parameter pattern = "
+                          + ("factor" if factors else "value"))
+    for pattern, number in value.items():
+        check.number(f"{where}.{pattern}", number, POS if factors else ANY,
+                     (1e-3, 1e3) if factors else None)
+
+
+def _design_check(check, where, table):
+    if not table.get("scales") and not table.get("values"):
+        check.fail(where, "sets nothing: give scales or values")
+
+
+DESIGN = Schema({
+    "scales": ("custom", Custom(lambda c, w, v: _design_table(c, w, v, True),
+                                "table of pattern = factor", "scales",
+                                {"type": "object", "additionalProperties": {
+                                    "type": "number", "exclusiveMinimum": 0}}), False,
+               "parameter name or glob = factor on its value (after any calibration's), "
+               "applied when the vehicle is built"),
+    "values": ("custom", Custom(lambda c, w, v: _design_table(c, w, v, False),
+                                "table of pattern = value", "values",
+                                {"type": "object", "additionalProperties": {"type": "number"}}),
+               False, "parameter name or glob = its value, SI"),
+    "source": ("str", None, True, "the command that wrote it"),
+    "problem": ("str", None, False, "the design problem file"),
+    "problem_sha256": ("str", None, False, "its digest"),
+    "written_utc": ("str", None, False, "when"),
+    "objective": ("str", None, False, "the objective optimised"),
+    "objective_value": (NUM, ANY, False, "its value at the design"),
+    "baseline_value": ("any", None, False, "its value at the baseline design"),
+}, check=_design_check, title="[design]", name="design")
+
+
 SECTIONS = _ranged({
     "extends": ("str", None, False, "file this one starts from"),
     "units": ("any", None, False, "shared station definitions [units.NAME] (any station keys, "
@@ -167,6 +202,8 @@ SECTIONS = _ranged({
     "calibration": ("table", CALIBRATION, False, "what `ridsim calibrate` fitted (an overlay "
                                                   "file's): scales on parameters, the fitted "
                                                   "ranges, the provenance"),
+    "design": ("table", DESIGN, False, "what `ridsim optimize` chose (an overlay file's): "
+                                       "scales or values on parameters, the provenance"),
 })
 
 

@@ -124,10 +124,37 @@ def build_vehicle(spec: dict, course, model=None, wheel=None, track=None) -> Veh
 def _calibrated(m: Model, spec: dict, model_name: str):
     """A calibration's scales (`ridsim calibrate`'s overlay) on the parameters' values: each
     pattern on every parameter of this MODEL it matches. A MODEL the runs were not simulated
-    with is said in the log: the scales of its estimates were fitted through another model."""
+    with is said in the log: the scales of its estimates were fitted through another model.
+    Then a design's scales and values (`ridsim optimize`'s overlay), pattern by pattern."""
     calibration = spec.get("calibration")
-    if calibration is None:
-        return
+    if calibration is not None:
+        _scaled(m, spec, model_name, calibration)
+    design = spec.get("design")
+    if design is not None:
+        _designed(m, spec, model_name, design)
+
+
+def _designed(m: Model, spec: dict, model_name: str, design: dict):
+    """A design's scales and values. It was made for the file's default MODEL: a pattern that
+    matches nothing there is an error; built as another MODEL, it is said in the log."""
+    names = m.parameters.names
+    where = spec.get("file") or spec["name"]
+    for table, apply in (("scales", m.parameters.scale_default),
+                         ("values", m.parameters.set_default)):
+        for pattern, number in design.get(table, {}).items():
+            matched = fnmatch.filter(names, pattern)
+            if not matched and model_name == spec["default_model"]:
+                raise InputError(f"{where}: design.{table}: "
+                                 + unknown_name_message("parameter", pattern, names))
+            if not matched:
+                LOG.warning("%s: designed as MODEL %s, built as MODEL %s: design.%s's %s "
+                            "matches no parameter here", where, spec["default_model"],
+                            model_name, table, pattern)
+            for name in matched:
+                apply(name, number)
+
+
+def _scaled(m: Model, spec: dict, model_name: str, calibration: dict):
     names = m.parameters.names
     models = calibration.get("models") or []
     for pattern, factor in calibration["scales"].items():
