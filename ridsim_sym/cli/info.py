@@ -17,14 +17,18 @@ def add(sub):
                                            "range and meaning")
     json_option(schema)
     schema.add_argument("--json-schema", nargs="?", const="vehicle", default=None,
-                        choices=["vehicle", "study", "measurements"],
-                        metavar="vehicle|study|measurements",
+                        choices=["vehicle", "study", "measurements", "problem"],
+                        metavar="vehicle|study|measurements|problem",
                         help="print the JSON Schema (draft 2020-12) of the vehicle file "
-                             "(default), the study file or the measurements file (`ridsim "
-                             "calibrate`), for an editor to validate TOML against")
+                             "(default), the study file, the measurements file (`ridsim "
+                             "calibrate`) or the design problem file (`ridsim optimize`), "
+                             "for an editor to validate TOML against")
     schema.add_argument("--measurements", action="store_true",
                         help="the measurements file's reference instead (`ridsim calibrate`; "
                              "docs/measurements_file.md)")
+    schema.add_argument("--problem", action="store_true",
+                        help="the design problem file's reference instead (`ridsim "
+                             "optimize`; docs/problem_file.md)")
     params = sub.add_parser("params", help="the parameters a vehicle's model takes (--set "
                                            "NAME=VALUE, studies): value, unit, range, meaning")
     params.add_argument("vehicle", help=VEHICLE_HELP)
@@ -51,11 +55,17 @@ def cmd_schema(args):
     if args.json_schema:
         from ..study import json_schema as study_schema
         from ..vehicles.files import json_schema as vehicle_schema
+        from ..optimize import json_schema as problem_schema
         print(to_json({"vehicle": vehicle_schema, "study": study_schema,
-                       "measurements": measurements_schema}[args.json_schema]()))
+                       "measurements": measurements_schema,
+                       "problem": problem_schema}[args.json_schema]()))
         return
     if args.measurements:
         print(measurements_markdown())
+        return
+    if args.problem:
+        from ..optimize import problem_markdown
+        print(problem_markdown())
         return
     if not args.json:
         print(schema_markdown())
