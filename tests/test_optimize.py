@@ -230,3 +230,16 @@ def test_the_problem_reference_is_generated():
     for example in root.glob("examples/*optimize*.toml"):
         jsonschema.validate(tomllib.loads(example.read_text()), json_schema())
         load_problem(example)
+
+
+@pytest.mark.parametrize("table, fragment", [
+    ('[design]\nsource = "x"\n', "sets nothing"),
+    ('[design]\nsource = "x"\n[design.scales]\n"susp?_k" = -1.0\n', "must be positive"),
+    ('[design]\nsource = "x"\n[design.values]\n"spring?_k" = 1.0\n', "unknown parameter"),
+])
+def test_a_damaged_design_overlay_is_one_line(capsys, tmp_path, table, fragment):
+    overlay = tmp_path / "d.toml"
+    overlay.write_text(f'extends = "{TWO_AXLE}"\n' + table)
+    assert main(["modes", str(overlay)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and fragment in err, err
