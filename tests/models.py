@@ -62,3 +62,13 @@ def trailing_arm(damped=True, speed=None, **values):
             m.element(name, deflection, s["k_y"] * deflection,
                       energy=0.5 * s["k_y"] * deflection ** 2)
     return m, s
+
+
+def example_files(kind):
+    """The files of examples/ of one kind, "vehicle" or "problem" (a design problem has
+    [[objectives]])."""
+    import tomllib
+    from pathlib import Path
+    folder = Path(__file__).resolve().parents[1] / "examples"
+    return [p for p in sorted(folder.glob("*.toml"))
+            if ("objectives" in tomllib.loads(p.read_text())) == (kind == "problem")]

@@ -18,6 +18,7 @@ from ridsim_sym.components import WHEEL_MODELS
 from ridsim_sym.components.track import TRACK_MODELS
 from ridsim_sym.vehicles import bundled
 from ridsim_sym.vehicles.files import load
+from models import example_files
 
 EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
 sys.path.insert(0, str(EXAMPLES.parent / "scripts"))
@@ -86,7 +87,7 @@ def test_hydrogas_units_hold_the_vehicle_where_the_torsion_bars_did():
         assert pipeline._output(units, settled.q, f"torsion{i}_force") == 0.0
 
 
-@pytest.mark.parametrize("path", sorted(EXAMPLES.glob("*.toml")), ids=lambda p: p.stem)
+@pytest.mark.parametrize("path", example_files("vehicle"), ids=lambda p: p.stem)
 def test_example_layouts_assemble_settle_give_modes_and_run(path, tmp_path):
     """Layouts that exist only as files (no Python of their own)."""
     from ridsim_sym.plot import animate, mode_shapes

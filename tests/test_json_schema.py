@@ -10,6 +10,7 @@ import pytest
 
 from ridsim_sym.cli import main
 from ridsim_sym.vehicles import bundled
+from models import example_files
 
 jsonschema = pytest.importorskip("jsonschema")
 ROOT = Path(__file__).resolve().parents[1]
@@ -24,8 +25,17 @@ def validator(capsys, which):
 
 def test_every_bundled_and_example_vehicle_file_validates(capsys):
     check = validator(capsys, "vehicle")
-    files = list(bundled().values()) + sorted((ROOT / "examples").glob("*.toml"))
+    files = list(bundled().values()) + example_files("vehicle")
     assert len(files) >= 9
+    for path in files:
+        errors = [e.message for e in check.iter_errors(tomllib.loads(path.read_text()))]
+        assert not errors, (path.name, errors[:3])
+
+
+def test_every_example_problem_file_validates(capsys):
+    check = validator(capsys, "problem")
+    files = example_files("problem")
+    assert len(files) >= 4
     for path in files:
         errors = [e.message for e in check.iter_errors(tomllib.loads(path.read_text()))]
         assert not errors, (path.name, errors[:3])

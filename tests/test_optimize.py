@@ -7,6 +7,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from models import example_files
 from ridsim_sym import pipeline
 from ridsim_sym.cli import main
 from ridsim_sym.optimize import (GRADIENT_RTOL, Evaluations, central_gradient, load_problem,
@@ -227,7 +228,9 @@ def test_the_problem_reference_is_generated():
     root = Path(__file__).resolve().parents[1]
     assert (root / "docs" / "problem_file.md").read_text().strip() == problem_markdown().strip()
     jsonschema.validate(tomllib.loads(EXAMPLE), json_schema())
-    for example in root.glob("examples/*optimize*.toml"):
+    problems = example_files("problem")
+    assert len(problems) >= 4
+    for example in problems:
         jsonschema.validate(tomllib.loads(example.read_text()), json_schema())
         load_problem(example)
 
