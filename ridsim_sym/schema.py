@@ -207,3 +207,20 @@ def _json_entry(kind, constraint, partial, physical) -> dict:
     if kind == "custom":
         return dict(constraint.json) if getattr(constraint, "json", None) else {}
     return {}
+
+
+DRAFT = "https://json-schema.org/draft/2020-12/schema"
+
+
+def file_json_schema(title: str, schema: Schema) -> dict:
+    """An input file's JSON Schema (draft 2020-12): its top-level schema under `title`."""
+    return {"$schema": DRAFT, "title": title, **json_schema(schema)}
+
+
+def file_reference(heading: str, intro: str, example: str, schemas, between=()) -> str:
+    """An input file's generated reference: the heading, the introduction, an example file,
+    any `between` lines, then each schema's table under its title."""
+    lines = [heading, "", intro, "", "```toml", example.strip(), "```", "", *between]
+    for schema in schemas:
+        lines += [f"## {schema.title}", "", *markdown_rows(schema), ""]
+    return "\n".join(lines)

@@ -337,24 +337,23 @@ def _model_description(case, identifier, guid, variables, cs, files) -> str:
     return "\n".join(lines)
 
 
+# each kind of variable's causality, variability and initial (FMI 2.0 sec 2.2.7)
+CAUSALITY = {"state": 'causality="local" variability="continuous" initial="exact"',
+             "derivative": 'causality="local" variability="continuous" initial="calculated"',
+             "input": 'causality="input" variability="continuous"',
+             "output": 'causality="output" variability="continuous" initial="calculated"',
+             "parameter": 'causality="parameter" variability="tunable" initial="exact"'}
+
+
 def _scalar_variable(vr, row) -> str:
-    kind = row["kind"]
-    unit = f' unit={quoteattr(row["unit"])}' if row["unit"] not in ("-", "") else ""
-    head = f'    <ScalarVariable name={quoteattr(row["name"])} valueReference="{vr}" '
-    doc = f'description={quoteattr(row["doc"] or row["name"])}'
-    if kind == "state":
-        return (f'{head}causality="local" variability="continuous" initial="exact" {doc}>'
-                f'<Real{unit} start="{_attribute(row["start"])}"/></ScalarVariable>')
-    if kind == "derivative":
-        return (f'{head}causality="local" variability="continuous" initial="calculated" {doc}>'
-                f'<Real{unit} derivative="{row["state"] + 1}"/></ScalarVariable>')
-    if kind == "input":
-        return (f'{head}causality="input" variability="continuous" {doc}>'
-                f'<Real{unit} start="{_attribute(row["start"])}"/></ScalarVariable>')
-    if kind == "output":
-        return (f'{head}causality="output" variability="continuous" initial="calculated" '
-                f'{doc}><Real{unit}/></ScalarVariable>')
-    bounds = "".join(f' {key}="{_attribute(row[field])}"' for key, field in
-                     (("min", "lower"), ("max", "upper")) if np.isfinite(row[field]))
-    return (f'{head}causality="parameter" variability="tunable" initial="exact" {doc}>'
-            f'<Real{unit}{bounds} start="{_attribute(row["start"])}"/></ScalarVariable>')
+    real = f' unit={quoteattr(row["unit"])}' if row["unit"] not in ("-", "") else ""
+    if "state" in row:
+        real += f' derivative="{row["state"] + 1}"'
+    for key, field in (("min", "lower"), ("max", "upper")):
+        if np.isfinite(row.get(field, np.nan)):
+            real += f' {key}="{_attribute(row[field])}"'
+    if "start" in row:
+        real += f' start="{_attribute(row["start"])}"'
+    return (f'    <ScalarVariable name={quoteattr(row["name"])} valueReference="{vr}" '
+            f'{CAUSALITY[row["kind"]]} description={quoteattr(row["doc"] or row["name"])}>'
+            f'<Real{real}/></ScalarVariable>')

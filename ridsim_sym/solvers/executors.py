@@ -122,6 +122,7 @@ class DaskCluster:
         if address is None and workers < 1:
             raise InputError(f"--workers must be at least 1, got {workers}")
         self.address, self.workers = address, workers
+        self._client = None        # the client of the block kept open, if any
         self.name = (f"Dask scheduler {address}" if address
                      else f"local Dask cluster, {workers} worker{'s' if workers > 1 else ''}")
 
@@ -145,26 +146,13 @@ class DaskCluster:
                 cluster.close()
 
     def map_unordered(self, function, jobs):
-        from distributed import Client, LocalCluster, as_completed as dask_completed
-        if getattr(self, "_client", None) is not None:
-            futures = {self._client.submit(function, job, pure=False): index
-                       for index, job in enumerate(jobs)}
-            for future in dask_completed(futures):
-                yield futures[future], future.result()
+        from distributed import as_completed as dask_completed
+        if self._client is None:                  # a client (and cluster) for this map alone
+            with self.kept_open():
+                yield from self.map_unordered(function, jobs)
             return
-        cluster = None
-        if self.address is None:
-            cluster = LocalCluster(n_workers=self.workers, threads_per_worker=1, processes=True,
-                                   dashboard_address=":0", silence_logs=logging.ERROR)
-        try:
-            with Client(self.address or cluster, timeout="30s") as client:
-                # pure=False: two equal jobs are still two runs
-                futures = {client.submit(function, job, pure=False): index
-                           for index, job in enumerate(jobs)}
-                for future in dask_completed(futures):
-                    yield futures[future], future.result()
-        except OSError as error:
-            raise InputError(f"cannot reach the Dask scheduler {self.address}: {error}") from None
-        finally:
-            if cluster is not None:
-                cluster.close()
+        # pure=False: two equal jobs are still two runs
+        futures = {self._client.submit(function, job, pure=False): index
+                   for index, job in enumerate(jobs)}
+        for future in dask_completed(futures):
+            yield futures[future], future.result()
