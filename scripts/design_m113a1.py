@@ -137,8 +137,8 @@ def document(worked, worked_s, front, front_s, found, findings_s, sfav, sfav_s, 
               "vehicle file that `extends` m113a1-B with this design is "
               "`results/design/design-m113a1-b.design.toml`.", ""]
     lines += ["## The front", "",
-              "The same variables on MODEL III, both limits maximised: NSGA-II (pymoo), 10 "
-              f"designs a generation for 4 generations ({front['evaluations']} evaluations, "
+              "The same variables on MODEL III, both limits maximised: NSGA-II (pymoo), 12 "
+              f"designs a generation for 8 generations ({front['evaluations']} evaluations, "
               f"{front_s / 60:.1f} min). The non-dominated designs "
               "(`examples/design-m113a1-b-front.toml`; the CSV and figure beside the archive):",
               "", "| torsion bar rate | shock level | ride limit, km/h | 10\" shock limit, km/h |",
@@ -193,17 +193,24 @@ def verdicts(found, worked) -> list[str]:
     def cmp(a, b):
         a, b = (60.0 if v is None else v for v in (a, b))
         return a - b
+    spread = max(cmp(soft, nominal), cmp(soft, stiff), cmp(nominal, stiff), key=abs)
+    torsion = ("no effect beyond the limit search's tolerance (0.2 km/h) on its own"
+               if abs(spread) <= 0.4 else "holds" if cmp(soft, stiff) > 0.4
+               else "does not hold here")
     out = [f"- *A softer torsion bar improves the ride* (sec 5.4.2): ride limit {fmt(soft)} / "
            f"{fmt(nominal)} / {fmt(stiff)} km/h at 7 500 / 9 884 / 12 000 N m/rad: "
-           + ("holds" if cmp(soft, nominal) >= -0.2 and cmp(nominal, stiff) >= -0.2
-              else "does not hold here") + ".",
+           + torsion + ".",
            f"- *Less damping helps over the obstacle but hurts on the random course* (sec "
            f"5.4.3): at half the shock level the 10\" limit is {fmt(low['shock'])} km/h "
            f"(baseline {fmt(base['shock'])}) and the LETE48 limit {fmt(low['ride'])} "
            f"(baseline {fmt(base['ride'])}); at twice it {fmt(high['shock'])} and "
            f"{fmt(high['ride'])}: " + (
-               "holds" if cmp(low["shock"], base["shock"]) >= -0.2
-               and cmp(low["ride"], base["ride"]) <= 0.2 else "not as stated here") + ".",
+               "holds" if cmp(low["shock"], base["shock"]) > 0.2
+               and cmp(low["ride"], base["ride"]) < -0.2 else
+               "more damping raises both limits here (over the 10-inch obstacle the stops "
+               "are struck, and the dampers keep the arms off them)"
+               if cmp(high["shock"], base["shock"]) > 0.2 and cmp(high["ride"], base["ride"])
+               > 0.2 else "not as stated here") + ".",
            f"- *Shock absorbers at every station improve the ride* (sec 5.4.3): LETE48 limit "
            f"{fmt(all_shocks)} against {fmt(base['ride'])} km/h with shocks at 1 and 5: "
            + ("holds" if cmp(all_shocks, base["ride"]) >= -0.2 else "does not hold here")
