@@ -923,7 +923,7 @@ def _history(problem, seen) -> list:
 
 def _non_dominated(problem, seen, baseline) -> list:
     """The feasible designs no other feasible design beats on both objectives (sorted by the
-    first objective), each once."""
+    first objective), one for each pair of values."""
     signs = [-1.0 if o.sense == "max" else 1.0 for o in problem.objectives]
     unique = {}
     for x, values in seen:
@@ -931,8 +931,12 @@ def _non_dominated(problem, seen, baseline) -> list:
             unique[tuple(np.round(x, 12))] = (x, values)
     points = list(unique.values())
     cost = [[s * v[o.key] for s, o in zip(signs, problem.objectives)] for _, v in points]
-    front = [p for p, c in zip(points, cost)
-             if not any(all(o <= m for o, m in zip(other, c)) and other != c for other in cost)]
+    front, taken = [], set()
+    for point, c in zip(points, cost):
+        beaten = any(all(o <= m for o, m in zip(other, c)) and other != c for other in cost)
+        if not beaten and tuple(c) not in taken:   # designs of equal values: the first one
+            taken.add(tuple(c))
+            front.append(point)
     return sorted(front, key=lambda p: p[1][problem.objectives[0].key])
 
 

@@ -22,6 +22,7 @@ from ridsim_sym.solvers.executors import LocalPool
 ROOT = Path(__file__).resolve().parents[1]
 DOC = ROOT / "docs" / "design_m113a1.md"
 RIDE, SHOCK = "ride_limit_kmh[lete48]", "shock_limit_kmh[half-round:10in]"
+WINDUP = "static_output[torsion?_deflection]"
 
 
 def optimize(problem, results, workers):
@@ -107,7 +108,10 @@ def document(worked, worked_s, front, front_s, found, findings_s, sfav, sfav_s, 
               "Config B, MODEL III and its shock-placement variants (sec 5.4.3): the highest "
               "ride-limiting speed on LETE48 (6 W absorbed power, the stationary part of each "
               "run) such that the shock-limiting speed over the 10\" half-round (2.5 g seat "
-              "peak) does not fall below the baseline design's, over the torsion bar rate "
+              "peak) does not fall below the baseline design's and the arms' static wind-up "
+              "stays within 10 % of the vehicle's (0.317 rad: the model places the jounce "
+              "stops from the static position, so a softer bar would otherwise cost no "
+              "travel), over the torsion bar rate "
               "(one factor on every station's K_T, bounds 0.7-1.3), the level of the inclined "
               "shock absorbers (SHOCK_INCLINED's curve, 0.5-2) and where the shocks are (1, 5 "
               "/ 1, 2, 5 / every station: a discrete choice, solved for each and the best "
@@ -117,16 +121,19 @@ def document(worked, worked_s, front, front_s, found, findings_s, sfav, sfav_s, 
               "gradient exists to follow, and a derivative-free method with a trust region "
               "that shrinks to the step's size is the fitting one.", ""]
     lines += ["| shock placement (MODEL) | designs | torsion bar rate | shock level | ride "
-              "limit, km/h (baseline -> optimum) | 10\" shock limit, km/h | constraint |",
-              "|---|---|---|---|---|---|---|"]
+              "limit, km/h (baseline -> optimum) | 10\" shock limit, km/h | static wind-up, "
+              "rad | constraints |", "|---|---|---|---|---|---|---|---|"]
     for m in worked["models"]:
         base, best = m["baseline"], m["optimum"]
-        c = best["constraints"][0]
-        state = ("active" if c["active"] else "met") if c["met"] else "violated"
+        shock, windup = best["constraints"]
+        states = ", ".join(("active" if c["active"] else "met") if c["met"] else "violated"
+                           for c in best["constraints"])
         lines.append(f"| {m['model']} | {m['designs']} | {best['x']['torsion_bar_rate']:.3f} | "
                      f"{best['x']['shock_level']:.3f} | {fmt(base['values'][RIDE])} -> "
                      f"{fmt(best['values'][RIDE])} | {fmt(base['values'][SHOCK])} -> "
-                     f"{fmt(best['values'][SHOCK])} (min {c['min']:.1f}) | {state} |")
+                     f"{fmt(best['values'][SHOCK])} (min {shock['min']:.1f}) | "
+                     f"{base['values'][WINDUP]:.3f} -> {best['values'][WINDUP]:.3f} | "
+                     f"{states} |")
     best = worked["optimum"]
     lines += ["", f"Best: MODEL {worked['best_model']}, torsion bar rate x"
               f"{best['x']['torsion_bar_rate']:.3f}, shock level x{best['x']['shock_level']:.3f}:"
@@ -137,15 +144,17 @@ def document(worked, worked_s, front, front_s, found, findings_s, sfav, sfav_s, 
               "vehicle file that `extends` m113a1-B with this design is "
               "`results/design/design-m113a1-b.design.toml`.", ""]
     lines += ["## The front", "",
-              "The same variables on MODEL III, both limits maximised: NSGA-II (pymoo), 12 "
+              "The same variables and wind-up constraint on MODEL III, both limits "
+              "maximised: NSGA-II (pymoo), 12 "
               f"designs a generation for 8 generations ({front['evaluations']} evaluations, "
               f"{front_s / 60:.1f} min). The non-dominated designs "
               "(`examples/design-m113a1-b-front.toml`; the CSV and figure beside the archive):",
-              "", "| torsion bar rate | shock level | ride limit, km/h | 10\" shock limit, km/h |",
-              "|---|---|---|---|"]
+              "", "| torsion bar rate | shock level | ride limit, km/h | 10\" shock limit, km/h "
+              "| static wind-up, rad |", "|---|---|---|---|---|"]
     for point in front["models"][0]["front"]:
         lines.append(f"| {point['x']['torsion_bar_rate']:.3f} | {point['x']['shock_level']:.3f} "
-                     f"| {fmt(point['values'][RIDE])} | {fmt(point['values'][SHOCK])} |")
+                     f"| {fmt(point['values'][RIDE])} | {fmt(point['values'][SHOCK])} | "
+                     f"{point['values'][WINDUP]:.3f} |")
     base = front["models"][0]["baseline"]["values"]
     lines += ["", f"The baseline (x1, x1): {fmt(base[RIDE])} and {fmt(base[SHOCK])} km/h.", ""]
     lines += ["## Sec 5.4's findings, checked", "",
