@@ -149,12 +149,16 @@ def document(worked, worked_s, front, front_s, found, findings_s, sfav, sfav_s, 
               f"designs a generation for 8 generations ({front['evaluations']} evaluations, "
               f"{front_s / 60:.1f} min). The non-dominated designs "
               "(`examples/design-m113a1-b-front.toml`; the CSV and figure beside the archive):",
+              "The front is taken over every feasible MODEL III design either job evaluated "
+              "(NSGA-II's and the single-objective search's), each limit to 0.1 km/h (half "
+              "the searches' tolerance: designs closer than that are one point, the first "
+              "found kept).",
               "", "| torsion bar rate | shock level | ride limit, km/h | 10\" shock limit, km/h "
-              "| static wind-up, rad |", "|---|---|---|---|---|"]
-    for point in front["models"][0]["front"]:
-        lines.append(f"| {point['x']['torsion_bar_rate']:.3f} | {point['x']['shock_level']:.3f} "
-                     f"| {fmt(point['values'][RIDE])} | {fmt(point['values'][SHOCK])} | "
-                     f"{point['values'][WINDUP]:.3f} |")
+              "| static wind-up, rad | found by |", "|---|---|---|---|---|---|"]
+    for point in best_front(front, worked):
+        lines.append(f"| {point['torsion_bar_rate']:.3f} | {point['shock_level']:.3f} "
+                     f"| {fmt(point[RIDE])} | {fmt(point[SHOCK])} | {point[WINDUP]:.3f} | "
+                     f"{point['found_by']} |")
     base = front["models"][0]["baseline"]["values"]
     lines += ["", f"The baseline (x1, x1): {fmt(base[RIDE])} and {fmt(base[SHOCK])} km/h.", ""]
     lines += ["## Sec 5.4's findings, checked", "",
@@ -187,6 +191,26 @@ def document(worked, worked_s, front, front_s, found, findings_s, sfav, sfav_s, 
               "its algorithm against the evaluations its archive recorded and runs only the "
               "rest (tests/test_optimize.py).", ""]
     return "\n".join(lines)
+
+
+def best_front(front, worked) -> list[dict]:
+    """The non-dominated feasible MODEL III designs of both jobs, each limit rounded to 0.1
+    km/h (one design per rounded pair), by ride limit."""
+    designs = [dict(zip(("torsion_bar_rate", "shock_level"), row["x"]), **row,
+                    found_by="NSGA-II") for row in front["models"][0]["history"]]
+    single = next(m for m in worked["models"] if m["model"] == "III")
+    designs += [dict(zip(("torsion_bar_rate", "shock_level"), row["x"]), **row,
+                     found_by="COBYQA (the worked problem)") for row in single["history"]]
+    feasible = [d for d in designs if d["status"] == "ok" and d[WINDUP] <= 0.317
+                and d[SHOCK] is not None]
+    points = {}
+    for d in feasible:
+        key = (round(d[RIDE], 1), round(d[SHOCK], 1))
+        points.setdefault(key, d)
+    keys = list(points)
+    kept = [points[k] for k in keys if not any(o[0] >= k[0] and o[1] >= k[1] and o != k
+                                               for o in keys)]
+    return sorted(kept, key=lambda d: d[RIDE])
 
 
 def verdicts(found, worked) -> list[str]:
