@@ -74,6 +74,14 @@ def findings(workers):
     return rows
 
 
+def ran(report) -> str:
+    """What a job ran in this script's run and what it took from its archive."""
+    if report["kept"] == 0:
+        return "all run in this script's run"
+    return (f"{report['ran']} run in this script's run, {report['kept']} replayed from the "
+            "archive: the times below are then the replay's")
+
+
 def fmt(value, digits=1):
     return "above 60" if value is None else f"{value:.{digits}f}"
 
@@ -139,15 +147,16 @@ def document(worked, worked_s, front, front_s, found, findings_s, sfav, sfav_s, 
               f"{best['x']['torsion_bar_rate']:.3f}, shock level x{best['x']['shock_level']:.3f}:"
               f" ride limit {fmt(best['values'][RIDE])} km/h against the vehicle's "
               f"{fmt(worked['models'][0]['baseline']['values'][RIDE])} (MODEL III as built). "
-              f"{worked['evaluations']} evaluations (a limit search each), {worked_s / 60:.1f} "
-              "min on two cores (each design's two searches in parallel). The overlay "
+              f"{worked['evaluations']} evaluations (a limit search or the statics each; "
+              f"{ran(worked)}), {worked_s / 60:.1f} min on two cores (each design's searches "
+              "in parallel). The overlay "
               "vehicle file that `extends` m113a1-B with this design is "
               "`results/design/design-m113a1-b.design.toml`.", ""]
     lines += ["## The front", "",
               "The same variables and wind-up constraint on MODEL III, both limits "
               "maximised: NSGA-II (pymoo), 12 "
               f"designs a generation for 8 generations ({front['evaluations']} evaluations, "
-              f"{front_s / 60:.1f} min). The non-dominated designs "
+              f"{ran(front)}; {front_s / 60:.1f} min). The non-dominated designs "
               "(`examples/design-m113a1-b-front.toml`; the CSV and figure beside the archive):",
               "The front is taken over every feasible MODEL III design either job evaluated "
               "(NSGA-II's and the single-objective search's), each limit to 0.1 km/h (half "
@@ -177,7 +186,7 @@ def document(worked, worked_s, front, front_s, found, findings_s, sfav, sfav_s, 
               "triangular bump at 20 km/h, least over the spring and damper levels (factors on "
               "both stations' SFAV_SPRINGS and SFAV_DAMPERS, 0.5-1.5 and 0.25-4), the bounce "
               "frequency kept at 1 Hz or above (`examples/design-sfav.toml`; "
-              f"{sfav['algorithm']}, {s['designs']} designs, {sfav_s:.0f} s):", "",
+              f"{sfav['algorithm']}, {s['designs']} designs, {sfav_s:.0f} s, {ran(sfav)}):", "",
               f"- springs x{s['optimum']['x']['spring_level']:.3f}, dampers "
               f"x{s['optimum']['x']['damper_level']:.3f}: seat peak "
               f"{s['baseline']['values']['seat_peak_g[triangle-bump@20kmh]']:.3f} -> "
