@@ -156,12 +156,12 @@ def document(worked, worked_s, front, front_s, found, findings_s, sfav, sfav_s, 
               "The same variables and wind-up constraint on MODEL III, both limits "
               "maximised: NSGA-II (pymoo), 12 "
               f"designs a generation for 8 generations ({front['evaluations']} evaluations, "
-              f"{ran(front)}; {front_s / 60:.1f} min). The non-dominated designs "
-              "(`examples/design-m113a1-b-front.toml`; the CSV and figure beside the archive):",
+              f"{ran(front)}; {front_s / 60:.1f} min; `examples/design-m113a1-b-front.toml`, "
+              "the CSV and figure beside the archive).",
               "The front is taken over every feasible MODEL III design either job evaluated "
               "(NSGA-II's and the single-objective search's), each limit to 0.1 km/h (half "
               "the searches' tolerance: designs closer than that are one point, the first "
-              "found kept).",
+              "found kept); its non-dominated designs:",
               "", "| torsion bar rate | shock level | ride limit, km/h | 10\" shock limit, km/h "
               "| static wind-up, rad | found by |", "|---|---|---|---|---|---|"]
     for point in best_front(front, worked):
