@@ -828,7 +828,7 @@ def _single(problem, model, evaluations, algorithm, progress) -> dict:
             "designs": len(history),
             "baseline": _summary(problem, x0, baseline, baseline),
             "optimum": _summary(problem, best_x, best, baseline),
-            "history": _history(problem, [(x0, baseline), *history])}
+            "history": _history(problem, [(x0, baseline), *history], baseline)}
 
 
 def central_gradient(problem, model, evaluations, u, step, f, g=None):
@@ -906,17 +906,21 @@ def _nsga2(problem, model, evaluations, algorithm, progress) -> dict:
     return {"model": model, "algorithm": algorithm, "designs": len(seen),
             "baseline": _summary(problem, x0, baseline, baseline),
             "front": [_summary(problem, x, values, baseline) for x, values in front],
-            "history": _history(problem, seen)}
+            "history": _history(problem, seen, baseline)}
 
 
-def _history(problem, seen) -> list:
-    """Every design evaluated, once, in order: its variables, goal values and status."""
+def _history(problem, seen, baseline) -> list:
+    """Every design evaluated, once, in order: its variables, goal values, status and whether
+    it meets every constraint."""
     rows, done = [], set()
     for x, found in seen:
         key = tuple(np.round(x, 12))
         if key not in done:
             done.add(key)
+            ok = found["status"] == "ok"
             rows.append({"x": [float(v) for v in x], "status": found["status"],
+                         "feasible": ok and min(_margins(problem, found, baseline)
+                                                or [0.0]) >= -1e-9,
                          **{g.key: found.get(g.key) for g in problem.goals}})
     return rows
 
@@ -1005,14 +1009,14 @@ def write_outputs(problem: Problem, report: dict, out: Path, overlay: Path | Non
     front = {(m["model"], tuple(np.round(list(s["x"].values()), 12)))
              for m in report["models"] for s in m.get("front", [])}
     with written(paths["csv"]) as scratch, open(scratch, "w") as handle:
-        handle.write("model," + ",".join(names + goals) + ",status,front\n")
+        handle.write("model," + ",".join(names + goals) + ",status,feasible,front\n")
         for m in report["models"]:
             for row in m["history"]:
                 x = row["x"]
                 on_front = (m["model"], tuple(np.round(x, 12))) in front
                 cells = [str(m["model"] or "")] + [f"{v!r}" for v in x] + [
                     "" if row.get(k) is None else f"{row[k]!r}" for k in goals] + [
-                    row["status"], "1" if on_front else "0"]
+                    row["status"], "1" if row["feasible"] else "0", "1" if on_front else "0"]
                 handle.write(",".join(cells) + "\n")
     with written(paths["figure"]) as scratch:
         design_figure(problem, report, scratch)

@@ -1,6 +1,6 @@
 """The figure of an optimisation (`ridsim optimize`): one objective, the objective of every
-design in the order evaluated with the best so far; two objectives, every feasible design
-evaluated and the front, the baseline marked."""
+design in the order evaluated (a cross where a constraint is not met) with the best feasible
+so far; two objectives, every feasible design evaluated and the front, the baseline marked."""
 from __future__ import annotations
 
 from pathlib import Path
@@ -18,16 +18,24 @@ def design_figure(problem, report: dict, path: Path):
         label = f"MODEL {m['model']}" if m["model"] else "designs"
         rows = [r for r in m["history"] if r["status"] == "ok"]
         if len(objectives) == 1:
+            n = np.arange(1, len(rows) + 1)
             values = np.array([r[objectives[0]] for r in rows], dtype=float)
-            best = (np.maximum if problem.objectives[0].sense == "max"
-                    else np.minimum).accumulate(values)
-            line, = ax.plot(np.arange(1, values.size + 1), values, "o", ms=4, alpha=0.6,
-                            label=label)
-            ax.plot(np.arange(1, values.size + 1), best, "-", color=line.get_color())
+            feasible = np.array([r["feasible"] for r in rows], dtype=bool)
+            # the best feasible design so far (NaN until there is one)
+            pick = np.nanmax if problem.objectives[0].sense == "max" else np.nanmin
+            kept = np.where(feasible, values, np.nan)
+            best = [pick(kept[:k + 1]) if feasible[:k + 1].any() else np.nan
+                    for k in range(values.size)]
+            line, = ax.plot(n[feasible], values[feasible], "o", ms=4, alpha=0.7,
+                            label=f"{label}: feasible")
+            ax.plot(n[~feasible], values[~feasible], "x", ms=5, alpha=0.7,
+                    color=line.get_color(), label=f"{label}: a constraint not met")
+            ax.plot(n, best, "-", color=line.get_color())
         else:
+            rows = [r for r in rows if r["feasible"]]
             x = [r[objectives[0]] for r in rows]
             y = [r[objectives[1]] for r in rows]
-            dots = ax.scatter(x, y, s=14, alpha=0.5, label=f"{label}: evaluated")
+            dots = ax.scatter(x, y, s=14, alpha=0.5, label=f"{label}: feasible, evaluated")
             front = m.get("front", [])
             ax.plot([f["values"][objectives[0]] for f in front],
                     [f["values"][objectives[1]] for f in front], "-o", ms=5,
