@@ -192,6 +192,37 @@ VEHICLE_PATHS = [p for p, _ in paths(VEHICLE) if p]
 STUDY_TREE = tomllib_tree(STUDY)
 STUDY_PATHS = [p for p, _ in paths(STUDY_TREE) if p]
 mutation = st.tuples(st.sampled_from(["replace", "delete", "add"]), values)
+PROBLEM = """
+name = "fuzz"
+vehicle = "small.toml"
+[[variables]]
+name = "rate"
+parameters = "susp?_k"
+scale = [0.5, 2.0]
+[[variables]]
+name = "damping"
+parameters = ["susp1_c", "susp2_c"]
+range = [500.0, 4000.0]
+start = 2000.0
+[[objectives]]
+metric = "absorbed_power_w"
+course = "belgian-pave"
+speed_kmh = 20.0
+t_end = 2.0
+[[constraints]]
+metric = "seat_peak_g"
+course = "triangle-bump"
+speed_kmh = 10.0
+max = 2.5
+[[constraints]]
+metric = "frequency_hz"
+mode = 1
+min = "baseline"
+[method]
+max_evaluations = 4
+"""
+PROBLEM_TREE = tomllib_tree(PROBLEM)
+PROBLEM_PATHS = [p for p, _ in paths(PROBLEM_TREE) if p]
 
 
 def modes_of(path):
@@ -320,6 +351,34 @@ def test_mutated_study_files_are_refused_or_run(tmp_path_factory, sample):
                 summary = run_study(study, folder / "s.h5", InProcess(), 1)
                 assert summary["ok"] + summary["failed"] == len(cases)
         classify("study file", load_and_run)
+    run_sample(sample, attempt)
+
+
+@pytest.mark.parametrize("sample", SAMPLES)
+def test_mutated_problem_files_are_refused_or_sane(tmp_path_factory, sample):
+    """A design problem (`ridsim optimize`) that loads names an algorithm, and its designs in
+    the bounds give every parameter a finite value in its range."""
+    from ridsim_sym.optimize import _design, design_overrides, load_problem, _nominal
+
+    @given(st.lists(st.tuples(st.sampled_from(PROBLEM_PATHS), mutation), min_size=1,
+                    max_size=3))
+    def attempt(edits):
+        tree = edited(PROBLEM_TREE, edits)
+        folder = tmp_path_factory.mktemp("problem")
+        (folder / "small.toml").write_text(SMALL)
+        path = folder / "problem.toml"
+        path.write_text(toml(tree))
+
+        def load():
+            problem = load_problem(path)
+            assert problem.algorithm()[0] in ("slsqp", "cobyqa", "nelder-mead", "nsga2")
+            for model in problem.models:
+                _, _, parameters = _nominal(problem, model)
+                for u in (0.0, 0.5, 1.0):
+                    x = _design(problem, [u] * len(problem.variables))
+                    for name, value in design_overrides(problem, model, x).items():
+                        parameters[name].check(value)
+        classify("problem file", load)
     run_sample(sample, attempt)
 
 
