@@ -246,3 +246,21 @@ def test_a_damaged_design_overlay_is_one_line(capsys, tmp_path, table, fragment)
     assert main(["modes", str(overlay)]) == 2
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1 and fragment in err, err
+
+
+def test_the_example_through_the_command_on_dask_gives_the_inline_optimum(capsys, tmp_path):
+    """examples/optimize-two-axle.toml end to end: `ridsim optimize --dask --json` (a local
+    cluster kept for the job) finds what the in-process run finds, and writes the archive,
+    the CSV, the figure and the overlay."""
+    import json
+    example = EXAMPLES / "optimize-two-axle.toml"
+    inline = optimize(load_problem(example), tmp_path / "inline.h5", Inline())
+    out = tmp_path / "dask.h5"
+    assert main(["optimize", str(example), "--dask", "--workers", "2", "--out", str(out),
+                 "--json", "-q"]) == 0
+    report = json.loads(capsys.readouterr().out)
+    assert report["optimum"]["x"] == inline["optimum"]["x"]
+    assert report["optimum"]["values"] == inline["optimum"]["values"]
+    for key in ("archive", "csv", "figure", "overlay"):
+        assert Path(report[key]).is_file(), key
+    assert report["executor"].startswith("local Dask cluster")
