@@ -38,9 +38,7 @@ import csv
 import datetime
 import fnmatch
 import hashlib
-import json
 import math
-import os
 import time
 from pathlib import Path
 
@@ -538,50 +536,39 @@ def overlay_text(fit: dict, out: Path, command: str = "") -> str:
     """The overlay vehicle file of a fit: `extends` the vehicle (a bundled one by name, a file
     by its path from the overlay's folder), its [calibration] table the scales, the fitted
     ranges and the provenance."""
-    from .vehicles.registry import bundled
-    source = Path(fit["vehicle_file"]).resolve()
-    named = {p.resolve(): name for name, p in bundled().items()}
-    base = named.get(source) or os.path.relpath(source, Path(out).resolve().parent)
+    from .vehicles.registry import extends_reference, toml_value
+    base = extends_reference(fit["vehicle_file"], out)
     fitted = [e for e in fit["estimates"] if e["identified"]]
     written_utc = datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds")
     lines = [f"# Written by `ridsim calibrate` ({written_utc}): {fit['vehicle']} fitted to "
              f"{fit['measurements']}.",
              "# The original file is unchanged; this one starts from it and scales the fitted "
              "estimates' parameters.",
-             f"extends = {_toml(str(base))}",
-             f"name = {_toml(fit['vehicle'] + ' (calibrated)')}",
-             f"description = {_toml('calibrated to ' + Path(fit['measurements']).name)}",
+             f"extends = {toml_value(str(base))}",
+             f"name = {toml_value(fit['vehicle'] + ' (calibrated)')}",
+             f"description = {toml_value('calibrated to ' + Path(fit['measurements']).name)}",
              "", "[calibration]",
-             f"vehicle = {_toml(fit['measured_vehicle'])}",
-             f"source = {_toml(command or 'ridsim calibrate')}",
-             f"measurements = {_toml(str(Path(fit['measurements']).resolve()))}",
-             f"measurements_sha256 = {_toml(fit['measurements_sha256'])}",
-             f"written_utc = {_toml(written_utc)}",
-             f"models = {_toml(fit['models'])}",
-             f"unidentified = {_toml(fit['unidentified'])}",
+             f"vehicle = {toml_value(fit['measured_vehicle'])}",
+             f"source = {toml_value(command or 'ridsim calibrate')}",
+             f"measurements = {toml_value(str(Path(fit['measurements']).resolve()))}",
+             f"measurements_sha256 = {toml_value(fit['measurements_sha256'])}",
+             f"written_utc = {toml_value(written_utc)}",
+             f"models = {toml_value(fit['models'])}",
+             f"unidentified = {toml_value(fit['unidentified'])}",
              f"chi2 = {fit['chi2']!r}", f"metrics_fitted = {fit['metrics_fitted']}",
              "", "[calibration.scales]   # parameter pattern = factor on the file's value"]
     # tables merge key by key over the file extended: a pattern an earlier calibration scaled
     # gets the product (the scales apply to the original file's values)
     earlier = fit.get("earlier_scales", {})
-    lines += [f"{_toml(e['parameters'])} = {e['scale'] * earlier.get(e['parameters'], 1.0)!r}"
+    lines += [f"{toml_value(e['parameters'])} = {e['scale'] * earlier.get(e['parameters'], 1.0)!r}"
               for e in fitted]
     lines += ["", "[calibration.ranges]   # estimate = its fitted 5-95 % range, as factors on "
                   "the calibrated value (what the bands sample)"]
     spread = lambda e: [math.exp(-Z_5_95 * e["se_log"]), math.exp(Z_5_95 * e["se_log"])]
-    lines += [f"{_toml(e['name'])} = {_toml(spread(e))}" for e in fitted]
+    lines += [f"{toml_value(e['name'])} = {toml_value(spread(e))}" for e in fitted]
     lines += ["", "[calibration.fitted]   # estimate = [value, standard error] in its unit"]
-    lines += [f"{_toml(e['name'])} = {_toml([e['value'], e['se']])}" for e in fitted]
+    lines += [f"{toml_value(e['name'])} = {toml_value([e['value'], e['se']])}" for e in fitted]
     return "\n".join(lines) + "\n"
-
-
-def _toml(value) -> str:
-    """A TOML value of a str, number or list of them (JSON's string escapes are TOML's)."""
-    if isinstance(value, str):
-        return json.dumps(value)
-    if isinstance(value, list):
-        return "[" + ", ".join(_toml(v) for v in value) + "]"
-    return repr(float(value))
 
 
 def write_overlay(fit: dict, out, command: str = "", force=False) -> Path:

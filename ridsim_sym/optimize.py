@@ -43,7 +43,6 @@ import fnmatch
 import hashlib
 import json
 import math
-import os
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -952,44 +951,34 @@ def overlay_text(problem: Problem, model, summary: dict, out: Path, command="") 
     values on the variables' parameters, and the provenance; the MODEL chosen its default."""
     from .vehicles import vehicle_path
     from .vehicles.files import load
-    from .vehicles.registry import bundled
-    source = Path(vehicle_path(problem.vehicle)).resolve()
-    named = {p.resolve(): name for name, p in bundled().items()}
-    base = named.get(source) or os.path.relpath(source, Path(out).resolve().parent)
+    from .vehicles.registry import extends_reference, toml_value
+    source = vehicle_path(problem.vehicle)
+    base = extends_reference(source, out)
     name = load(source)["name"]
     stamp = datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds")
     objective = problem.objectives[0]
     lines = [f"# Written by `ridsim optimize` ({stamp}): {name}, problem {problem.name}.",
              "# The original file is unchanged; this one starts from it and sets the design's "
              "parameters.",
-             f"extends = {_toml(str(base))}",
-             f"name = {_toml(name + ' (' + problem.name + ')')}",
-             f"description = {_toml('optimised: ' + (problem.description or problem.name))}"]
+             f"extends = {toml_value(str(base))}",
+             f"name = {toml_value(name + ' (' + problem.name + ')')}",
+             f"description = {toml_value('optimised: ' + (problem.description or problem.name))}"]
     if model is not None:
-        lines.append(f"default_model = {_toml(model)}")
-    lines += ["", "[design]", f"source = {_toml(command or 'ridsim optimize')}",
-              f"problem = {_toml(str(Path(problem.source).resolve()))}",
-              f"problem_sha256 = {_toml(problem.source_sha256)}",
-              f"written_utc = {_toml(stamp)}",
-              f"objective = {_toml(objective.key)}",
-              f"objective_value = {_toml(summary['values'][objective.key])}",
-              f"baseline_value = {_toml(summary.get('baseline_value', math.nan))}"]
+        lines.append(f"default_model = {toml_value(model)}")
+    lines += ["", "[design]", f"source = {toml_value(command or 'ridsim optimize')}",
+              f"problem = {toml_value(str(Path(problem.source).resolve()))}",
+              f"problem_sha256 = {toml_value(problem.source_sha256)}",
+              f"written_utc = {toml_value(stamp)}",
+              f"objective = {toml_value(objective.key)}",
+              f"objective_value = {toml_value(summary['values'][objective.key])}",
+              f"baseline_value = {toml_value(summary.get('baseline_value', math.nan))}"]
     scales = [(v, summary["x"][v.name]) for v in problem.variables if v.kind == "scale"]
     values = [(v, summary["x"][v.name]) for v in problem.variables if v.kind == "range"]
     lines += ["", "[design.scales]   # parameter pattern = factor on the file's value"]
-    lines += [f"{_toml(p)} = {x!r}" for v, x in scales for p in v.patterns]
+    lines += [f"{toml_value(p)} = {x!r}" for v, x in scales for p in v.patterns]
     lines += ["", "[design.values]   # parameter pattern = value, SI"]
-    lines += [f"{_toml(p)} = {x!r}" for v, x in values for p in v.patterns]
+    lines += [f"{toml_value(p)} = {x!r}" for v, x in values for p in v.patterns]
     return "\n".join(lines) + "\n"
-
-
-def _toml(value) -> str:
-    """A TOML value of a str, number or list of them (JSON's string escapes are TOML's)."""
-    if isinstance(value, str):
-        return json.dumps(value)
-    if isinstance(value, list):
-        return "[" + ", ".join(_toml(v) for v in value) + "]"
-    return repr(float(value))
 
 
 def outputs_of(out: Path) -> dict:

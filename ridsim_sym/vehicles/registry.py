@@ -35,3 +35,23 @@ def vehicle(name: str, course, model: str | None = None, wheel: str | None = Non
 def vehicles() -> dict[str, str]:
     """Bundled vehicle names and their one-line descriptions."""
     return {name: load(path)["description"] for name, path in bundled().items()}
+
+
+def extends_reference(vehicle_file, overlay) -> str:
+    """What an overlay file at `overlay` writes in `extends` for `vehicle_file`: a bundled
+    vehicle by name, any other file by its path from the overlay's folder."""
+    import os
+    source = Path(vehicle_file).resolve()
+    named = {p.resolve(): name for name, p in bundled().items()}
+    return named.get(source) or os.path.relpath(source, Path(overlay).resolve().parent)
+
+
+def toml_value(value) -> str:
+    """A TOML value of a str, number or list of them (JSON's string escapes are TOML's): what
+    the overlays a command writes are made of."""
+    import json
+    if isinstance(value, str):
+        return json.dumps(value)
+    if isinstance(value, list):
+        return "[" + ", ".join(toml_value(v) for v in value) + "]"
+    return repr(float(value))
