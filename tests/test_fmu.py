@@ -250,6 +250,9 @@ def test_a_vehicle_that_cannot_stand_for_the_parameters_set_is_an_error(two_axle
     (["fmu", "nope", "--out", "x.fmu"], "nope"),
     (["fmu", "m113a1-B", "--out", "x.fmu", "--speed", "-3"], "speed"),
     (["fmu", "m113a1-B"], "--out"),
+    (["fmu", "m113a1-B", "--out", "x.fmu", "--terrain-input", "--course", "lete48"],
+     "--terrain-input"),
+    (["fmu", "m113a1-B", "--out", "x.fmu", "--set", "m_h=0", "-q"], "outside its valid range"),
 ])
 def test_bad_arguments_get_one_line(capsys, tmp_path, monkeypatch, argv, fragment):
     monkeypatch.chdir(tmp_path)
