@@ -49,7 +49,7 @@ def prepare(vehicle_name="m113a1-B", course_name="flat", model=None, wheel=None,
                else course(course_name, seed))
     spec = load(vehicle_path(vehicle_name))
     check_course_scale(profile, spec)                 # before any build
-    chosen, compiled = _variant(spec, profile, model, wheel, track, compile_c)
+    chosen, compiled = _variant(spec, profile, model, wheel, track, compile_c, overrides)
     info = compiled.build_info
     LOG.info("%s %s over %s: %s model, %s", spec["name"], layout_label(chosen.spec),
              profile.name, info.get("backend", "?"),
@@ -69,8 +69,10 @@ def prepare(vehicle_name="m113a1-B", course_name="flat", model=None, wheel=None,
 _VARIANTS: dict = {}
 
 
-def _variant(spec: dict, profile: Profile, model, wheel, track, compile_c):
-    """The vehicle variant (file, MODEL, wheel, track), built and compiled once per process:
+def _variant(spec: dict, profile: Profile, model, wheel, track, compile_c, overrides=None):
+    """The vehicle variant (file, MODEL, wheel, track), built and compiled once per process
+    (`overrides`, {parameter: value}, checked against the assembled model before it is
+    compiled: a typo or a value out of range is one line at once, not after the compile):
     where the course is run-time data (a C compiler) it serves every course, each case's
     CompiledModel installing its own (components/terrain.py); on the VM, whose graphs hold
     the course, once per course. A changed vehicle file is a new variant (`spec`: the vehicle
@@ -83,6 +85,7 @@ def _variant(spec: dict, profile: Profile, model, wheel, track, compile_c):
         return chosen, CompiledModel(built.equations, CourseFunctions(built.functions, profile),
                                      reused)
     chosen = build_vehicle(spec, profile, model=model, wheel=wheel, track=track)
+    chosen.model.parameters.values(overrides)
     spec = chosen.spec
     compiled = build(chosen.model, f"{spec['name']} MODEL {spec['model']} ({spec['wheel']}, "
                                    f"track {spec['track']})", compile_c, profile)

@@ -559,3 +559,20 @@ def test_course_files_named_as_users_name_them_run_on_the_vm(capsys, tmp_path, m
                            str(tmp_path / name), "--speed", "10", "--t-end", "0.3", "--out",
                            str(tmp_path / "r.h5"))
     assert code == 0, err
+
+
+def test_a_set_out_of_range_is_refused_before_the_model_is_compiled(capsys, monkeypatch,
+                                                                     tmp_path):
+    """On a cold cache the refusal comes before the model's compile (no announcement, no model
+    library: only the small contact kernels the assembly calls are built)."""
+    from ridsim_sym import pipeline
+    from ridsim_sym.core.compile import forget_loaded
+    cold = tmp_path / "cold"
+    monkeypatch.setenv("RIDSIM_CACHE", str(cold))
+    monkeypatch.setattr(pipeline, "_VARIANTS", {})
+    forget_loaded()
+    code, _, err = run_cli(capsys, "simulate", "m113a1-B", "--set", "m_h=0",
+                           "--out", str(tmp_path / "r.h5"))
+    assert code == 2 and err.strip().splitlines() == [
+        "ridsim: error: parameter m_h = 0 kg is outside its valid range [1, 1e+10]"]
+    assert not list(cold.glob("ridsim_*.so"))          # the model's library was not built
