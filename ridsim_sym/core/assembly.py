@@ -67,6 +67,20 @@ class Equations:
         return self.model.coordinate_names
 
     @property
+    def first_order(self) -> list[int]:
+        return self.model.first_order
+
+    @property
+    def kinematics(self) -> ca.SX:
+        """q' as an expression of (t, q, qd, qdd, p): qd, with each first-order state's rate in
+        its place (Coordinate.first_order)."""
+        if not self.first_order:
+            return self.qd
+        rates = self.model.rates
+        return ca.vertcat(*[rates[c.name] if c.first_order else c.qd
+                            for c in self.model.coordinates])
+
+    @property
     def output_names(self) -> list[str]:
         return list(self.model.outputs)
 
@@ -115,8 +129,9 @@ class Equations:
         The integrator runs on a local clock; t_offset shifts it so one integrator object serves
         every segment of a run (segments keep what was computed when a later one fails).
         """
-        residual, = self.resolve(ca.mtimes(self.M, self.qdd) - self.F)
-        return self._local_clock("dae", residual, self.qdd)
+        residual, kinematics = self.resolve(ca.mtimes(self.M, self.qdd) - self.F,
+                                            self.kinematics)
+        return self._local_clock("dae", residual, self.qdd, kinematics)
 
     def dae_jacobian(self) -> ca.Function:
         """The Jacobian of `dae_function` in the signature CasADi looks for ("jac_dae"); IDAS
@@ -126,20 +141,27 @@ class Equations:
     def ode_function(self) -> ca.Function:
         """The same equations as an explicit ODE, x' = [qd; M^-1 F], in the DAE signature with no
         algebraic states (for CVODES and other ODE solvers)."""
-        rhs, = self.resolve(ca.solve(self.M, self.F))
-        return self._local_clock("ode", None, rhs)
+        if not self.first_order:
+            rhs, = self.resolve(ca.solve(self.M, self.F))
+            return self._local_clock("ode", None, rhs)
+        acceleration = ca.solve(self.M, self.F)
+        kinematics = ca.substitute(self.kinematics, self.qdd, acceleration)
+        rhs, kinematics = self.resolve(acceleration, kinematics)
+        return self._local_clock("ode", None, rhs, kinematics)
 
     def ode_jacobian(self) -> ca.Function:
         return self._local_clock_jacobian(self.ode_function(), algebraic=False)
 
-    def _local_clock(self, name, residual, qdd):
+    def _local_clock(self, name, residual, qdd, kinematics=None):
         """A Function in CasADi's DAE signature (t_local, x, z, p_dae, u) -> (ode, alg, quad,
-        zero): x = [q; qd]; with `residual`, z = qdd is algebraic, else qdd is the expression."""
+        zero): x = [q; qd], x' = [kinematics (default qd); qdd]; with `residual`, z = qdd is
+        algebraic, else qdd is the expression."""
         t_local, t_offset = ca.SX.sym("t_local"), ca.SX.sym("t_offset")
         x = ca.vertcat(self.q, self.qd)
         empty = ca.SX(0, 1)
         z, alg = (self.qdd, residual) if residual is not None else (empty, empty)
-        ode, alg = ca.substitute([ca.vertcat(self.qd, qdd), alg], [self.t],
+        kinematics = self.qd if kinematics is None else kinematics
+        ode, alg = ca.substitute([ca.vertcat(kinematics, qdd), alg], [self.t],
                                  [t_local + t_offset])
         return ca.Function(name, [t_local, x, z, ca.vertcat(self.p, t_offset), empty],
                            [ode, alg, empty, empty], ca.dyn_in(), ca.dyn_out())
@@ -161,18 +183,26 @@ class Equations:
         n = self.q.numel()
         residual = ca.mtimes(self.M, self.qdd) - self.F
         # the ODE's acceleration M^-1 F shares the calls' values with the Jacobian
-        J, *acceleration = self.jacobian(residual, ca.vertcat(self.q, self.qd, self.qdd),
+        stacked_rows = (residual if not self.first_order
+                        else ca.vertcat(residual, self.kinematics))
+        J, *acceleration = self.jacobian(stacked_rows, ca.vertcat(self.q, self.qd, self.qdd),
                                          *([] if algebraic else [ca.solve(self.M, self.F)]))
         acceleration = self.qdd if algebraic else acceleration[0]
-        d_x, d_z = J[:, :2 * n], J[:, 2 * n:]
+        d_x, d_z = J[:n, :2 * n], J[:n, 2 * n:]
         O, I = ca.SX, ca.SX.eye(n)
-        kinematic = ca.horzcat(O(n, n), I)                    # d qd / dx
-        if algebraic:           # ode = [qd; z], alg = residual(x, z)
+        if self.first_order:    # d kinematics / d[x, qdd]: first-order states' rates
+            kinematic, kinematic_z = J[n:, :2 * n], J[n:, 2 * n:]
+        else:
+            kinematic, kinematic_z = ca.horzcat(O(n, n), I), O(n, n)     # d qd / dx
+        if algebraic:           # ode = [kinematics(x, z); z], alg = residual(x, z)
             blocks = {"ode": {"x": ca.vertcat(kinematic, O(n, 2 * n)),
-                              "z": ca.vertcat(O(n, n), I)},
+                              "z": ca.vertcat(kinematic_z, I)},
                       "alg": {"x": d_x, "z": d_z}}
-        else:                   # ode = [qd; qdd(x)]
-            blocks = {"ode": {"x": ca.vertcat(kinematic, -ca.solve(self.M, d_x)),
+        else:                   # ode = [kinematics(x, qdd(x)); qdd(x)]
+            d_acceleration = -ca.solve(self.M, d_x)
+            if self.first_order:
+                kinematic = kinematic + ca.mtimes(kinematic_z, d_acceleration)
+            blocks = {"ode": {"x": ca.vertcat(kinematic, d_acceleration),
                               "z": O(2 * n, 0)}}
         outputs, names_out = [], []
         for out in function.name_out():
@@ -191,8 +221,14 @@ class Equations:
         return ca.Function(f"jac_{function.name()}", ins, outputs, names_in, names_out)
 
     def static_function(self) -> ca.Function:
-        """Residual F(t, q, 0, p) of static equilibrium and its exact Jacobian dF/dq."""
-        jacobian, residual = (self._at_rest(e) for e in self.jacobian(self.F, self.q, self.F))
+        """Residual F(t, q, 0, p) of static equilibrium and its exact Jacobian dF/dq; a
+        first-order state's row is its rate at rest (the state where it stops moving)."""
+        F = self.F
+        if self.first_order:
+            F = ca.SX(F)
+            for k in self.first_order:
+                F[k] = self.kinematics[k]
+        jacobian, residual = (self._at_rest(e) for e in self.jacobian(F, self.q, F))
         return ca.Function("static_residual", [self.t, self.q, self.p], [residual, jacobian],
                            ["t", "q", "p"], ["residual", "jacobian"])
 
@@ -208,6 +244,15 @@ class Equations:
         return ca.Function("linear", [self.t, self.q, self.qd, self.p],
                            [self.M, -J[:, :n], -J[:, n:]],
                            ["t", "q", "qd", "p"], ["M", "K", "C"])
+
+    def rate_function(self) -> ca.Function:
+        """The first-order states' rates by [q; qd; qdd] at a state (t, q, qd, qdd): the rows
+        the linearisation's first-order system takes for them (solvers.linear)."""
+        rates = ca.vertcat(*[self.kinematics[k] for k in self.first_order]) \
+            if self.first_order else ca.SX(0, 1)
+        G, = self.jacobian(rates, ca.vertcat(self.q, self.qd, self.qdd))
+        return ca.Function("rates", [self.t, self.q, self.qd, self.qdd, self.p], [G],
+                           ["t", "q", "qd", "qdd", "p"], ["G"])
 
     def secant_function(self) -> ca.Function:
         """Thesis's iterative-stiffness matrix (eqs 2.80-2.83): sum_e (f_e/delta_e) J_e^T J_e.
@@ -336,4 +381,13 @@ def assemble(model: Model) -> Equations:
          - ca.jacobian(dT_dqd, t))
     if ca.depends_on(M, qd):
         raise ValueError("kinetic energy is not quadratic in the velocities")
+    for k in model.first_order:
+        name = model.coordinates[k].name
+        if name not in model.rates:
+            raise ValueError(f"first-order state {name!r} has no rate (Model.rate)")
+        if not (ca.SX(M[k, :]).is_zero() and ca.SX(F[k]).is_zero()):
+            raise ValueError(f"first-order state {name!r} enters a position or an energy: it "
+                             "may enter forces and outputs only")
+        # its "acceleration" is 0 (its velocity slot is unused): a unit row keeps M invertible
+        M[k, k] = 1
     return Equations(model, M, F, Q, T + U + stored)

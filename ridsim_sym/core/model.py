@@ -23,7 +23,12 @@ from .parameters import ParameterSet
 
 @dataclass(frozen=True)
 class Coordinate:
-    """A generalised coordinate with its velocity and acceleration symbols."""
+    """A generalised coordinate with its velocity and acceleration symbols.
+
+    `first_order`: a state of a first-order equation q' = rate (Model.state: a valve, a filter,
+    a delay), not a mechanical coordinate. It keeps the coordinate's slots so that every
+    solver's x = [q; qd] stays as it is: its q slot holds the state, its qd slot is unused (held
+    at 0: its "acceleration" is 0) and the kernel puts the rate in its place in x'."""
 
     name: str
     unit: str
@@ -32,6 +37,7 @@ class Coordinate:
     q: ca.SX
     qd: ca.SX
     qdd: ca.SX
+    first_order: bool = False
 
 
 @dataclass(frozen=True)
@@ -176,6 +182,8 @@ class Model:
     calls: list[Call] = field(default_factory=list)
     inputs: list[CallInput] = field(default_factory=list)
     time: ca.SX = field(default_factory=lambda: ca.SX.sym("t"))
+    # first-order states (Model.state): name -> rate expression of (t, q, qd, qdd, p)
+    rates: dict[str, ca.SX] = field(default_factory=dict)
 
     def __post_init__(self):
         self.gravity = self.parameter("g", 9.81, "m/s^2", 0.0, 100.0, "gravitational acceleration")
@@ -184,13 +192,33 @@ class Model:
     def parameter(self, name, default, unit="-", lower=-ca.inf, upper=ca.inf, doc="") -> ca.SX:
         return self.parameters.add(name, default, unit, lower, upper, doc)
 
-    def coordinate(self, name, unit="m", owner="", doc="") -> Coordinate:
+    def coordinate(self, name, unit="m", owner="", doc="", first_order=False) -> Coordinate:
         if any(c.name == name for c in self.coordinates):
             raise ValueError(f"coordinate {name!r} declared twice")
         coordinate = Coordinate(name, unit, owner, doc, ca.SX.sym(name), ca.SX.sym(name + "_d"),
-                                ca.SX.sym(name + "_dd"))
+                                ca.SX.sym(name + "_dd"), first_order)
         self.coordinates.append(coordinate)
         return coordinate
+
+    def state(self, name, unit="-", owner="", doc="") -> Coordinate:
+        """A first-order state s (Coordinate.first_order), s' = the expression given to `rate`:
+        a valve's opening, a sensor's delay. It may enter forces and outputs, not positions:
+        no body, point or deflection may depend on it (assemble checks)."""
+        return self.coordinate(name, unit, owner, doc, first_order=True)
+
+    def rate(self, state: Coordinate, expr):
+        """s' = expr, an expression of (t, q, qd, qdd, p): the accelerations are the model's
+        (a sensor may read an acceleration), the other states' values are in q."""
+        if not state.first_order:
+            raise ValueError(f"{state.name} is a mechanical coordinate: its rate is its velocity")
+        if state.name in self.rates:
+            raise ValueError(f"the rate of {state.name!r} given twice")
+        self.rates[state.name] = ca.SX(expr)
+
+    @property
+    def first_order(self) -> list[int]:
+        """Indices of the first-order states among the coordinates."""
+        return [k for k, c in enumerate(self.coordinates) if c.first_order]
 
     def add_kinetic_energy(self, expr):
         self.kinetic_energy = self.kinetic_energy + expr
@@ -296,8 +324,13 @@ class Model:
         return [c.name for c in self.coordinates]
 
     def velocity(self, expr) -> ca.SX:
-        """Total time derivative of an expression of (t, q, qd): d/dt = q' d/dq + q'' d/dq' + d/dt."""
+        """Total time derivative of an expression of (t, q, qd): d/dt = q' d/dq + q'' d/dq' + d/dt.
+        Not of a first-order state's (its q' is its rate, not its velocity slot)."""
         expr = ca.SX(expr)
+        states = [c.q for c in self.coordinates if c.first_order]
+        if states and ca.depends_on(expr, ca.vertcat(*states)):
+            raise ValueError("the time derivative of an expression of a first-order state: its "
+                             "rate is Model.rate's, not a velocity")
         return (ca.jtimes(expr, self.q, self.qd) + ca.jtimes(expr, self.qd, self.qdd)
                 + ca.jacobian(expr, self.time))
 

@@ -92,6 +92,11 @@ def export_fmu(case, path, cs=False, force=False, terrain_input=False) -> dict:
     if "V" not in names or "X_cg0" not in names:
         raise InputError(f"{case.vehicle.name}: the FMU moves the hull by its speed V and start "
                          "X_cg0, which this model has not")
+    if model.equations.first_order:
+        states = [model.coordinate_names[k] for k in model.equations.first_order]
+        raise InputError(f"{case.vehicle.name}: the FMU's initialisation settles mechanical "
+                         f"coordinates only, and this model has first-order states "
+                         f"({', '.join(states)}: a semi-active damper's valve): not exported yet")
     speed = float(case.p[names.index("V")])
     equations = model.equations.with_input_positions() if terrain_input else model.equations
     terrain = [entry.name for entry in model.equations.model.inputs] if terrain_input else []

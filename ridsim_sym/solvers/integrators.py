@@ -176,11 +176,16 @@ class CVODE:
 
 def accelerations(model, t, x, p) -> np.ndarray:
     """qdd = M^-1 F at the states x (columns) and times t, in one vectorised call."""
-    n = model.n
+    return derivatives(model, t, x, p)[model.n:]
+
+
+def derivatives(model, t, x, p) -> np.ndarray:
+    """x' = [q'; qdd] at the states x (columns) and times t, in one vectorised call (q' is qd
+    but for the first-order states, whose rates it holds)."""
     ode = model.system("cvodes").map(len(t))
     rhs = ode(t[None, :], x, np.zeros((0, len(t))),
               np.repeat(np.append(p, 0.0)[:, None], len(t), axis=1), [])[0]
-    return np.array(rhs)[n:]
+    return np.array(rhs)
 
 
 def _last_line(error) -> str:

@@ -197,21 +197,49 @@ def linearize(model, p, q_eq, stiffness="tangent", t=0.0) -> StateSpace:
     F_u, Y_u, Y_x, where = (np.array(a) for a in
                             model.functions["inputs"](t, q_eq, zeros, zeros, p))
     Minv = np.linalg.inv(M)
-    accel = np.hstack([-Minv @ K, -Minv @ damping])                # qdd by x
-    A = np.block([[np.zeros((n, n)), np.eye(n)], [accel]])
-    B = np.vstack([np.zeros((n, F_u.shape[1])), Minv @ F_u])
+    A, accel, rates_qdd, keep = state_matrix(model, p, q_eq, M, K, damping, t)
+    B = np.vstack([rates_qdd @ Minv @ F_u, Minv @ F_u])[keep]
     Y_q, Y_qd, Y_qdd = Y_x[:, :n], Y_x[:, n:2 * n], Y_x[:, 2 * n:]
-    C = np.hstack([Y_q, Y_qd]) + Y_qdd @ accel
+    C = (np.hstack([Y_q, Y_qd]) + Y_qdd @ accel)[:, keep]
     D = Y_u + Y_qdd @ Minv @ F_u
     equations = model.equations
     coordinates = equations.model.coordinates
     entries = equations.model.inputs
     outputs = list(equations.model.outputs.values())
     return StateSpace(
-        A, B, C, D, M, damping, K, stiffness,
-        [c.name for c in coordinates] + [f"{c.name}_d" for c in coordinates],
+        A, B, C, D, M, damping, K, stiffness, state_names(coordinates, keep),
         [e.name for e in entries] + [f"{e.name}_rate" for e in entries],
         [o.name for o in outputs],
-        [c.unit for c in coordinates] + [f"{c.unit}/s" for c in coordinates],
+        [([c.unit for c in coordinates] + [f"{c.unit}/s" for c in coordinates])[k]
+         for k in keep],
         [e.unit for e in entries] + [f"{e.unit}/s" for e in entries],
         [o.unit for o in outputs], where.ravel())
+
+
+def state_matrix(model, p, q_eq, M, K, damping, t=0.0):
+    """x' = A x at the static equilibrium q_eq, with x = [q; qd] less the unused velocity slots
+    of the first-order states (core Coordinate.first_order), whose rows are their rates'
+    gradients G_x + G_qdd qdd_x. Returns (A, qdd by the full [q; qd], the first-order rows'
+    d rate/d qdd in the full row space (zeros elsewhere), the kept indices of [q; qd])."""
+    n = model.n
+    Minv = np.linalg.inv(M)
+    accel = np.hstack([-Minv @ K, -Minv @ damping])                # qdd by x
+    kinematic = np.hstack([np.zeros((n, n)), np.eye(n)])
+    rates_qdd = np.zeros((n, n))
+    first = model.equations.first_order
+    if first:
+        zeros = np.zeros(n)
+        G = np.array(model.functions["rates"](t, q_eq, zeros, zeros, p)) \
+            if "rates" in model.functions else \
+            np.array(model.equations.rate_function()(t, q_eq, zeros, zeros, p))
+        kinematic[first] = G[:, :2 * n] + G[:, 2 * n:] @ accel
+        rates_qdd[first] = G[:, 2 * n:]
+    keep = [k for k in range(2 * n) if k - n not in first]
+    A = np.vstack([kinematic, accel])[np.ix_(keep, keep)]
+    return A, accel, rates_qdd, keep
+
+
+def state_names(coordinates, keep) -> list[str]:
+    """The names of the kept entries of [q; qd] (state_matrix)."""
+    names = [c.name for c in coordinates] + [f"{c.name}_d" for c in coordinates]
+    return [names[k] for k in keep]

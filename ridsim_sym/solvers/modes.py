@@ -65,14 +65,21 @@ class UnstableEquilibrium(InputError):
 def natural_modes(model, p, q_eq, stiffness="tangent", t=0.0) -> Modes:
     if stiffness not in ("tangent", "secant"):
         raise InputError(f"unknown stiffness {stiffness!r} (use tangent or secant)")
+    from .linear import state_matrix
     qd0 = np.zeros(model.n)
-    M, K_tangent, C = (np.array(a) for a in model.functions["linear"](t, q_eq, qd0, p))
-    K = K_tangent if stiffness == "tangent" else np.array(model.functions["secant"](t, q_eq, p))
+    M_all, K_tangent, C_all = (np.array(a) for a in model.functions["linear"](t, q_eq, qd0, p))
+    K_all = (K_tangent if stiffness == "tangent"
+             else np.array(model.functions["secant"](t, q_eq, p)))
+    # the undamped modes are the mechanical coordinates' (first-order states: a valve, a
+    # filter, have no inertia and no stiffness); the damped eigenvalues are the whole system's
+    first = set(model.equations.first_order)
+    mechanical = [k for k in range(model.n) if k not in first]
+    names = [model.coordinate_names[k] for k in mechanical]
+    M, K, C = (a[np.ix_(mechanical, mechanical)] for a in (M_all, K_all, C_all))
     K_sym = 0.5 * (K + K.T)
     w2, phi = scipy.linalg.eigh(K_sym, M)        # mass-normalised: phi^T M phi = I
     energy_share = phi * (M @ phi)
-    dominant = [model.coordinate_names[int(np.argmax(np.abs(energy_share[:, k])))]
-                for k in range(len(w2))]
+    dominant = [names[int(np.argmax(np.abs(energy_share[:, k])))] for k in range(len(w2))]
     # a negative eigenvalue beyond rounding is an unstable equilibrium, not a 0 Hz mode
     unstable = np.flatnonzero(w2 < -UNSTABLE_TOLERANCE * max(np.abs(w2).max(), 1.0))
     if unstable.size:
@@ -81,10 +88,8 @@ def natural_modes(model, p, q_eq, stiffness="tangent", t=0.0) -> Modes:
                                   f"negative {stiffness} stiffness (omega^2 = {w2[k]:.3g} "
                                   "1/s^2)", dominant[k])
     f_hz = np.sqrt(np.clip(w2, 0.0, None)) / (2 * np.pi)
-    # Damped: x' = A x with x = [q; qd].
-    n = model.n
-    Minv = np.linalg.inv(M)
-    A = np.block([[np.zeros((n, n)), np.eye(n)], [-Minv @ K_tangent, -Minv @ C]])
+    # Damped: x' = A x with x = [q; qd] (solvers.linear.state_matrix).
+    A = state_matrix(model, p, q_eq, M_all, K_tangent, C_all, t)[0]
     lam = np.linalg.eigvals(A)
     lam = lam[lam.imag > 1e-9]
     lam = lam[np.argsort(np.abs(lam))]
@@ -92,5 +97,5 @@ def natural_modes(model, p, q_eq, stiffness="tangent", t=0.0) -> Modes:
     modal = np.einsum("ik,ij,jk->k", phi, C, phi)
     with np.errstate(divide="ignore", invalid="ignore"):
         modal_zeta = np.where(omega > 0, modal / (2 * omega), np.nan)
-    return Modes(list(model.coordinate_names), stiffness, f_hz, phi, dominant,
+    return Modes(names, stiffness, f_hz, phi, dominant,
                  lam.imag / (2 * np.pi), -lam.real / np.abs(lam), M, modal_zeta)

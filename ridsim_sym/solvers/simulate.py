@@ -14,7 +14,7 @@ import numpy as np
 
 from ..errors import InputError, SolveError
 from ..io.result import RunResult
-from .integrators import DEFAULT, STAT_KEYS, accelerations, solver_output
+from .integrators import DEFAULT, STAT_KEYS, derivatives, solver_output
 from .integrators import integrator as make_integrator
 
 
@@ -92,12 +92,15 @@ def simulate(model, p, q0, t_end, qd0=None, dt_out=1 / 150, max_step=None, rtol=
     wall = time.perf_counter() - start
     X = np.hstack(xs)
     t = dt_out * np.arange(X.shape[1])
-    Z = accelerations(model, t, X, p)
+    rates = derivatives(model, t, X, p)
+    Z, qd = rates[n:], X[n:].copy()
+    first = model.equations.first_order
+    qd[first] = rates[first]              # a first-order state's velocity slot: its rate
     stats.update(segments=segments, rtol=rtol, atol=atol, integrator=integrator,
                  max_step_s=max_step, dt_out_s=dt_out,
                  solver_warnings=sum("WARNING" in line for line in printed),
                  fallback_segments=fallback_segments)
-    result = Result(t, X[:n].T, X[n:].T, Z.T, list(model.coordinate_names),
+    result = Result(t, X[:n].T, qd.T, Z.T, list(model.coordinate_names),
                     evaluate_outputs(model, t, X[:n], X[n:], Z, p),
                     model.parameters.as_dict(p), stats, wall, status, message,
                     described(model), parameter_info(model))
