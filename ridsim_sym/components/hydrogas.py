@@ -48,8 +48,11 @@ class HydrogasLaw:
         gas = ca.fmax(height - (x - x_s), MIN_GAS_FRACTION * height)
         return F_s * (height / gas) ** n
 
-    def declare(self, model, prefix, deflection, unit="m", doc="hydrogas unit", gain=1.0):
-        """Declare the unit's force on `deflection` (its compression), times `gain`."""
+    def declare(self, model, prefix, deflection, unit="m", doc="hydrogas unit", gain=1.0,
+                ends=None):
+        """Declare the unit's force on `deflection` (its compression), times `gain`. (`ends`,
+        which a UnitLaw's semi-active damper senses, has no use here: no hydrogas valve is
+        controlled.)"""
         def p(name, value, u, lo, hi, d):
             return model.parameter(f"{prefix}_{name}", value, u, lo, hi, f"{doc}: {d}")
         F_s = p("static_force", self.static_force, "N", 1.0, 1e7, "static force (eq 5.52)")

@@ -42,7 +42,10 @@ class SuspendedSeat:
         point, s = perpendicular_slider(hull.frame, a0, hull.y_cg0 + rest + self.coordinate.q)
         m_0 = model.parameter("m_0", mass, "kg", 0.0, 1e4, "driver + seat suspended mass")
         model.body("seat", m_0, 0.0, Frame(point, 0), fore_aft_inertia=False)
-        law.declare(model, "seat", rest - s, "m", "seat suspension")
+        # a positive (compression) force pushes the seat up and its base down: the seat is the
+        # end a semi-active law's skyhook holds
+        law.declare(model, "seat", rest - s, "m", "seat suspension",
+                    ends=(point, hull.point(a0, b0)))
         _accelerations(model, point)
         model.output("seat_y", self.coordinate.q, "m", "driver's seat vertical displacement")
         self.point = point

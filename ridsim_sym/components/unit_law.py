@@ -13,6 +13,8 @@ import casadi as ca
 from ..errors import InputError
 from ..schema import ANY, NONNEG, NUM, POS, Custom, Schema
 from .forces import Table, bump_stop, smooth_friction, validated_points
+from .semi_active import SemiActive, semi_active
+from .semi_active import schema as semi_active_schema
 
 @dataclass
 class UnitLaw:
@@ -34,10 +36,12 @@ class UnitLaw:
     lower_limit: float | None = None
     upper_rate: float = 0.0
     lower_rate: float = 0.0
+    semi_active: SemiActive | None = None      # the damper's force set by a control law
 
-    def declare(self, model, prefix, deflection, unit="m", doc="", gain=1.0):
+    def declare(self, model, prefix, deflection, unit="m", doc="", gain=1.0, ends=None):
         """Declare the unit's force on `deflection`, times `gain` (a switch, see
-        TrailingArmStation); returns the elastic force without the gain."""
+        TrailingArmStation); returns the elastic force without the gain. `ends`: the unit's
+        (hull end, wheel end) points, which a semi-active damper's law senses."""
         force_unit = "N" if unit == "m" else "N m"
         rate_unit, stiffness_unit = f"{unit}/s", f"{force_unit}/{unit}"
         k = model.parameter(f"{prefix}_k", self.k, stiffness_unit, 0.0, 1e10,
@@ -55,6 +59,12 @@ class UnitLaw:
             scale = model.parameter(f"{prefix}_damper_scale", 1.0, "-", 0.0, 100.0,
                                     f"{doc}: scale of damper table {self.damper.name}")
             damping = damping + scale * self.damper(rate)
+        if self.semi_active is not None:
+            if unit != "m" or (_zero(damping) and self.semi_active.minimum is None):
+                raise InputError(f"{doc}: a semi_active damper needs a rectilinear unit (m) "
+                                 "with a passive damper (c or damper) to scale, or min and "
+                                 "max force tables")
+            damping = self.semi_active.force(model, prefix, doc, rate, damping, ends)
         parts = {"spring": elastic, "damper": damping, "stops": ca.SX(0), "friction": ca.SX(0)}
         if self.friction:
             level = model.parameter(f"{prefix}_friction", self.friction, force_unit, 0.0, 1e8,
@@ -103,13 +113,13 @@ def switch(model, name, doc):
 
 
 def rectilinear_unit(model, prefix, point_a, point_b, law, doc, gain=1.0):
-    """A unit (shock absorber, hydrogas, outboard damper) between two points, its law acting on
-    the shortening from its free length (the zero-force configuration, q = 0, t = 0).
-    Returns (length, shortening, the law's elastic force without the gain)."""
+    """A unit (shock absorber, hydrogas, outboard damper) between two points, point_a on the
+    hull, its law acting on the shortening from its free length (the zero-force configuration,
+    q = 0, t = 0). Returns (length, shortening, the law's elastic force without the gain)."""
     length = ca.norm_2(point_a - point_b)
     free = ca.substitute(ca.substitute(length, model.q, ca.DM.zeros(model.q.shape)),
                          model.time, 0)
-    elastic = law.declare(model, prefix, free - length, "m", doc, gain)
+    elastic = law.declare(model, prefix, free - length, "m", doc, gain, ends=(point_a, point_b))
     return length, free - length, elastic
 
 
@@ -157,6 +167,9 @@ LAW = Schema({
     "lower_limit": (NUM, ANY, False, "rebound stop clearance"),
     "upper_rate": (NUM, NONNEG, False, "jounce stop rate"),
     "lower_rate": (NUM, NONNEG, False, "rebound stop rate"),
+    "semi_active": ("table", semi_active_schema(CURVE), False,
+                    "the damper's force set by a control law within an envelope "
+                    "(components/semi_active.py)"),
     "source": ("str", None, False, "where the numbers come from"),
 }, ranges={"k": (0.0, 1e10), "c": (0.0, 1e8), "friction": (0.0, 1e7),
            "friction_vs": (1e-6, 1e3), "upper_limit": (-10.0, 10.0),
@@ -178,8 +191,10 @@ def unit_law(law: dict, prefix=None, references=None) -> UnitLaw:
     the static position: the stop starts out of reach and the static solution moves it to the
     static deflection plus the clearance (a reference, see vehicles.Vehicle.references)."""
     tables = {key: table(key, law[key]) for key in ("spring", "damper") if key in law}
+    if "semi_active" in law:
+        tables["semi_active"] = semi_active(law["semi_active"], table)
     numbers = {k: v for k, v in law.items()
-               if k not in ("spring", "damper", "source", "upper_from_static")}
+               if k not in ("spring", "damper", "source", "upper_from_static", "semi_active")}
     if law.get("upper_from_static"):
         references.append(
             (f"{prefix}_upper_limit", f"{prefix}_deflection", None, numbers["upper_limit"]))

@@ -79,7 +79,8 @@ def trace_metrics(t, outputs, cutoff=25.0, window=None, form=DEFAULT_FORM) -> di
                                    for f in FORMS}
     hull_powers = powers(outputs["hull_acc_y"], True)
     metrics = {"pitch_rms_rad_s2": rms(pitch), "hull_peak_g": peak(hull) / G,
-               "hull_absorbed_power_w": hull_powers[power_key(form, True)], **hull_powers}
+               "hull_absorbed_power_w": hull_powers[power_key(form, True)], **hull_powers,
+               **actuator_metrics(t, outputs, part)}
     if "seat_acc_y" not in outputs:               # a vehicle without a seat (the M923's data)
         return {**dict.fromkeys(SEAT_KEYS), **metrics}
     raw = outputs["seat_acc_y"]
@@ -95,6 +96,29 @@ def trace_metrics(t, outputs, cutoff=25.0, window=None, form=DEFAULT_FORM) -> di
         total = vibration_total_value({"x": fore_aft, "z": seat_metrics["seat_wk_rms_m_s2"]})
         seat_metrics |= {"seat_fore_aft_wd_rms_m_s2": fore_aft, "seat_vtv_m_s2": total}
     return {**seat_metrics, **metrics}
+
+
+SATURATED = 0.01       # a command within 1 % of 0 or 1: the envelope's bound holds the force
+
+
+def actuator_metrics(t, outputs, part) -> dict:
+    """Of a controlled vehicle's actuators (outputs `<unit>_actuator_force`, `_power`,
+    `_command`: components/semi_active.py), over the record's part: the largest unit's rms and
+    peak force, the units' summed mean power and energy (dissipated: positive), and the time
+    any unit's command is at a bound of its envelope. None for a passive vehicle (no keys)."""
+    units = [k[:-len("_actuator_force")] for k in outputs if k.endswith("_actuator_force")]
+    if not units:
+        return {}
+    dt = t[1] - t[0]
+    series = lambda unit, what: np.asarray(outputs[f"{unit}_actuator_{what}"])[part]
+    power = sum(series(unit, "power") for unit in units)
+    commands = np.array([series(unit, "command") for unit in units])
+    saturated = np.any((commands < SATURATED) | (commands > 1 - SATURATED), axis=0)
+    return {"actuator_rms_force_n": max(rms(series(u, "force")) for u in units),
+            "actuator_peak_force_n": max(peak(series(u, "force")) for u in units),
+            "actuator_mean_power_w": float(np.mean(power)),
+            "actuator_energy_j": float(np.sum(power) * dt),
+            "actuator_saturated_s": float(np.sum(saturated) * dt)}
 
 
 SEAT_KEYS = ("seat_peak_g", "seat_rms_g", "absorbed_power_w",

@@ -30,7 +30,8 @@ class PerpendicularStation(Station):
         m.body(f"wheel{index}", self._mass(f"m_w{index}", wheel_mass, f"wheel assembly mass, "
                                            f"station {index}"), 0.0, Frame(center, 0),
                fore_aft_inertia=False)
-        law.declare(m, f"susp{index}", b_w - wheel_b0, "m", f"suspension {index}")
+        law.declare(m, f"susp{index}", b_w - wheel_b0, "m", f"suspension {index}",
+                    ends=(hull.point(a, wheel_b0), center))
         self.wheels.append(Wheel(wheel_number or index, center, index))
 
     @classmethod

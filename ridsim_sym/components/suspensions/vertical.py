@@ -40,7 +40,7 @@ class VerticalStation(Station):
                                            f"station {index}"), 0.0, Frame(center, 0),
                fore_aft_inertia=False)
         r = self.coordinate.q - (attachment[1] - hull.zero_force_height(b))
-        law.declare(m, f"susp{index}", r, "m", f"suspension {index}")
+        law.declare(m, f"susp{index}", r, "m", f"suspension {index}", ends=(attachment, center))
         self.wheels.append(Wheel(wheel_number or index, center, index))
 
     @classmethod
