@@ -122,6 +122,17 @@ class Equations:
                                   [ca.vec(v) for v in values])
         return self.resolve(*exprs)
 
+    def solve_mass(self, rhs) -> ca.SX:
+        """M^-1 rhs. With first-order states, whose rows and columns of M are the identity's,
+        the mechanical block alone is solved (the symbolic solve grows with the cube of its
+        size) and their rows are rhs's own."""
+        if not self.first_order:
+            return ca.solve(self.M, rhs)
+        mechanical = [k for k in range(self.q.numel()) if k not in self.first_order]
+        solved = ca.SX(rhs)
+        solved[mechanical, :] = ca.solve(self.M[mechanical, mechanical], rhs[mechanical, :])
+        return solved
+
     # -- the functions the solvers use (all share the inputs t, q, qd, qdd, p) ---------------
     def dae_function(self) -> ca.Function:
         """Semi-explicit index-1 DAE for IDAS: x = [q; qd], z = qdd, p_dae = [p; t_offset].
@@ -144,7 +155,7 @@ class Equations:
         if not self.first_order:
             rhs, = self.resolve(ca.solve(self.M, self.F))
             return self._local_clock("ode", None, rhs)
-        acceleration = ca.solve(self.M, self.F)
+        acceleration = self.solve_mass(self.F)
         kinematics = ca.substitute(self.kinematics, self.qdd, acceleration)
         rhs, kinematics = self.resolve(acceleration, kinematics)
         return self._local_clock("ode", None, rhs, kinematics)
@@ -186,7 +197,7 @@ class Equations:
         stacked_rows = (residual if not self.first_order
                         else ca.vertcat(residual, self.kinematics))
         J, *acceleration = self.jacobian(stacked_rows, ca.vertcat(self.q, self.qd, self.qdd),
-                                         *([] if algebraic else [ca.solve(self.M, self.F)]))
+                                         *([] if algebraic else [self.solve_mass(self.F)]))
         acceleration = self.qdd if algebraic else acceleration[0]
         d_x, d_z = J[:n, :2 * n], J[:n, 2 * n:]
         O, I = ca.SX, ca.SX.eye(n)
@@ -199,7 +210,7 @@ class Equations:
                               "z": ca.vertcat(kinematic_z, I)},
                       "alg": {"x": d_x, "z": d_z}}
         else:                   # ode = [kinematics(x, qdd(x)); qdd(x)]
-            d_acceleration = -ca.solve(self.M, d_x)
+            d_acceleration = -self.solve_mass(d_x)
             if self.first_order:
                 kinematic = kinematic + ca.mtimes(kinematic_z, d_acceleration)
             blocks = {"ode": {"x": ca.vertcat(kinematic, d_acceleration),
