@@ -1,0 +1,138 @@
+"""The M113A1 (config B) with semi-active shock absorbers against the passive vehicle;
+writes docs/active_m113a1.md.
+
+    .venv/bin/python scripts/active_m113a1.py [--write docs/active_m113a1.md]
+
+Semi-active: examples/m113a1-b-semiactive.toml (continuous skyhook within 0.2-2 x Fig 3.17's
+curve, 10 ms valve lag; components/semi_active.py), at stations 1 and 5 (MODEL III, as
+field-tested) and at every station (III-shocks-all, sec 5.4.3), each against the passive
+vehicle with the same shocks. The linear prediction is the spectral estimate of the model
+linearised at its static equilibrium (ride/spectral.py)."""
+from __future__ import annotations
+
+import argparse
+import time
+from pathlib import Path
+
+from ridsim_sym import pipeline
+from ridsim_sym.ride.metrics import trace_metrics
+from ridsim_sym.ride.spectral import spectral_ride
+from ridsim_sym.solvers.linear import linearize
+from ridsim_sym.speeds import limiting_speed, limiting_speeds
+
+ROOT = Path(__file__).resolve().parents[1]
+SEMI = str(ROOT / "examples" / "m113a1-b-semiactive.toml")
+CONFIGS = [("passive, shocks at 1 and 5", "m113a1-B", "III"),
+           ("semi-active at 1 and 5", SEMI, "III"),
+           ("passive, shocks at 1-5", "m113a1-B", "III-shocks-all"),
+           ("semi-active at 1-5", SEMI, "III-shocks-all")]
+LETE48_KMH = (12.0, 14.0, 16.0)
+OBSTACLES = [("half-round-6in", 14.3), ("half-round-6in", 29.4), ("half-round:10in", 8.0),
+             ("half-round:10in", 12.0)]
+BRACKET = (3.0, 64.0)
+
+
+def lete48(vehicle, model, speed_kmh):
+    """Absorbed power over the window with every contact on the course, the run's actuator
+    metrics there, and the linearised model's spectral estimate (as scripts/
+    spectral_vs_time.py)."""
+    case = pipeline.prepare(vehicle, "lete48", model=model, speed_kmh=speed_kmh)
+    speed = speed_kmh * pipeline.KMH
+    _, settled, _, _ = pipeline.run(case, 0.1)
+    linear = linearize(case.model, case.p, settled.q)
+    estimate = spectral_ride(linear, case.course, speed)
+    on_course = (case.course.x[0] - linear.input_x.min()) / speed
+    leaves = (case.course.x[-1] - linear.input_x.max()) / speed
+    result, *_ = pipeline.run(case, leaves)
+    window = result.t >= on_course
+    measured = trace_metrics(result.t[window], {k: v[window] for k, v in result.outputs.items()})
+    return measured, estimate["absorbed_power_w"]
+
+
+def obstacle(vehicle, model, course, speed_kmh, t_end=3.0):
+    case = pipeline.prepare(vehicle, course, model=model, speed_kmh=speed_kmh)
+    return pipeline.run(case, t_end)[3]
+
+
+def cell(metrics, key, digits=3):
+    value = metrics.get(key)
+    return "-" if value is None else f"{value:.{digits}g}"
+
+
+def main(write):
+    start = time.perf_counter()
+    lines = ["# Semi-active shock absorbers on the M113A1 (config B)", "",
+             "Written by `scripts/active_m113a1.py` (measured, not edited). Semi-active: "
+             "`examples/m113a1-b-semiactive.toml`, continuous skyhook (Karnopp: the force "
+             "-c_sky v of a damper to the sky on the hull's vertical velocity at the shock's "
+             "hull mount, c_sky = 20 kN s/m, estimate SEMI_ACTIVE_SKYHOOK) within 0.2-2 x Fig "
+             "3.17's curve, 10 ms valve lag (`components/semi_active.py`); each against the "
+             "passive vehicle with the same shock stations. MODEL III, adaptive spring, track 2; "
+             "LETE48 synthetic (seed 0).", ""]
+    lines += ["## LETE48: absorbed power, and the linear prediction", "",
+              "Absorbed power at the driver's seat over the window with every contact on the "
+              "course (W; the field's limit is 6 W); 'linear': the spectral estimate of the "
+              "model linearised at its static equilibrium; actuator: the largest unit's rms "
+              "force and the units' mean dissipated power.", "",
+              "| configuration | km/h | absorbed power W | linear W | seat rms g | actuator rms N "
+              "| actuator power W | command at a bound, s of s |", "|" + "---|" * 8]
+    for label, vehicle, model in CONFIGS:
+        for speed in LETE48_KMH:
+            measured, linear = lete48(vehicle, model, speed)
+            lines.append(f"| {label} | {speed:g} | {measured['absorbed_power_w']:.2f} | "
+                         f"{linear:.2f} | {measured['seat_rms_g']:.3f} | "
+                         f"{cell(measured, 'actuator_rms_force_n', 4)} | "
+                         f"{cell(measured, 'actuator_mean_power_w', 4)} | "
+                         f"{cell(measured, 'actuator_saturated_s', 3)} |")
+            print(lines[-1], flush=True)
+    lines += ["", "## Half-round obstacles: seat peak (g, 25 Hz low-pass, 3 s from rest)", "",
+              "| configuration | " + " | ".join(f"{c.replace('half-round-', '').replace('half-round:', '')} at {v:g} km/h"
+                                             for c, v in OBSTACLES) + " | actuator peak N (last) |",
+              "|" + "---|" * (len(OBSTACLES) + 2)]
+    for label, vehicle, model in CONFIGS:
+        runs = [obstacle(vehicle, model, course, speed) for course, speed in OBSTACLES]
+        lines.append(f"| {label} | " + " | ".join(f"{r['seat_peak_g']:.2f}" for r in runs)
+                     + f" | {cell(runs[-1], 'actuator_peak_force_n', 4)} |")
+        print(lines[-1], flush=True)
+    lines += ["", "## Limiting speeds", "",
+              "Ride: 6 W absorbed power on LETE48, seeds 0-2 (mean, and the seeds' range); "
+              "shock: 2.5 g seat peak over the 10 in half-round; the search of `ridsim limits` "
+              f"over {BRACKET[0]:g}-{BRACKET[1]:g} km/h.", "",
+              "| configuration | ride limit km/h | seeds' range | shock limit (10 in) km/h |",
+              "|---|---|---|---|"]
+    for label, vehicle, model in CONFIGS:
+        ride = limiting_speeds(vehicle, "lete48", (0, 1, 2), kind="ride", model=model,
+                               bracket=BRACKET).as_dict()
+        shock = limiting_speed(vehicle, "half-round:10in", kind="shock", model=model,
+                               bracket=BRACKET)
+        span = (f"{ride['min_kmh']:.1f}-{ride['max_kmh']:.1f}" if ride.get("found") else "-")
+        ride_text = f"{ride['speed_kmh']:.1f}" if ride["speed_kmh"] is not None else "none"
+        shock_text = f"{shock.speed_kmh:.1f}" if shock.speed_kmh is not None else shock.note
+        lines.append(f"| {label} | {ride_text} | {span} | {shock_text} |")
+        print(lines[-1], flush=True)
+    lines += ["", "## Reading", "", *READING, "",
+              f"(scripts/active_m113a1.py: {(time.perf_counter() - start) / 60:.1f} min on this "
+              "machine)", ""]
+    text = "\n".join(lines)
+    if write:
+        Path(write).write_text(text)
+    print(text)
+
+
+READING = [
+    "- The linear prediction parts from the run by construction: a semi-active damper is "
+    "bilinear (force = F_min(v) + s (F_max(v) - F_min(v))), so at the static equilibrium, "
+    "where the rate v is 0, the valve's effect vanishes and the linearisation sees a fixed "
+    "damper at the rest opening (the smoothed command there, about 1.4 % closed: 0.22 x the "
+    "passive curve). The linear model predicts the valve held open; the control acts only "
+    "in the run. Design a semi-active law in the time domain (`ridsim optimize` over "
+    "`*_sa_c_sky`), not on the linearisation.",
+    "- Not here: the LQR active unit of the issue (an actuator with force, rate and "
+    "bandwidth limits, `ridsim control design`): not built yet.",
+]
+
+
+if __name__ == "__main__":
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--write", help="the Markdown file to write")
+    main(parser.parse_args().write)
