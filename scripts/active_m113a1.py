@@ -26,17 +26,22 @@ CONFIGS = [("passive, shocks at 1 and 5", "m113a1-B", "III"),
            ("semi-active at 1 and 5", SEMI, "III"),
            ("passive, shocks at 1-5", "m113a1-B", "III-shocks-all"),
            ("semi-active at 1-5", SEMI, "III-shocks-all")]
+# the semi-active vehicle with its law switched off: c_sky = 0 asks for no force, so the
+# valve stays open (F_min, 0.2 x the passive curve), which is what the linearisation sees
+OPEN = ("semi-active at 1 and 5, c_sky = 0 (valve open)", SEMI, "III",
+        {"shock1_sa_c_sky": 0.0, "shock5_sa_c_sky": 0.0})
 LETE48_KMH = (12.0, 14.0, 16.0)
 OBSTACLES = [("half-round-6in", 14.3), ("half-round-6in", 29.4), ("half-round:10in", 8.0),
              ("half-round:10in", 12.0)]
 BRACKET = (3.0, 64.0)
 
 
-def lete48(vehicle, model, speed_kmh):
+def lete48(vehicle, model, speed_kmh, overrides=None):
     """Absorbed power over the window with every contact on the course, the run's actuator
     metrics there, and the linearised model's spectral estimate (as scripts/
     spectral_vs_time.py)."""
-    case = pipeline.prepare(vehicle, "lete48", model=model, speed_kmh=speed_kmh)
+    case = pipeline.prepare(vehicle, "lete48", model=model, speed_kmh=speed_kmh,
+                            overrides=overrides)
     speed = speed_kmh * pipeline.KMH
     _, settled, _, _ = pipeline.run(case, 0.1)
     linear = linearize(case.model, case.p, settled.q)
@@ -46,7 +51,7 @@ def lete48(vehicle, model, speed_kmh):
     result, *_ = pipeline.run(case, leaves)
     window = result.t >= on_course
     measured = trace_metrics(result.t[window], {k: v[window] for k, v in result.outputs.items()})
-    return measured, estimate["absorbed_power_w"]
+    return measured, estimate["absorbed_power_w"], leaves - on_course
 
 
 def obstacle(vehicle, model, course, speed_kmh, t_end=3.0):
@@ -75,14 +80,17 @@ def main(write):
               "model linearised at its static equilibrium; actuator: the largest unit's rms "
               "force and the units' mean dissipated power.", "",
               "| configuration | km/h | absorbed power W | linear W | seat rms g | actuator rms N "
-              "| actuator power W | command at a bound, s of s |", "|" + "---|" * 8]
-    for label, vehicle, model in CONFIGS:
+              "| actuator power W | window s | command at a bound s |", "|" + "---|" * 9]
+    power = {}
+    for label, vehicle, model, *overrides in [*CONFIGS, OPEN]:
         for speed in LETE48_KMH:
-            measured, linear = lete48(vehicle, model, speed)
+            measured, linear, window = lete48(vehicle, model, speed, *overrides)
+            power[label, speed] = measured["absorbed_power_w"], linear
             lines.append(f"| {label} | {speed:g} | {measured['absorbed_power_w']:.2f} | "
                          f"{linear:.2f} | {measured['seat_rms_g']:.3f} | "
                          f"{cell(measured, 'actuator_rms_force_n', 4)} | "
                          f"{cell(measured, 'actuator_mean_power_w', 4)} | "
+                         f"{window:.1f} | "
                          f"{cell(measured, 'actuator_saturated_s', 3)} |")
             print(lines[-1], flush=True)
     lines += ["", "## Half-round obstacles: seat peak (g, 25 Hz low-pass, 3 s from rest)", "",
@@ -110,7 +118,7 @@ def main(write):
         shock_text = f"{shock.speed_kmh:.1f}" if shock.speed_kmh is not None else shock.note
         lines.append(f"| {label} | {ride_text} | {span} | {shock_text} |")
         print(lines[-1], flush=True)
-    lines += ["", "## Reading", "", *READING, "",
+    lines += ["", "## Reading", "", *reading(power), "",
               f"(scripts/active_m113a1.py: {(time.perf_counter() - start) / 60:.1f} min on this "
               "machine)", ""]
     text = "\n".join(lines)
@@ -119,17 +127,35 @@ def main(write):
     print(text)
 
 
-READING = [
-    "- The linear prediction parts from the run by construction: a semi-active damper is "
-    "bilinear (force = F_min(v) + s (F_max(v) - F_min(v))), so at the static equilibrium, "
-    "where the rate v is 0, the valve's effect vanishes and the linearisation sees a fixed "
-    "damper at the rest opening (the smoothed command there, about 1.4 % closed: 0.22 x the "
-    "passive curve). The linear model predicts the valve held open; the control acts only "
-    "in the run. Design a semi-active law in the time domain (`ridsim optimize` over "
-    "`*_sa_c_sky`), not on the linearisation.",
-    "- Not here: the LQR active unit of the issue (an actuator with force, rate and "
-    "bandwidth limits, `ridsim control design`): not built yet.",
-]
+def reading(power) -> list[str]:
+    """What the tables say, with their numbers."""
+    fast = LETE48_KMH[-1]
+    ratio = lambda semi, passive: power[passive, fast][0] / power[semi, fast][0]
+    held, semi, passive = OPEN[0], CONFIGS[1][0], CONFIGS[0][0]
+    return [
+        f"- On LETE48 skyhook lowers the absorbed power the more the rougher the ride: at "
+        f"{fast:g} km/h x{ratio(semi, passive):.1f} with the shocks at 1 and 5 and "
+        f"x{ratio(CONFIGS[3][0], CONFIGS[2][0]):.1f} at 1-5; the valves sit at a bound of "
+        "their envelope most of the time (the last column): c_sky asks for more than twice "
+        "the passive curve gives. The dampers then dissipate kilowatts (the valves' heat, "
+        "not a supply a semi-active unit needs).",
+        "- The linear prediction parts from the run by construction. A semi-active damper is "
+        "bilinear, F_min(v) + s (F_max(v) - F_min(v)): at the static equilibrium, where the "
+        "rate v is 0, the valve's opening has no first-order effect, and the linearisation "
+        "sees a fixed damper at the rest opening (the smoothed command there, 1.4 % closed: "
+        "0.22 x the passive curve), whatever c_sky is. Its spectral estimate is the same for "
+        f"the valve held open ('c_sky = 0' rows: {power[held, fast][1]:.2f} W at {fast:g} "
+        f"km/h, as for skyhook, {power[semi, fast][1]:.2f} W), whose run gives "
+        f"{power[held, fast][0]:.2f} W against skyhook's {power[semi, fast][0]:.2f} W: the "
+        "control acts only in the run. Tune a semi-active law in the time domain "
+        "(`ridsim optimize` over `*_sa_c_sky`), not on the linearisation.",
+        "- On the obstacles skyhook helps where the hull's motion dominates and can hurt at an "
+        "impact: while the wheel drives the unit into compression and the hull rises, the "
+        "skyhook force (pulling the hull down) is one a damper cannot give, so the valve opens "
+        "and the stops take the impact (the 6 in at 29.4 km/h).",
+        "- Not here: the LQR active unit of the issue (an actuator with force, rate and "
+        "bandwidth limits, `ridsim control design`): not built yet.",
+    ]
 
 
 if __name__ == "__main__":
