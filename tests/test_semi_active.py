@@ -1,5 +1,7 @@
 """First-order states in the kernel, and the semi-active damper (components/semi_active.py)
 against its envelope, the closed-form skyhook quarter car and a passive vehicle's run."""
+from pathlib import Path
+
 import casadi as ca
 import numpy as np
 import pytest
@@ -217,3 +219,73 @@ def test_a_passive_vehicle_declares_no_state_and_no_actuator():
     model = build(semi_active_quarter(None), compile_c=False)
     assert model.equations.first_order == []
     assert not [name for name in model.output_names if "actuator" in name]
+
+
+# -- in a vehicle file ---------------------------------------------------------------------
+
+EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
+
+
+def semi_active_file(tmp_path, semi_active, law="k = 40000.0, c = 2000.0"):
+    """The two-axle example with `semi_active` (TOML inline table text) on both units."""
+    text = (EXAMPLES / "two-axle-semiactive.toml").read_text()
+    text = text.replace('extends = "two-axle.toml"', f'extends = "{EXAMPLES / "two-axle.toml"}"')
+    start = text.index("semi_active = {")
+    end = text.index("} }", start) + 1
+    old = text[start:end]
+    text = text.replace(old, f"semi_active = {semi_active}")
+    text = text.replace("k = 40000.0, c = 2000.0", law)
+    path = tmp_path / "vehicle.toml"
+    path.write_text(text)
+    return path
+
+
+@pytest.mark.parametrize("semi_active, law, fragment", [
+    ('{ control = "skyhok", c_sky = 1.0 }', None, "'skyhok' is not one of"),
+    ('{ control = "skyhook" }', None, "c_sky: missing (control 'skyhook' needs it)"),
+    ('{ control = "hybrid", c_sky = 1.0 }', None, "c_ground: missing"),
+    ('{ control = "skyhook", c_sky = 1.0, min_scale = 3.0, max_scale = 2.0 }', None,
+     "min_scale: must not exceed max_scale"),
+    ('{ control = "skyhook", c_sky = 1.0, min = { x = [-1.0, 1.0], y = [-1.0, 1.0] } }', None,
+     "give both min and max force tables"),
+    ('{ control = "skyhook", c_sky = -5.0 }', None, "c_sky: must not be negative"),
+    ('{ control = "skyhook", c_sky = 1.0, lag_s = 20.0 }', None, "lag_s: 20.0 is outside"),
+    ('{ control = "fixed", command = 0.5, mode = "on-off" }', None, "a fixed opening has no mode"),
+    ('{ control = "skyhook", c_sky = 1.0, valve = 2 }', None, "unknown key"),
+    ('{ control = "skyhook", c_sky = 1.0 }', "k = 40000.0", "needs a rectilinear unit (m) with a "
+     "passive damper"),
+])
+def test_a_mistake_in_a_semi_active_table_gives_one_line(tmp_path, capsys, semi_active, law,
+                                                         fragment):
+    from ridsim_sym.cli import main
+    path = semi_active_file(tmp_path, semi_active, *([law] if law else []))
+    assert main(["modes", str(path)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert fragment in err and len(err.splitlines()) == 1, err
+
+
+def test_the_semi_active_example_rides_better_than_the_passive_one(tmp_path, capsys):
+    """Over LETE48 at 20 km/h, skyhook within 0.2-2.5 x the passive damper roughly halves the
+    absorbed power of the passive example, and reports its actuators; holding the valves open
+    (c_sky = 0: F_min) is worse than either."""
+    import json
+    from ridsim_sym.cli import main
+    runs = {}
+    for name, vehicle, extra in (
+            ("passive", "two-axle.toml", []),
+            ("skyhook", "two-axle-semiactive.toml", []),
+            ("open", "two-axle-semiactive.toml", ["--set", "susp1_sa_c_sky=0",
+                                                  "--set", "susp2_sa_c_sky=0"])):
+        assert main(["simulate", str(EXAMPLES / vehicle), "--course", "lete48", "--speed", "20",
+                     "--t-end", "12", "--out", str(tmp_path / f"{name}.h5"), "--json",
+                     *extra]) == 0
+        runs[name] = json.loads(capsys.readouterr().out)["metrics"]
+    assert runs["skyhook"]["absorbed_power_w"] < 0.7 * runs["passive"]["absorbed_power_w"]
+    assert runs["open"]["absorbed_power_w"] > runs["passive"]["absorbed_power_w"]
+    assert "actuator_rms_force_n" not in runs["passive"]
+    for key in ("actuator_rms_force_n", "actuator_mean_power_w", "actuator_energy_j",
+                "actuator_saturated_s"):
+        assert runs["skyhook"][key] > 0
+    # a semi-active damper only dissipates, and the energy is the mean power over the record
+    np.testing.assert_allclose(runs["skyhook"]["actuator_energy_j"],
+                               runs["skyhook"]["actuator_mean_power_w"] * 12.0, rtol=0.01)

@@ -60,7 +60,8 @@ class UnitLaw:
                                     f"{doc}: scale of damper table {self.damper.name}")
             damping = damping + scale * self.damper(rate)
         if self.semi_active is not None:
-            if unit != "m" or (_zero(damping) and self.semi_active.minimum is None):
+            no_damper = self.c == 0 and self.damper is None
+            if unit != "m" or (no_damper and self.semi_active.minimum is None):
                 raise InputError(f"{doc}: a semi_active damper needs a rectilinear unit (m) "
                                  "with a passive damper (c or damper) to scale, or min and "
                                  "max force tables")

@@ -104,8 +104,9 @@ SATURATED = 0.01       # a command within 1 % of 0 or 1: the envelope's bound ho
 def actuator_metrics(t, outputs, part) -> dict:
     """Of a controlled vehicle's actuators (outputs `<unit>_actuator_force`, `_power`,
     `_command`: components/semi_active.py), over the record's part: the largest unit's rms and
-    peak force, the units' summed mean power and energy (dissipated: positive), and the time
-    any unit's command is at a bound of its envelope. None for a passive vehicle (no keys)."""
+    peak force, the units' summed mean power and energy (dissipated: positive), and the time a
+    unit's command is at a bound of its envelope (the mean over units). None for a passive
+    vehicle (no keys)."""
     units = [k[:-len("_actuator_force")] for k in outputs if k.endswith("_actuator_force")]
     if not units:
         return {}
@@ -113,7 +114,7 @@ def actuator_metrics(t, outputs, part) -> dict:
     series = lambda unit, what: np.asarray(outputs[f"{unit}_actuator_{what}"])[part]
     power = sum(series(unit, "power") for unit in units)
     commands = np.array([series(unit, "command") for unit in units])
-    saturated = np.any((commands < SATURATED) | (commands > 1 - SATURATED), axis=0)
+    saturated = np.mean((commands < SATURATED) | (commands > 1 - SATURATED), axis=0)
     return {"actuator_rms_force_n": max(rms(series(u, "force")) for u in units),
             "actuator_peak_force_n": max(peak(series(u, "force")) for u in units),
             "actuator_mean_power_w": float(np.mean(power)),
