@@ -65,10 +65,13 @@ def trailing_arm(damped=True, speed=None, **values):
 
 
 def example_files(kind):
-    """The files of examples/ of one kind, "vehicle" or "problem" (a design problem has
-    [[objectives]])."""
+    """The files of examples/ of one kind, "vehicle", "problem" (a design problem has
+    [[objectives]]) or "gain" (a control gain, `ridsim control design`'s: K)."""
     import tomllib
     from pathlib import Path
     folder = Path(__file__).resolve().parents[1] / "examples"
-    return [p for p in sorted(folder.glob("*.toml"))
-            if ("objectives" in tomllib.loads(p.read_text())) == (kind == "problem")]
+
+    def kind_of(path):
+        data = tomllib.loads(path.read_text())
+        return "problem" if "objectives" in data else "gain" if "K" in data else "vehicle"
+    return [p for p in sorted(folder.glob("*.toml")) if kind_of(p) == kind]

@@ -20,7 +20,7 @@ FLOORS = [
     ("plot",),                         # figures of runs and archives
     ("solvers",),                      # equilibrium, modes, integration of any assembled model
     ("pipeline",),                     # a vehicle's jobs end to end
-    ("speeds", "sensitivities", "study", "validate", "fmi"),
+    ("speeds", "sensitivities", "study", "validate", "fmi", "control"),
     ("nrmm", "bands", "bench"),
     ("limit_bands", "calibrate", "optimize"),   # a limit's interval; a fit to the user's
                                                 # runs; a design by optimisation

@@ -13,6 +13,7 @@ small family of commands, each with its options beside its handler:
   calibrate      calibrate
   optimize       optimize
   fmu            fmu
+  control        control design
   bench          bench
   options        the option groups, types, JSON printer and progress displays they share
   main           the parser assembled from them, and the error and exit-code policy
@@ -21,6 +22,7 @@ main() finds a command's handler here by name (`cmd_NAME`).
 """
 from .bench import cmd_bench
 from .calibrate import cmd_calibrate
+from .control import cmd_control
 from .export import cmd_export
 from .fmu import cmd_fmu
 from .info import cmd_courses, cmd_params, cmd_schema, cmd_vehicles
@@ -38,4 +40,4 @@ from .validate import cmd_validate
 __all__ = ["main", "one_line", "_json", "cmd_bench", "cmd_calibrate", "cmd_export", "cmd_courses",
            "cmd_params", "cmd_schema", "cmd_vehicles", "cmd_limits", "cmd_frf",
            "cmd_linearize", "cmd_modes", "cmd_spectral", "cmd_nrmm", "cmd_sensitivities",
-           "cmd_simulate", "cmd_report", "cmd_sweep", "cmd_validate"]
+           "cmd_simulate", "cmd_report", "cmd_sweep", "cmd_validate", "cmd_control"]

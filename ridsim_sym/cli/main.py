@@ -15,12 +15,12 @@ import sys
 from pathlib import Path
 
 from ..errors import InputError, RidsimError
-from . import (bench, calibrate, export, fmu, info, limits, linear, nrmm, optimize,
+from . import (bench, calibrate, control, export, fmu, info, limits, linear, nrmm, optimize,
                sensitivities, simulate, study, validate)
 
 # each module adds its commands' parsers (`add(sub)`) and holds their handlers `cmd_NAME`
 COMMANDS = (info, linear, export, validate, limits, nrmm, bench, study, sensitivities, calibrate,
-            optimize, simulate, fmu)
+            optimize, simulate, fmu, control)
 
 
 class _Parser(argparse.ArgumentParser):

@@ -13,6 +13,8 @@ import casadi as ca
 from ..errors import InputError
 from ..schema import ANY, NONNEG, NUM, POS, Custom, Schema
 from .forces import Table, bump_stop, smooth_friction, validated_points
+from .active import Active
+from .active import schema as active_schema
 from .semi_active import SemiActive, semi_active
 from .semi_active import schema as semi_active_schema
 
@@ -37,6 +39,7 @@ class UnitLaw:
     upper_rate: float = 0.0
     lower_rate: float = 0.0
     semi_active: SemiActive | None = None      # the damper's force set by a control law
+    active: Active | None = None                # an actuator in parallel (components/active.py)
 
     def declare(self, model, prefix, deflection, unit="m", doc="", gain=1.0, ends=None):
         """Declare the unit's force on `deflection`, times `gain` (a switch, see
@@ -66,7 +69,14 @@ class UnitLaw:
                                  "with a passive damper (c or damper) to scale, or min and "
                                  "max force tables")
             damping = self.semi_active.force(model, prefix, doc, rate, damping, ends)
-        parts = {"spring": elastic, "damper": damping, "stops": ca.SX(0), "friction": ca.SX(0)}
+        actuator = ca.SX(0)
+        if self.active is not None:
+            if unit != "m":
+                raise InputError(f"{doc}: an active actuator acts on a rectilinear unit (m)")
+            actuator = self.active.force(model, prefix, doc, rate)
+        parts = {"spring": elastic, "damper": damping, "stops": ca.SX(0), "friction": ca.SX(0),
+                 "actuator": actuator}
+        damping = damping + actuator
         if self.friction:
             level = model.parameter(f"{prefix}_friction", self.friction, force_unit, 0.0, 1e8,
                                     f"{doc}: Coulomb friction level")
@@ -168,6 +178,8 @@ LAW = Schema({
     "lower_limit": (NUM, ANY, False, "rebound stop clearance"),
     "upper_rate": (NUM, NONNEG, False, "jounce stop rate"),
     "lower_rate": (NUM, NONNEG, False, "rebound stop rate"),
+    "active": ("table", active_schema(), False, "an active actuator in parallel with the unit "
+                                                "(components/active.py)"),
     "semi_active": ("table", semi_active_schema(CURVE), False,
                     "the damper's force set by a control law within an envelope "
                     "(components/semi_active.py)"),
@@ -194,8 +206,10 @@ def unit_law(law: dict, prefix=None, references=None) -> UnitLaw:
     tables = {key: table(key, law[key]) for key in ("spring", "damper") if key in law}
     if "semi_active" in law:
         tables["semi_active"] = semi_active(law["semi_active"], table)
-    numbers = {k: v for k, v in law.items()
-               if k not in ("spring", "damper", "source", "upper_from_static", "semi_active")}
+    if "active" in law:
+        tables["active"] = Active(**{k: v for k, v in law["active"].items() if k != "source"})
+    numbers = {k: v for k, v in law.items() if k not in
+               ("spring", "damper", "source", "upper_from_static", "semi_active", "active")}
     if law.get("upper_from_static"):
         references.append(
             (f"{prefix}_upper_limit", f"{prefix}_deflection", None, numbers["upper_limit"]))

@@ -184,6 +184,9 @@ class Model:
     time: ca.SX = field(default_factory=lambda: ca.SX.sym("t"))
     # first-order states (Model.state): name -> rate expression of (t, q, qd, qdd, p)
     rates: dict[str, ca.SX] = field(default_factory=dict)
+    # actuators' demands: the state an actuator's demand drives -> the parameter standing for
+    # the demand in its rate (a controller adds its feedback there: components/active.py)
+    demands: dict[str, ca.SX] = field(default_factory=dict)
 
     def __post_init__(self):
         self.gravity = self.parameter("g", 9.81, "m/s^2", 0.0, 100.0, "gravitational acceleration")

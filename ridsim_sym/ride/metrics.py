@@ -103,10 +103,12 @@ SATURATED = 0.01       # a command within 1 % of 0 or 1: the envelope's bound ho
 
 def actuator_metrics(t, outputs, part) -> dict:
     """Of a controlled vehicle's actuators (outputs `<unit>_actuator_force`, `_power`,
-    `_command`: components/semi_active.py), over the record's part: the largest unit's rms and
-    peak force, the units' summed mean power and energy (dissipated: positive), and the time a
-    unit's command is at a bound of its envelope (the mean over units). None for a passive
-    vehicle (no keys)."""
+    `_command`: components/semi_active.py, active.py), over the record's part: the largest unit's rms and
+    peak force, the units' summed mean power and energy taken from the motion (a damper's:
+    positive; an actuator that drives the motion: negative), the mean power the units give
+    where they drive it (an active unit's supply without regeneration), and the time a
+    unit's command is at a bound of its envelope or limit (the mean over units). No keys for
+    a passive vehicle."""
     units = [k[:-len("_actuator_force")] for k in outputs if k.endswith("_actuator_force")]
     if not units:
         return {}
@@ -118,6 +120,9 @@ def actuator_metrics(t, outputs, part) -> dict:
     return {"actuator_rms_force_n": max(rms(series(u, "force")) for u in units),
             "actuator_peak_force_n": max(peak(series(u, "force")) for u in units),
             "actuator_mean_power_w": float(np.mean(power)),
+            # what a supply gives an active unit that drives the motion (no regeneration)
+            "actuator_drive_power_w": float(np.mean(sum(np.maximum(-series(u, "power"), 0)
+                                                        for u in units))),
             "actuator_energy_j": float(np.sum(power) * dt),
             "actuator_saturated_s": float(np.sum(saturated) * dt)}
 

@@ -14,6 +14,7 @@ from __future__ import annotations
 import math
 from pathlib import Path
 
+from ..components.active import CONTROL
 from ..components.suspensions import SUSPENSIONS
 from ..components.unit_law import LAW
 from ..core.parameters import unknown_name_message
@@ -214,6 +215,8 @@ MODEL_VARIANT = Schema({
                 "wheel model of this MODEL"),
     "track": ("str", ("none", "1", "2", "3", "4"), False, "track model of this MODEL"),
     "description": ("str", None, False, "one line"),
+    "control": ("table", CONTROL, False, "state feedback on this MODEL's active actuators "
+                                         "(components/active.py)"),
 })
 ESTIMATE = Schema({
     "name": ("str", None, True, "the estimate's name"), "value": (NUM, ANY, True, "its value"),

@@ -10,11 +10,13 @@ from __future__ import annotations
 
 import fnmatch
 import logging
+from pathlib import Path
 
 import casadi as ca
 import numpy as np
 
 from ..components import SUSPENSIONS, Hull, RigidSeat, SuspendedSeat, wheel_contact
+from ..components.active import read_gain, state_feedback
 from ..components.suspensions import Build
 from ..components.suspensions.station import CONTACT_RATE_GUESS, G
 from ..components.track import Track, TrackData, touches_terrain
@@ -102,6 +104,10 @@ def build_vehicle(spec: dict, course, model=None, wheel=None, track=None) -> Veh
         if track != "4":
             references.append(("L0_track", "track_loop_length", "track_setup", 0.0))
     hull.terrain_contact(course, h["front"], h["rear"], h["bottom"])
+    if "control" in variant:                   # the gain file beside the vehicle file
+        folder = Path(spec["file"]).parent if "file" in spec else Path.cwd()
+        state_feedback(m, read_gain(folder / variant["control"]["gain"]), references,
+                       f"{spec['name']} MODEL {model_name}: control")
     _calibrated(m, spec, model_name)
     description = {k: spec[k] for k in ("name", "description", "hull", "seat", "contact",
                                         "file", "calibration") if k in spec}

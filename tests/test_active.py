@@ -1,0 +1,164 @@
+"""Active actuators and the LQR designed on the exact linearisation (components/active.py,
+ridsim_sym/control.py)."""
+import json
+import math
+from pathlib import Path
+
+import casadi as ca
+import numpy as np
+import pytest
+
+from ridsim_sym import pipeline
+from ridsim_sym.cli import main
+from ridsim_sym.components.active import Active
+from ridsim_sym.control import design_lqr
+from ridsim_sym.core import Frame, Model
+from ridsim_sym.solvers import build
+
+EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
+EXAMPLE = EXAMPLES / "two-axle-active.toml"
+
+
+def closed_loop_file(tmp_path, gain="gain.toml"):
+    """The example with its gain file in tmp_path (MODEL I reads `gain` beside the file)."""
+    text = EXAMPLE.read_text().replace('extends = "two-axle.toml"',
+                                       f'extends = "{EXAMPLES / "two-axle.toml"}"')
+    text = text.replace('gain = "two-axle-active-gain.toml"', f'gain = "{gain}"')
+    path = tmp_path / "active.toml"
+    path.write_text(text)
+    return path
+
+
+def test_the_closed_loop_poles_are_those_of_A_minus_BK(tmp_path, capsys):
+    """The gain designed on the open-loop model (MODEL I-open), written and read back by the
+    closed-loop model (MODEL I): its compiled equations' exact linearisation is A - B K of the
+    design, matrix and poles, to 1e-8; and the design stabilises faster than the passive."""
+    path = closed_loop_file(tmp_path)
+    assert main(["control", "design", str(path), "--model", "I-open", "--seat-acc", "0.1",
+                 "--travel", "0.1", "--out", str(tmp_path / "gain.toml"), "--json"]) == 0
+    report = json.loads(capsys.readouterr().out)
+    assert report["actuators"] == ["susp1_actuator", "susp2_actuator"]
+    design = design_lqr(pipeline.prepare(str(path), "flat", model="I-open", compile_c=False),
+                        seat_acc=0.1, travel=0.1)
+    closed = pipeline.linearize(pipeline.prepare(str(path), "flat", model="I", compile_c=False))
+    assert closed.states == design["states"]
+    expected = design["A"] - design["B"] @ design["K"]
+    scale = np.abs(expected).max()
+    np.testing.assert_allclose(closed.A, expected, atol=1e-8 * scale)
+    poles = np.sort_complex(np.linalg.eigvals(closed.A))
+    np.testing.assert_allclose(poles, np.sort_complex(design["closed_loop_poles"]),
+                               atol=1e-8 * np.abs(poles).max())
+    assert np.all(poles.real < 0)
+    # the B of the design: each actuator's lag, 2 pi f_b on its own row
+    B = design["B"]
+    for k, name in enumerate(design["actuators"]):
+        column = np.zeros(len(design["states"]))
+        column[design["states"].index(name)] = 2 * math.pi * 10.0
+        np.testing.assert_allclose(B[:, k], column, rtol=1e-12)
+
+
+def test_the_committed_example_gain_is_the_design_its_comment_names():
+    """examples/two-axle-active-gain.toml is what `ridsim control design` writes for the
+    example today (a change to the model or the design that leaves it stale fails here)."""
+    import tomllib
+    committed = tomllib.loads((EXAMPLES / "two-axle-active-gain.toml").read_text())
+    design = design_lqr(pipeline.prepare(str(EXAMPLE), "flat", model="I-open", compile_c=False),
+                        seat_acc=0.1, travel=0.1)
+    assert committed["states"] == design["states"]
+    np.testing.assert_allclose(committed["K"], design["K"], rtol=1e-6,
+                               atol=1e-9 * np.abs(design["K"]).max())
+
+
+def actuator_model(limit=3000.0, rate_limit=2.0e5, bandwidth=10.0):
+    m = Model("actuator")
+    y = m.coordinate("y")
+    m.body("mass", 100.0, 0.0, Frame(ca.vertcat(0, y.q), 0))
+    m.element("spring", y.q, 1.0e4 * y.q)
+    force = Active(bandwidth, limit, rate_limit).force(m, "unit", "unit", y.qd)
+    m.element("actuator", y.q, 0, force)
+    return m
+
+
+def test_the_actuator_meets_its_bandwidth_force_and_rate_limits():
+    """At prescribed states: the force state's rate is 2 pi f_b (u - f) for small demands (the
+    linear lag the design sees), never beyond the rate limit, and drives f towards at most the
+    force limit however large the demand."""
+    model = build(actuator_model(), compile_c=False)
+    ode = model.system("cvodes")
+    n = model.n
+    k = model.coordinate_names.index("unit_actuator")
+
+    def f_rate(force, demand):
+        p = model.p({"unit_act_demand": demand})
+        x = np.zeros(2 * n)
+        x[k] = force
+        return float(np.array(ode(0.0, x, [], np.append(p, 0.0), [])[0]).ravel()[k])
+
+    omega = 2 * math.pi * 10.0
+    for demand, force in ((10.0, 0.0), (-5.0, 2.0), (0.0, 7.0)):
+        # tanh(x) = x (1 - x^2 / 3): (u / F)^2 and (2 pi f_b u / R)^2, about 1e-5 here
+        np.testing.assert_allclose(f_rate(force, demand), omega * (demand - force), rtol=1e-4)
+    for demand in (1e4, 1e6, -1e6, 1e8):
+        for force in (-2900.0, 0.0, 2900.0):
+            rate = f_rate(force, demand)
+            assert abs(rate) <= 2.0e5 * (1 + 1e-12)
+            target = 3000.0 * math.tanh(demand / 3000.0)
+            assert abs(target) <= 3000.0 and np.sign(rate) == np.sign(target - force)
+
+
+@pytest.mark.parametrize("gain_text, fragment", [
+    (None, "no such file"),
+    ('actuators = ["susp1_actuator"]\nstates = ["y_h"]\n', "no 'K' in it"),
+    ('actuators = ["susp1_actuator"]\nstates = ["y_h", "y_x"]\nK = [[1.0, 2.0]]\n',
+     "the gain's state unknown state 'y_x'"),
+    ('actuators = ["susp9_actuator"]\nstates = ["y_h"]\nK = [[1.0]]\n',
+     "the gain's actuator unknown actuator 'susp9_actuator'"),
+    ('actuators = ["susp1_actuator"]\nstates = ["y_h", "theta_h"]\nK = [[1.0]]\n',
+     "K is 1 x 1, but it names 1 actuators and 2 states"),
+    ('actuators = ["susp1_actuator"]\nstates = ["y_h"\n', "cannot be read"),
+])
+def test_a_bad_gain_file_gives_one_line(tmp_path, capsys, gain_text, fragment):
+    if gain_text is not None:
+        (tmp_path / "gain.toml").write_text(gain_text)
+    path = closed_loop_file(tmp_path)
+    assert main(["modes", str(path)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert fragment in err and len(err.splitlines()) == 1, err
+
+
+def test_control_design_refuses_what_it_cannot_design(tmp_path, capsys):
+    for argv, fragment in (
+            (["control", "design", str(EXAMPLES / "two-axle.toml"), "--out", str(tmp_path / "g.toml")],
+             "no active actuators"),
+            (["control", "design", str(EXAMPLE), "--model", "I-open",
+              "--out", str(tmp_path / "g.txt")], "a gain file ends in"),
+            (["control", "design", str(EXAMPLE), "--model", "I-open", "--travel", "-1",
+              "--out", str(tmp_path / "g.toml")], "--travel must be a positive")):
+        assert main(argv) == 2
+        err = capsys.readouterr().err.strip()
+        assert fragment in err and len(err.splitlines()) == 1, err
+    (tmp_path / "old.toml").write_text("kept")
+    assert main(["control", "design", str(EXAMPLE), "--model", "I-open",
+                 "--out", str(tmp_path / "old.toml")]) == 2
+    assert "exists: give --force" in capsys.readouterr().err
+    assert (tmp_path / "old.toml").read_text() == "kept"
+
+
+def test_the_lqr_example_rides_better_than_the_passive_one(tmp_path, capsys):
+    """Over LETE48 at 20 km/h the LQR actuators (3 kN) more than halve the passive example's
+    absorbed power; the open-loop plant (demand 0) rides as the passive vehicle does (its
+    actuators follow a zero demand: no force)."""
+    runs = {}
+    for name, vehicle, model in (("passive", "two-axle.toml", "I"),
+                                 ("open", "two-axle-active.toml", "I-open"),
+                                 ("lqr", "two-axle-active.toml", "I")):
+        assert main(["simulate", str(EXAMPLES / vehicle), "--model", model, "--course",
+                     "lete48", "--speed", "20", "--t-end", "12", "--out",
+                     str(tmp_path / f"{name}.h5"), "--json"]) == 0
+        runs[name] = json.loads(capsys.readouterr().out)["metrics"]
+    np.testing.assert_allclose(runs["open"]["absorbed_power_w"],
+                               runs["passive"]["absorbed_power_w"], rtol=0.01)
+    assert runs["open"]["actuator_rms_force_n"] == 0.0
+    assert runs["lqr"]["absorbed_power_w"] < 0.5 * runs["passive"]["absorbed_power_w"]
+    assert 0 < runs["lqr"]["actuator_peak_force_n"] <= 3000.0
+    assert runs["lqr"]["actuator_drive_power_w"] > 0
