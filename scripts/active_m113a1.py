@@ -6,8 +6,10 @@ writes docs/active_m113a1.md.
 Semi-active: examples/m113a1-b-semiactive.toml (continuous skyhook within 0.2-2 x Fig 3.17's
 curve, 10 ms valve lag; components/semi_active.py), at stations 1 and 5 (MODEL III, as
 field-tested) and at every station (III-shocks-all, sec 5.4.3), each against the passive
-vehicle with the same shocks. The linear prediction is the spectral estimate of the model
-linearised at its static equilibrium (ride/spectral.py)."""
+vehicle with the same shocks. Active: examples/m113a1-b-active.toml, a 10 kN actuator beside
+each shock at 1-5 under the LQR of `ridsim control design` (its committed gain file). The
+linear prediction is the spectral estimate of the model linearised at its static equilibrium
+(ride/spectral.py)."""
 from __future__ import annotations
 
 import argparse
@@ -22,10 +24,12 @@ from ridsim_sym.speeds import limiting_speed, limiting_speeds
 
 ROOT = Path(__file__).resolve().parents[1]
 SEMI = str(ROOT / "examples" / "m113a1-b-semiactive.toml")
+ACTIVE = str(ROOT / "examples" / "m113a1-b-active.toml")
 CONFIGS = [("passive, shocks at 1 and 5", "m113a1-B", "III"),
            ("semi-active at 1 and 5", SEMI, "III"),
            ("passive, shocks at 1-5", "m113a1-B", "III-shocks-all"),
-           ("semi-active at 1-5", SEMI, "III-shocks-all")]
+           ("semi-active at 1-5", SEMI, "III-shocks-all"),
+           ("LQR active at 1-5 (with the shocks)", ACTIVE, "III-active")]
 # the semi-active vehicle with its law switched off: c_sky = 0 asks for no force, so the
 # valve stays open (F_min, 0.2 x the passive curve), which is what the linearisation sees
 OPEN = ("semi-active at 1 and 5, c_sky = 0 (valve open)", SEMI, "III",
@@ -72,8 +76,12 @@ def main(write):
              "-c_sky v of a damper to the sky on the hull's vertical velocity at the shock's "
              "hull mount, c_sky = 20 kN s/m, estimate SEMI_ACTIVE_SKYHOOK) within 0.2-2 x Fig "
              "3.17's curve, 10 ms valve lag (`components/semi_active.py`); each against the "
-             "passive vehicle with the same shock stations. MODEL III, adaptive spring, track 2; "
-             "LETE48 synthetic (seed 0).", ""]
+             "passive vehicle with the same shock stations. Active: "
+             "`examples/m113a1-b-active.toml`, a 10 kN, 5 Hz, 200 kN/s actuator beside the "
+             "shock at every station (estimate ACTIVE_ACTUATOR) under the LQR `ridsim control "
+             "design` found on the model's exact linearisation (Bryson's rule: 0.1 m/s^2 of "
+             "seat acceleration, 0.1 m of travel, 10 kN; `examples/m113a1-b-active-gain.toml`). "
+             "MODEL III, adaptive spring, track 2; LETE48 synthetic (seed 0).", ""]
     lines += ["## LETE48: absorbed power, and the linear prediction", "",
               "Absorbed power at the driver's seat over the window with every contact on the "
               "course (W; the field's limit is 6 W); 'linear': the spectral estimate of the "
