@@ -15,8 +15,10 @@ is acceptable of it (`seat_acc`, `travel`, `actuator`). With y = C x for the wei
 outputs (the seat's acceleration has no feedthrough from u: the actuators' forces are
 states), Q = C^T W C and R = I / f_0^2, and K = R^-1 B_u^T P with P the stabilising solution of
 the continuous algebraic Riccati equation (scipy.linalg.solve_continuous_are). The gain file
-names K's states and actuators; a MODEL's `control = { gain = FILE }` closes the loop, whose
-linearisation is then A - B_u K (tests/test_active.py holds the poles to it).
+names K's states and actuators, and carries the terrain reference S = -A^-1 B_z (the
+configuration the vehicle rests in on the elevations z under its contacts: the feedback acts
+on the departure from it, components/active.py); a MODEL's `control = { gain = FILE }` closes
+the loop, whose linearisation is then A - B_u K (tests/test_active.py holds the poles to it).
 """
 from __future__ import annotations
 
@@ -92,7 +94,12 @@ def design_lqr(case, seat_acc=1.0, travel=0.05, actuator=None) -> dict:
     K = np.linalg.solve(R, B_u.T @ P)
     open_poles = np.linalg.eigvals(space.A)
     closed_poles = np.linalg.eigvals(space.A - B_u @ K)
+    # the terrain reference: the configuration the vehicle rests in on the elevations under
+    # its contacts, x = -A^-1 B_z z (components/active.py)
+    contacts = len(space.input_x)
+    S = -np.linalg.solve(space.A, space.B[:, :contacts])
     return {"K": K, "states": list(space.states), "actuators": actuators,
+            "S": S, "terrain": list(space.inputs[:contacts]),
             "weights": {"seat_acc_m_s2": seat_acc, "travel_m": travel, "actuator_n": actuator},
             "open_loop_poles": open_poles, "closed_loop_poles": closed_poles,
             "A": space.A, "B": B_u}
@@ -108,13 +115,14 @@ def write_gain(gain: dict, path, force=False, provenance: dict | None = None):
     with written(path) as scratch:
         if path.suffix == ".npz":
             np.savez(scratch, K=gain["K"], states=np.array(gain["states"]),
-                     actuators=np.array(gain["actuators"]), **extra)
+                     actuators=np.array(gain["actuators"]), S=gain["S"],
+                     terrain=np.array(gain["terrain"]), **extra)
         elif path.suffix == ".mat":
             import scipy.io
-            scipy.io.savemat(scratch, {"K": gain["K"],
-                                       "states": np.array(gain["states"], dtype=object),
-                                       "actuators": np.array(gain["actuators"], dtype=object),
-                                       **extra})
+            text = lambda names: np.array(names, dtype=object)
+            scipy.io.savemat(scratch, {"K": gain["K"], "states": text(gain["states"]),
+                                       "actuators": text(gain["actuators"]), "S": gain["S"],
+                                       "terrain": text(gain["terrain"]), **extra})
         else:
             Path(scratch).write_text(_toml(gain, extra))
     return path
@@ -132,11 +140,14 @@ def check_gain_target(path, force=False):
 
 def _toml(gain, extra) -> str:
     strings = lambda names: "[" + ", ".join(json.dumps(n) for n in names) + "]"
-    rows = ",\n".join("  [" + ", ".join(repr(float(v)) for v in row) + "]" for row in gain["K"])
+    matrix = lambda M: ",\n".join("  [" + ", ".join(repr(float(v)) for v in row) + "]"
+                                  for row in M)
     return (f"# LQR gain written by `ridsim control design` (ridsim_sym/control.py): "
-            f"u = -K (x - x_ref)\n"
+            f"u = -K (x - x_ref - S z), z the elevation under the terrain contacts\n"
             f"weights = {json.dumps(extra['weights'])}\n"
             f"provenance = {json.dumps(extra['provenance'])}\n"
             f"actuators = {strings(gain['actuators'])}\n"
             f"states = {strings(gain['states'])}\n"
-            f"K = [\n{rows},\n]\n")
+            f"terrain = {strings(gain['terrain'])}\n"
+            f"K = [\n{matrix(gain['K'])},\n]\n"
+            f"S = [\n{matrix(gain['S'])},\n]\n")

@@ -49,6 +49,16 @@ def test_the_closed_loop_poles_are_those_of_A_minus_BK(tmp_path, capsys):
     np.testing.assert_allclose(poles, np.sort_complex(design["closed_loop_poles"]),
                                atol=1e-8 * np.abs(poles).max())
     assert np.all(poles.real < 0)
+    # the terrain reference enters the closed loop's elevation inputs: B_z + B_u K S
+    k = len(design["terrain"])
+    assert closed.inputs[:k] == design["terrain"]
+    plant = pipeline.linearize(pipeline.prepare(str(path), "flat", model="I-open",
+                                                compile_c=False))
+    expected_B = plant.B[:, :k] + design["B"] @ design["K"] @ design["S"]
+    np.testing.assert_allclose(closed.B[:, :k], expected_B, atol=1e-8 * np.abs(expected_B).max())
+    # S is the configuration of rest on the elevations: A S + B_z = 0
+    np.testing.assert_allclose(plant.A @ design["S"], -plant.B[:, :k],
+                               atol=1e-9 * np.abs(plant.B).max())
     # the B of the design: each actuator's lag, 2 pi f_b on its own row
     B = design["B"]
     for k, name in enumerate(design["actuators"]):
@@ -57,16 +67,24 @@ def test_the_closed_loop_poles_are_those_of_A_minus_BK(tmp_path, capsys):
         np.testing.assert_allclose(B[:, k], column, rtol=1e-12)
 
 
-def test_the_committed_example_gain_is_the_design_its_comment_names():
-    """examples/two-axle-active-gain.toml is what `ridsim control design` writes for the
-    example today (a change to the model or the design that leaves it stale fails here)."""
+@pytest.mark.parametrize("example, model, seat_acc, travel", [
+    ("two-axle-active", "I-open", 0.1, 0.1), ("m113a1-b-active", "III-active-open", 3.0, 0.05)])
+def test_the_committed_example_gain_is_the_design_its_comment_names(example, model, seat_acc,
+                                                                    travel):
+    """The examples' gain files are what `ridsim control design` writes for them today, with
+    the weights their comments give (a change to the model or the design that leaves one
+    stale fails here)."""
     import tomllib
-    committed = tomllib.loads((EXAMPLES / "two-axle-active-gain.toml").read_text())
-    design = design_lqr(pipeline.prepare(str(EXAMPLE), "flat", model="I-open", compile_c=False),
-                        seat_acc=0.1, travel=0.1)
+    committed = tomllib.loads((EXAMPLES / f"{example}-gain.toml").read_text())
+    assert f"--seat-acc {seat_acc:g}" in (EXAMPLES / f"{example}.toml").read_text()
+    design = design_lqr(pipeline.prepare(str(EXAMPLES / f"{example}.toml"), "flat",
+                                         model=model, compile_c=False),
+                        seat_acc=seat_acc, travel=travel)
     assert committed["states"] == design["states"]
-    np.testing.assert_allclose(committed["K"], design["K"], rtol=1e-6,
-                               atol=1e-9 * np.abs(design["K"]).max())
+    assert committed["terrain"] == design["terrain"]
+    for key in ("K", "S"):
+        np.testing.assert_allclose(committed[key], design[key], rtol=1e-6,
+                                   atol=1e-9 * np.abs(design[key]).max())
 
 
 def actuator_model(limit=3000.0, rate_limit=2.0e5, bandwidth=10.0):
@@ -116,6 +134,10 @@ def test_the_actuator_meets_its_bandwidth_force_and_rate_limits():
     ('actuators = ["susp1_actuator"]\nstates = ["y_h", "theta_h"]\nK = [[1.0]]\n',
      "K is 1 x 1, but it names 1 actuators and 2 states"),
     ('actuators = ["susp1_actuator"]\nstates = ["y_h"\n', "cannot be read"),
+    ('actuators = ["susp1_actuator"]\nstates = ["y_h"]\nK = [[1.0]]\nS = [[1.0]]\n',
+     "a terrain reference needs both S and terrain"),
+    ('actuators = ["susp1_actuator"]\nstates = ["y_h"]\nK = [[1.0]]\nS = [[1.0]]\n'
+     'terrain = ["wheel7"]\n', "the gain's terrain reference unknown contact 'wheel7'"),
 ])
 def test_a_bad_gain_file_gives_one_line(tmp_path, capsys, gain_text, fragment):
     if gain_text is not None:

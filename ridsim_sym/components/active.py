@@ -14,13 +14,20 @@ actuator's first-order lag f' = 2 pi f_b (u - f), which is the plant `ridsim con
 designs on; the run meets the limits as they are. Its demand is u = `<unit>_act_demand` (a
 parameter: an open-loop offset, 0 by default) plus the feedback's part.
 
-Feedback (a MODEL's `control` table): u = -K (x - x_ref) for the gain K of a file (.npz,
-.mat, or the .toml `ridsim control design` writes) over named states of the linearised model
-(the coordinates, their rates `<name>_d`, the first-order states), x_ref the static
+Feedback (a MODEL's `control` table): u = -K (x - x_ref - S z) for the gain K of a file
+(.npz, .mat, or the .toml `ridsim control design` writes) over named states of the linearised
+model (the coordinates, their rates `<name>_d`, the first-order states), x_ref the static
 equilibrium: each coordinate's reference is a parameter that the static solution sets to the
 coordinate's value there (the vehicle's references), with the feedback off (`control_setup`
 1) while it settles; the rates' references are 0. So the closed loop rests where the open one
-does, and its linearisation is A - B K.
+does, and its linearisation is A - B K. With the file's terrain reference (S, and the contacts
+it names), z is the terrain's elevation under those contacts and S z the configuration the
+vehicle would rest in on it (the linearisation's quasi-static response, -A^-1 B_z): the
+feedback acts on the departure from resting on the ground below, not from resting on flat
+ground, as a quarter car's LQR acts on suspension and tyre deflections rather than on
+absolute heights. It assumes the elevation under each contact is known to the controller (a
+terrain sensor, or the contacts' deflections measured). The look-ups take the contacts'
+elevation inputs too (core Model.echoes), so the closed loop's linearisation sees them.
 """
 from __future__ import annotations
 
@@ -100,8 +107,9 @@ def read_gain(path) -> dict:
         raise InputError(f"control gain {path}: no such file")
     try:
         if path.suffix == ".npz":
-            with np.load(path, allow_pickle=False) as data:
-                gain = {k: data[k] for k in ("K", "states", "actuators")}
+            with np.load(path, allow_pickle=False) as stored:
+                data = {k: stored[k] for k in stored.files}
+            gain = {k: data[k] for k in ("K", "states", "actuators")}
         elif path.suffix == ".mat":
             import scipy.io
             data = scipy.io.loadmat(path)
@@ -129,12 +137,29 @@ def read_gain(path) -> dict:
                          f"{len(actuators)} actuators and {len(states)} states")
     if not np.all(np.isfinite(K)):
         raise InputError(f"control gain {path}: K has non-finite entries")
-    return {"K": K, "states": states, "actuators": actuators}
+    gain = {"K": K, "states": states, "actuators": actuators, **terrain_reference(path, data)}
+    if gain.get("S") is not None and gain["S"].shape != (len(states), len(gain["terrain"])):
+        raise InputError(f"control gain {path}: S must be states x terrain contacts, "
+                         f"{len(states)} x {len(gain['terrain'])}")
+    return gain
 
 
-def state_feedback(model, gain: dict, references: list, where: str):
-    """u = -K (x - x_ref) added to each actuator's demand (module docstring); x_ref's
-    parameters join `references` (set from the static position, feedback off meanwhile)."""
+def terrain_reference(path, data) -> dict:
+    """The gain file's optional terrain reference: {S, terrain} or {}."""
+    if ("S" in data) != ("terrain" in data):
+        raise InputError(f"control gain {path}: a terrain reference needs both S and terrain")
+    if "S" not in data:
+        return {}
+    S = np.atleast_2d(np.asarray(data["S"], dtype=float))
+    if not np.all(np.isfinite(S)):
+        raise InputError(f"control gain {path}: S has non-finite entries")
+    return {"S": S, "terrain": [str(name).strip() for name in np.ravel(data["terrain"])]}
+
+
+def state_feedback(model, gain: dict, references: list, where: str, course=None):
+    """u = -K (x - x_ref - S z) added to each actuator's demand (module docstring); x_ref's
+    parameters join `references` (set from the static position, feedback off meanwhile); z,
+    with the gain's terrain reference, is `course`'s elevation under its contacts."""
     from ..core.parameters import unknown_name_message
     coordinates = {c.name: c for c in model.coordinates}
     symbols = {}
@@ -166,7 +191,11 @@ def state_feedback(model, gain: dict, references: list, where: str):
             deviation.append(symbol - reference)
         else:
             deviation.append(symbol)
-    feedback = -ca.mtimes(ca.DM(gain["K"]), ca.vertcat(*deviation)) * (1 - setup)
+    deviation = ca.vertcat(*deviation)
+    if gain.get("S") is not None:
+        deviation = deviation - ca.mtimes(ca.DM(gain["S"]), _terrain_under(model, gain,
+                                                                          course, where))
+    feedback = -ca.mtimes(ca.DM(gain["K"]), deviation) * (1 - setup)
     for k, name in enumerate(gain["actuators"]):
         # the actuator's demand parameter stands in its rate and outputs: add the feedback
         demand = model.demands[name]
@@ -175,3 +204,31 @@ def state_feedback(model, gain: dict, references: list, where: str):
         for output in model.outputs.values():
             if ca.depends_on(output.expr, demand):
                 output.expr = ca.substitute(output.expr, demand, total)
+
+
+def _terrain_under(model, gain, course, where) -> ca.SX:
+    """The course's elevation under each contact the gain's terrain reference names, each a
+    call that the contact's elevation input also shifts (Model.echoes)."""
+    from ..core import never_inlined
+    from ..core.parameters import unknown_name_message
+    from .terrain import terrain_key
+    entries = {entry.name: entry for entry in model.inputs}
+    course.install()
+    x, offset, rate = ca.SX.sym("x"), ca.SX.sym("offset"), ca.SX.sym("offset_rate")
+    name = f"terrain_reference_{terrain_key(course)}"
+    look_up = _LOOK_UPS.get(name) or _LOOK_UPS.setdefault(name, never_inlined(
+        name, [x, offset, rate], [course.height(x) + offset + 0 * rate]))
+    heights = []
+    for contact in gain["terrain"]:
+        if contact not in entries:
+            raise InputError(f"{where}: the gain's terrain reference " + unknown_name_message(
+                "contact", contact, list(entries)))
+        entry = entries[contact]
+        centre = model.calls[entry.call].args[entry.arg]
+        height, = model.call(look_up, centre[0], 0, 0)
+        model.call_input(contact, entry.unit, 1, 2, 0, sign=1.0, echo=True)
+        heights.append(height)
+    return ca.vertcat(*heights)
+
+
+_LOOK_UPS: dict = {}

@@ -288,13 +288,16 @@ class Equations:
     def input_function(self) -> ca.Function:
         """The linearisation's input and output matrices at a state (t, q, qd, qdd): with u the
         model's inputs (CallInput) and u' their rates, F_u = dF/d[u; u'] and Y_u = dY/d[u; u']
-        at u = u' = 0, Y_x = dY/d[q; qd; qdd] for the named outputs Y, and the abscissa of
-        each input's call argument (where the input acts: a contact's centre)."""
+        at u = u' = 0, Y_x = dY/d[q; qd; qdd] for the named outputs Y, the abscissa of
+        each input's call argument (where the input acts: a contact's centre), and R_u, the
+        first-order states' rates by [u; u'] (a controller's terrain look-ups: Model.echoes)."""
         inputs = self.model.inputs
         u = ca.SX.sym("u", len(inputs))
         u_rate = ca.SX.sym("u_rate", len(inputs))
         calls = list(self.model.calls)
-        for k, entry in enumerate(inputs):
+        index = {entry.name: k for k, entry in enumerate(inputs)}
+        for k, entry in [*enumerate(inputs),
+                         *((index[e.name], e) for e in self.model.echoes)]:
             call = calls[entry.call]
             args = list(call.args)
             for position, value in ((entry.arg, u[k]), (entry.rate_arg, u_rate[k])):
@@ -303,16 +306,19 @@ class Equations:
                 args[position] = args[position] + shift
             calls[entry.call] = Call(call.function, tuple(args), call.results)
         outputs = ca.vertcat(*[o.expr for o in self.model.outputs.values()])
-        n = self.F.numel()
-        by_input, = self.jacobian(ca.vertcat(self.F, outputs), ca.vertcat(u, u_rate),
+        rates = ca.vertcat(*[self.kinematics[k] for k in self.first_order]) \
+            if self.first_order else ca.SX(0, 1)
+        n, n_y = self.F.numel(), outputs.numel()
+        by_input, = self.jacobian(ca.vertcat(self.F, outputs, rates), ca.vertcat(u, u_rate),
                                   calls=calls)
         by_input = ca.substitute(by_input, ca.vertcat(u, u_rate), ca.DM.zeros(2 * len(inputs)))
         by_state, = self.jacobian(outputs, ca.vertcat(self.q, self.qd, self.qdd))
         where, = self.resolve(ca.vertcat(*[ca.SX(self.model.calls[e.call].args[e.arg])[0]
                                             for e in inputs]) if inputs else ca.SX(0, 1))
         return ca.Function("inputs", [self.t, self.q, self.qd, self.qdd, self.p],
-                           [by_input[:n, :], by_input[n:, :], by_state, where],
-                           ["t", "q", "qd", "qdd", "p"], ["F_u", "Y_u", "Y_x", "x"])
+                           [by_input[:n, :], by_input[n:n + n_y, :], by_state, where,
+                            by_input[n + n_y:, :]],
+                           ["t", "q", "qd", "qdd", "p"], ["F_u", "Y_u", "Y_x", "x", "R_u"])
 
     def with_input_positions(self) -> "Equations":
         """These equations with one more output per input (CallInput): `<name>_x`, the

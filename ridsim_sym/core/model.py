@@ -181,6 +181,9 @@ class Model:
     outputs: dict[str, Output] = field(default_factory=dict)
     calls: list[Call] = field(default_factory=list)
     inputs: list[CallInput] = field(default_factory=list)
+    # further calls an input of `inputs` shifts by the same amount (its name): a controller's
+    # look-up of the terrain under a contact moves with that contact's elevation input
+    echoes: list[CallInput] = field(default_factory=list)
     time: ca.SX = field(default_factory=lambda: ca.SX.sym("t"))
     # first-order states (Model.state): name -> rate expression of (t, q, qd, qdd, p)
     rates: dict[str, ca.SX] = field(default_factory=dict)
@@ -287,14 +290,17 @@ class Model:
         self.calls.append(Call(function, args, results))
         return list(results)
 
-    def call_input(self, name, unit, arg, rate_arg, index, sign=-1.0):
-        """Declare an input of the linearised model entering the last call (CallInput)."""
+    def call_input(self, name, unit, arg, rate_arg, index, sign=-1.0, echo=False):
+        """Declare an input of the linearised model entering the last call (CallInput); with
+        `echo`, the last call takes the existing input `name` too (Model.echoes)."""
         if not self.calls:
             raise ValueError(f"input {name!r}: no call to enter")
-        if any(i.name == name for i in self.inputs):
-            raise ValueError(f"input {name!r} declared twice")
-        self.inputs.append(CallInput(name, unit, len(self.calls) - 1, arg, rate_arg, index,
-                                     float(sign)))
+        declared = any(i.name == name for i in self.inputs)
+        if declared != echo:
+            raise ValueError(f"input {name!r} declared twice" if declared
+                             else f"input {name!r} to echo is not declared")
+        entry = CallInput(name, unit, len(self.calls) - 1, arg, rate_arg, index, float(sign))
+        (self.echoes if echo else self.inputs).append(entry)
 
     def resolve(self, *exprs, differentiable=False) -> list[ca.SX]:
         """The expressions with every call's placeholders replaced by the call itself (one call

@@ -194,11 +194,14 @@ def linearize(model, p, q_eq, stiffness="tangent", t=0.0) -> StateSpace:
         K = np.array(model.functions["secant"](t, q_eq, p))
     if "inputs" not in model.functions:
         model.functions["inputs"] = model.equations.input_function()
-    F_u, Y_u, Y_x, where = (np.array(a) for a in
-                            model.functions["inputs"](t, q_eq, zeros, zeros, p))
+    F_u, Y_u, Y_x, where, R_u = (np.array(a) for a in
+                                 model.functions["inputs"](t, q_eq, zeros, zeros, p))
     Minv = np.linalg.inv(M)
     A, accel, rates_qdd, keep = state_matrix(model, p, q_eq, M, K, damping, t)
-    B = np.vstack([rates_qdd @ Minv @ F_u, Minv @ F_u])[keep]
+    kinematic_u = rates_qdd @ Minv @ F_u
+    first = model.equations.first_order
+    kinematic_u[first] += R_u.reshape(len(first), F_u.shape[1])
+    B = np.vstack([kinematic_u, Minv @ F_u])[keep]
     Y_q, Y_qd, Y_qdd = Y_x[:, :n], Y_x[:, n:2 * n], Y_x[:, 2 * n:]
     C = (np.hstack([Y_q, Y_qd]) + Y_qdd @ accel)[:, keep]
     D = Y_u + Y_qdd @ Minv @ F_u
