@@ -105,8 +105,10 @@ def main(write):
               "| configuration | " + " | ".join(f"{c.replace('half-round-', '').replace('half-round:', '')} at {v:g} km/h"
                                              for c, v in OBSTACLES) + " | actuator peak N (last) |",
               "|" + "---|" * (len(OBSTACLES) + 2)]
+    peaks = {}
     for label, vehicle, model in CONFIGS:
         runs = [obstacle(vehicle, model, course, speed) for course, speed in OBSTACLES]
+        peaks[label] = [r["seat_peak_g"] for r in runs]
         lines.append(f"| {label} | " + " | ".join(f"{r['seat_peak_g']:.2f}" for r in runs)
                      + f" | {cell(runs[-1], 'actuator_peak_force_n', 4)} |")
         print(lines[-1], flush=True)
@@ -126,7 +128,7 @@ def main(write):
         shock_text = f"{shock.speed_kmh:.1f}" if shock.speed_kmh is not None else shock.note
         lines.append(f"| {label} | {ride_text} | {span} | {shock_text} |")
         print(lines[-1], flush=True)
-    lines += ["", "## Reading", "", *reading(power), "",
+    lines += ["", "## Reading", "", *reading(power, peaks), "",
               f"(scripts/active_m113a1.py: {(time.perf_counter() - start) / 60:.1f} min on this "
               "machine)", ""]
     text = "\n".join(lines)
@@ -135,34 +137,55 @@ def main(write):
     print(text)
 
 
-def reading(power) -> list[str]:
+def reading(power, peaks) -> list[str]:
     """What the tables say, with their numbers."""
-    fast = LETE48_KMH[-1]
-    ratio = lambda semi, passive: power[passive, fast][0] / power[semi, fast][0]
-    held, semi, passive = OPEN[0], CONFIGS[1][0], CONFIGS[0][0]
+    slow, fast = LETE48_KMH[0], LETE48_KMH[-1]
+    passive, semi, passive_all, semi_all, lqr = (c[0] for c in CONFIGS)
+    held = OPEN[0]
+    W = lambda label, speed: power[label, speed][0]
+    linear = lambda label, speed: power[label, speed][1]
     return [
         f"- On LETE48 skyhook lowers the absorbed power the more the rougher the ride: at "
-        f"{fast:g} km/h x{ratio(semi, passive):.1f} with the shocks at 1 and 5 and "
-        f"x{ratio(CONFIGS[3][0], CONFIGS[2][0]):.1f} at 1-5; the valves sit at a bound of "
-        "their envelope most of the time (the last column): c_sky asks for more than twice "
-        "the passive curve gives. The dampers then dissipate kilowatts (the valves' heat, "
-        "not a supply a semi-active unit needs).",
-        "- The linear prediction parts from the run by construction. A semi-active damper is "
-        "bilinear, F_min(v) + s (F_max(v) - F_min(v)): at the static equilibrium, where the "
+        f"{fast:g} km/h x{W(passive, fast) / W(semi, fast):.1f} with the shocks at 1 and 5 and "
+        f"x{W(passive_all, fast) / W(semi_all, fast):.1f} at 1-5; its valves sit at a bound "
+        "of their envelope most of the time (c_sky asks for more than twice the passive curve "
+        "gives), and the dampers dissipate kilowatts (the valves' heat, not a supply: a "
+        "semi-active unit needs none).",
+        f"- The LQR actuators (10 kN beside the passive shocks at 1-5) give {W(lqr, slow):.2f}, "
+        f"{W(lqr, LETE48_KMH[1]):.2f} and {W(lqr, fast):.2f} W at {slow:g}, "
+        f"{LETE48_KMH[1]:g} and {fast:g} km/h against the passive vehicle's "
+        f"{W(passive_all, slow):.2f}, {W(passive_all, LETE48_KMH[1]):.2f} and "
+        f"{W(passive_all, fast):.2f} W, within their limit (the last column), on a mean supply "
+        "of a few kilowatts (actuator_drive_power_w, in the runs' metrics). The design's "
+        "weights were chosen so (3 m/s^2 of seat acceleration acceptable; see "
+        "examples/m113a1-b-active.toml): an LQR assumes no saturation, and one that asks more "
+        "drives the actuators into their limit and rides worse than the passive vehicle.",
+        "- The linear prediction and the run (run / linear): passive at 1 and 5 "
+        + ", ".join(f"{W(passive, v) / linear(passive, v):.2f}" for v in LETE48_KMH)
+        + ", LQR " + ", ".join(f"{W(lqr, v) / linear(lqr, v):.2f}" for v in LETE48_KMH)
+        + f" at {', '.join(f'{v:g}' for v in LETE48_KMH)} km/h: the linear model is the "
+        "passive and LQR vehicles' own linearisation, and the run leaves it as the stops "
+        "engage and the wheels lift, more so with speed. For the semi-active vehicles it "
+        "parts from the run by construction: a semi-active damper is "
+        "bilinear, F_min(v) + s (F_max(v) - F_min(v)), so at the static equilibrium, where the "
         "rate v is 0, the valve's opening has no first-order effect, and the linearisation "
-        "sees a fixed damper at the rest opening (the smoothed command there, 1.4 % closed: "
-        "0.22 x the passive curve), whatever c_sky is. Its spectral estimate is the same for "
-        f"the valve held open ('c_sky = 0' rows: {power[held, fast][1]:.2f} W at {fast:g} "
-        f"km/h, as for skyhook, {power[semi, fast][1]:.2f} W), whose run gives "
-        f"{power[held, fast][0]:.2f} W against skyhook's {power[semi, fast][0]:.2f} W: the "
-        "control acts only in the run. Tune a semi-active law in the time domain "
-        "(`ridsim optimize` over `*_sa_c_sky`), not on the linearisation.",
-        "- On the obstacles skyhook helps where the hull's motion dominates and can hurt at an "
-        "impact: while the wheel drives the unit into compression and the hull rises, the "
-        "skyhook force (pulling the hull down) is one a damper cannot give, so the valve opens "
-        "and the stops take the impact (the 6 in at 29.4 km/h).",
-        "- Not here: the LQR active unit of the issue (an actuator with force, rate and "
-        "bandwidth limits, `ridsim control design`): not built yet.",
+        "sees a fixed damper at the rest opening (1.4 % closed: 0.22 x the passive curve), "
+        f"whatever c_sky is. The spectral estimate is the same for the valve held open "
+        f"(c_sky = 0: {linear(held, fast):.2f} W at {fast:g} km/h, as for skyhook, "
+        f"{linear(semi, fast):.2f} W), whose run gives {W(held, fast):.2f} W against "
+        f"skyhook's {W(semi, fast):.2f} W: the control acts only in the run. Tune a "
+        "semi-active law in the time domain (`ridsim optimize` over `*_sa_c_sky`).",
+        f"- On the obstacles neither control is uniformly better. Skyhook at 1-5 takes the "
+        f"10 in at 12 km/h from {peaks[passive_all][3]:.2f} to {peaks[semi_all][3]:.2f} g, "
+        f"but raises the 6 in at 29.4 km/h from {peaks[passive][1]:.2f} to "
+        f"{peaks[semi][1]:.2f} g (shocks at 1 and 5): while a wheel drives its unit into "
+        "compression and the hull rises, the skyhook force (pulling the hull down) is one a "
+        "damper cannot give, so the valve opens. The LQR raises the 10 in peak at 8 km/h "
+        f"from {peaks[passive_all][2]:.2f} to {peaks[lqr][2]:.2f} g: its terrain reference "
+        "(the configuration of rest on the ground under the contacts) jumps as a wheel meets "
+        "the obstacle, and the actuators push the hull towards it.",
+        "- Not here: sensor noise, output feedback from a subset of states, an observer; the "
+        "FMU of a controlled vehicle (its initialisation settles mechanical coordinates only).",
     ]
 
 
