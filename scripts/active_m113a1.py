@@ -79,16 +79,18 @@ def main(write):
              "passive vehicle with the same shock stations. Active: "
              "`examples/m113a1-b-active.toml`, a 10 kN, 5 Hz, 200 kN/s actuator beside the "
              "shock at every station (estimate ACTIVE_ACTUATOR) under the LQR `ridsim control "
-             "design` found on the model's exact linearisation (Bryson's rule: 0.1 m/s^2 of "
-             "seat acceleration, 0.1 m of travel, 10 kN; `examples/m113a1-b-active-gain.toml`). "
+             "design` found on the model's exact linearisation (Bryson's rule: 3 m/s^2 of "
+             "seat acceleration, 5 cm of travel, 10 kN; `examples/m113a1-b-active-gain.toml`). "
              "MODEL III, adaptive spring, track 2; LETE48 synthetic (seed 0).", ""]
     lines += ["## LETE48: absorbed power, and the linear prediction", "",
               "Absorbed power at the driver's seat over the window with every contact on the "
               "course (W; the field's limit is 6 W); 'linear': the spectral estimate of the "
               "model linearised at its static equilibrium; actuator: the largest unit's rms "
-              "force and the units' mean dissipated power.", "",
+              "force, the units' mean power taken from the motion (a damper's: positive) and "
+              "the mean power they give it (an active unit's supply, no regeneration), and a "
+              "unit's mean time at its envelope's bound or its force limit.", "",
               "| configuration | km/h | absorbed power W | linear W | seat rms g | actuator rms N "
-              "| actuator power W | window s | command at a bound s |", "|" + "---|" * 9]
+              "| power taken W | power given W | window s | at a bound s |", "|" + "---|" * 10]
     power = {}
     for label, vehicle, model, *overrides in [*CONFIGS, OPEN]:
         for speed in LETE48_KMH:
@@ -98,6 +100,7 @@ def main(write):
                          f"{linear:.2f} | {measured['seat_rms_g']:.3f} | "
                          f"{cell(measured, 'actuator_rms_force_n', 4)} | "
                          f"{cell(measured, 'actuator_mean_power_w', 4)} | "
+                         f"{cell(measured, 'actuator_drive_power_w', 4)} | "
                          f"{window:.1f} | "
                          f"{cell(measured, 'actuator_saturated_s', 3)} |")
             print(lines[-1], flush=True)
@@ -155,8 +158,8 @@ def reading(power, peaks) -> list[str]:
         f"{W(lqr, LETE48_KMH[1]):.2f} and {W(lqr, fast):.2f} W at {slow:g}, "
         f"{LETE48_KMH[1]:g} and {fast:g} km/h against the passive vehicle's "
         f"{W(passive_all, slow):.2f}, {W(passive_all, LETE48_KMH[1]):.2f} and "
-        f"{W(passive_all, fast):.2f} W, within their limit (the last column), on a mean supply "
-        "of a few kilowatts (actuator_drive_power_w, in the runs' metrics). The design's "
+        f"{W(passive_all, fast):.2f} W, within their limit (the last column), on the mean "
+        "supply of the 'power given' column. The design's "
         "weights were chosen so (3 m/s^2 of seat acceleration acceptable; see "
         "examples/m113a1-b-active.toml): an LQR assumes no saturation, and one that asks more "
         "drives the actuators into their limit and rides worse than the passive vehicle.",

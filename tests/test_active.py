@@ -128,7 +128,7 @@ def test_the_actuator_meets_its_bandwidth_force_and_rate_limits():
     (None, "no such file"),
     ('actuators = ["susp1_actuator"]\nstates = ["y_h"]\n', "no 'K' in it"),
     ('actuators = ["susp1_actuator"]\nstates = ["y_h", "y_x"]\nK = [[1.0, 2.0]]\n',
-     "the gain's state unknown state 'y_x'"),
+     "the gain's state unknown state or output 'y_x'"),
     ('actuators = ["susp9_actuator"]\nstates = ["y_h"]\nK = [[1.0]]\n',
      "the gain's actuator unknown actuator 'susp9_actuator'"),
     ('actuators = ["susp1_actuator"]\nstates = ["y_h", "theta_h"]\nK = [[1.0]]\n',
@@ -184,3 +184,24 @@ def test_the_lqr_example_rides_better_than_the_passive_one(tmp_path, capsys):
     assert runs["lqr"]["absorbed_power_w"] < 0.5 * runs["passive"]["absorbed_power_w"]
     assert 0 < runs["lqr"]["actuator_peak_force_n"] <= 3000.0
     assert runs["lqr"]["actuator_drive_power_w"] > 0
+
+
+def test_an_output_feedback_closes_the_loop_as_A_minus_B_K_C(tmp_path):
+    """A gain over named outputs (the seat's vertical acceleration, a unit's deflection: any
+    output is a sensor): the closed loop's linearisation is A - B K C with C those outputs'
+    rows of the open loop's state space, though the seat's acceleration reads the
+    accelerations (a rate may: core Model.rate)."""
+    path = closed_loop_file(tmp_path)
+    open_loop = pipeline.linearize(pipeline.prepare(str(path), "flat", model="I-open",
+                                                    compile_c=False))
+    design = design_lqr(pipeline.prepare(str(path), "flat", model="I-open", compile_c=False))
+    sensors = ["seat_acc_y", "susp1_deflection", "susp2_deflection"]
+    K = np.array([[300.0, 2.0e4, 0.0], [-150.0, 0.0, 2.0e4]])
+    (tmp_path / "gain.toml").write_text(
+        'actuators = ["susp1_actuator", "susp2_actuator"]\n'
+        f'states = {json.dumps(sensors)}\n'
+        f"K = [{', '.join('[' + ', '.join(map(repr, row)) + ']' for row in K.tolist())}]\n")
+    closed = pipeline.linearize(pipeline.prepare(str(path), "flat", model="I", compile_c=False))
+    C = open_loop.select(sensors).C
+    expected = open_loop.A - design["B"] @ K @ C
+    np.testing.assert_allclose(closed.A, expected, atol=1e-8 * np.abs(expected).max())

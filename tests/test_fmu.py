@@ -54,11 +54,15 @@ def two_axle(tmp_path_factory):
 
 
 @pytest.mark.parametrize("vehicle", ["m113a1-B", EXAMPLES / "tracked-6.toml",
-                                     EXAMPLES / "wheeled-4axle.toml"])
+                                     EXAMPLES / "wheeled-4axle.toml",
+                                     EXAMPLES / "two-axle-semiactive.toml",
+                                     EXAMPLES / "two-axle-active.toml"])
 def test_the_fmu_validates_and_simulates_as_ridsim_simulate(tmp_path, vehicle):
     """Model Exchange under FMPy's CVODE and Co-Simulation with the FMU's own Dormand-Prince
     agree with `ridsim simulate` over the 6" obstacle at 14.3 km/h within 1 % on the seat's
-    peak and rms, the pitch rms and the hull peak (measured: 1e-5 and 6e-4 on the M113A1)."""
+    peak and rms, the pitch rms and the hull peak (measured: 1e-5 and 6e-4 on the M113A1);
+    the controlled examples too (first-order states: valves, actuators, which the FMU's own
+    static set-up settles by their rates)."""
     path = exported(tmp_path, vehicle, "--cs")
     assert validate_fmu(str(path)) == []
     ours, names = library_metrics(vehicle)

@@ -16,8 +16,9 @@ parameter: an open-loop offset, 0 by default) plus the feedback's part.
 
 Feedback (a MODEL's `control` table): u = -K (x - x_ref - S z) for the gain K of a file
 (.npz, .mat, or the .toml `ridsim control design` writes) over named states of the linearised
-model (the coordinates, their rates `<name>_d`, the first-order states), x_ref the static
-equilibrium: each coordinate's reference is a parameter that the static solution sets to the
+model (the coordinates, their rates `<name>_d`, the first-order states) or named outputs (an
+output feedback: any output is a sensor, the seat's acceleration, a unit's deflection), x_ref
+the static equilibrium (an output's: its static value): each coordinate's reference is a parameter that the static solution sets to the
 coordinate's value there (the vehicle's references), with the feedback off (`control_setup`
 1) while it settles; the rates' references are 0. So the closed loop rests where the open one
 does, and its linearisation is A - B K. With the file's terrain reference (S, and the contacts
@@ -169,9 +170,12 @@ def state_feedback(model, gain: dict, references: list, where: str, course=None)
         elif name.endswith("_d") and name[:-2] in coordinates \
                 and not coordinates[name[:-2]].first_order:
             symbols[name] = coordinates[name[:-2]].qd
+        elif name in model.outputs:            # output feedback: a named output as a sensor
+            symbols[name] = model.outputs[name].expr
         else:
             raise InputError(f"{where}: the gain's state " + unknown_name_message(
-                "state", name, [*coordinates, *(f"{c}_d" for c in coordinates)]))
+                "state or output", name,
+                [*coordinates, *(f"{c}_d" for c in coordinates), *model.outputs]))
     for name in gain["actuators"]:
         if name not in model.demands:
             raise InputError(f"{where}: the gain's actuator " + unknown_name_message(
@@ -180,16 +184,18 @@ def state_feedback(model, gain: dict, references: list, where: str, course=None)
                             "1 while setting up: the feedback off")
     deviation = []
     for name, symbol in symbols.items():
-        if name in coordinates:
-            reference = model.parameter(f"control_ref_{name}", 0.0,
-                                        coordinates[name].unit, -1e3, 1e3,
-                                        f"state feedback: {name} at the static equilibrium "
-                                        "(set by the static solution)")
-            model.output(f"control_{name}", symbol, coordinates[name].unit,
-                         f"state feedback: {name}, the reference's source")
-            references.append((f"control_ref_{name}", f"control_{name}", "control_setup", 0.0))
+        if name in coordinates or name in model.outputs:
+            unit = (coordinates[name] if name in coordinates else model.outputs[name]).unit
+            reference = model.parameter(f"control_ref_{name}", 0.0, unit, -1e9, 1e9,
+                                        f"feedback: {name} at the static equilibrium (set by "
+                                        "the static solution)")
+            source = name
+            if name in coordinates:
+                source = f"control_{name}"
+                model.output(source, symbol, unit, f"feedback: {name}, the reference's source")
+            references.append((f"control_ref_{name}", source, "control_setup", 0.0))
             deviation.append(symbol - reference)
-        else:
+        else:                                  # a coordinate's rate: 0 at rest
             deviation.append(symbol)
     deviation = ca.vertcat(*deviation)
     if gain.get("S") is not None:

@@ -92,11 +92,6 @@ def export_fmu(case, path, cs=False, force=False, terrain_input=False) -> dict:
     if "V" not in names or "X_cg0" not in names:
         raise InputError(f"{case.vehicle.name}: the FMU moves the hull by its speed V and start "
                          "X_cg0, which this model has not")
-    if model.equations.first_order:
-        states = [model.coordinate_names[k] for k in model.equations.first_order]
-        raise InputError(f"{case.vehicle.name}: the FMU's initialisation settles mechanical "
-                         f"coordinates only, and this model has first-order states "
-                         f"({', '.join(states)}: a semi-active damper's valve): not exported yet")
     speed = float(case.p[names.index("V")])
     equations = model.equations.with_input_positions() if terrain_input else model.equations
     terrain = [entry.name for entry in model.equations.model.inputs] if terrain_input else []
@@ -244,6 +239,8 @@ def _config(case, equations, terrain, q, speed, guid) -> str:
         _c_list("double", "PARAMETER_MAX", [_c_number(model.parameters[names[k]].upper)
                                             for k in fmi_parameters]),
         _c_list("char*", "STATE_NAMES", [f"\"{name}\"" for name in model.coordinate_names]),
+        _c_list("int", "FIRST_ORDER", ["1" if c.first_order else "0"
+                                       for c in model.equations.model.coordinates]),
         *_set_up_tables(case),
         ""])
 
@@ -328,7 +325,9 @@ def _model_description(case, identifier, guid, variables, cs, files) -> str:
               "    <Derivatives>"]
     n = case.model.n
     for k, position in enumerate(derivatives):
-        if k < n:               # der(q) = q_d
+        if k < n and k in case.model.equations.first_order:
+            depends = None      # a first-order state's rate: unstated
+        elif k < n:             # der(q) = q_d
             depends = [index[f"{case.model.coordinate_names[k]}_d"]]
         elif k == 2 * n:        # der(distance) = speed
             depends = [index[SPEED]]

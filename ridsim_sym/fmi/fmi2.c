@@ -340,10 +340,15 @@ static int state_jacobian(Instance* m) {
 }
 
 /* ---- the static equilibrium and the set-up (pipeline.equilibrium, in C) ------------------- */
+/* the static residual's row of coordinate i in dx and in the state Jacobian: its
+   acceleration, or for a first-order state (a valve, an actuator) its rate */
+static int residual_row(int i) { return FIRST_ORDER[i] ? i : N_Q + i; }
+
 static double acceleration_norm(Instance* m) {
   double norm = 0.0;
   int i;
-  for (i = N_Q; i < 2 * N_Q; ++i) if (fabs(m->dx[i]) > norm) norm = fabs(m->dx[i]);
+  for (i = 0; i < N_Q; ++i)
+    if (fabs(m->dx[residual_row(i)]) > norm) norm = fabs(m->dx[residual_row(i)]);
   return norm;
 }
 
@@ -393,9 +398,10 @@ static int settle(Instance* m) {
     for (col = 0; col < N_Q; ++col)
       for (nz = sp[2 + col]; nz < sp[3 + col]; ++nz) {
         casadi_int row = sp[2 + sp[1] + 1 + nz];
-        if (row >= N_Q) J[(row - N_Q) * N_Q + col] = m->jac_nz[nz];
+        for (i = 0; i < N_Q; ++i)
+          if (row == residual_row(i)) J[i * N_Q + col] = m->jac_nz[nz];
       }
-    for (i = 0; i < N_Q; ++i) step[i] = -m->dx[N_Q + i];
+    for (i = 0; i < N_Q; ++i) step[i] = -m->dx[residual_row(i)];
     if (solve_dense(J, step, N_Q)) return -1;
     memcpy(q0, m->x, sizeof q0);
     for (alpha = 1.0; ; alpha *= 0.5) {
