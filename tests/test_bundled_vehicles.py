@@ -95,7 +95,8 @@ def test_example_layouts_assemble_settle_give_modes_and_run(path, tmp_path):
     result, settled, modes, _ = pipeline.run(case, 0.8)
     assert result.status == "ok" and settled.residual < 1e-6
     names = case.model.coordinate_names
-    assert len(modes.f_hz) == len(names) and modes.f_hz[0] > 0.3
+    mechanical = len(names) - len(case.model.equations.first_order)   # a valve has no mode
+    assert len(modes.f_hz) == mechanical and modes.f_hz[0] > 0.3
     if "y_0" in names:                                  # the suspended seat has its own mode
         assert "y_0" in modes.dominant
     figure = mode_shapes(case.vehicle, case.p, settled.q, modes, tmp_path / "modes.png")

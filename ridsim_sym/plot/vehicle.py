@@ -54,8 +54,11 @@ def mode_shapes(vehicle, p, q_static, modes, path=None, count=None, amplitude=0.
     road = rest[1].shape[1] - (2 if vehicle.tracked else 0)
     count = count or len(modes.f_hz)
     fig, axes, own = _panels(fig, None, count, 1, (8, 1.9 * count), squeeze=False)
+    # the modes' coordinates (the mechanical ones: not a valve's or an actuator's state)
+    rows = [vehicle.model.coordinate_names.index(name) for name in modes.coordinate_names]
     for k, ax in enumerate(axes[:, 0]):
-        shape = np.asarray(modes.shapes)[:, k]
+        shape = np.zeros(len(q_static))
+        shape[rows] = np.asarray(modes.shapes)[:, k]
         probe = _shape(outline, 0.0, q_static + 1e-3 * shape / np.max(np.abs(shape)), p)
         moved = max(np.max(np.abs(probe[0] - rest[0])), np.max(np.abs(probe[1] - rest[1])))
         scale = amplitude * 1e-3 / max(moved, 1e-12)
