@@ -54,6 +54,7 @@ from .core.parameters import unknown_name_message
 from .errors import InputError
 from .inputs import read_toml
 from .io.files import written
+from .ride.metrics import ACTUATOR_KEYS
 from .schema import ANY, NUM, POS, Checker, Custom, Schema, file_json_schema, file_reference
 from .study import inputs_fingerprint, job_digest
 
@@ -69,6 +70,13 @@ RUN_METRICS = {
     "stop_time_s": (False, "min", "s", "the longest time any unit spends on its bump stops"),
     "stop_force_n": (False, "min", "N or N m", "the largest bump-stop force of any unit"),
     "lift_off_s": (False, "min", "s", "the longest time any road wheel is off the ground"),
+    # a controlled vehicle's actuators (ride.metrics.actuator_metrics; 0 without any)
+    "actuator_rms_force_n": (True, "min", "N", "the largest actuator's rms force"),
+    "actuator_peak_force_n": (False, "min", "N", "the largest actuator force"),
+    "actuator_mean_power_w": (True, "min", "W", "the actuators' mean power taken from the "
+                                                "motion (negative: given)"),
+    "actuator_drive_power_w": (True, "min", "W", "the actuators' mean supply (no "
+                                                 "regeneration)"),
 }
 RIDE_WINDOWED = {"absorbed_power_w", "seat_rms_g", "seat_wk_rms_m_s2", "seat_vdv_m_s175",
                  "pitch_rms_rad_s2"}   # on a random course: of the stationary part
@@ -554,6 +562,7 @@ def _task_values(job) -> dict:
             "stop_force_n": max([e.get("largest_stop_force", 0.0) for e in events.values()]
                                 or [0.0]),
             "lift_off_s": max([e.get("off_ground_s", 0.0) for e in events.values()] or [0.0])}
+        derived.update({key: metrics.get(key, 0.0) for key in ACTUATOR_KEYS})
         return {g.key: float(derived[g.metric] if g.metric in derived else metrics[g.metric])
                 for g in goals}
     case = pipeline.prepare(job["vehicle"], "flat", overrides=job["overrides"], **layout)

@@ -42,9 +42,12 @@ import numpy as np
 from .core.parameters import unknown_name_message
 from .errors import InputError
 from .inputs import read_toml
+from .ride.metrics import ACTUATOR_KEYS
 
-METRICS = ("seat_peak_g", "seat_rms_g", "pitch_rms_rad_s2", "hull_peak_g", "absorbed_power_w",
-           "seat_wk_rms_m_s2", "seat_vdv_m_s175")
+DEFAULT_METRICS = ("seat_peak_g", "seat_rms_g", "pitch_rms_rad_s2", "hull_peak_g",
+                   "absorbed_power_w", "seat_wk_rms_m_s2", "seat_vdv_m_s175")
+# a study file's `metrics` may also name the actuators' (0 for a vehicle without any)
+METRICS = (*DEFAULT_METRICS, *ACTUATOR_KEYS)
 BUNDLED = Path(__file__).parent / "studies"
 KEYS = {"name", "description", "vehicle", "model", "wheel", "track", "metrics", "traces",
         "runs", "vary"}
@@ -67,7 +70,7 @@ class Study:
     method: str
     wheel: str | None = None
     track: str | None = None
-    metrics: tuple = METRICS
+    metrics: tuple = DEFAULT_METRICS
     traces: bool = True
     points: list = field(default_factory=list)    # [{pattern: value}], one per parameter point
     source: str = ""
@@ -167,7 +170,7 @@ def load_study(name_or_path, max_cases: int = MAX_CASES) -> Study:
             fail(f"{where}.course", f"must be a course name or file, got {run['course']!r}")
         runs += [{"course": run["course"], "speed_kmh": float(v),
                   "t_end": float(run["t_end"])} for v in speeds]
-    metrics = data.get("metrics", list(METRICS))
+    metrics = data.get("metrics", list(DEFAULT_METRICS))
     if not isinstance(metrics, list) or not metrics:
         fail("metrics", f"must be a non-empty list of metric names ({', '.join(METRICS)})")
     metrics = tuple(metrics)
@@ -302,7 +305,8 @@ def run_batch(job) -> list[dict]:
             result, _, _, metrics = pipeline.run(replace(base, p=p), case["t_end"])
             rows.append({"case": case["case"], "status": "ok", "error": "",
                          "wall_s": time.perf_counter() - start, "applied": values,
-                         "metrics": {k: metrics[k] for k in job["metrics"]},
+                         "metrics": {k: metrics.get(k, 0.0) if k in ACTUATOR_KEYS
+                                     else metrics[k] for k in job["metrics"]},
                          "result": result if job["traces"] else None,
                          "spec": base.vehicle.spec if job["traces"] else None})
         except Exception as error:            # recorded with the case; the study goes on

@@ -289,3 +289,53 @@ def test_the_semi_active_example_rides_better_than_the_passive_one(tmp_path, cap
     # a semi-active damper only dissipates, and the energy is the mean power over the record
     np.testing.assert_allclose(runs["skyhook"]["actuator_energy_j"],
                                runs["skyhook"]["actuator_mean_power_w"] * 12.0, rtol=0.01)
+
+
+def test_every_job_takes_a_controlled_vehicle_as_it_is(tmp_path, capsys):
+    """limits, nrmm, a study sweep and optimize run the semi-active example with no special
+    casing: the law's gain is a parameter like any other (the sweep and the design vary
+    susp?_sa_c_sky), and the actuator metrics come with every run."""
+    import json
+    from ridsim_sym.cli import main
+    vehicle = str(EXAMPLES / "two-axle-semiactive.toml")
+    assert main(["limits", vehicle, "--kind", "ride", "--course", "lete48",
+                 "--seeds", "1", "--out", str(tmp_path / "limits.h5"), "--json"]) == 0
+    ride = json.loads(capsys.readouterr().out)
+    assert ride["speed_kmh"] is not None and 3 < ride["speed_kmh"] < 90
+    assert main(["nrmm", vehicle, "--rms", "2", "--heights", "10", "--seeds", "1",
+                 "--workers", "1", "--out", str(tmp_path / "nrmm.h5"), "--json"]) == 0
+    curves = json.loads(capsys.readouterr().out)
+    assert curves["ride"][0]["speed_kmh"] is not None
+    assert curves["shock"][0]["outcome"] in ("found", "below range")     # 10 in: a light car
+    study = tmp_path / "study.toml"
+    study.write_text(f'name = "skyhook-gain"\ndescription = "c_sky"\nvehicle = "{vehicle}"\n'
+                     'metrics = ["absorbed_power_w", "actuator_rms_force_n"]\n'
+                     '[[runs]]\ncourse = "lete48"\nspeed_kmh = 20.0\nt_end = 6.0\n'
+                     '[vary]\nmethod = "grid"\n[vary.parameters]\n'
+                     '"susp?_sa_c_sky" = [0.0, 6300.0]\n')
+    assert main(["sweep", str(study), "--workers", "1", "--out", str(tmp_path / "s.h5"),
+                 "--json"]) == 0
+    capsys.readouterr()
+    assert main(["report", str(tmp_path / "s.h5"), "--json"]) == 0
+    by_gain = {row["point"]["susp?_sa_c_sky"]: row["metrics"]
+               for row in json.loads(capsys.readouterr().out)["rows"]}
+    open_valve, skyhook = by_gain[0.0], by_gain[6300.0]
+    assert skyhook["absorbed_power_w"] < 0.7 * open_valve["absorbed_power_w"]
+    assert skyhook["actuator_rms_force_n"] > open_valve["actuator_rms_force_n"] > 0
+    problem = tmp_path / "problem.toml"
+    problem.write_text(f'name = "skyhook"\ndescription = "the skyhook gain"\n'
+                       f'vehicle = "{vehicle}"\n'
+                       '[[variables]]\nname = "c_sky"\nparameters = "susp?_sa_c_sky"\n'
+                       'range = [2000.0, 12000.0]\n'
+                       '[[objectives]]\nmetric = "absorbed_power_w"\ncourse = "lete48"\n'
+                       'speed_kmh = 20.0\nt_end = 6.0\n'
+                       '[[constraints]]\nmetric = "actuator_rms_force_n"\ncourse = "lete48"\n'
+                       'speed_kmh = 20.0\nt_end = 6.0\nmax = 5000.0\n'
+                       '[method]\nmax_evaluations = 8\n')
+    assert main(["optimize", str(problem), "--workers", "1", "--out", str(tmp_path / "o.h5"),
+                 "--json"]) == 0
+    report = json.loads(capsys.readouterr().out)
+    assert 2000.0 <= report["optimum"]["x"]["c_sky"] <= 12000.0
+    power, force = "absorbed_power_w[lete48@20kmh]", "actuator_rms_force_n[lete48@20kmh]"
+    assert report["optimum"]["values"][power] <= report["baseline"]["values"][power] * 1.000001
+    assert report["optimum"]["values"][force] <= 5000.0 * 1.01

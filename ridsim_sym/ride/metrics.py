@@ -99,6 +99,9 @@ def trace_metrics(t, outputs, cutoff=25.0, window=None, form=DEFAULT_FORM) -> di
 
 
 SATURATED = 0.01       # a command within 1 % of 0 or 1: the envelope's bound holds the force
+# what actuator_metrics gives: a vehicle without actuators has none (0 where a job needs one)
+ACTUATOR_KEYS = ("actuator_rms_force_n", "actuator_peak_force_n", "actuator_mean_power_w",
+                 "actuator_drive_power_w", "actuator_energy_j", "actuator_saturated_s")
 
 
 def actuator_metrics(t, outputs, part) -> dict:
