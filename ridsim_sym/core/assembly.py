@@ -150,8 +150,9 @@ class Equations:
         return self._local_clock_jacobian(self.dae_function(), algebraic=True)
 
     def ode_function(self) -> ca.Function:
-        """The same equations as an explicit ODE, x' = [qd; M^-1 F], in the DAE signature with no
-        algebraic states (for CVODES and other ODE solvers)."""
+        """The same equations as an explicit ODE, x' = [qd; M^-1 F] (a first-order state's
+        rate in its qd's place), in the DAE signature with no algebraic states (for CVODES and
+        other ODE solvers)."""
         if not self.first_order:
             rhs, = self.resolve(ca.solve(self.M, self.F))
             return self._local_clock("ode", None, rhs)
