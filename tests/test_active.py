@@ -205,3 +205,96 @@ def test_an_output_feedback_closes_the_loop_as_A_minus_B_K_C(tmp_path):
     C = open_loop.select(sensors).C
     expected = open_loop.A - design["B"] @ K @ C
     np.testing.assert_allclose(closed.A, expected, atol=1e-8 * np.abs(expected).max())
+
+
+def sensed_oscillator(omega, **sensor):
+    """A unit mass on a spring at omega rad/s, its velocity read through a sensor."""
+    from ridsim_sym.components.sensors import sensed
+    m = Model("sensed_oscillator")
+    y = m.coordinate("y")
+    m.body("mass", 1.0, 0.0, Frame(ca.vertcat(0, y.q), 0))
+    m.element("spring", y.q, omega ** 2 * y.q, energy=0.5 * omega ** 2 * y.q ** 2)
+    m.output("velocity", y.qd, "m/s")
+    m.output("reading", sensed(m, "velocity", y.qd, "m/s", "velocity", **sensor), "m/s")
+    return m
+
+
+def test_a_sensor_delay_is_the_first_order_pade_of_its_delay():
+    """An oscillation read through a delay T: in the steady state the reading has the
+    signal's amplitude and lags it by 2 atan(omega T / 2), the first-order Pade's phase (a
+    pure delay's omega T, to within its third-order term)."""
+    from ridsim_sym.solvers import simulate, static_equilibrium
+    omega, T = 2 * math.pi * 2.0, 0.02
+    model = build(sensed_oscillator(omega, delay_s=T), compile_c=False)
+    p = model.p()
+    q0 = static_equilibrium(model, p).q + np.array([0.01, 0.0])
+    result = simulate(model, p, q0, 3.0, rtol=1e-9, atol=1e-12, dt_out=1 / 600)
+    late = result.t >= 1.0                                   # whole periods: 2 s = 4 T_osc
+    t = result.t[late]
+    basis = np.column_stack([np.sin(omega * t), np.cos(omega * t)])
+    fit = lambda y: np.linalg.lstsq(basis, y, rcond=None)[0]
+    (a, b), (c, d) = fit(result.outputs["velocity"][late]), fit(result.outputs["reading"][late])
+    np.testing.assert_allclose(np.hypot(c, d), np.hypot(a, b), rtol=1e-4)
+    lag = np.angle(complex(a, b) / complex(c, d))        # y = R sin(omega t + phase)
+    np.testing.assert_allclose(lag, 2 * math.atan(omega * T / 2), rtol=1e-4)
+    assert abs(lag - omega * T) < (omega * T) ** 3 / 12 * 1.01
+
+
+def test_sensor_noise_has_its_rms_and_its_band():
+    """The noise added to a reading of 0: over 38 s its rms is the level asked (within 3 %),
+    its power lies below its band's edge, two sensors' noises are uncorrelated, and the same
+    sensor and seed give the same noise (a run is reproducible), another seed another."""
+    from ridsim_sym.components.sensors import sensed
+    t = np.arange(0, 38.4, 1 / 400)     # whole periods of the 20/64 Hz line spacing: no leakage
+    level = 0.3
+
+    def noise(name, seed=0):
+        m = Model(f"noise_{name}")
+        reading = sensed(m, name, 0.0, "m/s", name, noise_rms=level, noise_hz=20.0, seed=seed)
+        f = ca.Function("noise", [m.time, m.parameters.symbols], [reading])
+        values = np.repeat(m.parameters.values()[:, None], len(t), axis=1)
+        return np.array(f.map(len(t))(t[None, :], values)).ravel()
+
+    a, b, a_again, a_other = noise("a"), noise("b"), noise("a"), noise("a", seed=1)
+    rms = lambda x: np.sqrt(np.mean(x ** 2))
+    np.testing.assert_allclose([rms(a), rms(b)], level, rtol=0.03)
+    # 64 lines of independent phases: a correlation of about 1 / sqrt(128) = 0.09 at most
+    assert abs(np.corrcoef(a, b)[0, 1]) < 0.3 and abs(np.corrcoef(a, a_other)[0, 1]) < 0.3
+    np.testing.assert_array_equal(a, a_again)
+    spectrum = np.abs(np.fft.rfft(a)) ** 2
+    freq = np.fft.rfftfreq(len(a), 1 / 400)
+    assert spectrum[freq > 21.0].sum() < 1e-6 * spectrum.sum()
+
+
+@pytest.mark.parametrize("sensors, fragment", [
+    ("{ seat_acc = { delay_s = 0.01 } }", "sensors: unknown signal of the gain 'seat_acc'"),
+    ("{ y_h = { noise_rms = -1.0 } }", "noise_rms: must not be negative"),
+    ("{ y_h = { lag = 1.0 } }", "unknown key 'lag'"),
+    ("{ y_h = 3 }", "must be a table"),
+])
+def test_a_bad_sensor_entry_gives_one_line(tmp_path, capsys, sensors, fragment):
+    path = closed_loop_file(tmp_path, gain=str(EXAMPLES / "two-axle-active-gain.toml"))
+    text = path.read_text().replace("control = { gain =", f"control = {{ sensors = {sensors}, gain =")
+    path.write_text(text)
+    assert main(["modes", str(path)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert fragment in err and len(err.splitlines()) == 1, err
+
+
+def test_a_noisy_delayed_feedback_still_rides_and_says_its_sensors(tmp_path, capsys):
+    """The example's feedback with 5 ms of delay on its hull rates and 1 cm/s of noise on
+    one: the run goes through, and the noise level is a parameter (--set takes it): switched
+    off, the ride changes, by less than a fifth."""
+    path = closed_loop_file(tmp_path, gain=str(EXAMPLES / "two-axle-active-gain.toml"))
+    plain = path.read_text()
+    path.write_text(plain.replace("control = { gain =", "control = { sensors = { y_h_d = { "
+                                  "delay_s = 0.005, noise_rms = 0.01 }, theta_h_d = { "
+                                  "delay_s = 0.005 } }, gain ="))
+    runs = {}
+    for label, extra in (("noisy", []), ("quiet", ["--set", "control_y_h_d_sensor_noise=0"])):
+        assert main(["simulate", str(path), "--course", "lete48", "--speed", "15", "--t-end",
+                     "5", "--out", str(tmp_path / f"{label}.h5"), "--json", *extra]) == 0
+        runs[label] = json.loads(capsys.readouterr().out)["metrics"]
+    assert runs["noisy"]["absorbed_power_w"] != runs["quiet"]["absorbed_power_w"]
+    assert runs["noisy"]["absorbed_power_w"] == pytest.approx(runs["quiet"]["absorbed_power_w"],
+                                                              rel=0.2)

@@ -40,7 +40,9 @@ import casadi as ca
 import numpy as np
 
 from ..errors import InputError
-from ..schema import NUM, POS, Schema
+from ..schema import NUM, POS, Custom, Schema, json_schema
+from .sensors import schema as sensor_schema
+from .sensors import sensed, sensor_options
 
 
 @dataclass
@@ -93,10 +95,25 @@ def schema() -> Schema:
        name="active")
 
 
+SENSOR = sensor_schema()
+
+
+def _check_sensors(check, where, sensors):
+    if not isinstance(sensors, dict):
+        check.fail(where, "must be a table { SIGNAL = { delay_s, noise_rms, ... }, ... }")
+    for signal, table in sensors.items():
+        check.table(f"{where}.{signal}", table, SENSOR)
+
+
 CONTROL = Schema({
     "gain": ("str", None, True, "the gain file (.npz, .mat or .toml: K, states, actuators), "
                                 "relative to the vehicle file; `ridsim control design` writes "
                                 "one"),
+    "sensors": ("custom", Custom(_check_sensors, "table of sensor tables", "sensors",
+                                 {"type": "object", "additionalProperties": json_schema(SENSOR)}),
+                False, "what the feedback reads of its signals: { SIGNAL = { delay_s, "
+                       "noise_rms, noise_hz, seed } } by the gain's state or output names "
+                       "(components/sensors.py)"),
     "source": ("str", None, False, "where the gain comes from"),
 }, title="control tables (a MODEL's state feedback)", label="control table", name="control")
 
@@ -157,10 +174,12 @@ def terrain_reference(path, data) -> dict:
     return {"S": S, "terrain": [str(name).strip() for name in np.ravel(data["terrain"])]}
 
 
-def state_feedback(model, gain: dict, references: list, where: str, course=None):
+def state_feedback(model, gain: dict, references: list, where: str, course=None,
+                   sensors=None):
     """u = -K (x - x_ref - S z) added to each actuator's demand (module docstring); x_ref's
     parameters join `references` (set from the static position, feedback off meanwhile); z,
-    with the gain's terrain reference, is `course`'s elevation under its contacts."""
+    with the gain's terrain reference, is `course`'s elevation under its contacts; `sensors`:
+    {signal: sensor table}, the delay and noise of what the feedback reads of it."""
     from ..core.parameters import unknown_name_message
     coordinates = {c.name: c for c in model.coordinates}
     symbols = {}
@@ -180,12 +199,25 @@ def state_feedback(model, gain: dict, references: list, where: str, course=None)
         if name not in model.demands:
             raise InputError(f"{where}: the gain's actuator " + unknown_name_message(
                 "actuator", name, list(model.demands)))
+    for name in sensors or {}:
+        if name not in symbols:
+            raise InputError(f"{where}: sensors: " + unknown_name_message(
+                "signal of the gain", name, list(symbols)))
     setup = model.parameter("control_setup", 0.0, "-", 0.0, 1.0,
                             "1 while setting up: the feedback off")
+    def unit_of(name):
+        if name in coordinates:
+            return coordinates[name].unit
+        return model.outputs[name].unit if name in model.outputs \
+            else f"{coordinates[name[:-2]].unit}/s"
+
     deviation = []
     for name, symbol in symbols.items():
+        unit = unit_of(name)
+        reading = (sensed(model, f"control_{name}", symbol, unit, f"feedback: {name}",
+                          **sensor_options(sensors[name]))
+                   if sensors and name in sensors else symbol)
         if name in coordinates or name in model.outputs:
-            unit = (coordinates[name] if name in coordinates else model.outputs[name]).unit
             reference = model.parameter(f"control_ref_{name}", 0.0, unit, -1e9, 1e9,
                                         f"feedback: {name} at the static equilibrium (set by "
                                         "the static solution)")
@@ -194,9 +226,9 @@ def state_feedback(model, gain: dict, references: list, where: str, course=None)
                 source = f"control_{name}"
                 model.output(source, symbol, unit, f"feedback: {name}, the reference's source")
             references.append((f"control_ref_{name}", source, "control_setup", 0.0))
-            deviation.append(symbol - reference)
+            deviation.append(reading - reference)
         else:                                  # a coordinate's rate: 0 at rest
-            deviation.append(symbol)
+            deviation.append(reading)
     deviation = ca.vertcat(*deviation)
     if gain.get("S") is not None:
         deviation = deviation - ca.mtimes(ca.DM(gain["S"]), _terrain_under(model, gain,

@@ -31,8 +31,8 @@ Smoothing (the run is one integration with exact Jacobians, so no law switches):
 softplus(r) - softplus(r - 1) with softplus(x) = w log(1 + e^(x/w)), w = `width`, which lies
 in (0, 1) and is the clip within w of its corners; the on-off switch is
 (1 + tanh(f* v / switch_width)) / 2; the division by F_max - F_min is regularised by
-DIVISION_FLOOR_N. Sensors: an optional delay_s on v_b and v_w (first-order Pade, two states
-each: (1 - s T/2) / (1 + s T/2)); no sensor noise (a run is deterministic).
+DIVISION_FLOOR_N. Sensors: an optional delay and noise on v_b and v_w (components/sensors.py:
+a first-order Pade delay, a band-limited deterministic noise).
 """
 from __future__ import annotations
 
@@ -43,6 +43,7 @@ import casadi as ca
 from ..errors import InputError
 from ..schema import NONNEG, NUM, POS, Schema
 from .forces import Table
+from .sensors import sensed
 
 LAWS = ("skyhook", "groundhook", "hybrid", "fixed")
 MODES = ("continuous", "on-off")
@@ -65,6 +66,9 @@ class SemiActive:
     maximum: Table | None = None
     lag_s: float = 0.01
     delay_s: float = 0.0
+    noise_rms: float = 0.0
+    noise_hz: float = 50.0
+    seed: int = 0
     width: float = 0.02
     switch_width: float = 1.0
 
@@ -87,7 +91,9 @@ class SemiActive:
             v_b = v_w = None
         else:
             hull_end, wheel_end = ends
-            v_b, v_w = (self._sensed(model, f"{prefix}_{name}", doc, model.velocity(point)[1])
+            v_b, v_w = (sensed(model, f"{prefix}_{name}", model.velocity(point)[1], "m/s",
+                               f"{doc}: the {name} end's vertical velocity", self.delay_s,
+                               self.noise_rms, self.noise_hz, self.seed)
                         for name, point in (("hull", hull_end), ("wheel", wheel_end)))
         command = self._command(model, p, rate, F_min, F_max, v_b, v_w)
         if self.lag_s > 0:
@@ -138,16 +144,6 @@ class SemiActive:
         ratio = (desired - F_min) * span / (span ** 2 + DIVISION_FLOOR_N ** 2)
         return softplus(ratio, width) - softplus(ratio - 1, width)
 
-    def _sensed(self, model, name, doc, velocity):
-        """`velocity` through the sensor's delay (first-order Pade), or as it is."""
-        if self.delay_s <= 0:
-            return velocity
-        delay = model.parameter(f"{name}_sensor_delay", self.delay_s, "s", 1e-5, 1.0,
-                                f"{doc}: sensor delay (first-order Pade)")
-        state = model.state(f"{name}_sensor", "m/s", name, f"{doc}: delayed velocity state")
-        model.rate(state, 2 * (velocity - state.q) / delay)
-        return 2 * state.q - velocity
-
 
 def softplus(x, width):
     """width log(1 + e^(x/width)), written so that neither branch overflows."""
@@ -189,7 +185,11 @@ def schema(curve) -> Schema:
         "min": ("custom", curve, False, "F_min force table over the rate, instead of min_scale"),
         "max": ("custom", curve, False, "F_max force table over the rate, instead of max_scale"),
         "lag_s": (NUM, NONNEG, False, "valve time constant, s (default 0.01; 0: none)"),
-        "delay_s": (NUM, NONNEG, False, "sensor delay, s (default 0)"),
+        "delay_s": (NUM, NONNEG, False, "the velocity sensors' delay, s (default 0)"),
+        "noise_rms": (NUM, NONNEG, False, "the velocity sensors' noise rms, m/s (default 0; "
+                                          "components/sensors.py)"),
+        "noise_hz": (NUM, POS, False, "the noise's band, Hz (default 50)"),
+        "seed": (NUM, NONNEG, False, "the noise's sample (default 0)"),
         "width": (NUM, POS, False, "continuous law's clip smoothing, command units "
                                    "(default 0.02)"),
         "switch_width": (NUM, POS, False, "on-off law's switch smoothing on f* v, W "
@@ -197,7 +197,8 @@ def schema(curve) -> Schema:
         "source": ("str", None, False, "where the numbers come from"),
     }, ranges={"c_sky": (0.0, 1e7), "c_ground": (0.0, 1e7), "alpha": (0.0, 1.0),
                "command": (0.0, 1.0), "min_scale": (0.0, 100.0), "max_scale": (0.0, 100.0),
-               "lag_s": (0.0, 10.0), "delay_s": (0.0, 1.0), "width": (1e-6, 0.5),
+               "lag_s": (0.0, 10.0), "delay_s": (0.0, 1.0), "noise_rms": (0.0, 100.0),
+               "noise_hz": (0.1, 1e4), "seed": (0, 2 ** 31), "width": (1e-6, 0.5),
                "switch_width": (1e-6, 1e6)},
        check=_check, title="semi_active tables (a law's semi-active damper)",
        label="semi_active table", name="semi_active")

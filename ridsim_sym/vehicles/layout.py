@@ -107,7 +107,8 @@ def build_vehicle(spec: dict, course, model=None, wheel=None, track=None) -> Veh
     if "control" in variant:                   # the gain file beside the vehicle file
         folder = Path(spec["file"]).parent if "file" in spec else Path.cwd()
         state_feedback(m, read_gain(folder / variant["control"]["gain"]), references,
-                       f"{spec['name']} MODEL {model_name}: control", course)
+                       f"{spec['name']} MODEL {model_name}: control", course,
+                       variant["control"].get("sensors"))
     _calibrated(m, spec, model_name)
     description = {k: spec[k] for k in ("name", "description", "hull", "seat", "contact",
                                         "file", "calibration") if k in spec}
