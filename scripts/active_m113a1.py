@@ -183,12 +183,14 @@ def reading(power, peaks) -> list[str]:
         f"but raises the 6 in at 29.4 km/h from {peaks[passive][1]:.2f} to "
         f"{peaks[semi][1]:.2f} g (shocks at 1 and 5): while a wheel drives its unit into "
         "compression and the hull rises, the skyhook force (pulling the hull down) is one a "
-        "damper cannot give, so the valve opens. The LQR raises the 10 in peak at 8 km/h "
+        "damper cannot give, so the valve opens (the mechanism as we read it; not isolated "
+        "here). The LQR raises the 10 in peak at 8 km/h "
         f"from {peaks[passive_all][2]:.2f} to {peaks[lqr][2]:.2f} g: its terrain reference "
         "(the configuration of rest on the ground under the contacts) jumps as a wheel meets "
-        "the obstacle, and the actuators push the hull towards it.",
-        "- Not here: sensor noise, output feedback from a subset of states, an observer; the "
-        "FMU of a controlled vehicle (its initialisation settles mechanical coordinates only).",
+        "the obstacle, and the actuators push the hull towards it (again a reading).",
+        "- Not here: an observer. The LQR reads every state, and the terrain under its "
+        "contacts, as if measured (a MODEL's control.sensors adds delays and noise to what it "
+        "reads; an output feedback over chosen outputs is a gain file's other form).",
     ]
 
 
