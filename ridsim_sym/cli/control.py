@@ -10,7 +10,7 @@ from .options import overrides, to_json, vehicle_options
 def add(sub):
     control = sub.add_parser("control", help="controllers for active actuators: `control "
                                              "design` writes an LQR gain file")
-    actions = control.add_subparsers(dest="action", required=True)
+    actions = control.add_subparsers(dest="action", required=True, metavar="{design}")
     design = actions.add_parser("design", help="an LQR gain on the vehicle's exact "
                                                "linearisation (Bryson's rule on seat "
                                                "acceleration, suspension travel, actuator "
