@@ -87,14 +87,19 @@ class SemiActive:
             F_min, F_max = low_scale * passive, high_scale * passive
         else:
             F_min, F_max = self.minimum(rate), self.maximum(rate)
-        if ends is None:
-            v_b = v_w = None
-        else:
-            hull_end, wheel_end = ends
-            v_b, v_w = (sensed(model, f"{prefix}_{name}", model.velocity(point)[1], "m/s",
-                               f"{doc}: the {name} end's vertical velocity", self.delay_s,
-                               self.noise_rms, self.noise_hz, self.seed)
-                        for name, point in (("hull", hull_end), ("wheel", wheel_end)))
+        # the sensors the law reads (a fixed opening reads none)
+        needs = {"skyhook": ("hull",), "groundhook": ("wheel",), "hybrid": ("hull", "wheel"),
+                 "fixed": ()}[self.control]
+        if needs and ends is None:
+            raise InputError(f"semi_active control {self.control!r} needs the unit's hull and "
+                             "wheel ends (a rectilinear unit or a station's vertical unit)")
+        v_b = v_w = None
+        for name in needs:
+            point = ends[0] if name == "hull" else ends[1]
+            reading = sensed(model, f"{prefix}_{name}", model.velocity(point)[1], "m/s",
+                             f"{doc}: the {name} end's vertical velocity", self.delay_s,
+                             self.noise_rms, self.noise_hz, self.seed)
+            v_b, v_w = (reading, v_w) if name == "hull" else (v_b, reading)
         command = self._command(model, p, rate, F_min, F_max, v_b, v_w)
         if self.lag_s > 0:
             lag = p("lag", self.lag_s, "s", 1e-4, 10.0, "semi-active valve time constant")
@@ -119,9 +124,6 @@ class SemiActive:
     def _command(self, model, p, rate, F_min, F_max, v_b, v_w):
         if self.control == "fixed":
             return p("command", self.command, "-", 0.0, 1.0, "semi-active fixed valve opening")
-        if v_b is None:
-            raise InputError(f"semi_active control {self.control!r} needs the unit's hull and "
-                             "wheel ends (a rectilinear unit or a station's vertical unit)")
         desired = ca.SX(0)
         if self.control in ("skyhook", "hybrid"):
             c_sky = p("c_sky", self.c_sky, "N s/m", 0.0, 1e7, "skyhook damping rate")
