@@ -46,8 +46,9 @@ def plant(case):
     if any(name.startswith("control_") for name in case.model.parameters.names):
         raise InputError(f"{case.vehicle.name}: this MODEL has a control already: design on "
                          "the vehicle without its `control` table")
-    space = pipeline.linearize(case)
-    settled_q = pipeline.equilibrium(case).q
+    from .solvers.linear import linearize
+    settled_q = pipeline.equilibrium(case).q        # once: the set-up is the costly part
+    space = linearize(case.model, case.p, settled_q)
     demands = ca.vertcat(*[declared.demands[name] for name in actuators])
     rates = ca.vertcat(*[equations.kinematics[k] for k in equations.first_order])
     jacobian, = equations.jacobian(rates, demands)
