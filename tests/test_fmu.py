@@ -62,8 +62,10 @@ def test_the_fmu_validates_and_simulates_as_ridsim_simulate(tmp_path, vehicle):
     agree with `ridsim simulate` over the 6" obstacle at 14.3 km/h within 1 % on the seat's
     peak and rms, the pitch rms and the hull peak (measured: 1e-5 and 6e-4 on the M113A1);
     the controlled examples too (first-order states: valves, actuators, which the FMU's own
-    static set-up settles by their rates)."""
-    path = exported(tmp_path, vehicle, "--cs")
+    static set-up settles by their rates). The tracked vehicles' binaries are built at -O1
+    (--opt-level 1: about 40 s each instead of 90; the two-axle FMU below takes the default)."""
+    tracked = vehicle == "m113a1-B" or "tracked" in str(vehicle)
+    path = exported(tmp_path, vehicle, "--cs", *(["--opt-level", "1"] if tracked else []))
     assert validate_fmu(str(path)) == []
     ours, names = library_metrics(vehicle)
     assert_agree(ours, fmu_metrics(path, names)[0], 0.01)
@@ -257,6 +259,7 @@ def test_a_vehicle_that_cannot_stand_for_the_parameters_set_is_an_error(two_axle
     (["fmu", "m113a1-B", "--out", "x.fmu", "--terrain-input", "--course", "lete48"],
      "--terrain-input"),
     (["fmu", "m113a1-B", "--out", "x.fmu", "--set", "m_h=0", "-q"], "outside its valid range"),
+    (["fmu", "m113a1-B", "--out", "x.fmu", "--opt-level", "3"], "--opt-level"),
 ])
 def test_bad_arguments_get_one_line(capsys, tmp_path, monkeypatch, argv, fragment):
     monkeypatch.chdir(tmp_path)

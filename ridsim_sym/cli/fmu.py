@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 from ..errors import InputError
+from ..fmi import DEFAULT_OPT_LEVEL, OPT_LEVELS
 from .options import course_options, overrides, to_json, vehicle_options
 
 DEFAULT_COURSE = "half-round-6in"
@@ -24,6 +25,9 @@ def add(sub):
                      help="no course: the ground's elevation and slope under each contact are "
                           "inputs (an external terrain, a shaker rig); each contact's abscissa "
                           "is an output, <name>_x")
+    fmu.add_argument("--opt-level", type=int, choices=OPT_LEVELS, default=DEFAULT_OPT_LEVEL,
+                     help="the C compiler's optimisation of the FMU's binary: 2 (default) runs "
+                          "about 20 %% faster, 1 builds in under half the time")
     fmu.add_argument("--force", action="store_true", help="replace an existing FILE.fmu")
 
 
@@ -38,7 +42,7 @@ def cmd_fmu(args):
     case = pipeline.prepare(args.vehicle, course, args.model, args.wheel, args.track,
                             args.speed, overrides(args.set), seed=args.seed)
     written = export_fmu(case, args.fmu, cs=args.cs, force=args.force,
-                         terrain_input=args.terrain_input)
+                         terrain_input=args.terrain_input, opt_level=args.opt_level)
     if args.json:
         print(to_json(written))
         return

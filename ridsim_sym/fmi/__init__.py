@@ -40,7 +40,11 @@ from ..solvers.simulate import described
 FMI2_C = Path(__file__).with_name("fmi2.c")
 SPEED, DISTANCE = "speed", "distance"
 CS_RTOL, CS_MAX_STEP = "cs_rtol", "cs_max_step"
-FLAGS = ["-O2", "-fvisibility=hidden", "-DCASADI_SYMBOL_EXPORT="]
+FLAGS = ["-fvisibility=hidden", "-DCASADI_SYMBOL_EXPORT="]
+# gcc's -O of the FMU's binary: 2 runs the M113A1's FMU about 20 % faster than 1, which builds
+# it in under half the time (docs/fmu.md); an FMU is built once and run many times, so 2
+OPT_LEVELS = (1, 2)
+DEFAULT_OPT_LEVEL = 2
 
 
 def platform_folder() -> tuple[str, str]:
@@ -73,15 +77,19 @@ def check_target(path, force=False):
         raise InputError(f"--out {path} exists: give --force to replace it")
 
 
-def export_fmu(case, path, cs=False, force=False, terrain_input=False) -> dict:
+def export_fmu(case, path, cs=False, force=False, terrain_input=False,
+               opt_level=DEFAULT_OPT_LEVEL) -> dict:
     """Write `case` (a pipeline.Case: vehicle, course, parameters, speed) as the FMU `path`
     (Model Exchange; with `cs` Co-Simulation too). With `terrain_input` the ground is no
     course but inputs, the elevation and slope under each contact (the linearisation's
     contacts, Model.inputs; fmi2.c's build_ground), each contact's abscissa an output
-    `<name>_x`. Refuses to replace an existing file unless `force`. Returns what it wrote
-    (the CLI's JSON)."""
+    `<name>_x`. `opt_level`: the C compiler's -O (OPT_LEVELS). Refuses to replace an existing
+    file unless `force`. Returns what it wrote (the CLI's JSON)."""
     path = Path(path)
     check_target(path, force)
+    if opt_level not in OPT_LEVELS:
+        raise InputError(f"--opt-level takes {' or '.join(map(str, OPT_LEVELS))}, got "
+                         f"{opt_level}")
     if compiler() is None:
         raise InputError("ridsim fmu compiles the model's C code: no working C compiler was "
                          "found (set CC, or unset RIDSIM_COMPILE=0)")
@@ -116,7 +124,8 @@ def export_fmu(case, path, cs=False, force=False, terrain_input=False) -> dict:
     table = _terrain_resource(case)
     with tempfile.TemporaryDirectory() as work:
         binary = Path(work) / f"{identifier}{suffix}"
-        flags = FLAGS + ([] if sys.platform == "darwin" else ["-Wl,-Bsymbolic"])
+        flags = [f"-O{opt_level}", *FLAGS,
+                 *([] if sys.platform == "darwin" else ["-Wl,-Bsymbolic"])]
         try:
             build_library(binary, sources, flags)
         except RuntimeError as error:
