@@ -158,3 +158,39 @@ def test_what_is_not_a_library_where_one_should_be_is_moved_aside(empty_cache, d
     assert float(functions["cubic"](1.0)) == 6.0 and info["backend"] == "c"
     assert "rebuilding it" in caplog.text and library.is_file()
     assert library.with_name(library.name + ".corrupt").exists()
+
+
+LOADS_WITHOUT_BUILDING = """
+import sys
+import casadi as ca
+from ridsim_sym.core import compile as cache
+x = ca.SX.sym("x")
+print("ready", flush=True)
+functions, info = cache.compile_functions([ca.Function("cubic", [x], [x ** 3 + 7.0])])
+print(cache.compile_count(), info["cached"], float(functions["cubic"](2.0)))
+"""
+
+
+@needs_compiler
+def test_a_second_process_waits_for_a_build_in_progress_and_does_not_repeat_it(empty_cache,
+                                                                                tmp_path):
+    """While a build of a library holds its lock, a second process that needs the library
+    waits, then loads what the first built (no second compile): the workers of a job on a cold
+    cache compile each model once."""
+    import fcntl
+    import subprocess
+    import sys
+    empty_cache.mkdir(parents=True, exist_ok=True)
+    library = empty_cache / f"{cache.library_key([cubic(7.0)])}.so"
+    with open(library.with_suffix(".lock"), "a") as lock:
+        fcntl.flock(lock.fileno(), fcntl.LOCK_EX)          # "a build in progress"
+        second = subprocess.Popen([sys.executable, "-c", LOADS_WITHOUT_BUILDING],
+                                  stdout=subprocess.PIPE, text=True, env=dict(os.environ))
+        assert second.stdout.readline().strip() == "ready"      # imported, about to load
+        time.sleep(2.0)             # without the lock it would have built the library by now
+        assert second.poll() is None, "the second process did not wait for the build"
+        key = library.stem                                  # the first's build, done
+        cache._build(library, cache.generated_sources([cubic(7.0)], key))
+        fcntl.flock(lock.fileno(), fcntl.LOCK_UN)
+    out, _ = second.communicate(timeout=120)
+    assert out.split() == ["0", "True", "15.0"]

@@ -23,7 +23,9 @@ Cache location: $RIDSIM_CACHE, else ~/.cache/ridsim_sym. Every library is stored
 SHA-256 (`<name>.so.sha256`, written before the library appears) and checked before it is
 loaded: a truncated or overwritten library (which would crash the process when loaded) is moved
 aside (`.corrupt`) and rebuilt; one without a record (built by an earlier version) is rebuilt.
-Build folders left by an interrupted build are removed after an hour.
+Build folders left by an interrupted build are removed after an hour. Processes that need one
+library build it once: the second waits on the first's lock (`<name>.lock`, _build_lock) and
+loads what it built.
 """
 from __future__ import annotations
 
@@ -34,9 +36,15 @@ import shutil
 import subprocess
 import tempfile
 import time
+from contextlib import contextmanager
 from pathlib import Path
 
 import casadi as ca
+
+try:
+    import fcntl
+except ImportError:                   # (Windows) no build lock: see _build_lock
+    fcntl = None
 
 from ..errors import InputError
 
@@ -184,12 +192,7 @@ def compile_functions(functions: list[ca.Function], jacobians: list[ca.Function]
     if vm or compiler() is None:
         return ({f.name(): _with_jacobian(f, with_jacobian.get(f.name())) for f in functions},
                 {"backend": "vm", "compile_s": 0.0, "cached": False, "library": None})
-    digest = hashlib.sha256()
-    digest.update(ca.__version__.encode())
-    digest.update(" ".join(CFLAGS).encode())
-    for f in [*functions, *jacobians]:
-        digest.update(f.serialize().encode())
-    key = "ridsim_" + digest.hexdigest()[:24]  # a C identifier: the generator names symbols after it
+    key = library_key(functions, jacobians)
     if key in _loaded:
         return _loaded[key], {"backend": "c", "compile_s": 0.0, "cached": True,
                               "library": str(cache_dir() / f"{key}.so")}
@@ -202,22 +205,39 @@ def compile_functions(functions: list[ca.Function], jacobians: list[ca.Function]
         return compile_functions(functions, jacobians, label, vm=True)
     info = {"backend": "c", "compile_s": 0.0, "cached": cached, "library": str(library)}
     if not cached:
-        start = time.perf_counter()
-        if _announce is not None:
-            _announce(f"compiling {label or key} — first time only, cached in {cache_dir()}")
-        try:
-            _build(library, generated_sources([*functions, *jacobians], key))
-        except RuntimeError as error:
-            log.warning("%s; running %s on CasADi's virtual machine", error, label or key)
-            return compile_functions(functions, jacobians, label, vm=True)
-        info["compile_s"] = time.perf_counter() - start
-        if _announce is not None:
-            _announce(f"compiled in {info['compile_s']:.0f} s")
+        with _build_lock(library):
+            info["cached"] = _verified(library)        # built by another process meanwhile?
+            if not info["cached"]:
+                start = time.perf_counter()
+                if _announce is not None:
+                    _announce(f"compiling {label or key} — first time only, cached in "
+                              f"{cache_dir()}")
+                try:
+                    _build(library, generated_sources([*functions, *jacobians], key))
+                except RuntimeError as error:
+                    log.warning("%s; running %s on CasADi's virtual machine", error,
+                                label or key)
+                    return compile_functions(functions, jacobians, label, vm=True)
+                info["compile_s"] = time.perf_counter() - start
+                if _announce is not None:
+                    _announce(f"compiled in {info['compile_s']:.0f} s")
     loaded = {f.name(): ca.external(f.name(), str(library),
                                     {"jac_penalty": 0} if f.name() in with_jacobian else {})
               for f in functions}
     _loaded[key] = loaded
     return loaded, info
+
+
+def library_key(functions: list[ca.Function], jacobians: list[ca.Function] = ()) -> str:
+    """The name of the library compile_functions builds `functions` into: their graphs', the
+    CasADi version's and the flags' digest (a C identifier: the generator names the symbols
+    after it)."""
+    digest = hashlib.sha256()
+    digest.update(ca.__version__.encode())
+    digest.update(" ".join(CFLAGS).encode())
+    for f in [*functions, *jacobians]:
+        digest.update(f.serialize().encode())
+    return "ridsim_" + digest.hexdigest()[:24]
 
 
 def generated_sources(functions: list[ca.Function], key: str) -> dict[str, str]:
@@ -276,6 +296,31 @@ def _build(library: Path, sources: dict[str, str], flags=()):
     _compile_seconds += time.perf_counter() - start
 
 
+@contextmanager
+def _build_lock(library: Path):
+    """Held while `library` is checked and built: a second process that needs the same library
+    (an NRMM job's or a test run's workers on a cold cache) waits for the first's build and
+    loads it, instead of compiling it again. An flock on `<name>.lock` beside it, released if
+    the builder dies; none where the cache cannot take the lock file or there is no flock (the
+    builds then race, and the atomic replace keeps one)."""
+    handle = None
+    if fcntl is not None:
+        try:
+            _writable_cache()
+            handle = open(library.with_suffix(".lock"), "a")
+        except (OSError, InputError):
+            pass
+    if handle is None:
+        yield
+        return
+    with handle:
+        fcntl.flock(handle.fileno(), fcntl.LOCK_EX)
+        try:
+            yield
+        finally:
+            fcntl.flock(handle.fileno(), fcntl.LOCK_UN)
+
+
 def _remove_stale_builds(folder: Path):
     """Build folders (tmp*) older than STALE_BUILD_S: left by a build that was interrupted."""
     now = time.time()
@@ -296,7 +341,9 @@ def c_library(name: str, source: str) -> Path | None:
     library = cache_dir() / f"{name}.so"
     try:
         if not _verified(library):
-            _build(library, {f"{name}.c": source})
+            with _build_lock(library):
+                if not _verified(library):
+                    _build(library, {f"{name}.c": source})
     except (RuntimeError, OSError) as error:
         log.warning("%s; %s runs on CasADi's virtual machine", error, name)
         return None
