@@ -490,16 +490,18 @@ def test_an_unknown_parameter_points_at_params_and_an_unknown_model_lists_the_fi
 def test_a_run_reports_wheels_off_the_ground_and_units_on_their_stops(capsys, tmp_path):
     """Wheel lift-off and stop contact were not reported (a truck's rear wheel was airborne
     for 0.43 s unsaid). The summary and the archive say each wheel's time off the ground and
-    each unit's time on its stops with the largest stop force."""
+    each unit's time on its stops with the largest stop force, in the unit's own unit (MODEL
+    III's torsion bars: a moment)."""
     from ridsim_sym.io.archive import read_run
     out = tmp_path / "e.h5"
-    code, stdout, _ = run_cli(capsys, "simulate", "m113a1-B", "--model", "I", "--speed", "29.4",
-                              "--t-end", "1.8", "--out", str(out), "--json")
+    code, stdout, _ = run_cli(capsys, "simulate", "m113a1-B", "--model", "III", "--speed",
+                              "29.4", "--t-end", "1.8", "--out", str(out), "--json")
     summary = json.loads(stdout)
     events = summary["events"]
     assert code == 0 and any("off_ground_s" in e for e in events.values())
-    stops = [e for e in events.values() if "on_stop_s" in e]
-    assert stops and all(e["largest_stop_force"] > 0 and e["unit"] == "N" for e in stops)
+    stops = {name: e for name, e in events.items() if "on_stop_s" in e}
+    assert stops and all(name.startswith("torsion") and e["largest_stop_force"] > 0
+                         and e["unit"] == "N m" for name, e in stops.items())
     assert read_run(out, summary["run_id"])["attrs"]["events"] == events
 
 

@@ -53,8 +53,7 @@ def two_axle(tmp_path_factory):
     return exported(tmp_path_factory.mktemp("fmu"), EXAMPLES / "two-axle.toml", "--cs")
 
 
-@pytest.mark.parametrize("vehicle", ["m113a1-B", EXAMPLES / "tracked-6.toml",
-                                     EXAMPLES / "wheeled-4axle.toml",
+@pytest.mark.parametrize("vehicle", ["m113a1-B", EXAMPLES / "wheeled-4axle.toml",
                                      EXAMPLES / "two-axle-semiactive.toml",
                                      EXAMPLES / "two-axle-active.toml"])
 def test_the_fmu_validates_and_simulates_as_ridsim_simulate(tmp_path, vehicle):
@@ -62,10 +61,11 @@ def test_the_fmu_validates_and_simulates_as_ridsim_simulate(tmp_path, vehicle):
     agree with `ridsim simulate` over the 6" obstacle at 14.3 km/h within 1 % on the seat's
     peak and rms, the pitch rms and the hull peak (measured: 1e-5 and 6e-4 on the M113A1);
     the controlled examples too (first-order states: valves, actuators, which the FMU's own
-    static set-up settles by their rates). The tracked vehicles' binaries are built at -O1
-    (--opt-level 1: about 40 s each instead of 90; the two-axle FMU below takes the default)."""
-    tracked = vehicle == "m113a1-B" or "tracked" in str(vehicle)
-    path = exported(tmp_path, vehicle, "--cs", *(["--opt-level", "1"] if tracked else []))
+    static set-up settles by their rates). The M113A1's binary is built at -O1 (--opt-level 1:
+    about 40 s instead of 90; the two-axle FMU below takes the default). (scripts/
+    fmu_agreement.py runs tracked-6 too: its FMU is the M113A1's kind, at 70 s more.)"""
+    path = exported(tmp_path, vehicle, "--cs",
+                    *(["--opt-level", "1"] if vehicle == "m113a1-B" else []))
     assert validate_fmu(str(path)) == []
     ours, names = library_metrics(vehicle)
     assert_agree(ours, fmu_metrics(path, names)[0], 0.01)
