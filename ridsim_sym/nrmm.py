@@ -60,6 +60,7 @@ class Search:
     seed: int | None
     course: str
     start_kmh: float | None = None   # where the search begins (speed_search's start), if set
+    slope: float | None = None       # and the metric's log-log slope there (speed_search's)
 
     @cached_property
     def profile(self):
@@ -70,7 +71,8 @@ class Search:
         return {"vehicle": plan.vehicle, "model": plan.model, "kind": self.kind,
                 "course": self.course, "bracket": plan.bracket, "tol_kmh": plan.tol_kmh,
                 "stationary_s": STATIONARY_S if self.kind == "ride" else None,
-                "absorbed_power": plan.absorbed_power, "start_kmh": self.start_kmh}
+                "absorbed_power": plan.absorbed_power, "start_kmh": self.start_kmh,
+                "slope": self.slope}
 
 
 @dataclass
@@ -116,6 +118,9 @@ class NrmmPlan:
                    else {"absorbed_power": self.absorbed_power}),
                 **({"starts": [s.start_kmh for s in self.searches]}
                    if any(s.start_kmh is not None for s in self.searches) else {}),
+                # the steps a guided search takes (speed_search): its runs are replayed by them
+                **({"slopes": [s.slope for s in self.searches]}
+                   if any(s.slope is not None for s in self.searches) else {}),
                 "inputs": inputs_fingerprint(self.vehicle, [s.profile for s in self.searches])})
         return self._digest
 
@@ -130,8 +135,9 @@ def plan_nrmm(vehicle, model=None, rms_in=RMS_IN, heights_in=HEIGHTS_IN, seeds=3
     """The searches for `vehicle`: every roughness x seed (ride) and every height (shock), over
     the vehicle's speed range; the random courses long enough for a stationary run at its top
     speed. `absorbed_power`: the form the ride limits take (ride.absorbed_power.FORMS).
-    `spectral`: each ride search starts at the spectral estimate of its limit
-    (spectral_starts) instead of scanning up from the bottom of the range."""
+    `spectral`: each ride search starts at the spectral estimate of its limit and steps by
+    the estimate's slope (spectral_starts) instead of scanning up from the bottom of the
+    range."""
     response(absorbed_power)                               # an unknown form: one line
     from .vehicles import vehicle_path
     from .vehicles.files import load
@@ -177,13 +183,14 @@ def plan_nrmm(vehicle, model=None, rms_in=RMS_IN, heights_in=HEIGHTS_IN, seeds=3
         starts = spectral_starts(plan)
         for search in plan.searches:
             if search.kind == "ride":
-                search.start_kmh = starts[search.value_in]
+                search.start_kmh, search.slope = starts[search.value_in]
     return plan
 
 
 def spectral_starts(plan: NrmmPlan) -> dict:
-    """{rms in: km/h} where each roughness's ride limit is expected (speeds.spectral_start on
-    the first course sample's PSD), from one linearisation of the vehicle."""
+    """{rms in: (km/h, slope)} where each roughness's ride limit is expected and the absorbed
+    power's log-log slope there (speeds.spectral_start on the first course sample's PSD), from
+    one linearisation of the vehicle."""
     case = pipeline.prepare(plan.vehicle, "flat", model=plan.model, compile_c=False)
     linear = pipeline.linearize(case)
     return {rms: spectral_start(linear, next(s for s in plan.searches if s.kind == "ride"
@@ -222,7 +229,7 @@ def run_search(job) -> dict:
         return metrics[plan.metric]
 
     speed, note = drive(speed_search(*plan.bracket, plan.limit, job["tol_kmh"],
-                                     job["start_kmh"]), evaluate)
+                                     job["start_kmh"], job.get("slope")), evaluate)
     return {"metric": plan.metric, "limit": plan.limit, "speed_kmh": speed,
             "note": "; ".join([note, *plan.notes]), "runs": runs,
             "wall_s": time.perf_counter() - start}
@@ -256,7 +263,7 @@ def replay(search: Search, plan: NrmmPlan, recorded: dict) -> dict | None:
 
     try:
         speed, note = drive(speed_search(*plan.bracket, limit_plan.limit, plan.tol_kmh,
-                                         search.start_kmh), evaluate)
+                                         search.start_kmh, search.slope), evaluate)
     except _Missing:
         return None
     return {"metric": limit_plan.metric, "limit": limit_plan.limit, "speed_kmh": speed,

@@ -69,7 +69,7 @@ def scan_speeds(low, high, ratio=SCAN_RATIO) -> list[float]:
     return [float(v) for v in np.geomspace(low, high, count)]
 
 
-def speed_search(low, high, limit, tol_kmh=0.2, start=None):
+def speed_search(low, high, limit, tol_kmh=0.2, start=None, slope=None):
     """Generator of the search for the first speed in [low, high] km/h at which a metric reaches
     `limit`: it yields each speed to evaluate, is sent its metric value (None for a run that
     failed), and returns (speed or None, note).
@@ -80,9 +80,17 @@ def speed_search(low, high, limit, tol_kmh=0.2, start=None):
     while the metric is at or above the limit, up while below, so a limit near the hint takes
     a few runs instead of the scan from `low`. It finds the crossing next to the hint: where
     the metric crosses the limit more than once (a shock peak against speed need not rise
-    monotonically), that is not always the first one the upward scan finds."""
+    monotonically), that is not always the first one the upward scan finds.
+
+    `slope`: with `start`, d log(metric) / d log(speed) where the limit is expected (the
+    spectral estimate's, spectral_start): the steps from the start are then Newton's on
+    log(metric) against log(speed), the slope the secant's of the last two runs once there are
+    two, aimed BEYOND past the limit so that the step brackets the crossing (_guided)."""
     if start is not None:
-        return (yield from _hinted(low, high, limit, tol_kmh, min(max(start, low), high)))
+        start = min(max(start, low), high)
+        if slope is not None:
+            return (yield from _guided(low, high, limit, tol_kmh, start, slope))
+        return (yield from _hinted(low, high, limit, tol_kmh, start))
     speeds, values = scan_speeds(low, high), []
     for v in speeds:                     # upwards, one at a time: the runs past the crossing
         m = yield v                      # (the fastest and hardest) are not needed
@@ -111,16 +119,26 @@ def outcome(speed_kmh, note) -> str:
 
 HINT_RATIO = 1.2           # a hinted search's steps from its start towards the crossing
 SPECTRAL_SPEEDS = 24       # the speeds a spectral start is estimated at, over the bracket
+# A guided search's steps (_guided): aimed 3 % past the limit in the metric (about 1 % in speed
+# at the slope 2-3 of absorbed power against speed), so that a step whose slope is right
+# brackets the crossing and the bracket is already near the tolerance; each step at most
+# GUIDED_RATIO, the slope kept within GUIDED_SLOPES (a secant across the course's own
+# irregularity can come out flat or negative: the previous slope is kept then).
+BEYOND = 0.03
+GUIDED_RATIO = 1.5
+GUIDED_SLOPES = (0.5, 8.0)
 
 
-def spectral_start(linear, profile, bracket, absorbed_power=DEFAULT_FORM) -> float:
-    """Where a ride limit on `profile` is expected: the speed at which the spectral estimate
-    of the ride metric (ride/spectral.py: the StateSpace `linear` at static equilibrium
-    through the profile's PSD; the driver's seat, or the hull c.g. without a seat) reaches
-    RIDE_LIMIT_W, interpolated on log scales between the SPECTRAL_SPEEDS geometric speeds of
-    the bracket that enclose it; the bracket's end where it does not cross inside. The
+def spectral_start(linear, profile, bracket, absorbed_power=DEFAULT_FORM) -> tuple[float, float]:
+    """Where a ride limit on `profile` is expected, and the metric's slope there: the speed at
+    which the spectral estimate of the ride metric (ride/spectral.py: the StateSpace `linear`
+    at static equilibrium through the profile's PSD; the driver's seat, or the hull c.g.
+    without a seat) reaches RIDE_LIMIT_W, interpolated on log scales between the
+    SPECTRAL_SPEEDS geometric speeds of the bracket that enclose it, the bracket's end where it
+    does not cross inside; and d log(power) / d log(speed) between those two speeds. The
     estimate is linear (docs/spectral_vs_time.md: 0.7-2x the runs' absorbed power on LETE48),
-    so it only says where a search begins: the search itself runs the model."""
+    so it only says where a search begins and how it steps: the search itself runs the
+    model."""
     from .ride.spectral import profile_psd, spectral_ride
     output = "seat_acc_y" if "seat_acc_y" in linear.outputs else "hull_acc_y"
     low, high = bracket
@@ -129,13 +147,44 @@ def spectral_start(linear, profile, bracket, absorbed_power=DEFAULT_FORM) -> flo
     power = np.array([spectral_ride(linear, profile, v * pipeline.KMH, output, psd,
                                     absorbed_power)["absorbed_power_w"] for v in speeds])
     above = np.flatnonzero(power >= RIDE_LIMIT_W)
+    k = min(max(above[0] if above.size else speeds.size - 1, 1), speeds.size - 1)
+    slope = math.log(power[k] / power[k - 1]) / math.log(speeds[k] / speeds[k - 1])
     if not above.size:
-        return float(high)
-    k = above[0]
-    if k == 0:
-        return float(low)
+        return float(high), slope
+    if above[0] == 0:
+        return float(low), slope
     w = math.log(RIDE_LIMIT_W / power[k - 1]) / math.log(power[k] / power[k - 1])
-    return float(speeds[k - 1] * (speeds[k] / speeds[k - 1]) ** w)
+    return float(speeds[k - 1] * (speeds[k] / speeds[k - 1]) ** w), slope
+
+
+def _guided(low, high, limit, tol_kmh, start, slope):
+    """speed_search from `start` by Newton steps on log(metric) against log(speed) (see there),
+    until two runs bracket the crossing, then _refine."""
+    f = lambda value: math.log(max(value, 1e-300) / limit)
+    v = start
+    m = yield v
+    if m is None:
+        return None, f"the run at {v:.2f} km/h failed"
+    slope = min(max(slope, GUIDED_SLOPES[0]), GUIDED_SLOPES[1])
+    while True:
+        if abs(f(m)) <= LOG_TOL:
+            return v, "found"
+        if (m >= limit and v <= low) or (m < limit and v >= high):
+            return None, (f"exceeds {limit:g} already at {low:g} km/h" if m >= limit
+                          else f"stays below {limit:g} up to {high:g} km/h")
+        aim = -f(m) + (BEYOND if m < limit else -BEYOND)      # log(metric) to go, and past
+        ratio = min(max(math.exp(aim / slope), 1 / GUIDED_RATIO), GUIDED_RATIO)
+        u = min(max(v * ratio, low), high)
+        n = yield u
+        if n is None:
+            return None, f"the run at {u:.2f} km/h failed"
+        if (n >= limit) != (m >= limit):          # bracketed: below at the lower speed
+            a, fa, b, fb = (u, n, v, m) if u < v else (v, m, u, n)
+            return (yield from _refine(a, fa, b, fb, limit, tol_kmh))
+        secant = (f(n) - f(m)) / math.log(u / v) if u != v else 0.0
+        if GUIDED_SLOPES[0] <= secant <= GUIDED_SLOPES[1]:
+            slope = secant
+        v, m = u, n
 
 
 def _hinted(low, high, limit, tol_kmh, start):
@@ -281,8 +330,8 @@ def limiting_speed(vehicle, course, kind="shock", bracket=(5.0, 60.0), t_end=Non
     course. `progress(speed_kmh, value)` is told of every run. `absorbed_power`: the form of
     a ride limit's absorbed power (RunPlan.make). `overrides`: {parameter: value} (SI).
     `start_kmh`: where the search begins (speed_search's `start`): a speed; "spectral", a ride
-    search at the spectral estimate of its limit (spectral_start) and a shock search at the
-    bracket's bottom; None, the scan from the bottom."""
+    search at the spectral estimate of its limit, stepping by its slope (spectral_start), and
+    a shock search from the bracket's bottom; None, the scan from the bottom."""
     prepared = pipeline.prepare(vehicle, course, model=model, wheel=wheel, track=track,
                                 speed_kmh=bracket[0], overrides=overrides, seed=seed)
     plan = RunPlan.make(prepared.vehicle.spec, prepared.course, kind, bracket, t_end,
@@ -296,10 +345,13 @@ def limiting_speed(vehicle, course, kind="shock", bracket=(5.0, 60.0), t_end=Non
             progress(float(v_kmh), value)
         return value
 
+    slope = None
     if start_kmh == "spectral":
-        start_kmh = (spectral_start(pipeline.linearize(prepared), prepared.course, plan.bracket,
-                                    absorbed_power) if kind == "ride" else None)
-    speed, note = drive(speed_search(*plan.bracket, plan.limit, tol_kmh, start_kmh), evaluate)
+        start_kmh, slope = (spectral_start(pipeline.linearize(prepared), prepared.course,
+                                           plan.bracket, absorbed_power)
+                            if kind == "ride" else (None, None))
+    speed, note = drive(speed_search(*plan.bracket, plan.limit, tol_kmh, start_kmh, slope),
+                        evaluate)
     return LimitingSpeed(kind, plan.metric, plan.limit, speed, "; ".join([note, *plan.notes]),
                          curve)
 

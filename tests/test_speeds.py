@@ -155,6 +155,43 @@ def test_a_search_started_at_a_hint_finds_the_same_crossing_in_fewer_runs(start)
                      lambda v: calls.append(v) or 0.5) == (None, told) and len(calls) == 1
 
 
+@pytest.mark.parametrize("start, slope", [(14.0, 2.0), (27.0, 2.0), (20.5, 2.0), (14.0, 4.0),
+                                          (35.0, 0.8)])
+def test_a_search_guided_by_the_slope_brackets_in_a_step_and_ends_within_the_tolerance(start,
+                                                                                     slope):
+    """speed_search with the spectral estimate's slope on metric = (v / 20)^2 (limit 1, the
+    crossing at 20 km/h): with the right slope one Newton step aimed past the limit brackets
+    the crossing, and the search ends within the tolerance in at most 4 runs, fewer than the
+    hinted search's HINT_RATIO steps from a start far off, never more; with a wrong slope (4, 0.8) the secant takes over and it
+    still ends there; from a start within LOG_TOL it ends at once."""
+    from ridsim_sym.speeds import LOG_TOL, drive, speed_search
+    calls = []
+
+    def metric(v):
+        calls.append(v)
+        return (v / 20.0) ** 2
+
+    speed, note = drive(speed_search(3.0, 64.0, 1.0, 0.2, start, slope), metric)
+    assert note == "found" and speed == pytest.approx(20.0, abs=0.2)
+    guided = len(calls)
+    if abs(2 * np.log(start / 20.0)) <= LOG_TOL:
+        assert guided == 1
+        return
+    below, above = [v < 20.0 for v in calls[:2]]
+    if slope == 2.0:
+        assert below != above and guided <= 4       # the first step brackets the crossing
+    calls.clear()
+    drive(speed_search(3.0, 64.0, 1.0, 0.2, start), metric)
+    assert guided <= len(calls)
+    if slope == 2.0 and abs(np.log(start / 20.0)) > 0.2:       # far: fewer runs
+        assert guided < len(calls)
+    for limit, hint, told in ((100.0, 64.0, "stays below 100 up to 64 km/h"),
+                              (0.1, 3.0, "exceeds 0.1 already at 3 km/h")):
+        calls.clear()
+        assert drive(speed_search(3.0, 64.0, limit, 0.2, hint, slope),
+                     lambda v: calls.append(v) or 0.5) == (None, told) and len(calls) == 1
+
+
 def test_a_ride_search_begins_at_the_spectral_estimate_and_ends_where_the_scan_does():
     """limiting_speed's ride search starts at speeds.spectral_start (the linearised model's
     absorbed power over the course's PSD reaching 6 W): the two-axle example over LETE48 gets
@@ -170,6 +207,6 @@ def test_a_ride_search_begins_at_the_spectral_estimate_and_ends_where_the_scan_d
     assert hinted.speed_kmh == pytest.approx(scanned.speed_kmh, abs=0.3, rel=0.01)
     assert len(hinted.curve) <= len(scanned.curve) and scanned.curve[0][0] == 3.0
     linear = pipeline.linearize(pipeline.prepare(vehicle, "lete48", compile_c=False))
-    assert hinted.curve[0][0] == pytest.approx(spectral_start(linear, course("lete48"),
-                                                              (3.0, 60.0)), rel=1e-6)
+    start, slope = spectral_start(linear, course("lete48"), (3.0, 60.0))
+    assert hinted.curve[0][0] == pytest.approx(start, rel=1e-6) and 1.0 < slope < 5.0
     assert 1.2 < hinted.curve[0][0] / hinted.speed_kmh < 1.8
