@@ -130,6 +130,7 @@ def _set_up(case: Case, tol, max_rounds):
     else:
         raise SolveError(f"static set-up: {case.vehicle.targets} not met in {max_rounds} rounds")
     for parameter, output, _switch, offset in case.vehicle.references:
+        offset = case.p[index(offset)] if isinstance(offset, str) else offset
         case.p[index(parameter)] = _output(case, q, output) + offset
     case.p[switches] = 0.0
     settled = _standing(case, q, full=True)

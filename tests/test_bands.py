@@ -52,8 +52,9 @@ def test_every_bundled_estimate_says_its_range_or_why_it_has_none():
 
 
 @pytest.mark.parametrize("entry, fragment", [
-    ('parameters = "I_h"\nrange = [1.2, 2.0]\nrange_reason = "x"', "0 < low < 1 < high"),
-    ('parameters = "I_h"\nrange = [0.5]\nrange_reason = "x"', "0 < low < 1 < high"),
+    ('parameters = "I_h"\nrange = [1.2, 2.0]\nrange_reason = "x"', "0 < low <= 1 <= high"),
+    ('parameters = "I_h"\nrange = [0.5]\nrange_reason = "x"', "0 < low <= 1 <= high"),
+    ('parameters = "I_h"\nrange = [1.0, 1.0]\nrange_reason = "x"', "low < high"),
     ('range = [0.5, 2.0]\nrange_reason = "x"', "needs the parameters it varies")])
 def test_a_bad_range_gives_one_line(tmp_path, capsys, entry, fragment):
     path = tmp_path / "v.toml"

@@ -174,6 +174,30 @@ def test_the_wheeled_vehicles_have_travel_limits_out_of_reach_at_rest(name, joun
     assert any(e["name"] == f"{name.upper()}_TRAVEL" for e in load(bundled()[name])["estimates"])
 
 
+def test_the_jounce_stop_clearance_is_a_parameter_the_static_set_up_places_the_stop_by():
+    """STOP_READING is sampled through <unit>_upper_clearance: the M113A1's MODEL III torsion
+    stops sit the clearance above each arm's static rotation (26 deg as filed, 22 deg when it
+    is set so), and the static solution itself does not move (the stop is out of reach at
+    rest); the 6" run at 14.3 km/h is the calibrated one at 26 deg."""
+    names_at = {}
+    for clearance in (None, np.radians(22.0)):
+        overrides = None if clearance is None else {
+            f"torsion{i}_upper_clearance": clearance for i in range(1, 6)}
+        case = pipeline.prepare("m113a1-B", "flat", model="III", overrides=overrides)
+        settled = pipeline.equilibrium(case)
+        names = case.model.parameters.names
+        expected = np.radians(26.0) if clearance is None else clearance
+        for i in range(1, 6):
+            static = pipeline._output(case, settled.q, f"torsion{i}_deflection")
+            upper = case.p[names.index(f"torsion{i}_upper_limit")]
+            assert upper - static == pytest.approx(expected, abs=1e-6)   # (filed: 0.453786)
+        names_at[clearance] = settled.q
+    np.testing.assert_allclose(names_at[None], names_at[np.radians(22.0)], atol=1e-10)
+    estimate = next(e for e in load(bundled()["m113a1-B"])["estimates"]
+                    if e["name"] == "STOP_READING")
+    assert estimate["parameters"] == "*_upper_clearance" and estimate["range"][1] == 1.0
+
+
 def test_wheel_lift_off_is_an_output_and_the_animation_draws_it_red():
     """Over the triangular bump at 20 km/h the SFAV's wheels leave the ground (sec 6.4.1: it
     'frequently lost contact'): wheelN_contact is 0 exactly where the footprint force is 0, and

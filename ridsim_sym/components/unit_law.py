@@ -25,7 +25,10 @@ class UnitLaw:
     force = k d + scale_s spring(d) + c d' + scale_d damper(d') + friction(d')
             + upper stop (d > upper_limit) + lower stop (d < lower_limit)
     Every number becomes a named parameter `<prefix>_<name>` (k, c, spring_scale, damper_scale,
-    friction, friction_vs, upper_limit, lower_limit, upper_rate, lower_rate).
+    friction, friction_vs, upper_limit, lower_limit, upper_rate, lower_rate, upper_clearance).
+    `upper_clearance`: the jounce stop's clearance from the static position, a parameter the
+    static set-up reads (the vehicle's references place upper_limit at the static deflection
+    plus it), so that a study or a band can vary where the stop sits.
     """
 
     k: float = 0.0
@@ -38,6 +41,7 @@ class UnitLaw:
     lower_limit: float | None = None
     upper_rate: float = 0.0
     lower_rate: float = 0.0
+    upper_clearance: float | None = None
     semi_active: SemiActive | None = None      # the damper's force set by a control law
     active: Active | None = None                # an actuator in parallel (components/active.py)
 
@@ -96,6 +100,10 @@ class UnitLaw:
             stop = sign * bump_stop(sign * deflection, sign * limit, stop_rate)
             elastic = elastic + stop
             parts["stops"] = parts["stops"] + stop
+        if self.upper_clearance is not None:
+            model.parameter(f"{prefix}_upper_clearance", self.upper_clearance, unit, 0.0, 10.0,
+                            f"{doc}: jounce stop clearance from the static position (the "
+                            "static set-up places the upper stop there)")
         linear_only = self.spring is None and self.upper_limit is None and self.lower_limit is None
         model.element(prefix, deflection, gain * elastic, gain * damping,
                       energy=gain * 0.5 * k * deflection ** 2 if linear_only else None,
@@ -202,7 +210,8 @@ def table(name, spec) -> Table:
 def unit_law(law: dict, prefix=None, references=None) -> UnitLaw:
     """UnitLaw from a checked LAW table. With upper_from_static the jounce clearance counts from
     the static position: the stop starts out of reach and the static solution moves it to the
-    static deflection plus the clearance (a reference, see vehicles.Vehicle.references)."""
+    static deflection plus the clearance, the parameter `<prefix>_upper_clearance` (a
+    reference, see vehicles.Vehicle.references)."""
     tables = {key: table(key, law[key]) for key in ("spring", "damper") if key in law}
     if "semi_active" in law:
         tables["semi_active"] = semi_active(law["semi_active"], table)
@@ -211,7 +220,7 @@ def unit_law(law: dict, prefix=None, references=None) -> UnitLaw:
     numbers = {k: v for k, v in law.items() if k not in
                ("spring", "damper", "source", "upper_from_static", "semi_active", "active")}
     if law.get("upper_from_static"):
-        references.append(
-            (f"{prefix}_upper_limit", f"{prefix}_deflection", None, numbers["upper_limit"]))
-        numbers["upper_limit"] = FAR
+        references.append((f"{prefix}_upper_limit", f"{prefix}_deflection", None,
+                           f"{prefix}_upper_clearance"))
+        numbers["upper_clearance"], numbers["upper_limit"] = numbers["upper_limit"], FAR
     return UnitLaw(**numbers, **tables)

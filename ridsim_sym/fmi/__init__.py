@@ -280,7 +280,11 @@ def _set_up_tables(case) -> list[str]:
                     [str(outputs.index(o)) for _, o, _, _ in references]),
             _c_list("int", "REFERENCE_SWITCH",
                     [str(names.index(s)) if s else "-1" for _, _, s, _ in references]),
-            _c_list("double", "REFERENCE_OFFSET", [repr(float(o)) for _, _, _, o in references])]
+            _c_list("double", "REFERENCE_OFFSET",
+                    [repr(0.0 if isinstance(o, str) else float(o)) for _, _, _, o in references]),
+            _c_list("int", "REFERENCE_OFFSET_PARAMETER",     # an offset a parameter holds
+                    [str(names.index(o)) if isinstance(o, str) else "-1"
+                     for _, _, _, o in references])]
 
 
 def _terrain_resource(case) -> str:

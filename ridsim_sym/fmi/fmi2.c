@@ -435,7 +435,8 @@ static int set_up(Instance* m) {
   }
   if (met && evaluate(m) == 0) {
     for (k = 0; k < N_REFERENCES; ++k)
-      m->p[REFERENCE_PARAMETER[k]] = m->y[REFERENCE_OUTPUT[k]] + REFERENCE_OFFSET[k];
+      m->p[REFERENCE_PARAMETER[k]] = m->y[REFERENCE_OUTPUT[k]] + REFERENCE_OFFSET[k]
+          + (REFERENCE_OFFSET_PARAMETER[k] >= 0 ? m->p[REFERENCE_OFFSET_PARAMETER[k]] : 0.0);
     for (k = 0; k < N_REFERENCES; ++k)
       if (REFERENCE_SWITCH[k] >= 0) m->p[REFERENCE_SWITCH[k]] = 0.0;
     m->evaluated = 0;

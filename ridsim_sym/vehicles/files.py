@@ -81,13 +81,14 @@ def _scales(check, where, value):
 
 
 def _factor_range(check, where, band):
-    """An estimate's range: [low, high] factors on its value, 0 < low < 1 < high <= 100."""
+    """An estimate's range: [low, high] factors on its value, 0 < low <= 1 <= high <= 100 and
+    low < high (one end may be the value itself: a reading that bounds the range)."""
     if (not isinstance(band, list) or len(band) != 2
             or not all(isinstance(x, (int, float)) and not isinstance(x, bool)
                        and math.isfinite(x) for x in band)
-            or not 0 < band[0] < 1 < band[1] <= 100):
-        check.fail(where, f"must be [low, high] factors on the value with 0 < low < 1 < "
-                          f"high <= 100, got {band!r}")
+            or not (0 < band[0] <= 1 <= band[1] <= 100 and band[0] < band[1])):
+        check.fail(where, f"must be [low, high] factors on the value with 0 < low <= 1 <= "
+                          f"high <= 100 and low < high, got {band!r}")
 
 
 def _fitted_ranges(check, where, value):
@@ -225,7 +226,7 @@ ESTIMATE = Schema({
     "parameters": ("str", None, False, "the model parameters it sets (a name or a glob, e.g. "
                                        "shock?_damper_scale): what `validate --bands` varies"),
     "range": ("any", None, False, "[low, high]: its plausible range as factors on the value "
-                                  "(low < 1 < high), sampled by `validate --bands`"),
+                                  "(low <= 1 <= high, low < high), sampled by `validate --bands`"),
     "range_reason": ("str", None, False, "why the range is as wide as it is (or why the "
                                          "estimate is not sampled)"),
 })

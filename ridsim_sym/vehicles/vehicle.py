@@ -26,7 +26,8 @@ class Vehicle:
     # Parameters that are the model's own state at static equilibrium (the track's initial loop
     # length, a bump stop's position measured from the static one): (parameter, output, switch,
     # offset). The pipeline settles with every switch = 1 (switch may be None), sets the
-    # parameter to the output's value there plus offset, and settles again with switches = 0.
+    # parameter to the output's value there plus offset (a number, or the name of the parameter
+    # that holds it: a stop's clearance), and settles again with switches = 0.
     references: list = field(default_factory=list)
     # Parameters adjusted until an output takes a value at static equilibrium (the zero-force
     # c.g. height, until the static c.g. height is the measured one): (parameter, output, value).
