@@ -323,7 +323,8 @@ class _Runs:
             values["V"] = run["speed_kmh"] / 3.6
             case.p = case.model.p(values)
             window = tuple(run["window_s"]) if "window_s" in run else None
-            self.memo[key] = pipeline.run(case, run["duration_s"], window=window)[3]
+            self.memo[key] = pipeline.run(case, run["duration_s"], window=window,
+                                          metrics_only=True)[3]
             self.count += 1
         return self.memo[key]
 

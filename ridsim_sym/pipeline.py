@@ -14,6 +14,7 @@ from .components.terrain import terrain_key
 from .core.compile import cache_dir, compiler
 from .errors import InputError, SolveError
 from .ride import ride_metrics
+from .ride.metrics import metric_outputs
 from .ride.absorbed_power import DEFAULT_FORM
 from .solvers import CompiledModel, build, natural_modes, simulate, static_equilibrium
 from .solvers.compiled import CourseFunctions
@@ -298,13 +299,15 @@ def check_course_scale(profile: Profile, spec: dict):
 
 
 def run(case: Case, t_end: float, dt_out=1 / 150, rtol=RIDE_RTOL, atol=None, progress=None,
-        integrator=INTEGRATOR, window=None, absorbed_power=DEFAULT_FORM):
+        integrator=INTEGRATOR, window=None, absorbed_power=DEFAULT_FORM, metrics_only=False):
     """Settle on flat ground, then cross the course; returns (result, equilibrium, modes, metrics).
     atol defaults to rtol / 100 (m, rad and their rates); `window` (start, stop) s: the metrics
     of that part of the run (ride.trace_metrics); `absorbed_power`: the form absorbed_power_w
     is taken by (both are in the metrics). A course run at 0 km/h is refused (the vehicle
     would stand before the course and every metric be 0); a run whose seat or hull peak passes
-    IMPLAUSIBLE_PEAK_G ends with a SolveError (status "implausible", the run kept)."""
+    IMPLAUSIBLE_PEAK_G ends with a SolveError (status "implausible", the run kept).
+    `metrics_only`: the result keeps only the outputs the metrics read (a limit search's runs:
+    ride.metric_outputs), evaluated without the rest."""
     speed = case.p[case.model.parameters.names.index("V")]
     if speed <= 0 and np.ptp(case.course.y) > 0:
         raise _named(case, f"a run over {case.course.name} at 0 km/h stands still before the "
@@ -315,7 +318,8 @@ def run(case: Case, t_end: float, dt_out=1 / 150, rtol=RIDE_RTOL, atol=None, pro
     LOG.info("static equilibrium: residual %.2e; slowest mode %.3f Hz; integrating %.3g s with "
              "%s (rtol %g)", settled.residual, float(min(linear.f_hz)), t_end, integrator, rtol)
     result = simulate(case.model, case.p, settled.q, t_end, dt_out=dt_out, max_step=max_step(case),
-                      rtol=rtol, atol=atol, progress=progress, integrator=integrator)
+                      rtol=rtol, atol=atol, progress=progress, integrator=integrator,
+                      outputs=metric_outputs(case.model.output_names) if metrics_only else None)
     LOG.info("integrated in %.3f s: %s right-hand sides, %s Jacobians; status %s", result.wall_s,
              result.stats.get("nfevals"), result.stats.get("njevals"), result.status)
     metrics = ride_metrics(result, window=window, form=absorbed_power)

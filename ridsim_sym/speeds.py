@@ -363,7 +363,7 @@ def run_at(prepared, plan: RunPlan, v_kmh) -> dict:
     case = replace(prepared, p=prepared.p.copy())
     case.p[prepared.model.parameters.names.index("V")] = v_kmh * pipeline.KMH
     t_end, window = plan.window(v_kmh)
-    return pipeline.run(case, t_end, window=window)[3]
+    return pipeline.run(case, t_end, window=window, metrics_only=True)[3]
 
 
 def drive(search, evaluate):

@@ -335,10 +335,14 @@ class Equations:
                                          f"the abscissa where input {entry.name} acts")
         return replace(self, model=model)
 
-    def outputs_function(self) -> ca.Function:
-        exprs = [o.expr for o in self.model.outputs.values()]
+    def outputs_function(self, names=None) -> ca.Function:
+        """The named outputs (all of them, or `names`, in that order) at (t, q, qd, qdd, p)."""
+        chosen = (list(self.model.outputs.values()) if names is None
+                  else [self.model.outputs[name] for name in names])
+        exprs = [o.expr for o in chosen]
         values, = self.resolve(ca.vertcat(*exprs) if exprs else ca.SX(0, 1))
-        return ca.Function("outputs", [self.t, self.q, self.qd, self.qdd, self.p], [values],
+        return ca.Function("outputs" if names is None else "outputs_subset",
+                           [self.t, self.q, self.qd, self.qdd, self.p], [values],
                            ["t", "q", "qd", "qdd", "p"], ["y"])
 
     def energy_function(self) -> ca.Function:

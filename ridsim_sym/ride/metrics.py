@@ -57,6 +57,16 @@ def power_key(form: str, hull=False) -> str:
     return f"{'hull_' if hull else ''}absorbed_power_{form.replace('-', '_')}_w"
 
 
+TRACES = ("seat_acc_y", "seat_acc_x", "hull_acc_y", "pitch_acc")   # what trace_metrics reads
+ACTUATOR_TRACES = ("_actuator_force", "_actuator_power", "_actuator_command")   # and of a unit
+
+
+def metric_outputs(names) -> list[str]:
+    """Of the output `names`, those trace_metrics reads: a run whose result serves only its
+    metrics evaluates these alone (simulate's `outputs`)."""
+    return [n for n in names if n in TRACES or n.endswith(ACTUATOR_TRACES)]
+
+
 def trace_metrics(t, outputs, cutoff=25.0, window=None, form=DEFAULT_FORM) -> dict:
     """The metric set of the CLI contract from the output traces on the grid t: peak and rms
     after the 25 Hz low-pass (as the field data); ISO 2631 weighting and absorbed power act on

@@ -49,6 +49,7 @@ class CompiledModel:
     functions: CourseFunctions
     build_info: dict
     _integrators: dict = field(default_factory=dict, repr=False)
+    _subsets: dict = field(default_factory=dict, repr=False)
 
     @property
     def course(self) -> Profile | None:
@@ -94,6 +95,16 @@ class CompiledModel:
             self.functions.update(compiled)
             self.build_info.setdefault("libraries", []).append(info)
         return self.functions[name]             # (installs the course)
+
+    def outputs_subset(self, names: tuple) -> ca.Function:
+        """The outputs `names` alone, on the VM (built once per set): what a run that wants
+        only its metrics evaluates instead of the compiled full set (the ride metrics'
+        accelerations are a few dozen operations of q, qd and qdd; the full set carries every
+        contact and the track's loop again)."""
+        self.install()
+        if names not in self._subsets:
+            self._subsets[names] = self.equations.outputs_function(list(names))
+        return self._subsets[names]
 
     def integrator(self, kind: str, n_points: int, dt: float, options: dict) -> ca.Function:
         """A SUNDIALS integrator over the local grid dt, 2 dt, ..., n_points dt (reused by

@@ -36,10 +36,11 @@ FALLBACK = {"cvode": "cvodes"}
 
 
 def simulate(model, p, q0, t_end, qd0=None, dt_out=1 / 150, max_step=None, rtol=1e-6,
-             atol=1e-8, segment_s=0.5, progress=None, integrator=DEFAULT) -> Result:
+             atol=1e-8, segment_s=0.5, progress=None, integrator=DEFAULT, outputs=None) -> Result:
     """Integrate from (q0, qd0) at t = 0 to t_end; outputs every dt_out (150 Hz as the field data).
     `progress(t_done, t_end)`, when given, is called after every segment. `integrator`: one of
-    solvers.integrators.INTEGRATORS."""
+    solvers.integrators.INTEGRATORS. `outputs`: the named outputs the result keeps (default
+    all; a limit search's runs keep what their metrics read)."""
     if not (t_end > 0 and np.isfinite(t_end)):
         raise InputError(f"t_end must be a positive number of seconds, got {t_end}")
     n = model.n
@@ -101,7 +102,7 @@ def simulate(model, p, q0, t_end, qd0=None, dt_out=1 / 150, max_step=None, rtol=
                  solver_warnings=sum("WARNING" in line for line in printed),
                  fallback_segments=fallback_segments)
     result = Result(t, X[:n].T, qd.T, Z.T, list(model.coordinate_names),
-                    evaluate_outputs(model, t, X[:n], X[n:], Z, p),
+                    evaluate_outputs(model, t, X[:n], X[n:], Z, p, outputs),
                     model.parameters.as_dict(p), stats, wall, status, message,
                     described(model), parameter_info(model))
     if status != "ok":
@@ -123,11 +124,14 @@ def parameter_info(model) -> dict:
                      "description": p.doc} for p in model.parameters}
 
 
-def evaluate_outputs(model, t, q, qd, qdd, p) -> dict[str, np.ndarray]:
-    """All named outputs on the grid, evaluated in one vectorised call."""
-    names = model.output_names
+def evaluate_outputs(model, t, q, qd, qdd, p, names=None) -> dict[str, np.ndarray]:
+    """The named outputs on the grid (all, or `names`: model.outputs_subset), evaluated in one
+    vectorised call."""
+    function = (model.functions["outputs"] if names is None
+                else model.outputs_subset(tuple(names)))
+    names = model.output_names if names is None else list(names)
     if not names:
         return {}
-    mapped = model.functions["outputs"].map(len(t))
+    mapped = function.map(len(t))
     y = np.array(mapped(t[None, :], q, qd, qdd, np.repeat(p[:, None], len(t), axis=1)))
     return {name: y[i] for i, name in enumerate(names)}
