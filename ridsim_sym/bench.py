@@ -38,6 +38,7 @@ from pathlib import Path
 import numpy as np
 
 from . import pipeline
+from .errors import InputError
 from .solvers.integrators import DEFAULT, INTEGRATORS, integrator as make_integrator
 
 MICROVAX_S = {"obstacle-6in": 293.0, "lete48": 6188.0}
@@ -246,6 +247,48 @@ def scaling(times=(2.5, 5.0, 20.0)):
                      "nfevals": result.stats["nfevals"], "rhs_us": rhs_s * 1e6,
                      "jacobian_us": jac_s * 1e6, "coordinates": case.model.n})
     return rows
+
+
+# The NRMM job `bench --scaling` times on one and two workers and on Dask: m113a1-B's ride
+# limits on 2 and 3 in (two seeds each) and its 10 in shock limit, five searches of about 25
+# runs, about a minute on one core: long enough that starting the workers is a few per cent.
+SCALING_JOB = {"vehicle": HEADLINE[0], "rms_in": (2.0, 3.0), "heights_in": (10.0,), "seeds": 2}
+
+
+def parallel_scaling(executors=None) -> dict:
+    """One NRMM job (SCALING_JOB) on each executor (default: a local pool of 1 and of 2
+    workers, and a local Dask cluster of 2 where Dask is installed), each from its own empty
+    archive: the wall times, the parallel efficiency T_1 / (n T_n) of each n-worker executor
+    against the one-worker pool, and whether every executor found the same limits (they
+    must: each search is deterministic)."""
+    from .nrmm import plan_nrmm, run_nrmm
+    from .solvers.executors import DaskCluster, LocalPool
+    if executors is None:
+        executors = [LocalPool(1), LocalPool(2)]
+        try:
+            executors.append(DaskCluster(None, 2))
+        except InputError:                       # Dask is an extra: said in the report
+            pass
+    plan = plan_nrmm(SCALING_JOB["vehicle"], rms_in=SCALING_JOB["rms_in"],
+                     heights_in=SCALING_JOB["heights_in"], seeds=SCALING_JOB["seeds"])
+    rows, limits = [], []
+    with tempfile.TemporaryDirectory() as folder:
+        for k, executor in enumerate(executors):
+            start = time.perf_counter()
+            report = run_nrmm(plan, Path(folder) / f"job{k}.h5", executor)
+            wall = time.perf_counter() - start
+            limits.append([row["by_seed"] for row in report["ride"]]
+                          + [row["speed_kmh"] for row in report["shock"]])
+            rows.append({"executor": executor.name, "workers": executor.workers,
+                         "wall_s": wall, "runs": report["runs"],
+                         "searches": report["searches"]})
+    one = next((r["wall_s"] for r in rows if r["executor"].startswith("local pool, 1 ")), None)
+    for row in rows:
+        row["efficiency"] = None if one is None else one / (row["workers"] * row["wall_s"])
+    return {"job": {key: list(v) if isinstance(v, tuple) else v
+                    for key, v in SCALING_JOB.items()},
+            "executors": rows, "same_limits": all(l == limits[0] for l in limits),
+            "dask": any(r["executor"].startswith("local Dask") for r in rows)}
 
 
 def run(names=("obstacle-6in", "lete48"), repeats=3, with_scaling=True):

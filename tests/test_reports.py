@@ -1,6 +1,7 @@
 """The report machinery of `validate` and `bench`, on small models (the full runs are figures,
 not tests)."""
 import json
+from pathlib import Path
 from types import SimpleNamespace
 
 import h5py
@@ -89,3 +90,24 @@ def test_the_run_cost_split_adds_up_and_its_compiled_part_is_the_run_states():
     assert split["rhs_s"] == approx(result.stats["nfevals"] * rhs_s)
     assert where_the_time_goes(dict(row, residual_wall_s=None, jacobian_wall_s=None), rhs_s,
                                jac_s)["integrator_s"] is None        # CasADi's own integrators
+
+
+def test_bench_scaling_runs_one_nrmm_job_on_each_executor_and_finds_the_same_limits(
+        monkeypatch, capsys):
+    """bench --scaling's parallel part (bench.parallel_scaling) on a small job: the two-axle
+    example's ride limit on one course sample and a shock limit, on pools of 1 and 2 workers:
+    the same limits on both, the efficiency T_1 / (n T_n) of each (1 for the one-worker pool by
+    definition), and the command prints it and refuses --quick with --scaling in one line."""
+    from ridsim_sym import bench
+    from ridsim_sym.cli import main
+    from ridsim_sym.solvers.executors import LocalPool
+    vehicle = str(Path(__file__).resolve().parents[1] / "examples" / "two-axle.toml")
+    monkeypatch.setattr(bench, "SCALING_JOB", {"vehicle": vehicle, "rms_in": (2.0,),
+                                               "heights_in": (10.0,), "seeds": 1})
+    report = bench.parallel_scaling([LocalPool(1), LocalPool(2)])
+    assert report["same_limits"] and not report["dask"]
+    one, two = report["executors"]
+    assert one["efficiency"] == approx(1.0) and one["runs"] == two["runs"] > 2
+    assert two["efficiency"] == approx(one["wall_s"] / (2 * two["wall_s"]))
+    assert main(["bench", "--quick", "--scaling"]) == 2
+    assert "two different benchmarks" in capsys.readouterr().err

@@ -9,14 +9,27 @@ def add(sub):
                                          "and sympy")
     json_option(bench)
     bench.add_argument("--quick", action="store_true", help="the 6-inch case only, one repeat")
+    bench.add_argument("--scaling", action="store_true",
+                       help="scaling alone: one NRMM job on 1 and 2 workers and a local Dask "
+                            "cluster of 2 (the parallel efficiency), and a run's cost against "
+                            "the simulated time and the number of stations")
 
 
 def cmd_bench(args):
     from .. import bench
-    report = (bench.run(("obstacle-6in",), repeats=1, with_scaling=False) if args.quick
-              else bench.run())
+    if args.quick and args.scaling:
+        from ..errors import InputError
+        raise InputError("--quick and --scaling are two different benchmarks: give one")
+    if args.scaling:
+        report = {"scaling": bench.scaling(), "parallel": bench.parallel_scaling()}
+    else:
+        report = (bench.run(("obstacle-6in",), repeats=1, with_scaling=False) if args.quick
+                  else bench.run())
     if args.json:
         print(to_json(report))
+        return
+    if args.scaling:
+        _print_scaling(report)
         return
     count = lambda value: "-" if value is None else str(value)
     for c in report["cases"]:
@@ -48,14 +61,31 @@ def cmd_bench(args):
               f"{ivp['nfev']} rhs, {ivp['njev']} Jacobians) and "
               f"{c['speedup_vs_microvax']:.0f}x the MicroVAX ({c['microvax_s']:g} s); "
               f"{c['archive_mb_per_run']:.2f} MB archived per run")
-    for row in report.get("scaling", []):
-        extra = (f", rhs {row['rhs_us']:.0f} us, Jacobian {row['jacobian_us']:.0f} us, "
-                 f"{row['coordinates']} coordinates" if "rhs_us" in row else "")
-        print(f"scaling: {row['vehicle']} ({row['stations']} stations) {row['course']} "
-              f"{row['sim_time_s']:g} s in {row['wall_s']:.3f} s, {row['nfevals']} rhs{extra}")
+    _print_scaling(report)
     a = report["assembly"]
     if a.get("sympy_s"):
         print(f"assembly of M and F (hull + 5 trailing arms): kernel {a['kernel_s'] * 1e3:.1f} ms, "
               f"sympy LagrangesMethod {a['sympy_s']:.2f} s ({a['speedup']:.0f}x); natural "
               f"frequencies agree to {a['max_f_difference_rel']:.1e}")
     print(f"peak memory {report['peak_rss_mb']:.0f} MB")
+
+
+def _print_scaling(report):
+    for row in report.get("scaling", []):
+        extra = (f", rhs {row['rhs_us']:.0f} us, Jacobian {row['jacobian_us']:.0f} us, "
+                 f"{row['coordinates']} coordinates" if "rhs_us" in row else "")
+        print(f"scaling: {row['vehicle']} ({row['stations']} stations) {row['course']} "
+              f"{row['sim_time_s']:g} s in {row['wall_s']:.3f} s, {row['nfevals']} rhs{extra}")
+    parallel = report.get("parallel")
+    if not parallel:
+        return
+    job = parallel["job"]
+    print(f"parallel: nrmm {job['vehicle']} --rms {','.join(f'{v:g}' for v in job['rms_in'])} "
+          f"--heights {','.join(f'{v:g}' for v in job['heights_in'])} --seeds {job['seeds']}"
+          f"{'' if parallel['dask'] else ' (no Dask: pip install ridsim_sym[dask])'}; the "
+          f"same limits on every executor: {'yes' if parallel['same_limits'] else 'NO'}")
+    for row in parallel["executors"]:
+        efficiency = ("-" if row["efficiency"] is None
+                      else f"{100 * row['efficiency']:.0f} %")
+        print(f"  {row['executor']:28s} {row['wall_s']:7.1f} s  {row['runs']} runs  "
+              f"efficiency {efficiency}")
