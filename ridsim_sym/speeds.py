@@ -85,12 +85,10 @@ def speed_search(low, high, limit, tol_kmh=0.2, start=None, slope=None):
     `slope`: with `start`, d log(metric) / d log(speed) where the limit is expected (the
     spectral estimate's, spectral_start): the steps from the start are then Newton's on
     log(metric) against log(speed), the slope the secant's of the last two runs once there are
-    two, aimed BEYOND past the limit so that the step brackets the crossing (_guided)."""
+    two, aimed BEYOND past the limit so that the step brackets the crossing (_from_start)."""
     if start is not None:
-        start = min(max(start, low), high)
-        if slope is not None:
-            return (yield from _guided(low, high, limit, tol_kmh, start, slope))
-        return (yield from _hinted(low, high, limit, tol_kmh, start))
+        return (yield from _from_start(low, high, limit, tol_kmh, min(max(start, low), high),
+                                       slope))
     speeds, values = scan_speeds(low, high), []
     for v in speeds:                     # upwards, one at a time: the runs past the crossing
         m = yield v                      # (the fastest and hardest) are not needed
@@ -119,7 +117,7 @@ def outcome(speed_kmh, note) -> str:
 
 HINT_RATIO = 1.2           # a hinted search's steps from its start towards the crossing
 SPECTRAL_SPEEDS = 24       # the speeds a spectral start is estimated at, over the bracket
-# A guided search's steps (_guided): aimed 3 % past the limit in the metric (about 1 % in speed
+# A guided search's steps (_from_start with a slope): aimed 3 % past the limit in the metric (about 1 % in speed
 # at the slope 2-3 of absorbed power against speed), so that a step whose slope is right
 # brackets the crossing and the bracket is already near the tolerance; each step at most
 # GUIDED_RATIO, the slope kept within GUIDED_SLOPES (a secant across the course's own
@@ -157,23 +155,29 @@ def spectral_start(linear, profile, bracket, absorbed_power=DEFAULT_FORM) -> tup
     return float(speeds[k - 1] * (speeds[k] / speeds[k - 1]) ** w), slope
 
 
-def _guided(low, high, limit, tol_kmh, start, slope):
-    """speed_search from `start` by Newton steps on log(metric) against log(speed) (see there),
-    until two runs bracket the crossing, then _refine."""
+def _from_start(low, high, limit, tol_kmh, start, slope=None):
+    """speed_search from `start` (see there): steps towards the crossing until two runs bracket
+    it, then _refine. Without `slope` each step is x HINT_RATIO; with it, Newton's on
+    log(metric) against log(speed), aimed BEYOND past the limit, the slope the secant's of the
+    last two runs once there are two (and a run within LOG_TOL of the limit ends it)."""
     f = lambda value: math.log(max(value, 1e-300) / limit)
     v = start
     m = yield v
     if m is None:
         return None, f"the run at {v:.2f} km/h failed"
-    slope = min(max(slope, GUIDED_SLOPES[0]), GUIDED_SLOPES[1])
+    if slope is not None:
+        slope = min(max(slope, GUIDED_SLOPES[0]), GUIDED_SLOPES[1])
     while True:
-        if abs(f(m)) <= LOG_TOL:
+        if slope is not None and abs(f(m)) <= LOG_TOL:
             return v, "found"
         if (m >= limit and v <= low) or (m < limit and v >= high):
             return None, (f"exceeds {limit:g} already at {low:g} km/h" if m >= limit
                           else f"stays below {limit:g} up to {high:g} km/h")
-        aim = -f(m) + (BEYOND if m < limit else -BEYOND)      # log(metric) to go, and past
-        ratio = min(max(math.exp(aim / slope), 1 / GUIDED_RATIO), GUIDED_RATIO)
+        if slope is None:
+            ratio = 1 / HINT_RATIO if m >= limit else HINT_RATIO
+        else:
+            aim = -f(m) + (BEYOND if m < limit else -BEYOND)   # log(metric) to go, and past
+            ratio = min(max(math.exp(aim / slope), 1 / GUIDED_RATIO), GUIDED_RATIO)
         u = min(max(v * ratio, low), high)
         n = yield u
         if n is None:
@@ -182,28 +186,8 @@ def _guided(low, high, limit, tol_kmh, start, slope):
             a, fa, b, fb = (u, n, v, m) if u < v else (v, m, u, n)
             return (yield from _refine(a, fa, b, fb, limit, tol_kmh))
         secant = (f(n) - f(m)) / math.log(u / v) if u != v else 0.0
-        if GUIDED_SLOPES[0] <= secant <= GUIDED_SLOPES[1]:
+        if slope is not None and GUIDED_SLOPES[0] <= secant <= GUIDED_SLOPES[1]:
             slope = secant
-        v, m = u, n
-
-
-def _hinted(low, high, limit, tol_kmh, start):
-    v = start
-    m = yield v
-    if m is None:
-        return None, f"the run at {v:.2f} km/h failed"
-    step = 1 / HINT_RATIO if m >= limit else HINT_RATIO
-    while True:
-        if (m >= limit and v <= low) or (m < limit and v >= high):
-            return None, (f"exceeds {limit:g} already at {low:g} km/h" if m >= limit
-                          else f"stays below {limit:g} up to {high:g} km/h")
-        u = min(max(v * step, low), high)
-        n = yield u
-        if n is None:
-            return None, f"the run at {u:.2f} km/h failed"
-        if (n >= limit) != (m >= limit):          # bracketed: below at the lower speed
-            a, fa, b, fb = (u, n, v, m) if u < v else (v, m, u, n)
-            return (yield from _refine(a, fa, b, fb, limit, tol_kmh))
         v, m = u, n
 
 
