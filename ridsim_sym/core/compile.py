@@ -206,7 +206,10 @@ def compile_functions(functions: list[ca.Function], jacobians: list[ca.Function]
     info = {"backend": "c", "compile_s": 0.0, "cached": cached, "library": str(library)}
     if not cached:
         with _build_lock(library):
-            info["cached"] = _verified(library)        # built by another process meanwhile?
+            try:                                       # built by another process meanwhile?
+                info["cached"] = _verified(library)
+            except OSError:                            # (the build below says what is wrong)
+                info["cached"] = False
             if not info["cached"]:
                 start = time.perf_counter()
                 if _announce is not None:
