@@ -14,8 +14,8 @@ from .components.terrain import terrain_key
 from .core.compile import cache_dir, compiler
 from .errors import InputError, SolveError
 from .ride import ride_metrics
-from .ride.metrics import metric_outputs
 from .ride.absorbed_power import DEFAULT_FORM
+from .ride.metrics import metric_outputs
 from .solvers import CompiledModel, build, natural_modes, simulate, static_equilibrium
 from .solvers.compiled import CourseFunctions
 from .solvers.modes import UnstableEquilibrium
