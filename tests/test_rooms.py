@@ -21,9 +21,10 @@ FLOORS = [
     ("solvers",),                      # equilibrium, modes, integration of any assembled model
     ("pipeline",),                     # a vehicle's jobs end to end
     ("speeds", "sensitivities", "study", "validate", "fmi", "control"),
-    ("nrmm", "bands", "bench"),
-    ("limit_bands", "calibrate", "optimize"),   # a limit's interval; a fit to the user's
-                                                # runs; a design by optimisation
+    ("nrmm", "bands"),
+    ("limit_bands", "calibrate", "optimize", "bench"),   # a limit's interval; a fit to the
+                                                # user's runs; a design by optimisation; the
+                                                # benchmarks (bench --scaling times nrmm jobs)
     ("cli",),                          # the command line: one module per command
     ("__main__",),
 ]
