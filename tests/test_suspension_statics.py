@@ -50,7 +50,7 @@ def mixed_vehicle():
 @pytest.fixture(scope="module")
 def mixed():
     model, mass = mixed_vehicle()
-    return build(model), mass
+    return build(model, compile_c=False), mass        # 0.5 s at rest: a compile would cost more
 
 
 def test_mixed_vehicle_settles_and_its_wheel_loads_carry_the_weight(mixed):

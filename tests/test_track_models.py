@@ -243,8 +243,9 @@ def lifted_track_model():
 
 def test_track_model_1_off_the_ground_conserves_energy():
     """Belt stretched 5 mm beyond L0 (T = T0 + K_tr max(L - L0, 0) is a potential); the wheels
-    start displaced. IDAS at rtol 1e-9 keeps the energy to 1e-6 of its swing."""
-    model = build(lifted_track_model())
+    start displaced. IDAS at rtol 1e-9 keeps the energy to 1e-6 of its swing. (On CasADi's VM:
+    a model of its own, whose compile would cost ten times its run.)"""
+    model = build(lifted_track_model(), compile_c=False)
     names = model.parameters.names
     q0 = np.array([0.0, 0.0, -0.03, 0.02])
     loop = model.output_names.index("track_loop_length")
@@ -270,7 +271,7 @@ def test_vehicle_track_model_4_springs_are_linear_between_wheels():
               for i, a in ((1, 0.7), (2, 0.0), (3, -0.7))]
     Track(m, "4", (hull.point(1.9, -0.4), 0.24), (hull.point(-1.9, -0.5), 0.22),
           [(w.center, 0.3) for w in wheels], course("flat"), TrackData())
-    model = build(m)
+    model = build(m, compile_c=False)          # two evaluations: not worth a compile
     p = model.p()
     index = model.output_names.index
     outputs = model.functions["outputs"]
