@@ -304,8 +304,8 @@ def _build_lock(library: Path):
     """Held while `library` is checked and built: a second process that needs the same library
     (an NRMM job's or a test run's workers on a cold cache) waits for the first's build and
     loads it, instead of compiling it again. An flock on `<name>.lock` beside it, released if
-    the builder dies; none where the cache cannot take the lock file or there is no flock (the
-    builds then race, and the atomic replace keeps one)."""
+    the builder dies; none where the cache cannot take the lock file, there is no flock or the
+    file system refuses it (the builds then race, and the atomic replace keeps one)."""
     handle = None
     if fcntl is not None:
         try:
@@ -317,7 +317,11 @@ def _build_lock(library: Path):
         yield
         return
     with handle:
-        fcntl.flock(handle.fileno(), fcntl.LOCK_EX)
+        try:
+            fcntl.flock(handle.fileno(), fcntl.LOCK_EX)
+        except OSError:                  # a file system without locks (some network mounts)
+            yield
+            return
         try:
             yield
         finally:
