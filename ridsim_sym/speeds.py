@@ -159,7 +159,7 @@ def _from_start(low, high, limit, tol_kmh, start, slope=None):
     """speed_search from `start` (see there): steps towards the crossing until two runs bracket
     it, then _refine. Without `slope` each step is x HINT_RATIO; with it, Newton's on
     log(metric) against log(speed), aimed BEYOND past the limit, the slope the secant's of the
-    last two runs once there are two (and a run within LOG_TOL of the limit ends it)."""
+    last two runs once there are two (and a run within LOG_TOL above the limit ends it)."""
     f = lambda value: math.log(max(value, 1e-300) / limit)
     v = start
     m = yield v
@@ -168,7 +168,9 @@ def _from_start(low, high, limit, tol_kmh, start, slope=None):
     if slope is not None:
         slope = min(max(slope, GUIDED_SLOPES[0]), GUIDED_SLOPES[1])
     while True:
-        if slope is not None and abs(f(m)) <= LOG_TOL:
+        # at the limit or within LOG_TOL above it: found (just below it is not: the metric may
+        # level off under the limit and never reach it, as on random:1in:2 from 57 to 64 km/h)
+        if slope is not None and 0 <= f(m) <= LOG_TOL:
             return v, "found"
         if (m >= limit and v <= low) or (m < limit and v >= high):
             return None, (f"exceeds {limit:g} already at {low:g} km/h" if m >= limit

@@ -163,7 +163,8 @@ def test_a_search_guided_by_the_slope_brackets_in_a_step_and_ends_within_the_tol
     crossing at 20 km/h): with the right slope one Newton step aimed past the limit brackets
     the crossing, and the search ends within the tolerance in at most 4 runs, fewer than the
     hinted search's HINT_RATIO steps from a start far off, never more; with a wrong slope (4, 0.8) the secant takes over and it
-    still ends there; from a start within LOG_TOL it ends at once."""
+    still ends there; from a start within LOG_TOL above the limit it ends at once, and a metric
+    that levels off just under the limit is not taken for a crossing."""
     from ridsim_sym.speeds import LOG_TOL, drive, speed_search
     calls = []
 
@@ -171,10 +172,15 @@ def test_a_search_guided_by_the_slope_brackets_in_a_step_and_ends_within_the_tol
         calls.append(v)
         return (v / 20.0) ** 2
 
+    # a metric that levels off just under the limit (0.2 % below) is never "found"
+    plateau = lambda v: min((v / 20.0) ** 2, 0.998)
+    assert drive(speed_search(3.0, 64.0, 1.0, 0.2, start, slope), plateau) == (
+        None, "stays below 1 up to 64 km/h")
+
     speed, note = drive(speed_search(3.0, 64.0, 1.0, 0.2, start, slope), metric)
     assert note == "found" and speed == pytest.approx(20.0, abs=0.2)
     guided = len(calls)
-    if abs(2 * np.log(start / 20.0)) <= LOG_TOL:
+    if 0 <= 2 * np.log(start / 20.0) <= LOG_TOL:
         assert guided == 1
         return
     below, above = [v < 20.0 for v in calls[:2]]
