@@ -282,13 +282,14 @@ def parallel_scaling(executors=None) -> dict:
             rows.append({"executor": executor.name, "workers": executor.workers,
                          "wall_s": wall, "runs": report["runs"],
                          "searches": report["searches"]})
-    one = next((r["wall_s"] for r in rows if r["executor"].startswith("local pool, 1 ")), None)
+    serial = [row["wall_s"] for row, executor in zip(rows, executors)
+              if isinstance(executor, LocalPool) and executor.workers == 1]
     for row in rows:
-        row["efficiency"] = None if one is None else one / (row["workers"] * row["wall_s"])
+        row["efficiency"] = serial[0] / (row["workers"] * row["wall_s"]) if serial else None
     return {"job": {key: list(v) if isinstance(v, tuple) else v
                     for key, v in SCALING_JOB.items()},
             "executors": rows, "same_limits": all(l == limits[0] for l in limits),
-            "dask": any(r["executor"].startswith("local Dask") for r in rows)}
+            "dask": any(isinstance(executor, DaskCluster) for executor in executors)}
 
 
 def run(names=("obstacle-6in", "lete48"), repeats=3, with_scaling=True):

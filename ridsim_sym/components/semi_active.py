@@ -93,14 +93,12 @@ class SemiActive:
         if needs and ends is None:
             raise InputError(f"semi_active control {self.control!r} needs the unit's hull and "
                              "wheel ends (a rectilinear unit or a station's vertical unit)")
-        v_b = v_w = None
-        for name in needs:
-            point = ends[0] if name == "hull" else ends[1]
-            reading = sensed(model, f"{prefix}_{name}", model.velocity(point)[1], "m/s",
-                             f"{doc}: the {name} end's vertical velocity", self.delay_s,
-                             self.noise_rms, self.noise_hz, self.seed)
-            v_b, v_w = (reading, v_w) if name == "hull" else (v_b, reading)
-        command = self._command(model, p, rate, F_min, F_max, v_b, v_w)
+        readings = {name: sensed(model, f"{prefix}_{name}", model.velocity(point)[1], "m/s",
+                                 f"{doc}: the {name} end's vertical velocity", self.delay_s,
+                                 self.noise_rms, self.noise_hz, self.seed)
+                    for name, point in zip(("hull", "wheel"), ends or ()) if name in needs}
+        command = self._command(model, p, rate, F_min, F_max, readings.get("hull"),
+                                readings.get("wheel"))
         if self.lag_s > 0:
             lag = p("lag", self.lag_s, "s", 1e-4, 10.0, "semi-active valve time constant")
             valve = model.state(f"{prefix}_valve", "-", prefix, f"{doc}: semi-active valve "
