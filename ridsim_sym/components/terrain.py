@@ -31,7 +31,7 @@ from pathlib import Path
 import casadi as ca
 import numpy as np
 
-from ..core.compile import c_external, c_library, compiler
+from ..core.compile import KERNEL_CFLAGS, c_external, c_library, compiler
 from ..errors import InputError
 from ..inputs import read_text
 from .forces import identifier, validated_points
@@ -233,7 +233,7 @@ def terrain_kernel(prefix, macros, defines, templates) -> list[ca.Function] | No
 def _kernel(prefix, macros, defines, templates) -> list[ca.Function] | None:
     body = "\n".join([*_NUMBER_TYPES, *defines, PIECES_C.read_text(),
                       *(Path(t).read_text() for t in templates)])
-    digest = hashlib.sha1((repr(macros) + body).encode()).hexdigest()[:10]
+    digest = hashlib.sha1((repr(macros) + " ".join(KERNEL_CFLAGS) + body).encode()).hexdigest()[:10]
     names = {macro: f"{prefix}_{macro.lower()}_{digest}" for macro in macros}
     header = "\n".join(f"#define {level}{macro}{suffix.upper()} {jac}{name}{suffix}"
                        for macro, name in names.items() for suffix in _INTERFACE

@@ -49,6 +49,13 @@ except ImportError:                   # (Windows) no build lock: see _build_lock
 from ..errors import InputError
 
 CFLAGS = ["-O1", "-fPIC", "-shared"]
+# The hand-written kernels (c_external: the contacts' rays and radial springs, the track loop)
+# are small and called thousands of times a run: the track loop's values take 2.5-3.5 us a call
+# at -O3 against 5.6-7.6 us at -O1, its Jacobian (forward differentiation along 14 directions,
+# which -O3 inlines and vectorises) 30-33 us against 91-100 us, for a second of compiling. The
+# generated model code stays at -O1, where gcc's time on its large functions is what counts.
+KERNEL_CFLAGS = ["-O3"]
+KERNEL_UNIT = "external_"             # generated_sources' name for a kernel's unit
 _compile_count = 0
 _compile_seconds = 0.0
 _loaded: dict[str, dict[str, ca.Function]] = {}
@@ -237,7 +244,7 @@ def library_key(functions: list[ca.Function], jacobians: list[ca.Function] = ())
     after it)."""
     digest = hashlib.sha256()
     digest.update(ca.__version__.encode())
-    digest.update(" ".join(CFLAGS).encode())
+    digest.update(" ".join(CFLAGS + KERNEL_CFLAGS).encode())
     for f in [*functions, *jacobians]:
         digest.update(f.serialize().encode())
     return "ridsim_" + digest.hexdigest()[:24]
@@ -255,7 +262,7 @@ def generated_sources(functions: list[ca.Function], key: str) -> dict[str, str]:
     called = {source for name, source in _c_sources.items()
               if f"int {name}(const casadi_real** arg" in code}
     return {f"{key}.c": code,
-            **{f"external_{k}.c": src for k, src in enumerate(sorted(called))}}
+            **{f"{KERNEL_UNIT}{k}.c": src for k, src in enumerate(sorted(called))}}
 
 
 def build_library(library: Path, sources: dict[str, str], flags=()):
@@ -280,14 +287,14 @@ def _build(library: Path, sources: dict[str, str], flags=()):
             for name, text in sources.items():
                 Path(work, name).write_text(text)
             built = Path(work) / library.name
-            try:
-                units = [name for name in sources if name.endswith(".c")]   # (not headers)
-                run = subprocess.run([compiler(), *CFLAGS, *flags, *units, "-o", str(built),
-                                      "-lm"], cwd=work, capture_output=True, text=True)
-            except OSError as error:
-                raise RuntimeError(f"C compilation failed: {error}") from None
-            if run.returncode != 0 or not built.is_file():
-                raise RuntimeError(f"C compilation failed: {run.stderr.strip()[:500]}")
+            units = [name for name in sources if name.endswith(".c")]       # (not headers)
+            kernels = [name for name in units if name.startswith(KERNEL_UNIT)]
+            for unit in kernels:                      # at KERNEL_CFLAGS, linked in as objects
+                _compile([*flags, *KERNEL_CFLAGS, "-c", unit, "-o", unit[:-2] + ".o"], work)
+            _compile([*flags, *(u for u in units if u not in kernels),
+                      *(u[:-2] + ".o" for u in kernels), "-o", str(built), "-lm"], work)
+            if not built.is_file():
+                raise RuntimeError("C compilation failed: the compiler wrote no library")
             record = Path(work) / (library.name + ".sha256")
             record.write_text(hashlib.sha256(built.read_bytes()).hexdigest() + "\n")
             os.replace(record, library.with_name(record.name))
@@ -328,6 +335,17 @@ def _build_lock(library: Path):
             fcntl.flock(handle.fileno(), fcntl.LOCK_UN)
 
 
+def _compile(arguments, folder):
+    """The compiler with CFLAGS and `arguments` in `folder`; a RuntimeError if it fails."""
+    try:
+        run = subprocess.run([compiler(), *CFLAGS, *arguments], cwd=folder, capture_output=True,
+                             text=True)
+    except OSError as error:
+        raise RuntimeError(f"C compilation failed: {error}") from None
+    if run.returncode != 0:
+        raise RuntimeError(f"C compilation failed: {run.stderr.strip()[:500]}")
+
+
 def _remove_stale_builds(folder: Path):
     """Build folders (tmp*) older than STALE_BUILD_S: left by a build that was interrupted."""
     now = time.time()
@@ -350,7 +368,7 @@ def c_library(name: str, source: str) -> Path | None:
         if not _verified(library):
             with _build_lock(library):
                 if not _verified(library):
-                    _build(library, {f"{name}.c": source})
+                    _build(library, {f"{name}.c": source}, KERNEL_CFLAGS)
     except (RuntimeError, OSError) as error:
         log.warning("%s; %s runs on CasADi's virtual machine", error, name)
         return None
