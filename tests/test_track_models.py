@@ -221,6 +221,50 @@ def test_loop_on_the_c_surface_equals_the_look_up_and_so_does_its_jacobian(bridg
         np.testing.assert_allclose(D, reference, rtol=1e-9, atol=1e-9 * np.abs(reference).max())
 
 
+@pytest.mark.skipif(compiler() is None, reason="no C compiler")
+@pytest.mark.parametrize("road_wheels", [5, 6])
+@pytest.mark.parametrize("bridging", [False, True])
+def test_c_loop_equals_the_formulas_and_so_does_its_jacobian(road_wheels, bridging):
+    """track_loop.c against the CasADi formulas it replaces (the loop on the C surface, its
+    Jacobian by the chain rule through placeholder heights), values and Jacobian to 1e-11,
+    in the formulas' sparsity: on flat ground (every span on the ground), over the 6" and 8"
+    half-rounds (feelers and spans lifted, wheels in and above them) and along LETE48, the
+    M113A1's layout and a six-wheel one."""
+    from ridsim_sym.components.terrain import run_time_surface
+    from ridsim_sym.components.track import _loop_kernel, _loop_on_kernel
+    n = road_wheels + 2
+    C, R = ca.SX.sym("C", 2, n), ca.SX.sym("R", n)
+    rng = np.random.default_rng(road_wheels)
+    radii = [0.2222] + [0.3048] * road_wheels + [0.2438]
+    for name, shifts in (("flat", [0.0]), ("half-round-6in", np.linspace(-1.6, 1.6, 9)),
+                         ("half-round-8in", np.linspace(-1.6, 1.6, 9)),
+                         ("lete48", np.linspace(5.0, 60.0, 9))):
+        course(name).install()
+        fast, D = _loop_on_kernel(C, R, run_time_surface(), 16, bridging)
+        formulas = ca.Function("formulas", [C, R], [*fast, D])
+        values = _loop_kernel(n, 16, bridging)
+        with_jacobian = _loop_kernel(n, 16, bridging, D.sparsity())
+        assert values is not None and with_jacobian is not None
+        for shift in shifts:
+            # the M113A1's stations, or six 0.62 m apart (no two wheels overlap: the belt
+            # of overlapping wheels is not defined, and both give NaN)
+            front, rear, idler, sprocket = ((1.327, -1.347, -2.005, 1.981) if road_wheels == 5
+                                            else (1.4, -1.7, -2.4, 2.05))
+            xs = np.linspace(front, rear, road_wheels) + shift
+            wheels = np.column_stack([xs, 0.3048 - 0.02 + (shift != 0) * rng.uniform(
+                -0.03, 0.15, road_wheels)])
+            loop = np.array([[idler + shift, 0.397], *wheels[::-1], [sprocket + shift, 0.522]])
+            centers = ca.DM(loop).T
+            reference = formulas(centers, radii)
+            for ours in (values(centers, radii), with_jacobian(centers, radii)):
+                for a, b in zip(ours, reference):
+                    assert a.sparsity() == b.sparsity()
+                    scale = max(1.0, float(np.abs(np.array(b)).max()))
+                    np.testing.assert_allclose(np.array(a), np.array(b), rtol=0,
+                                               atol=1e-11 * scale)
+            assert len(reference) == 12 and float(ca.mmax(ca.fabs(reference[-1]))) > 0
+
+
 @pytest.mark.parametrize("height", [-1.0, 10.0])
 def test_loop_is_finite_for_a_wheel_deep_in_or_far_above_the_terrain(height):
     L, pulls = m113a1_loop(course("half-round-6in"), wheel1=(0.1, height))

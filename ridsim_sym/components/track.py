@@ -46,12 +46,13 @@ from taut to slack, whose slope to the next slacker point is at most K_tr.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from pathlib import Path
 
 import casadi as ca
 import numpy as np
 
 from ..core import never_inlined
-from .terrain import run_time_surface, terrain_key
+from .terrain import run_time_surface, terrain_kernel, terrain_key
 
 
 def belt_tangent(c1, r1, c2, r2):
@@ -200,10 +201,47 @@ def loop_function(terrain, road_wheels: int, samples: int = 16, bridging=False) 
             _LOOPS[key] = never_inlined(name, [C, R], outputs, ["centers", "radii"], names)
         else:
             fast, D = _loop_on_kernel(C, R, surface, samples, bridging)
-            _LOOPS[key] = never_inlined(name, [C, R], fast, ["centers", "radii"], names,
-                                        jacobian=(range(len(fast)), (0,), [*fast, D]),
-                                        differentiable=outputs)
+            kernels = [_loop_kernel(n, samples, bridging, D.sparsity() if jacobian else None)
+                       for jacobian in (False, True)]
+            if None not in kernels:
+                fast, (*values, D) = kernels[0](C, R), kernels[1](C, R)
+            # a failed kernel build (a warning said so): these formulas serve, under a name of
+            # their own, and are not kept (the next model tries the kernel again)
+            function = never_inlined(name + ("_formulas" if None in kernels else ""), [C, R],
+                                     fast, ["centers", "radii"], names,
+                                     jacobian=(range(len(fast)), (0,),
+                                               [*(fast if None in kernels else values), D]),
+                                     differentiable=outputs)
+            if None in kernels:
+                return function
+            _LOOPS[key] = function
     return _LOOPS[key]
+
+
+_LOOP_C = Path(__file__).with_name("track_loop.c")
+
+
+def _loop_kernel(n, samples, bridging, jacobian_sparsity=None) -> ca.Function | None:
+    """The C belt loop (track_loop.c) of n wheels on the installed course: (centers, radii) ->
+    _loop's outputs, and with `jacobian_sparsity` (the formulas' D's) D as well (None without a
+    working C compiler)."""
+    def sparsity(label, sp):
+        entries = [sp.size1(), sp.size2(), *sp.colind(), *sp.row()]
+        return (f"static const casadi_int {label}[{len(entries)}] = "
+                f"{{{', '.join(map(str, entries))}}};")
+
+    defines = [f"#define N_WHEELS {n}", f"#define SAMPLES {samples}",
+               f"#define BRIDGING {int(bridging)}",
+               f"#define BRIDGING_DEFLECTION {BRIDGING_DEFLECTION!r}",
+               f"#define WITH_JACOBIAN {int(jacobian_sparsity is not None)}",
+               sparsity("SPARSITY_PULL", ca.Sparsity.dense(2, n)),
+               sparsity("SPARSITY_RADII", ca.Sparsity.dense(n, 1))]
+    if jacobian_sparsity is not None:
+        defines.append(sparsity("SPARSITY_D", jacobian_sparsity))
+    prefix = f"track_loop_{n}_{samples}{'_bridged' if bridging else ''}" + \
+        ("_jacobian" if jacobian_sparsity is not None else "")
+    kernels = terrain_kernel(prefix, ["LOOP"], defines, [_LOOP_C])
+    return None if kernels is None else kernels[0]
 
 
 def _loop_on_kernel(C, R, surface, samples, bridging):
