@@ -52,6 +52,7 @@ import casadi as ca
 import numpy as np
 
 from ..core import never_inlined
+from ..core.compile import compiler
 from .terrain import run_time_surface, terrain_kernel, terrain_key
 
 
@@ -186,7 +187,10 @@ def loop_function(terrain, road_wheels: int, samples: int = 16, bridging=False) 
     never-inlined Function per (N, samples, bridging): its derivatives are generated once (as for
     the wheel contacts). With a C compiler it reads the installed course (components/terrain.py),
     one Function for every course; this installs `terrain`. Without one, a Function per course."""
-    key = (terrain_key(terrain), road_wheels, samples, bridging)
+    # the C loop where a compiler works (RIDSIM_COMPILE may turn it off after the course's
+    # table is loaded: the formulas on the C surface then serve, under a name of their own)
+    kernel = compiler() is not None
+    key = (terrain_key(terrain), road_wheels, samples, bridging, kernel)
     terrain.install()                # what it is asked for is what a numeric call reads
     if key not in _LOOPS:
         n = road_wheels + 2
@@ -199,22 +203,23 @@ def loop_function(terrain, road_wheels: int, samples: int = 16, bridging=False) 
         surface = run_time_surface()
         if surface is None:
             _LOOPS[key] = never_inlined(name, [C, R], outputs, ["centers", "radii"], names)
+            return _LOOPS[key]
+        fast, D = _loop_on_kernel(C, R, surface, samples, bridging)
+        kernels = ([_loop_kernel(n, samples, bridging, D.sparsity() if jacobian else None)
+                    for jacobian in (False, True)] if kernel else [None])
+        if None not in kernels:
+            fast, (*values, D) = kernels[0](C, R), kernels[1](C, R)
         else:
-            fast, D = _loop_on_kernel(C, R, surface, samples, bridging)
-            kernels = [_loop_kernel(n, samples, bridging, D.sparsity() if jacobian else None)
-                       for jacobian in (False, True)]
-            if None not in kernels:
-                fast, (*values, D) = kernels[0](C, R), kernels[1](C, R)
-            # a failed kernel build (a warning said so): these formulas serve, under a name of
-            # their own, and are not kept (the next model tries the kernel again)
-            function = never_inlined(name + ("_formulas" if None in kernels else ""), [C, R],
-                                     fast, ["centers", "radii"], names,
-                                     jacobian=(range(len(fast)), (0,),
-                                               [*(fast if None in kernels else values), D]),
-                                     differentiable=outputs)
-            if None in kernels:
-                return function
-            _LOOPS[key] = function
+            values = fast
+        function = never_inlined(name + ("_formulas" if None in kernels else ""), [C, R], fast,
+                                 ["centers", "radii"], names,
+                                 jacobian=(range(len(fast)), (0,), [*values, D]),
+                                 differentiable=outputs)
+        if kernel and None in kernels:
+            # the kernel's build failed (a warning said so): the formulas serve this model and
+            # are not kept (the next model tries the kernel again)
+            return function
+        _LOOPS[key] = function
     return _LOOPS[key]
 
 

@@ -26,17 +26,16 @@ class Equilibrium:
 
 # Where the residual stops falling for rounding: a heavy vehicle's generalised forces are sums of
 # terms of 1e5 N, whose rounding is some 1e-10 N, so the absolute tolerance (1e-9 N) can be out
-# of reach by a few ulps, depending on the order of the sums. A Newton step below STEP_FLOOR (m
-# or rad: at 1e6 N/m, 1e-6 N) with the residual below ROUNDING_FLOOR (N or N m) is that
-# solution, to machine precision; a step that small with a larger residual is a kink Newton
+# of reach by a few ulps, depending on the order of the sums. A Newton step that no backtracking
+# makes reduce the residual, with the residual below ROUNDING_FLOOR (N or N m), is that
+# solution, to machine precision; one that cannot reduce a larger residual is a kink Newton
 # cannot pass (a contact switching on and off), and still fails.
-STEP_FLOOR = 1e-12
 ROUNDING_FLOOR = 1e-6
 
 
 def static_equilibrium(model, p, q0=None, t=0.0, tol=1e-9, max_iter=100) -> Equilibrium:
     """Solve F(t, q, 0, p) = 0 starting from q0 (default: the zero-force configuration q = 0):
-    to a residual below `tol`, or to where rounding stops it (STEP_FLOOR, ROUNDING_FLOOR)."""
+    to a residual below `tol`, or to where rounding stops it (ROUNDING_FLOOR)."""
     static = model.functions["static_residual"]
     q = np.zeros(model.n) if q0 is None else np.array(q0, dtype=float)
 
@@ -57,17 +56,16 @@ def static_equilibrium(model, p, q0=None, t=0.0, tol=1e-9, max_iter=100) -> Equi
             step = np.linalg.solve(jacobian, -residual)
         except np.linalg.LinAlgError:
             step = np.linalg.lstsq(jacobian, -residual, rcond=None)[0]
-        if norm < ROUNDING_FLOOR and np.max(np.abs(step)) < STEP_FLOOR:
-            return Equilibrium(q, float(norm), iteration - 1, model.coordinate_names)
         # Backtrack on the residual norm: contact forces switch on and off (max(0, .)), and a
         # full step from the unloaded configuration can overshoot into lift-off.
-        alpha = 1.0
-        while alpha > 1e-6:
+        alpha, reduced = 1.0, False
+        while alpha > 1e-6 and not reduced:
             trial = q + alpha * step
             trial_residual, trial_jacobian = evaluate(trial)
-            if np.max(np.abs(trial_residual)) < (1 - 1e-4 * alpha) * norm:
-                break
+            reduced = np.max(np.abs(trial_residual)) < (1 - 1e-4 * alpha) * norm
             alpha *= 0.5
+        if not reduced and norm < ROUNDING_FLOOR:
+            return Equilibrium(q, float(norm), iteration - 1, model.coordinate_names)
         q, residual, jacobian = trial, trial_residual, trial_jacobian
     norm = float(np.max(np.abs(residual)))
     if norm < tol:
