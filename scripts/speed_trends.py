@@ -58,6 +58,8 @@ A1_FRICTION_TORQUE = 900.0 * 0.295
 # Each mechanism: (label, what the thesis says of it, overlay TOML text for [units] or None,
 # parameter changes {pattern: ("scale" | "set", value)}).
 BEFORE = {"*_face_depth": ("set", 0.0)}     # the model as it stood at 6c37e63
+_CLAMPED_2 = ('[units.arm-shock.shock.law.damper]\nx = [-2.0, -0.4064, 0.0, 0.4064, 2.0]\n'
+              'y = [-7875.0, -4007.0, 0.0, 4007.0, 7875.0]\nbeyond = "clamp"\n')
 MECHANISMS = [
     ("as now (TRACK_FACE_DEPTH 35 mm kept)", "the one mechanism kept: the sprocket's pitch "
      "circle is not the track's ground face", None, {}),
@@ -69,9 +71,7 @@ MECHANISMS = [
      {"C_wheel?": ("scale", 0.5)}),
     ("shock absorbers held at their 2 m/s force beyond it",
      "Fig 3.17 is read to 2 m/s; beyond it the table extrapolates its upper slope; a "
-     "blow-off valve holds the force instead",
-     '[units.arm-shock.shock.law.damper]\nx = [-2.0, -0.4064, 0.0, 0.4064, 2.0]\n'
-     'y = [-7875.0, -4007.0, 0.0, 4007.0, 7875.0]\nbeyond = "clamp"\n', {}),
+     "blow-off valve holds the force instead", _CLAMPED_2, {}),
     ("shock absorbers held at their 1 m/s force beyond it",
      "as above, blowing off at half the velocity",
      '[units.arm-shock.shock.law.damper]\nx = [-1.0, -0.4064, 0.0, 0.4064, 1.0]\n'
@@ -89,6 +89,12 @@ MECHANISMS = [
     ("jounce stops 4x softer", "Table 5.2's stop rate read as a rubber stop's, not steel's",
      None, {"torsion?_upper_rate": ("scale", 0.25)}),
     ("no jounce stops", "how much of the trend the stops make", None,
+     {"torsion?_upper_rate": ("set", 0.0)}),
+    ("blow-off at 2 m/s with jounce stops 4x softer",
+     "the two together: Fig 3.17's curve held beyond its 2 m/s, and Table 5.2's stop rate read "
+     "as a rubber stop's", _CLAMPED_2, {"torsion?_upper_rate": ("scale", 0.25)}),
+    ("blow-off at 2 m/s without jounce stops",
+     "how much of the capped dampers' growth the stops take", _CLAMPED_2,
      {"torsion?_upper_rate": ("set", 0.0)}),
     ("track face depth 25 mm", "TRACK_FACE_DEPTH's range, low end", None,
      {"*_face_depth": ("set", 0.025)}),
@@ -378,6 +384,13 @@ READING = """## Reading
   rise, and the arm has 0.141 m (26 deg) of jounce travel from static, so what the dampers
   do not take the stops do. Softer or absent stops move it by under 4 %; C_rw is the other
   way (its damping smooths the ride, as secs 4.3 and 5.3 say). None is kept.
+- **Two together come closest, and are not kept either.** A blow-off at 2 m/s with the jounce
+  stops 4x softer (or none) takes config B's ratio to about x1.17 (0.76 -> 0.89 g): the
+  dampers' growth with the impact's rate is what the field does not show, once the stops do
+  not take up what the capped dampers leave. But the disclosed run's seat peak falls to
+  -5.6 % (beyond the 5 %: the 14.3 km/h impact also strokes the shocks past 2 m/s), the pitch
+  ratio stays x1.15-1.16, and neither change has more behind it than a reading: Fig 3.17 ends
+  at 2 m/s and says nothing of a valve; Table 5.2 gives one stop rate and no material.
 - **MODEL II at 29 km/h** (1.73 g against MODEL III's 1.05 g; the thesis has III above II):
   MODEL II's own force path puts 0.76 g of its peak in its jounce stops (the A1 unit's 0.141 m
   of jounce, reached on the first impact), where MODEL III's arm swings back. Not changed
