@@ -186,7 +186,9 @@ def loop_function(terrain, road_wheels: int, samples: int = 16, bridging=False) 
     ground. With `bridging` the pulls of the spans below follow sec 4.2.2.3 (see _bridged). One
     never-inlined Function per (N, samples, bridging): its derivatives are generated once (as for
     the wheel contacts). With a C compiler it reads the installed course (components/terrain.py),
-    one Function for every course; this installs `terrain`. Without one, a Function per course."""
+    one Function for every course, its values and Jacobian the C loop (track_loop.c: the same
+    arithmetic; these formulas stay its differentiable twin); this installs `terrain`. Without
+    one, a Function per course."""
     # the C loop where a compiler works (RIDSIM_COMPILE may turn it off after the course's
     # table is loaded: the formulas on the C surface then serve, under a name of their own)
     kernel = compiler() is not None
