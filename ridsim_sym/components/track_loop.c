@@ -137,7 +137,7 @@ typedef struct { dual length, deflection; point peak, leaving_P, leaving_Q, midd
 static span_out deflected(point P, point Q, casadi_int* piece) {
   span_out o;
   dual x[SAMPLES], chord[SAMPLES], ground[SAMPLES], normal[SAMPLES], track[SAMPLES];
-  dual cos_phi, largest, u_peak, y_peak, xs_prev, ys_prev, piece_len, first_piece, last_piece;
+  dual cos_phi, largest, u_peak, y_peak, xs_prev, ys_prev, piece_len;
   dual x_mid, line_mid, dx_span = sub(Q.x, P.x), dy_span = sub(Q.y, P.y);
   casadi_real u[SAMPLES];
   casadi_int k, last = -1;
@@ -166,19 +166,12 @@ static span_out deflected(point P, point Q, casadi_int* piece) {
   /* the polyline's length (eq 2.56) and its end pieces' directions, into the span */
   o.length = constant(0);
   xs_prev = P.x; ys_prev = P.y;
-  first_piece = last_piece = constant(0);
   for (k = 0; k <= SAMPLES; ++k) {
     dual xs = k < SAMPLES ? x[k] : Q.x, ys = k < SAMPLES ? track[k] : Q.y;
     piece_len = dsqrt(add(sq(sub(xs, xs_prev)), sq(sub(ys, ys_prev))));
     o.length = k == 0 ? piece_len : add(o.length, piece_len);
-    if (k == 0) {
-      first_piece = piece_len;
-      o.leaving_P = pt_div(pt(sub(xs, xs_prev), sub(ys, ys_prev)), first_piece);
-    }
-    if (k == SAMPLES) {
-      last_piece = piece_len;
-      o.leaving_Q = pt_div(pt(sub(xs_prev, xs), sub(ys_prev, ys)), last_piece);
-    }
+    if (k == 0) o.leaving_P = pt_div(pt(sub(xs, xs_prev), sub(ys, ys_prev)), piece_len);
+    if (k == SAMPLES) o.leaving_Q = pt_div(pt(sub(xs_prev, xs), sub(ys_prev, ys)), piece_len);
     xs_prev = xs; ys_prev = ys;
   }
   o.peak = pt(add(P.x, mul(u_peak, dx_span)), y_peak);
