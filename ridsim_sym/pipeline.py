@@ -32,10 +32,18 @@ STEPS_PER_FEATURE = 4   # IDAS may not step further than a quarter of the shorte
 
 @dataclass
 class Case:
+    """A vehicle on a course, compiled, and its parameter vector `p`. The static set-up
+    (equilibrium) writes its results into p; `declared` holds p as prepared, before any
+    set-up, which every set-up starts from: see _set_up."""
     vehicle: Vehicle
     course: Profile
     model: CompiledModel
     p: np.ndarray
+    declared: np.ndarray | None = None
+
+    def __post_init__(self):
+        if self.declared is None:
+            self.declared = np.array(self.p, dtype=float, copy=True)
 
 
 def prepare(vehicle_name="m113a1-B", course_name="flat", model=None, wheel=None, track=None,
@@ -118,6 +126,13 @@ def _set_up(case: Case, tol, max_rounds):
     names = case.model.coordinate_names
     q = np.array([case.vehicle.initial_guess.get(name, 0.0) for name in names])
     index = case.model.parameters.names.index
+    # What the set-up finds it finds from the prepared values, not from an earlier set-up's:
+    # started from its own result it lands within its tolerance but not on the same bits, and
+    # a run's step sequence, and so its seat peak at rtol 1e-3, follows those bits (LETE48:
+    # 0.9 % between repeats of one run in a process, a limit search's speeds in its order).
+    found = ([index(parameter) for parameter, _, _ in case.vehicle.targets]
+             + [index(parameter) for parameter, *_ in case.vehicle.references])
+    case.p[found] = case.declared[found]
     switches = [index(switch) for _, _, switch, _ in case.vehicle.references if switch]
     case.p[switches] = 1.0
     for _ in range(max_rounds):

@@ -38,3 +38,24 @@ def test_a_kink_newton_cannot_pass_still_fails():
     fails and says where."""
     with pytest.raises(SolveError, match="did not converge.*y_h"):
         static_equilibrium(Mock(step_of(1.0)), p=None, max_iter=30)
+
+
+def test_the_static_set_up_gives_the_same_bits_every_time():
+    """pipeline.equilibrium writes what it finds (the zero-force c.g. height, the stops' places,
+    the track's loop length) into the case's parameters; a second set-up of the same case
+    starts from the prepared values again and lands on the same bits, so that a run, or a
+    limit search's runs at several speeds, does not depend on what ran before it in the
+    process (started from its own result it landed within its tolerance, 1e-10 away, and a
+    run at rtol 1e-3 followed those bits: LETE48's seat peak by 0.9 %)."""
+    from ridsim_sym import pipeline
+    case = pipeline.prepare("m113a1-B", "half-round-6in", model="III", speed_kmh=14.3,
+                            compile_c=False)
+    first = pipeline.equilibrium(case)
+    p_first = case.p.copy()
+    case.p[case.model.parameters.names.index("V")] = 20.0 / 3.6      # as a limit search does
+    second = pipeline.equilibrium(case)
+    changed = [name for name, a, b in zip(case.model.parameters.names, p_first, case.p)
+               if a != b and name != "V"]
+    assert changed == []
+    assert np.array_equal(first.q, second.q)
+    assert p_first[case.model.parameters.names.index("L0_track")] > 9.0      # it was set up
