@@ -10,13 +10,18 @@ before peak and rms, ride/metrics.py). The fit is weighted least squares on log 
 over x_j = ln(scale_j), each estimate's factor on its parameters (the estimate's `parameters`
 pattern, as `validate --bands` varies it), bounded by the estimate's own range (scipy's
 least_squares, trust-region reflective). The Jacobian is central differences of whole runs
-(`step` on the log scale). Not the AD sensitivities through IDAS (sensitivities.py): over a
+(`step` on the log scale), run at pipeline.GRADIENT_RTOL: at the ride tolerance a metric moves
+with the step sequence by about 1e-3 of itself, and differenced that noise decorrelated two
+estimates the runs can hardly tell apart (the test's rates and dampers, correlated 0.98: 8 %
+and 12 % standard errors at rtol 1e-3 that moved with every change of the integrator's steps,
+15 % and 18 % at 1e-5). Not the AD sensitivities through IDAS (sensitivities.py): over a
 course a wheel crossing a vertex switches its force law, and the AD derivative misses the
 jump term. Measured on the two-axle example's synthetic test (rates x1.25, dampers x0.8, two
-runs over the triangular bump, 2 % noise): differences recover 49 300 +- 4 000 N/m and
-1 609 +- 126 N s/m (truth 50 000 and 1 600) in 6 s; the AD Jacobian gave 42 800 +- 1 400 and
-1 339 +- 52, biased by 14-16 % with standard errors that do not cover it, in 5 min. No run a
-user measures is smooth in that sense, so the differences are the only Jacobian offered.
+runs over the triangular bump, 2 % noise): differences recover 50 900 +- 7 400 N/m and
+1 680 +- 310 N s/m (truth 50 000 and 1 600), 156 runs in 6 s; the AD Jacobian gave
+42 800 +- 1 400 and 1 339 +- 52, biased by 14-16 % with standard errors that do not cover it,
+in 5 min (measured before the differences were tightened). No run a user measures is smooth in
+that sense, so the differences are the only Jacobian offered.
 
 Reported: each estimate's fitted value with its standard error (from the Jacobian at the fit,
 (J^T J)^-1 times the reduced chi-square when that exceeds 1: the stated uncertainty is a floor,
@@ -323,8 +328,9 @@ class _Runs:
             values["V"] = run["speed_kmh"] / 3.6
             case.p = case.model.p(values)
             window = tuple(run["window_s"]) if "window_s" in run else None
+            # differenced runs: at the ride tolerance the Jacobian is the step sequence's
             self.memo[key] = pipeline.run(case, run["duration_s"], window=window,
-                                          metrics_only=True)[3]
+                                          rtol=pipeline.GRADIENT_RTOL, metrics_only=True)[3]
             self.count += 1
         return self.memo[key]
 

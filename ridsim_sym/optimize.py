@@ -92,11 +92,8 @@ METRIC_NAMES = [*RUN_METRICS, *LIMIT_METRICS, *OTHER_METRICS]
 ALGORITHMS = ("auto", "slsqp", "cobyqa", "nelder-mead", "nsga2")
 CONSTRAINT_TOL = 0.01      # a constraint within 1 % of its bound (of its scale) is active
 FD_STEP = 0.02             # central-difference step on the unit scale of a variable
-# The runs' tolerance under a gradient method. At the ride tolerance (pipeline.RIDE_RTOL, 1e-3)
-# a smooth metric is smooth only to about 1e-3 of itself: central differences of the two-axle
-# example's absorbed power by its damping scatter by 5 % over steps 0.0025-0.04; at 1e-5 they
-# agree to 0.2 % (tests/test_optimize.py), for runs 3 times as long.
-GRADIENT_RTOL = 1e-5
+# The runs' tolerance under a gradient method: pipeline.GRADIENT_RTOL.
+GRADIENT_RTOL = pipeline.GRADIENT_RTOL
 LIMIT_BRACKET = (5.0, 60.0)
 
 

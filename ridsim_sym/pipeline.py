@@ -247,6 +247,12 @@ def tangent_beside(case: Case, settled, secant):
 # rtol 1e-5 -> 1e-3 changes the seat peak, seat rms and pitch rms by < 0.2 % (13 234 -> 2 166
 # right-hand sides). Tighten with --rtol.
 RIDE_RTOL = 1e-3
+# Where metrics are differenced (a gradient, a calibration's Jacobian) the ride tolerance is not
+# enough: a metric is smooth only to about 1e-3 of itself there, for its step sequence moves
+# with the parameters; central differences of the two-axle example's absorbed power by its
+# damping scatter by 5 % over steps 0.0025-0.04, and at 1e-5 agree to 0.2 %
+# (tests/test_optimize.py), for runs 3 times as long.
+GRADIENT_RTOL = 1e-5
 
 
 def max_step(case: Case):

@@ -75,8 +75,9 @@ def test_known_values_are_recovered_within_the_standard_errors_reported(small):
     for name, pattern in (("RATES", "susp?_k"), ("DAMPING", "susp?_c")):
         row = rows[name]
         assert row["identified"] and not row["at_bound"]
-        # informative (2 % noise on six metrics: a few % on the scale), and honest (3 sigma)
-        assert row["se_log"] < 0.1, row
+        # informative (2 % noise on six metrics; the two scales trade off over these runs,
+        # correlated 0.98: 15-18 % on each, measured), and honest (3 sigma)
+        assert row["se_log"] < 0.25, row
         assert abs(math.log(row["scale"] / TRUTH[pattern])) < 3 * row["se_log"], row
         assert row["p5"] < row["value"] < row["p95"]
     assert fit["unidentified"] == [] and fit["dof"] == 4
@@ -124,10 +125,11 @@ def test_the_overlay_extends_the_vehicle_scales_it_and_its_runs_carry_the_fit(sm
     assert scaled["susp2_c"].default == pytest.approx(plain["susp2_c"].default
                                                       * rates["DAMPING"])
     assert scaled["I_h"].default == plain["I_h"].default
-    # the overlay's run reproduces the fit's prediction, and its archive holds the provenance
+    # the overlay's run at the fit's tolerance (pipeline.GRADIENT_RTOL) reproduces the fit's
+    # prediction, and its archive holds the provenance
     archive = folder / "run.h5"
     assert main(["simulate", str(overlay), "--course", "triangle-bump", "--speed", "15",
-                 "--t-end", "2", "--out", str(archive), "--json"]) == 0
+                 "--t-end", "2", "--rtol", "1e-5", "--out", str(archive), "--json"]) == 0
     metrics = json.loads(capsys.readouterr().out)["metrics"]
     fitted = fit["runs"][0]["metrics"]["seat_rms_g"]["fitted"]
     assert metrics["seat_rms_g"] == pytest.approx(fitted, rel=1e-6)
@@ -142,7 +144,10 @@ def test_the_overlay_extends_the_vehicle_scales_it_and_its_runs_carry_the_fit(sm
     from ridsim_sym.vehicles.files import load
     ranges = {e["name"]: e["range"] for e in sampled_estimates(load(overlay), ["susp1_k"])}
     low, high = ranges["RATES"]
-    assert 0.8 < low < 1 < high < 1.25
+    se_log = {e["name"]: e["se_log"] for e in fit["estimates"]}["RATES"]
+    assert [low, high] == pytest.approx([math.exp(-1.6449 * se_log), math.exp(1.6449 * se_log)],
+                                        rel=1e-4)
+    assert 0.5 < low < 1 < high < 2                     # inside the file's factor of two
     # a second calibration to the same overlay name keeps the first
     assert main(["calibrate", str(vehicle), str(measurements), "--estimates", "RATES",
                  "--overlay", str(overlay)]) == 2
