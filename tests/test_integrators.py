@@ -50,30 +50,79 @@ def test_cvode_reuses_its_jacobian_across_steps(obstacle):
     assert cvodes["njevals"] > 4 * cvode["njevals"]
 
 
-def test_a_segment_cvode_gives_up_on_is_run_again_by_cvodes(obstacle, monkeypatch):
-    """simulate.FALLBACK: the third segment fails under CVODE (made to, here); CasADi's CVODES
-    runs it again from its start, the run completes and counts it, and its metrics are the
-    tight reference's as any integrator's are."""
+def test_where_cvode_gives_up_cvodes_takes_over_from_the_last_point_reached(obstacle,
+                                                                             monkeypatch):
+    """simulate.FALLBACK: CVODE runs the whole run in one call and is made to give up after
+    0.6 s, keeping the points it reached; CasADi's CVODES runs one segment from there, CVODE
+    the rest, and the run's metrics are the tight reference's as any integrator's are."""
     from ridsim_sym.errors import SolveError
     from ridsim_sym.solvers import integrators
     case, settled, reference = obstacle
-    advance, calls = integrators.CVODE.advance, []
+    advance, calls, cvodes_calls = integrators.CVODE.advance, [], []
 
-    def failing_third(self, x, t_offset, k, dt):
-        calls.append(t_offset)
-        if len(calls) == 3:
-            raise SolveError("CVODE: made to fail")
+    def giving_up_once(self, x, t_offset, k, dt):
+        calls.append((t_offset, k))
+        if len(calls) == 1:
+            reached = int(round(0.6 / dt))
+            states, stats = advance(self, x, t_offset, reached, dt)
+            raise SolveError("CVODE: made to give up", partial=(states, stats))
         return advance(self, x, t_offset, k, dt)
 
-    monkeypatch.setattr(integrators.CVODE, "advance", failing_third)
+    cvodes_advance = integrators.CasadiIntegrator.advance
+
+    def recording(self, x, t_offset, k, dt):
+        cvodes_calls.append((t_offset, k))
+        return cvodes_advance(self, x, t_offset, k, dt)
+
+    monkeypatch.setattr(integrators.CVODE, "advance", giving_up_once)
+    monkeypatch.setattr(integrators.CasadiIntegrator, "advance", recording)
     rtol = pipeline.RIDE_RTOL
     result = simulate(case.model, case.p, settled.q, WINDOW_S, max_step=pipeline.max_step(case),
                       rtol=rtol, atol=rtol / 100, integrator="cvode")
+    dt = 1 / 150
     assert result.status == "ok" and result.stats["fallback_segments"] == 1
-    assert len(calls) == result.stats["segments"]                # CVODE tried each once
+    assert calls[0] == (0.0, int(round(WINDOW_S / dt)))              # one call for the run
+    assert len(cvodes_calls) == 1 and cvodes_calls[0][0] == pytest.approx(0.6)
+    assert calls[1][0] == pytest.approx(0.6 + cvodes_calls[0][1] * dt)   # CVODE again after
+    assert result.t.size == int(round(WINDOW_S / dt)) + 1
+    assert np.all(np.diff(result.t) > 0)
     ours = ride_metrics(result)
     for metric in METRICS:
         assert ours[metric] == pytest.approx(reference[metric], rel=5e-3), metric
+
+
+def test_a_progress_bar_does_not_change_the_run(obstacle):
+    """CVODE runs the whole run in one call and tells a progress bar from its right-hand side
+    (integrators.CVODE.report_progress): the run with a bar is the run without, to the bit,
+    and the bar hears about every 0.5 s, ending at the run's end."""
+    case, settled, _ = obstacle
+    told = []
+    run = lambda progress: simulate(case.model, case.p, settled.q, WINDOW_S,
+                                    max_step=pipeline.max_step(case), rtol=pipeline.RIDE_RTOL,
+                                    atol=pipeline.RIDE_RTOL / 100, progress=progress)
+    quiet, watched = run(None), run(lambda done, total: told.append((done, total)))
+    assert np.array_equal(quiet.q, watched.q) and np.array_equal(quiet.qd, watched.qd)
+    assert len(told) >= 3 and told[-1] == (pytest.approx(WINDOW_S), pytest.approx(WINDOW_S))
+    assert all(b[0] >= a[0] for a, b in zip(told, told[1:]))
+
+
+def test_cvode_step_counts_agree_with_casadi_cvodes_own(obstacle):
+    """scikit-sundae's CVODE reports no steps; CVODE.step_counts counts them in one-step mode
+    from the distinct times each step asked for. CasADi's CVODES, the same SUNDIALS method on
+    the same functions (its Jacobian refreshed more often), reports its own: the two agree
+    within 10 % in accepted and rejected steps (measured on the 2.5 s run: 1 440 / 170 against
+    1 416 / 165), and the facets of the obstacle cost rejections in both."""
+    from ridsim_sym.solvers.integrators import integrator
+    case, settled, _ = obstacle
+    rtol = pipeline.RIDE_RTOL
+    theirs = simulate(case.model, case.p, settled.q, WINDOW_S, max_step=pipeline.max_step(case),
+                      rtol=rtol, atol=rtol / 100, integrator="cvodes").stats
+    options = {"rtol": rtol, "atol": rtol / 100, "max_step": pipeline.max_step(case)}
+    ours = integrator("cvode", case.model, case.p, options).step_counts(
+        np.concatenate([settled.q, np.zeros(case.model.n)]), WINDOW_S)
+    assert ours["nsteps"] == pytest.approx(theirs["nsteps"], rel=0.1)
+    assert theirs["rejected"] > 20
+    assert ours["rejected"] == pytest.approx(theirs["rejected"], rel=0.1)
 
 
 @pytest.mark.parametrize("system", ["ode", "dae"])

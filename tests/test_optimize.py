@@ -96,9 +96,12 @@ def test_the_gradient_is_the_finite_difference_of_the_metric(tmp_path):
     fine = (absorbed_power(0.2 + 0.8 * 0.602) - absorbed_power(0.2 + 0.8 * 0.598)) / 0.004
     assert gradient[0] == pytest.approx(fine, rel=0.01)
     assert abs(gradient[0]) > 0.1          # the metric moves with the damping here
+    # why the runs are tightened: at the ride tolerance the differences over steps
+    # 0.0025-0.04 scatter by 15 % (measured; 0.2 % at GRADIENT_RTOL)
     loose = [(absorbed_power(0.2 + 0.8 * (0.6 + h), 1e-3)
-              - absorbed_power(0.2 + 0.8 * (0.6 - h), 1e-3)) / (2 * h) for h in (0.005, 0.01)]
-    assert abs(loose[0] / loose[1] - 1) > 0.05     # why the runs are tightened
+              - absorbed_power(0.2 + 0.8 * (0.6 - h), 1e-3)) / (2 * h)
+             for h in (0.0025, 0.005, 0.01, 0.02, 0.04)]
+    assert max(loose) / min(loose) - 1 > 0.05
 
 
 TWO_VARIABLES = """

@@ -10,8 +10,18 @@ counts its work in the same statistics.
   cvodes  CasADi's CVODES on the same ODE and Jacobian (no Python in the loop).
   idas    CasADi's IDAS on the DAE M qdd = F, qdd algebraic, with the kernel's Jacobian.
 
-Statistics: nsteps, netfails (None where the wrapper does not report them), nfevals (residual or
-right-hand-side evaluations), njevals (Jacobians), and the wall time spent in each.
+Statistics: nsteps, netfails (error-test failures), rejected (every step attempt that was
+rejected: error-test and nonlinear-convergence failures), None where the wrapper does not
+report them (scikit-sundae's CVODE: CVODE.step_counts counts them on a separate pass), nfevals
+(residual or right-hand-side evaluations), njevals (Jacobians), and the wall time spent in each.
+
+An integrator whose `keeps_partial` is true gives, when it fails inside a segment, the output
+points it reached (SolveError.partial: (states as columns, stats)); simulate() then runs a whole
+run as one segment, for a restart costs steps (BDF starts again at order 1 with a small step:
+2-3 % of the right-hand sides of the 6" run at 0.5 s segments), and tells a progress bar from
+the right-hand side's callback (report_progress), so that a run gives the same numbers with a
+bar or without. CasADi's integrators return nothing from a failed call, so they keep to short
+segments.
 """
 from __future__ import annotations
 
@@ -31,7 +41,8 @@ DEFAULT = "cvode"
 # up on a segment, and simulate() runs it again with CasADi's CVODES (simulate.FALLBACK): 5000
 # is a stall, not a hard stretch; the stall measured there cost 1.6 s at 5000 and 42 s at 100 000.
 MAX_STEPS_PER_OUTPUT = 5000
-STAT_KEYS = ("nsteps", "netfails", "nfevals", "njevals", "residual_wall_s", "jacobian_wall_s")
+STAT_KEYS = ("nsteps", "netfails", "rejected", "nfevals", "njevals", "residual_wall_s",
+             "jacobian_wall_s")
 
 
 @contextmanager
@@ -69,6 +80,8 @@ def integrator(name, model, p, options) -> "CasadiIntegrator | CVODE":
 class CasadiIntegrator:
     """CasADi's CVODES or IDAS on the compiled system; options: rtol, atol, max_step."""
 
+    keeps_partial = False
+
     def __init__(self, kind, model, p, options):
         self.kind, self.model, self.p = kind, model, np.asarray(p, dtype=float)
         self.options = {"abstol": options["atol"], "reltol": options["rtol"],
@@ -94,7 +107,8 @@ class CasadiIntegrator:
         except RuntimeError as error:
             raise SolveError(_last_line(error)) from None
         s = solver.stats()
-        stats = {"nsteps": s["nsteps"], "netfails": s["netfails"], "nfevals": s["nfevals"],
+        stats = {"nsteps": s["nsteps"], "netfails": s["netfails"],
+                 "rejected": s["netfails"] + s["nncfails"], "nfevals": s["nfevals"],
                  "njevals": s["n_call_jacF"], "residual_wall_s": s["t_wall_daeF"],
                  "jacobian_wall_s": s["t_wall_jacF"]}
         return np.array(out["xf"]), stats
@@ -102,6 +116,8 @@ class CasadiIntegrator:
 
 class CVODE:
     """scikit-sundae's CVODE on the compiled ODE; see the module docstring."""
+
+    keeps_partial = True
 
     def __init__(self, model, p, options):
         try:
@@ -136,14 +152,55 @@ class CVODE:
         rows, cols = sparsity.get_triplet()
         self._jac_rows, self._jac_cols = np.array(rows), np.array(cols)
         self.stats = dict.fromkeys(STAT_KEYS, 0.0)
-        self.stats.update(nsteps=None, netfails=None)
-        self._solver = Solver(self.rhs, jacfn=self.jacobian, linsolver="dense",
-                              rtol=options["rtol"], atol=options["atol"],
-                              max_step=options.get("max_step") or 0.0,
-                              max_num_steps=MAX_STEPS_PER_OUTPUT)
+        self.stats.update(nsteps=None, netfails=None, rejected=None)
+        self._report, self._report_every, self._report_at = None, np.inf, np.inf
+        self._settings = {"jacfn": self.jacobian, "linsolver": "dense", "rtol": options["rtol"],
+                          "atol": options["atol"], "max_step": options.get("max_step") or 0.0,
+                          "max_num_steps": MAX_STEPS_PER_OUTPUT}
+        self._solver = Solver(self.rhs, **self._settings)
+
+    def step_counts(self, x, t_end) -> dict:
+        """{nsteps, rejected}: CVODE's accepted and rejected steps from x at t = 0 to t_end,
+        which scikit-sundae does not report; counted on a run of their own in CVODE's one-step
+        mode (the same solver, options and first call as advance's whole run). Each attempt
+        at a step evaluates the right-hand side at its own t_n + h alone (Newton's iterations
+        at that one time, the Jacobian by its own callback), and a rejected attempt's h is
+        cut: so a step's attempts are the distinct times after t_n its evaluations asked for.
+        The first step is counted as one: CVODE's initial-step estimate evaluates at trial
+        times of its own before it."""
+        from sksundae.cvode import CVODE as Solver
+        times = []
+
+        def recording(t, y, yp):
+            times.append(t)
+            self.rhs(t, y, yp)
+
+        solver = Solver(recording, **self._settings)
+        solver.init_step(0.0, np.asarray(x, dtype=float))
+        steps = rejected = 0
+        t_reached = 0.0
+        while t_reached < t_end:
+            first = len(times)
+            step = solver.step(t_end, "onestep", t_end)
+            if not step.success:
+                raise SolveError(f"CVODE: {step.message} (at t = {float(step.t):.6g} s)")
+            if steps:
+                attempts = {t for t in times[first:] if t > t_reached}
+                rejected += len(attempts) - 1
+            steps += 1
+            t_reached = float(step.t)
+        return {"nsteps": steps, "rejected": rejected}
+
+    def report_progress(self, callback, every_s):
+        """Call callback(t) whenever the integration passes another every_s seconds: a whole
+        run is one call to CVODE, and a progress bar is told from inside it."""
+        self._report, self._report_every, self._report_at = callback, every_s, every_s
 
     def rhs(self, t, y, yp):
         """yp = the compiled ODE at (t, y), written in place (CVODE's callback signature)."""
+        if t >= self._report_at:
+            self._report_at = t + self._report_every
+            self._report(t)
         start = time.perf_counter()
         self._t[0] = t
         self._x[:] = y
@@ -166,12 +223,15 @@ class CVODE:
         before = dict(self.stats)
         times = t_offset + dt * np.arange(k + 1)
         solution = self._solver.solve(times, np.asarray(x, dtype=float))
-        if not solution.success:
-            raise SolveError(f"CVODE: {solution.message}")
         stats = {key: (self.stats[key] - before[key]) if before[key] is not None else None
                  for key in STAT_KEYS}
         stats.update(nfevals=int(solution.nfev), njevals=int(solution.njev))
-        return np.asarray(solution.y)[1:].T, stats
+        states = np.asarray(solution.y)[1:].T
+        if not solution.success:
+            # the last column is where CVODE stopped, between two output points
+            raise SolveError(f"CVODE: {solution.message} (at t = {float(solution.t[-1]):.6g} s)",
+                             partial=(states[:, :-1], stats))
+        return states, stats
 
 
 def accelerations(model, t, x, p) -> np.ndarray:

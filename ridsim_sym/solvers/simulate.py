@@ -1,7 +1,10 @@
 """Time integration with SUNDIALS (CVODE, CVODES or IDAS: solvers/integrators.py).
 
-The run is split into segments of equal length integrated by one reused integrator. Splitting
-keeps what was computed when a later segment fails, and lets the error name where it failed.
+CVODE runs a whole run in one call and, when it fails, gives the output points it reached;
+CasADi's integrators, which give nothing from a failed call, run segments of equal length.
+Either way a failure keeps what was computed and the error names where it failed; where CVODE
+gives up, CasADi's CVODES takes over from the last output point reached for one segment
+(FALLBACK).
 The maximum step is bounded by the caller (terrain feature length over speed): started at
 equilibrium on flat ground, a variable-step solver would otherwise step straight over a short
 obstacle.
@@ -28,8 +31,8 @@ class Result(RunResult):
         return ride_traces(self, path, title, cutoff)
 
 
-# Where the default integrator gives up on a segment, the segment is run again from its start
-# with this one, and the run's stats count such segments (fallback_segments): scikit-sundae's
+# Where the default integrator gives up, this one runs one segment from the last output point
+# reached, and the run's stats count such segments (fallback_segments): scikit-sundae's
 # CVODE, which keeps its Jacobian longer, can stall where CasADi's CVODES passes (m113a1-B on
 # random:3.5in:2 at 9.45 km/h, t = 2.44 s; the 3 s run takes 0.19 s on CVODES, 1.8 s so).
 FALLBACK = {"cvode": "cvodes"}
@@ -38,7 +41,7 @@ FALLBACK = {"cvode": "cvodes"}
 def simulate(model, p, q0, t_end, qd0=None, dt_out=1 / 150, max_step=None, rtol=1e-6,
              atol=1e-8, segment_s=0.5, progress=None, integrator=DEFAULT, outputs=None) -> Result:
     """Integrate from (q0, qd0) at t = 0 to t_end; outputs every dt_out (150 Hz as the field data).
-    `progress(t_done, t_end)`, when given, is called after every segment. `integrator`: one of
+    `progress(t_done, t_end)`, when given, is called every segment_s of simulated time. `integrator`: one of
     solvers.integrators.INTEGRATORS. `outputs`: the named outputs the result keeps (default
     all; a limit search's runs keep what their metrics read)."""
     if not (t_end > 0 and np.isfinite(t_end)):
@@ -50,44 +53,59 @@ def simulate(model, p, q0, t_end, qd0=None, dt_out=1 / 150, max_step=None, rtol=
     n_total = max(1, int(round(t_end / dt_out)))
     per_segment = max(1, int(round(segment_s / dt_out)))
     options = {"rtol": rtol, "atol": atol, "max_step": max_step}
-    chain = [integrator] + ([FALLBACK[integrator]] if integrator in FALLBACK else [])
+    fallback = FALLBACK.get(integrator)
     solvers = {integrator: make_integrator(integrator, model, p, options)}
     x = np.concatenate([q0, qd0])
     xs, stats = [x[:, None]], dict.fromkeys(STAT_KEYS, 0)
     start, done, segments, status, message = time.perf_counter(), 0, 0, "ok", ""
-    fallback_segments = 0
+    fallback_segments, fallback_until = 0, 0      # the fallback runs up to output fallback_until
     printed = []                                  # what SUNDIALS printed (solver_output)
     while done < n_total:
-        k = min(per_segment, n_total - done)
+        name = fallback if done < fallback_until else integrator
+        if name not in solvers:
+            solvers[name] = make_integrator(name, model, p, options)
+        solver = solvers[name]
+        # an integrator that keeps what it reached runs the rest in one go (integrators.py,
+        # keeps_partial), telling a progress bar from inside
+        whole = solver.keeps_partial and name == integrator
+        if whole and progress is not None:
+            solver.report_progress(lambda t: progress(min(t, n_total * dt_out),
+                                                      n_total * dt_out), segment_s)
+        k = min(n_total - done, fallback_until - done if name != integrator
+                else n_total if whole else per_segment)
         t_offset = done * dt_out
         try:
-            for attempt, name in enumerate(chain):
-                if name not in solvers:
-                    solvers[name] = make_integrator(name, model, p, options)
-                try:
-                    with solver_output(printed):
-                        x_seg, segment_stats = solvers[name].advance(x, t_offset, k, dt_out)
-                    break
-                except SolveError:
-                    if attempt == len(chain) - 1:
-                        raise
-            fallback_segments += attempt > 0
+            with solver_output(printed):
+                x_seg, segment_stats = solver.advance(x, t_offset, k, dt_out)
         except SolveError as error:
-            status = "failed"
-            said = [line for line in printed if "WARNING" not in line]
-            message = (f"{' then '.join(chain)} failed between t = {t_offset:.4f} s and "
-                       f"{t_offset + k * dt_out:.4f} s (state at {t_offset:.4f} s: "
-                       + ", ".join(f"{name}={value:.4g}" for name, value in
-                                   zip(model.coordinate_names, x[:n]))
-                       + f"): {error}" + (f" [SUNDIALS: {said[-1].strip()}]" if said else ""))
-            break
+            x_seg, segment_stats = error.partial or (np.zeros((x.size, 0)), None)
+            reached = done + x_seg.shape[1]
+            if name == integrator and fallback is not None:
+                # the fallback takes over from the last output point reached, for one segment
+                fallback_until = min(n_total, reached + per_segment)
+                fallback_segments += 1
+            else:
+                failed_at = reached * dt_out
+                last = x_seg[:, -1] if x_seg.shape[1] else x
+                said = [line for line in printed if "WARNING" not in line]
+                tried = " then ".join([integrator] + ([fallback] if fallback else []))
+                status = "failed"
+                message = (f"{tried} failed between t = {failed_at:.4f} s and "
+                           f"{t_offset + k * dt_out:.4f} s (state at {failed_at:.4f} s: "
+                           + ", ".join(f"{coordinate}={value:.4g}" for coordinate, value in
+                                       zip(model.coordinate_names, last[:n]))
+                           + f"): {error}" + (f" [SUNDIALS: {said[-1].strip()}]" if said else ""))
         xs.append(x_seg)
-        for key in STAT_KEYS:
-            stats[key] = (None if stats[key] is None or segment_stats[key] is None
-                          else stats[key] + segment_stats[key])
-        x = x_seg[:, -1]
-        done += k
+        if segment_stats is not None:
+            for key in STAT_KEYS:
+                stats[key] = (None if stats[key] is None or segment_stats[key] is None
+                              else stats[key] + segment_stats[key])
+        if x_seg.shape[1]:
+            x = x_seg[:, -1]
+        done += x_seg.shape[1]
         segments += 1
+        if status != "ok":
+            break
         if progress is not None:
             progress(done * dt_out, n_total * dt_out)
     wall = time.perf_counter() - start
