@@ -3,12 +3,13 @@
 Cases (DESIGN.md contract names): `obstacle-6in` (m113a1-B MODEL III, adaptive continuous spring,
 track 2, 6" half-round at 14.3 km/h, 2.5 s) and `lete48` (the same vehicle on the synthetic
 LETE48 course at 13.5 km/h, 20 s). For each: cold compile into an empty cache, then every
-integrator on the same compiled model (warm, median of repeats): wall time, steps, right-hand
-side or residual evaluations, Jacobians, error-test failures, the cost of one evaluation and of
-one Jacobian (in compiled code, mapped: no Python between evaluations) and their ratio, where
-the default integrator's wall time goes (`where`: the compiled right-hand sides and Jacobians,
-the Python callbacks around them, the integrator itself; steps and error-test failures are not
-reported by scikit-sundae's CVODE, so they stay null there), and three
+integrator on the same compiled model (warm, median of repeats): wall time, steps, rejected
+steps (error-test and convergence failures), right-hand side or residual evaluations,
+Jacobians, the cost of one evaluation and of one Jacobian (in compiled code, called as the
+integrator calls it: buffer_cost) and their ratio, where the default integrator's wall time
+goes (`where`: the compiled right-hand sides and Jacobians, the Python callbacks around them,
+the integrator itself; scikit-sundae's CVODE reports no steps, so its steps and rejected steps
+are counted on a run of their own in its one-step mode), and three
 ratios: against scipy.integrate.solve_ivp (BDF, same tolerances, step bound and output grid,
 driven by the same compiled right-hand side and Jacobian through CasADi function buffers),
 against the default integrator, and against the thesis's MicroVAX run times
@@ -55,28 +56,47 @@ def _median_wall(function, repeats):
     return statistics.median(walls), value
 
 
-def per_call(function, args, copies=500, repeats=7):
-    """Wall time of one evaluation in compiled code: `copies` evaluations in one mapped call (a C
-    loop, no Python in between), best of `repeats`."""
-    mapped = function.map(copies, "serial")
-    stacked = [np.tile(np.reshape(a, (-1, 1)), (1, copies)) for a in args]
-    best = np.inf
-    for _ in range(repeats):
+def buffer_cost(function, columns, repeats=5):
+    """Wall time of one evaluation of `function` over the states in `columns` (one 2-D array per
+    input, a column an evaluation), called as the integrator calls it (through a CasADi
+    FunctionBuffer, as integrators.CVODE does, its inputs copied in), best of `repeats`, in a
+    loop of such calls alone (the run's own calls come between CVODE's work, with colder
+    caches: the difference shows as the callbacks' overhead). Not CasADi's map of the function: that costs 1.8x a direct call of
+    the compiled model (26 against 14.5 us a right-hand side over the 6" run's states), and so
+    made the compiled part of a run exceed the callbacks that contain it."""
+    buffer, call = function.buffer()
+    scratch = [np.zeros(function.nnz_in(i)) for i in range(function.n_in())]
+    results = [np.zeros(function.nnz_out(i)) for i in range(function.n_out())]
+    for i, array in enumerate(scratch):
+        buffer.set_arg(i, memoryview(array))
+    for i, array in enumerate(results):
+        buffer.set_res(i, memoryview(array))
+    count = columns[0].shape[1]
+
+    def loop():
         start = time.perf_counter()
-        mapped(*stacked)
-        best = min(best, time.perf_counter() - start)
-    return best / copies
+        for k in range(count):
+            for array, column in zip(scratch, columns):
+                array[:] = column[:, k]
+            call()
+        return time.perf_counter() - start
+
+    return min(loop() for _ in range(repeats)) / count
 
 
-def evaluation_costs(case, x):
+def _columns(args, count):
+    return [np.tile(np.reshape(np.asarray(a, dtype=float), (-1, 1)), (1, count)) for a in args]
+
+
+def evaluation_costs(case, x, copies=500):
     """(s per right-hand side, s per Jacobian) of the compiled ODE at state x, t = 0."""
     ode = case.model.system("cvodes")
     p_ode = np.append(case.p, 0.0)
     empty = np.zeros(0)
-    rhs = per_call(ode, (0.0, x, empty, p_ode, empty))
+    rhs = buffer_cost(ode, _columns((0.0, x, empty, p_ode, empty), copies))
     jacobian = ode.jacobian()
     outs = [np.array(o) for o in ode(0.0, x, empty, p_ode, empty)]
-    jac = per_call(jacobian, (0.0, x, empty, p_ode, empty, *outs), copies=100)
+    jac = buffer_cost(jacobian, _columns((0.0, x, empty, p_ode, empty, *outs), copies // 5))
     return rhs, jac
 
 
@@ -122,13 +142,22 @@ def _cold_compile_s(course, speed):
 
 
 def _integrator_row(case, t_end, name, repeats):
-    """(row, last result) of one integrator on the case: median wall of `repeats` warm runs."""
+    """(row, last result) of one integrator on the case: median wall of `repeats` warm runs.
+    scikit-sundae's CVODE reports no steps: they are counted on a run of their own
+    (integrators.CVODE.step_counts), not timed."""
     walls = []
     for _ in range(repeats + 1):          # the first builds the integrator (and IDAS's library)
-        result, _, _, metrics = pipeline.run(case, t_end, integrator=name)
+        result, settled, _, metrics = pipeline.run(case, t_end, integrator=name)
         walls.append(result.wall_s)
     stats = {key: result.stats.get(key) for key in ("nsteps", "nfevals", "njevals", "netfails",
-                                                     "residual_wall_s", "jacobian_wall_s")}
+                                                     "rejected", "residual_wall_s",
+                                                     "jacobian_wall_s")}
+    if stats["nsteps"] is None:                      # scikit-sundae's CVODE
+        options = {"rtol": result.stats["rtol"], "atol": result.stats["atol"],
+                   "max_step": result.stats["max_step_s"]}
+        counter = make_integrator(name, case.model, case.p, options)
+        stats.update(counter.step_counts(np.concatenate([settled.q, np.zeros(case.model.n)]),
+                                         t_end))
     return {"integrator": name, "wall_s": statistics.median(walls[1:]), "walls_s": walls[1:],
             **stats, "metrics": {key: metrics[key] for key in
                                  ("seat_peak_g", "seat_rms_g", "pitch_rms_rad_s2")}}, result
@@ -136,25 +165,17 @@ def _integrator_row(case, t_end, name, repeats):
 
 def run_costs(case, result, repeats=5):
     """(s per right-hand side, s per Jacobian) in compiled code, averaged over the states the
-    run passed through (its output grid, one mapped call each): the cost at the static state
-    is not the run's, for the contact gates skip the rays far from the ground."""
+    run passed through (its output grid; buffer_cost): the cost at the static state is not
+    the run's, for the contact gates skip the rays far from the ground."""
     ode = case.model.system("cvodes")
     count = result.t.size
     t = np.reshape(result.t, (1, -1))
     x = np.vstack([np.asarray(result.q).T, np.asarray(result.qd).T])
     p = np.tile(np.append(case.p, 0.0)[:, None], (1, count))
     empty = np.zeros((0, count))
-    best = lambda f, args: min(_timed(f, args) for _ in range(repeats)) / count
-    rhs = best(ode.map(count, "serial"), (t, x, empty, p, empty))
+    rhs = buffer_cost(ode, [t, x, empty, p, empty], repeats)
     outs = [np.array(o) for o in ode.map(count, "serial")(t, x, empty, p, empty)]
-    jacobian = ode.jacobian().map(count, "serial")
-    return rhs, best(jacobian, (t, x, empty, p, empty, *outs))
-
-
-def _timed(function, args) -> float:
-    start = time.perf_counter()
-    function(*args)
-    return time.perf_counter() - start
+    return rhs, buffer_cost(ode.jacobian(), [t, x, empty, p, empty, *outs], repeats)
 
 
 def where_the_time_goes(row, rhs_s, jac_s) -> dict:
@@ -211,6 +232,7 @@ def bench_case(name, repeats=3, ivp_window_s=2.5, integrators=INTEGRATORS, ivp_r
             "realtime_factor": t_end / wall, "integrator": DEFAULT,
             "speedup_vs_solve_ivp": ivp_wall / default_window_s,
             "speedup_vs_microvax": MICROVAX_S[name] / wall, "nsteps": default["nsteps"],
+            "rejected_steps": default["rejected"],
             "nfevals": default["nfevals"], "njevals": default["njevals"],
             "rhs_us": rhs_s * 1e6, "jacobian_us": jac_s * 1e6,
             "jacobian_in_rhs": jac_s / rhs_s, "integrators": rows,

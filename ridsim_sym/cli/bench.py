@@ -37,13 +37,13 @@ def cmd_bench(args):
               f"one right-hand side {c['rhs_us']:.0f} us, one Jacobian {c['jacobian_us']:.0f} us "
               f"({c['jacobian_in_rhs']:.1f} right-hand sides)")
         print(f"  {'integrator':11s}{'wall s':>9s}{'x real':>8s}{'steps':>7s}{'rhs':>7s}"
-              f"{'Jac':>6s}{'etf':>6s}{'/ default':>11s}{'seat g':>8s}{'rms g':>7s}"
+              f"{'Jac':>6s}{'rej':>6s}{'/ default':>11s}{'seat g':>8s}{'rms g':>7s}"
               f"{'pitch':>7s}")
         for row in c["integrators"]:
             m = row["metrics"]
             print(f"  {row['integrator']:11s}{row['wall_s']:9.3f}"
                   f"{c['sim_time_s'] / row['wall_s']:8.2f}{count(row['nsteps']):>7s}"
-                  f"{row['nfevals']:7d}{row['njevals']:6d}{count(row['netfails']):>6s}"
+                  f"{row['nfevals']:7d}{row['njevals']:6d}{count(row['rejected']):>6s}"
                   f"{row['speedup_vs_default']:11.2f}{m['seat_peak_g']:8.3f}"
                   f"{m['seat_rms_g']:7.3f}{m['pitch_rms_rad_s2']:7.3f}")
         w = c["where"]
