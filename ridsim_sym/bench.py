@@ -40,6 +40,7 @@ import numpy as np
 
 from . import pipeline
 from .errors import InputError
+from .solvers.buffers import BoundCall
 from .solvers.integrators import DEFAULT, INTEGRATORS, integrator as make_integrator
 
 MICROVAX_S = {"obstacle-6in": 293.0, "lete48": 6188.0}
@@ -61,24 +62,18 @@ def buffer_cost(function, columns, repeats=5):
     input, a column an evaluation), called as the integrator calls it (through a CasADi
     FunctionBuffer, as integrators.CVODE does, its inputs copied in), best of `repeats`, in a
     loop of such calls alone (the run's own calls come between CVODE's work, with colder
-    caches: the difference shows as the callbacks' overhead). Not CasADi's map of the function: that costs 1.8x a direct call of
-    the compiled model (26 against 14.5 us a right-hand side over the 6" run's states), and so
-    made the compiled part of a run exceed the callbacks that contain it."""
-    buffer, call = function.buffer()
-    scratch = [np.zeros(function.nnz_in(i)) for i in range(function.n_in())]
-    results = [np.zeros(function.nnz_out(i)) for i in range(function.n_out())]
-    for i, array in enumerate(scratch):
-        buffer.set_arg(i, memoryview(array))
-    for i, array in enumerate(results):
-        buffer.set_res(i, memoryview(array))
+    caches: the difference shows as the callbacks' overhead). Not CasADi's map of the
+    function (solvers/buffers.py): timed so, the compiled part of a run exceeded the callbacks
+    that contain it."""
+    call = BoundCall(function)
     count = columns[0].shape[1]
 
     def loop():
         start = time.perf_counter()
         for k in range(count):
-            for array, column in zip(scratch, columns):
+            for array, column in zip(call.inputs, columns):
                 array[:] = column[:, k]
-            call()
+            call.evaluate()
         return time.perf_counter() - start
 
     return min(loop() for _ in range(repeats)) / count

@@ -34,6 +34,7 @@ from contextlib import contextmanager
 import numpy as np
 
 from ..errors import InputError, SolveError
+from .buffers import BoundCall, over_columns
 
 INTEGRATORS = ("cvode", "cvodes", "idas")
 DEFAULT = "cvode"
@@ -129,27 +130,15 @@ class CVODE:
         ode = model.system("cvodes")
         self._p_dae = np.append(np.asarray(p, dtype=float), 0.0)
         self._t, self._x = np.zeros(1), np.zeros(n2)
-        self._rhs_out = np.zeros(n2)
-        # one buffer per function: inputs bound once, outputs written in place
-        self._rhs_buffer, self._rhs = ode.buffer()
-        empty = np.zeros(0)
-        self._buffer_arrays = [empty]                     # a buffer's arrays must stay referenced
-        for i, array in enumerate((self._t, self._x, empty, self._p_dae, empty)):
-            self._rhs_buffer.set_arg(i, memoryview(array))
-        self._rhs_buffer.set_res(0, memoryview(self._rhs_out))
+        shared = {0: self._t, 1: self._x, 3: self._p_dae}
+        rhs = BoundCall(ode, shared)
         jacobian = ode.jacobian()
-        self._jac_buffer, self._jac = jacobian.buffer()
-        for i in range(jacobian.n_in()):
-            array = {0: self._t, 1: self._x, 3: self._p_dae}.get(i)
-            if array is None:
-                array = np.zeros(jacobian.nnz_in(i))
-                self._buffer_arrays.append(array)
-            self._jac_buffer.set_arg(i, memoryview(array))
         block = jacobian.name_out().index("jac_ode_x")
-        sparsity = jacobian.sparsity_out(block)
-        self._jac_out = np.zeros(sparsity.nnz())
-        self._jac_buffer.set_res(block, memoryview(self._jac_out))
-        rows, cols = sparsity.get_triplet()
+        jac = BoundCall(jacobian, shared, outputs=[block])
+        self._bound = (rhs, jac)                 # a buffer's arrays must stay referenced
+        self._rhs, self._rhs_out = rhs.evaluate, rhs.results[0]
+        self._jac, self._jac_out = jac.evaluate, jac.results[block]
+        rows, cols = jacobian.sparsity_out(block).get_triplet()
         self._jac_rows, self._jac_cols = np.array(rows), np.array(cols)
         self.stats = dict.fromkeys(STAT_KEYS, 0.0)
         self.stats.update(nsteps=None, netfails=None, rejected=None)
@@ -235,17 +224,16 @@ class CVODE:
 
 
 def accelerations(model, t, x, p) -> np.ndarray:
-    """qdd = M^-1 F at the states x (columns) and times t, in one vectorised call."""
+    """qdd = M^-1 F at the states x (columns) and times t."""
     return derivatives(model, t, x, p)[model.n:]
 
 
 def derivatives(model, t, x, p) -> np.ndarray:
-    """x' = [q'; qdd] at the states x (columns) and times t, in one vectorised call (q' is qd
-    but for the first-order states, whose rates it holds)."""
-    ode = model.system("cvodes").map(len(t))
-    rhs = ode(t[None, :], x, np.zeros((0, len(t))),
-              np.repeat(np.append(p, 0.0)[:, None], len(t), axis=1), [])[0]
-    return np.array(rhs)
+    """x' = [q'; qdd] at the states x (columns) and times t (q' is qd but for the first-order
+    states, whose rates it holds); by buffer calls (buffers.over_columns), not a CasADi map."""
+    ode = model.system("cvodes")
+    return over_columns(ode, [np.reshape(np.asarray(t, dtype=float), (1, -1)), x, np.zeros(0),
+                              np.append(p, 0.0), np.zeros(0)])[0]
 
 
 def _last_line(error) -> str:
