@@ -243,9 +243,10 @@ def tangent_beside(case: Case, settled, secant):
 
 
 # Ride runs: peak/rms of 25 Hz filtered accelerations converge fast with the tolerance. Measured on
-# m113a1-B MODEL III (adaptive spring, track 2) over the 6" half-round at 14.3 km/h with CVODE:
-# rtol 1e-5 -> 1e-3 changes the seat peak, seat rms and pitch rms by < 0.2 % (13 234 -> 2 166
-# right-hand sides). Tighten with --rtol.
+# m113a1-B MODEL III (adaptive spring, track 2) against rtol 1e-6 with CVODE: at 1e-3 the 6"
+# run's seat peak, seat rms and pitch rms within 0.23 % (13 328 -> 2 049 right-hand sides against
+# 1e-5), LETE48's within 0.41 %; 1e-4 holds all within 0.1 % at 2.2-2.8x the time
+# (docs/performance.md). Tighten with --rtol.
 RIDE_RTOL = 1e-3
 # Where metrics are differenced (a gradient, a calibration's Jacobian) the ride tolerance is not
 # enough: a metric is smooth only to about 1e-3 of itself there, for its step sequence moves
