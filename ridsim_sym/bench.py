@@ -40,7 +40,7 @@ import numpy as np
 
 from . import pipeline
 from .errors import InputError
-from .solvers.buffers import BoundCall
+from .solvers.buffers import over_columns
 from .solvers.integrators import DEFAULT, INTEGRATORS, integrator as make_integrator
 
 MICROVAX_S = {"obstacle-6in": 293.0, "lete48": 6188.0}
@@ -57,30 +57,28 @@ def _median_wall(function, repeats):
     return statistics.median(walls), value
 
 
-def buffer_cost(function, columns, repeats=5):
-    """Wall time of one evaluation of `function` over the states in `columns` (one 2-D array per
-    input, a column an evaluation), called as the integrator calls it (through a CasADi
-    FunctionBuffer, as integrators.CVODE does, its inputs copied in), best of `repeats`, in a
-    loop of such calls alone (the run's own calls come between CVODE's work, with colder
-    caches: the difference shows as the callbacks' overhead). Not CasADi's map of the
-    function (solvers/buffers.py): timed so, the compiled part of a run exceeded the callbacks
-    that contain it."""
-    call = BoundCall(function)
-    count = columns[0].shape[1]
+def buffer_cost(function, columns, repeats=5, outputs=(0,)):
+    """Wall time of one evaluation of `function` over the states in `columns` (one array per
+    input: 2-D, a column an evaluation, or 1-D, bound once), computing only `outputs`, called
+    as the integrator calls it (buffers.over_columns: through a CasADi FunctionBuffer, as
+    integrators.CVODE does), best of `repeats`, in a loop of such calls alone (the run's own
+    calls come between CVODE's work, with colder caches: the difference shows as the
+    callbacks' overhead). Not CasADi's map of the function (solvers/buffers.py): timed so, the
+    compiled part of a run exceeded the callbacks that contain it."""
+    count = next(c.shape[1] for c in columns if np.ndim(c) == 2)
 
-    def loop():
+    def once():
         start = time.perf_counter()
-        for k in range(count):
-            for array, column in zip(call.inputs, columns):
-                array[:] = column[:, k]
-            call.evaluate()
+        over_columns(function, columns, outputs)
         return time.perf_counter() - start
 
-    return min(loop() for _ in range(repeats)) / count
+    return min(once() for _ in range(repeats)) / count
 
 
-def _columns(args, count):
-    return [np.tile(np.reshape(np.asarray(a, dtype=float), (-1, 1)), (1, count)) for a in args]
+def _jacobian_block(ode):
+    """(the ODE's Jacobian function, the index of its d ode / d x output): what CVODE computes."""
+    jacobian = ode.jacobian()
+    return jacobian, (jacobian.name_out().index("jac_ode_x"),)
 
 
 def evaluation_costs(case, x, copies=500):
@@ -88,10 +86,12 @@ def evaluation_costs(case, x, copies=500):
     ode = case.model.system("cvodes")
     p_ode = np.append(case.p, 0.0)
     empty = np.zeros(0)
-    rhs = buffer_cost(ode, _columns((0.0, x, empty, p_ode, empty), copies))
-    jacobian = ode.jacobian()
-    outs = [np.array(o) for o in ode(0.0, x, empty, p_ode, empty)]
-    jac = buffer_cost(jacobian, _columns((0.0, x, empty, p_ode, empty, *outs), copies // 5))
+    states = lambda n: [np.zeros((1, n)), np.tile(x[:, None], (1, n))]
+    rhs = buffer_cost(ode, [*states(copies), empty, p_ode, empty])
+    jacobian, block = _jacobian_block(ode)
+    outs = [np.array(o).ravel() for o in ode(0.0, x, empty, p_ode, empty)]
+    jac = buffer_cost(jacobian, [*states(copies // 5), empty, p_ode, empty, *outs],
+                      outputs=block)
     return rhs, jac
 
 
@@ -163,14 +163,14 @@ def run_costs(case, result, repeats=5):
     run passed through (its output grid; buffer_cost): the cost at the static state is not
     the run's, for the contact gates skip the rays far from the ground."""
     ode = case.model.system("cvodes")
-    count = result.t.size
     t = np.reshape(result.t, (1, -1))
     x = np.vstack([np.asarray(result.q).T, np.asarray(result.qd).T])
-    p = np.tile(np.append(case.p, 0.0)[:, None], (1, count))
-    empty = np.zeros((0, count))
+    p = np.append(case.p, 0.0)                       # bound once, as CVODE binds it
+    empty = np.zeros(0)
     rhs = buffer_cost(ode, [t, x, empty, p, empty], repeats)
-    outs = [np.array(o) for o in ode.map(count, "serial")(t, x, empty, p, empty)]
-    return rhs, buffer_cost(ode.jacobian(), [t, x, empty, p, empty, *outs], repeats)
+    outs = over_columns(ode, [t, x, empty, p, empty], outputs=range(ode.n_out()))
+    jacobian, block = _jacobian_block(ode)
+    return rhs, buffer_cost(jacobian, [t, x, empty, p, empty, *outs], repeats, outputs=block)
 
 
 def where_the_time_goes(row, rhs_s, jac_s) -> dict:

@@ -19,7 +19,6 @@ class BoundCall:
     while it is used)."""
 
     def __init__(self, function, bound_inputs=None, outputs=None):
-        self.function = function
         self.buffer, self.evaluate = function.buffer()
         bound_inputs = bound_inputs or {}
         self.inputs = [bound_inputs[i] if i in bound_inputs else np.zeros(function.nnz_in(i))
@@ -39,14 +38,14 @@ def over_columns(function, inputs, outputs=(0,)) -> list[np.ndarray]:
     """`function`'s outputs (dense, one column per evaluation) over the columns of `inputs`, one
     entry per input: a 2-D array (a column per evaluation) or a 1-D one (the same at every
     evaluation, bound once). Dense inputs only."""
+    for i, _ in enumerate(inputs):
+        if function.nnz_in(i) != function.numel_in(i):
+            raise ValueError(f"{function.name()} input {i} is sparse")
     count = next(a.shape[1] for a in inputs if np.ndim(a) == 2)
     call = BoundCall(function, {i: np.array(a, dtype=float) for i, a in enumerate(inputs)
                                 if np.ndim(a) == 1}, outputs)
     varying = [(call.inputs[i], np.asarray(a, dtype=float)) for i, a in enumerate(inputs)
                if np.ndim(a) == 2 and a.shape[0]]
-    for i, _ in enumerate(inputs):
-        if function.nnz_in(i) != function.numel_in(i):
-            raise ValueError(f"{function.name()} input {i} is sparse")
     stacked = {i: np.empty((function.nnz_out(i), count)) for i in call.outputs}
     for k in range(count):
         for array, columns in varying:

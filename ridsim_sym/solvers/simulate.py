@@ -42,9 +42,9 @@ FALLBACK = {"cvode": "cvodes"}
 def simulate(model, p, q0, t_end, qd0=None, dt_out=1 / 150, max_step=None, rtol=1e-6,
              atol=1e-8, segment_s=0.5, progress=None, integrator=DEFAULT, outputs=None) -> Result:
     """Integrate from (q0, qd0) at t = 0 to t_end; outputs every dt_out (150 Hz as the field data).
-    `progress(t_done, t_end)`, when given, is called every segment_s of simulated time. `integrator`: one of
-    solvers.integrators.INTEGRATORS. `outputs`: the named outputs the result keeps (default
-    all; a limit search's runs keep what their metrics read)."""
+    `progress(t_done, t_end)`, when given, is called every segment_s of simulated time.
+    `integrator`: one of solvers.integrators.INTEGRATORS. `outputs`: the named outputs the
+    result keeps (default all; a limit search's runs keep what their metrics read)."""
     if not (t_end > 0 and np.isfinite(t_end)):
         raise InputError(f"t_end must be a positive number of seconds, got {t_end}")
     n = model.n
