@@ -27,7 +27,15 @@ from .vehicles.vehicle import layout_label
 
 KMH = 1 / 3.6
 LOG = logging.getLogger("ridsim_sym")
-STEPS_PER_FEATURE = 4   # IDAS may not step further than a quarter of the shortest terrain feature
+# No integrator may step further than an eighth of the shortest terrain feature. A quarter let
+# CVODE at the ride tolerance take one step over the moment a road wheel's rim met a second
+# bump on a rough course, and land on a wrong branch: on NRMM's random:3in:2 at 12.27 km/h the
+# absorbed power came out 15 % high (wheel 1 driven 0.35 rad into rebound under a 236 kN contact
+# force), on random:2.5in:2 at 15.73 km/h 4 % high, while rtol 1e-4 gave the converged answer;
+# 3 of the 139 runs of `nrmm m113a1-B --seeds 3` were off by more than 2 %. With an eighth none
+# is, and the job's right-hand sides rise 0.3 %: the bound seldom binds, but when it does it
+# keeps a step from spanning a contact's onset.
+STEPS_PER_FEATURE = 8
 
 
 @dataclass
@@ -257,8 +265,8 @@ GRADIENT_RTOL = 1e-5
 
 
 def max_step(case: Case):
-    """IDAS's step bound: a quarter of the shortest terrain feature at the case's speed (None at
-    rest)."""
+    """Every integrator's step bound: 1 / STEPS_PER_FEATURE of the shortest terrain feature at
+    the case's speed (None at rest)."""
     speed = case.p[case.model.parameters.names.index("V")]
     return case.course.feature_length / (STEPS_PER_FEATURE * speed) if speed > 0 else None
 

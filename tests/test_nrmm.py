@@ -15,7 +15,7 @@ from ridsim_sym.errors import InputError, SolveError
 from ridsim_sym.io.archive import read_study
 from ridsim_sym.solvers.executors import WorkerDied
 from ridsim_sym.nrmm import plan_nrmm, run_nrmm
-from ridsim_sym.speeds import (RIDE_LIMIT_W, SETTLE_S, SHOCK_LIMIT_G, RunPlan, drive,
+from ridsim_sym.speeds import (RIDE_LIMIT_W, SETTLE_S, SHOCK_LIMIT_G, RunPlan, drive, run_at,
                                limiting_speed, scan_speeds, speed_search)
 from test_vehicle_files import SMALL
 
@@ -392,3 +392,21 @@ def test_ride_searches_begun_at_the_spectral_estimate_agree_with_the_scan_in_few
     # the estimate is where the limit is, roughly (linear: the two-axle example's stops and
     # lift-off make the runs rougher than the estimate, docs/spectral_vs_time.md)
     assert 0.4 < hinted.searches[0].start_kmh / a["ride"][0]["speed_kmh"] < 2.5
+
+
+def test_a_ride_run_keeps_to_the_converged_answer_where_a_wheel_meets_a_second_bump():
+    """NRMM's random:3in:2 at this speed (one run of `nrmm m113a1-B --seeds 3`'s search): at
+    22.5 s into the stationary window wheel 1's rim meets a second bump. With a step bound of a
+    quarter of the course's spacing CVODE at the ride tolerance stepped over that onset and
+    landed on a wrong branch (the wheel driven into rebound under a 236 kN contact force): the
+    absorbed power 15 % high, the seat peak 10 %, against rtol 1e-4 (pipeline.STEPS_PER_FEATURE)."""
+    prepared = pipeline.prepare("m113a1-B", "random:3in:2:length=500m", speed_kmh=3.0)
+    plan = RunPlan.make(prepared.vehicle.spec, prepared.course, "ride", (3.0, 64.0),
+                        stationary_s=25.0)
+    v_kmh = 12.273820307063485
+    ours = run_at(prepared, plan, v_kmh)
+    case = pipeline.prepare("m113a1-B", "random:3in:2:length=500m", speed_kmh=v_kmh)
+    t_end, window = plan.window(v_kmh)
+    converged = pipeline.run(case, t_end, window=window, rtol=1e-4, metrics_only=True)[3]
+    for metric in ("absorbed_power_w", "seat_peak_g"):
+        assert ours[metric] == pytest.approx(converged[metric], rel=0.01), metric
