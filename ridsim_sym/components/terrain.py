@@ -10,6 +10,19 @@ slope is continuous. The thesis takes the slope gamma of the segment under each 
 half-round, 300 N on LETE48): an integrator answers a jump in the state with error-test failures.
 With the fillet the force is continuous and equal to eq 4.4 on every straight stretch.
 
+How wide (FILLET, 20 mm): a course given as points 0.3 m apart has no kinks in the ground; the
+polyline's are an artefact of linear interpolation (a synthetic course is a sum of cosines below
+its grid's Nyquist wavenumber, smooth everywhere). The rounding is a reconstruction choice, and
+the narrower it is, the sharper the curvature pulse the integrator resolves at every vertex a rim
+point crosses (at 5 mm a 0.3 slope change is a 33 mm radius). Measured against 5 mm, both at
+rtol 1e-5 (m113a1-B MODEL III unless named): the absorbed power moves -0.41 % on LETE48, -0.85 %
+on LETE48 laden (m113a1-A), -0.13 % / -0.12 % on NRMM's 2 in and 1 in courses, -0.18 % on the
+pave, +0.34 % on the sine; the seat peak by -1.1 % (LETE48 laden) to +0.6 % (pave); the
+right-hand sides of a run fall 22-30 % on the random courses. At a quarter of the 0.3 m spacing
+(76 mm) LETE48's absorbed power would fall 5.8 %: the width is kept where the metrics hold. The
+half-rounds' 2-degree facets cap it (a quarter of a facet, 1.3-3.5 mm), so the obstacle runs do
+not move at all.
+
 The terrain is run-time data. With a C compiler, no profile is compiled into anything: the C
 kernels (the wheels' rays and radial springs, the surface at a point that every other graph
 calls) read the pieces (`Profile.pieces`) from the process's one terrain table
@@ -37,7 +50,7 @@ from ..inputs import read_text
 from .forces import identifier, validated_points
 
 EXTENT = 1000.0   # m: the profile is extended flat to +-EXTENT (sec 2.3.2)
-FILLET = 0.005    # m: half-width in x of the rounding at every vertex (module docstring)
+FILLET = 0.020    # m: half-width in x of the rounding at every vertex (module docstring)
 
 
 @dataclass
@@ -157,7 +170,8 @@ class Profile:
 
     def spec(self) -> dict:
         return {"name": self.name, "length_m": self.length, "points": int(self.x.size),
-                "feature_length_m": self.feature_length, "synthetic": self.synthetic,
+                "feature_length_m": self.feature_length, "fillet_m": self.fillet,
+                "synthetic": self.synthetic,
                 "seed": self.seed, "description": self.description}
 
 
