@@ -271,17 +271,22 @@ def test_the_nrmm_command_line_with_intervals(tmp_path, capsys):
     from ridsim_sym.cli import main
     from test_bands import ESTIMATES
     path = tmp_path / "banded.toml"
+    # the tread band, not SMALL's point contact: a point follower meets a half-round's vertical
+    # foot as a step, and its peaks there (up to 200 g once the steps resolve it) are no limit
     path.write_text(SMALL.split("[[estimates]]")[0].replace(
-        'default_model = "I"', 'default_model = "I"\nmax_speed_kmh = 60.0') + ESTIMATES)
+        'default_model = "I"', 'default_model = "I"\nmax_speed_kmh = 60.0').replace(
+        'model = "point"', 'model = "tread-band"') + ESTIMATES)
     out = tmp_path / "b.h5"
-    assert main(["nrmm", str(path), "--rms", "none", "--heights", "4", "--workers", "1",
+    assert main(["nrmm", str(path), "--rms", "none", "--heights", "8", "--workers", "1",
                  "--bands", "--out", str(out)]) == 0
     text = capsys.readouterr().out
     assert "5-95 %" in text and "9 searches (0 from the archive, 9 now, 0 failed)" in text
-    assert main(["nrmm", str(path), "--rms", "none", "--heights", "4", "--workers", "1",
+    assert main(["nrmm", str(path), "--rms", "none", "--heights", "8", "--workers", "1",
                  "--bands", "--out", str(out), "--json"]) == 0
     report = json.loads(capsys.readouterr().out)
-    assert report["bands"]["kept"] == 9 and report["shock"][0]["p5_kmh"] > 0
+    shock = report["shock"][0]
+    assert report["bands"]["kept"] == 9
+    assert 0 < shock["p5_kmh"] < shock["speed_kmh"] < shock["p95_kmh"]
     assert (tmp_path / "b.png").stat().st_size > 10_000
 
 
