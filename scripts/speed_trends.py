@@ -9,6 +9,9 @@ The field's pattern (the issue; the levels are withheld): on the 6" obstacle the
 peak at 29 km/h lies above MODEL II's (sec 5.3); at 8" the drive sprocket strikes the ground
 just after the vehicle crossed at 12.8 and 18.9 km/h, not at 7.7 (secs 3.6, 4.3).
 
+Every run is at rtol 1e-4 (STUDY_RTOL): at the ride tolerance a peak's step-sequence error
+is the size of the differences between the mechanisms.
+
 What is measured:
   * Table 3.3's runs (configs B, C, D at their actual speeds and record windows): seat peak,
     seat rms, pitch rms, and the ratios peak(28-29) / peak(20-22), pitch(28-29) / pitch(20-22)
@@ -125,9 +128,16 @@ def prepared(vehicle, course, speed, changes, model="III"):
     return case
 
 
+# The trend study's tolerance: at the ride tolerance (1e-3) a peak carries its step sequence's
+# error, up to 2.4 % on these runs (config C's 6" at 22.3 km/h: 0.905 g against 0.884 g at
+# 1e-5), the size of the differences between the mechanisms' ratios; 1e-4 holds the peaks
+# within about 0.1 % (docs/performance.md).
+STUDY_RTOL = 1e-4
+
+
 def metrics(vehicle, course, speed, window, changes, model="III"):
     case = prepared(vehicle, course, speed, changes, model)
-    result, _, _, m = pipeline.run(case, window)
+    result, _, _, m = pipeline.run(case, window, rtol=STUDY_RTOL)
     return case, result, m
 
 
@@ -372,26 +382,26 @@ def main():
 READING = """## Reading
 
 - **The 6" trend is not reproduced; no mechanism tried here brings it.** Config B's seat peak
-  rises 0.82 -> 1.05 g from 20.1 to 29.4 km/h (x1.29; the field: within 1.10), C x1.21,
-  D x1.13, and the pitch rms x1.09-1.17 (the field: at most 1.05). The peak is the first road
+  rises 0.82 -> 1.05 g from 20.1 to 29.4 km/h (x1.28; the field: within 1.10), C x1.20,
+  D x1.13, and the pitch rms x1.08-1.17 (the field: at most 1.05). The peak is the first road
   wheel's impact in every run (0.19 s, 0.14 s). The force path says what grows: at the peak,
   from 20.1 to 29.4 km/h, the shock absorbers' part +0.7 m/s^2, the torsional dampers' +0.6,
   the jounce stops' +0.6 (0 below 29 km/h), the torsion springs' +0.4, the road wheel
-  contacts' +0.2. The dampers grow with the arm's rate (Fig 3.17's curve is extrapolated to
+  contacts' +0.1. The dampers grow with the arm's rate (Fig 3.17's curve is extrapolated to
   4.3 m/s at 29 km/h), and every change that caps them (a blow-off at 2 or 1 m/s, the
-  torsional damping read as friction, weaker shocks) raises the peak further (x1.41-1.84):
+  torsional damping read as friction, weaker shocks) raises the peak further (x1.42-1.81):
   at 29 km/h the wheel climbs the 0.152 m obstacle in about 0.05 s, faster than the hull can
   rise, and the arm has 0.141 m (26 deg) of jounce travel from static, so what the dampers
   do not take the stops do. Softer or absent stops move it by under 4 %; C_rw is the other
   way (its damping smooths the ride, as secs 4.3 and 5.3 say). None is kept.
 - **Two together come closest, and are not kept either.** A blow-off at 2 m/s with the jounce
-  stops 4x softer (or none) takes config B's ratio to about x1.17 (0.76 -> 0.89 g): the
+  stops 4x softer (or none) takes config B's ratio to x1.16-1.17 (0.76 -> 0.89 g): the
   dampers' growth with the impact's rate is what the field does not show, once the stops do
   not take up what the capped dampers leave. But the disclosed run's seat peak falls to
   -5.6 % (beyond the 5 %: the 14.3 km/h impact also strokes the shocks past 2 m/s), the pitch
   ratio stays x1.15-1.16, and neither change has more behind it than a reading: Fig 3.17 ends
   at 2 m/s and says nothing of a valve; Table 5.2 gives one stop rate and no material.
-- **MODEL II at 29 km/h** (1.73 g against MODEL III's 1.05 g; the thesis has III above II):
+- **MODEL II at 29 km/h** (1.70 g against MODEL III's 1.05 g; the thesis has III above II):
   MODEL II's own force path puts 0.76 g of its peak in its jounce stops (the A1 unit's 0.141 m
   of jounce, reached on the first impact), where MODEL III's arm swings back. Not changed
   here; MODEL I and II on the disclosed run are as issue 18 left them (validate).
