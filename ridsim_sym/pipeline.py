@@ -36,6 +36,15 @@ LOG = logging.getLogger("ridsim_sym")
 # is, and the job's right-hand sides rise 0.3 %: the bound seldom binds, but when it does it
 # keeps a step from spanning a contact's onset.
 STEPS_PER_FEATURE = 8
+# The same wrong branch has a mark no converged run shows: the wheel's rim sunk so deep that its
+# contact patch spans 122-124 deg (random:3in:2 above; random:3.5in:2 at 8.89 km/h, wheel 3, even
+# with the finer bound, before that run's window). A patch of PATCH_LIMIT_DEG is a radial
+# spring's half-angle of 50 deg, 0.11 m of radial deflection on level ground, 4.3x the static
+# 25.4 mm of Table 4.3: the widest any run of `nrmm m113a1-B` reaches at rtol 1e-4 is 83 deg (the
+# 8" half-round at 39-44 km/h). A run that passes it is run again at CHECK_RTOL, where those
+# runs converge (their patches 52-59 deg), and its stats say so (rerun_rtol, widest_patch_deg).
+PATCH_LIMIT_DEG = 100.0
+CHECK_RTOL = 1e-4
 
 
 @dataclass
@@ -335,9 +344,10 @@ def run(case: Case, t_end: float, dt_out=1 / 150, rtol=RIDE_RTOL, atol=None, pro
     of that part of the run (ride.trace_metrics); `absorbed_power`: the form absorbed_power_w
     is taken by (both are in the metrics). A course run at 0 km/h is refused (the vehicle
     would stand before the course and every metric be 0); a run whose seat or hull peak passes
-    IMPLAUSIBLE_PEAK_G ends with a SolveError (status "implausible", the run kept).
+    IMPLAUSIBLE_PEAK_G ends with a SolveError (status "implausible", the run kept); a run whose
+    widest contact patch passes PATCH_LIMIT_DEG is run again at CHECK_RTOL (its stats say so).
     `metrics_only`: the result keeps only the outputs the metrics read (a limit search's runs:
-    ride.metric_outputs), evaluated without the rest."""
+    ride.metric_outputs) and the contact patches, evaluated without the rest."""
     speed = case.p[case.model.parameters.names.index("V")]
     if speed <= 0 and np.ptp(case.course.y) > 0:
         raise _named(case, f"a run over {case.course.name} at 0 km/h stands still before the "
@@ -347,9 +357,23 @@ def run(case: Case, t_end: float, dt_out=1 / 150, rtol=RIDE_RTOL, atol=None, pro
     settled, linear = modes(case)
     LOG.info("static equilibrium: residual %.2e; slowest mode %.3f Hz; integrating %.3g s with "
              "%s (rtol %g)", settled.residual, float(min(linear.f_hz)), t_end, integrator, rtol)
-    result = simulate(case.model, case.p, settled.q, t_end, dt_out=dt_out, max_step=max_step(case),
-                      rtol=rtol, atol=atol, progress=progress, integrator=integrator,
-                      outputs=metric_outputs(case.model.output_names) if metrics_only else None)
+    names = case.model.output_names
+    patches = [n for n in names if n.endswith("_patch_deg")]
+    integrate = lambda rtol, atol: simulate(
+        case.model, case.p, settled.q, t_end, dt_out=dt_out, max_step=max_step(case), rtol=rtol,
+        atol=atol, progress=progress, integrator=integrator,
+        outputs=metric_outputs(names) + [n for n in patches if n not in metric_outputs(names)]
+        if metrics_only else None)
+    result = integrate(rtol, atol)
+    widest = _widest(result, patches)
+    if widest > PATCH_LIMIT_DEG and rtol > CHECK_RTOL:
+        LOG.warning("%s over %s: a %.0f deg contact patch at rtol %g, beyond the %.0f deg no "
+                    "converged run reaches: running it again at rtol %g", case.vehicle.name,
+                    case.course.name, widest, rtol, PATCH_LIMIT_DEG, CHECK_RTOL)
+        result = integrate(CHECK_RTOL, CHECK_RTOL / 100)
+        result.stats.update(rerun_rtol=CHECK_RTOL, widest_patch_deg_first=widest)
+        widest = _widest(result, patches)
+    result.stats["widest_patch_deg"] = widest
     LOG.info("integrated in %.3f s: %s right-hand sides, %s Jacobians; status %s", result.wall_s,
              result.stats.get("nfevals"), result.stats.get("njevals"), result.status)
     metrics = ride_metrics(result, window=window, form=absorbed_power)
@@ -361,6 +385,12 @@ def run(case: Case, t_end: float, dt_out=1 / 150, rtol=RIDE_RTOL, atol=None, pro
         raise SolveError(f"{case.vehicle.name} over {case.course.name}: {result.message}",
                          partial=result)
     return result, settled, linear, metrics
+
+
+def _widest(result, patches) -> float:
+    """The widest contact patch of a run, deg (0 without patch outputs)."""
+    return max((float(np.max(result.outputs[n])) for n in patches if n in result.outputs),
+               default=0.0)
 
 
 def run_events(result) -> dict:

@@ -399,12 +399,14 @@ def test_ride_searches_begun_at_the_spectral_estimate_agree_with_the_scan_in_few
     assert 0.4 < hinted.searches[0].start_kmh / a["ride"][0]["speed_kmh"] < 2.5
 
 
-def test_a_ride_run_keeps_to_the_converged_answer_where_a_wheel_meets_a_second_bump():
+def test_a_ride_run_keeps_to_the_converged_answer_where_a_wheel_meets_a_second_bump(monkeypatch):
     """NRMM's random:3in:2 at this speed (one run of `nrmm m113a1-B --seeds 3`'s search): at
     22.5 s into the stationary window wheel 1's rim meets a second bump. With a step bound of a
     quarter of the course's spacing CVODE at the ride tolerance stepped over that onset and
-    landed on a wrong branch (the wheel driven into rebound under a 236 kN contact force): the
-    absorbed power 15 % high, the seat peak 10 %, against rtol 1e-4 (pipeline.STEPS_PER_FEATURE)."""
+    landed on a wrong branch (the wheel driven into rebound under a 236 kN contact force, its
+    patch 122 deg): the absorbed power 15 % high, the seat peak 10 %, against rtol 1e-4
+    (pipeline.STEPS_PER_FEATURE). With the quarter bound back, the patch marks the run and it is
+    run again at pipeline.CHECK_RTOL."""
     prepared = pipeline.prepare("m113a1-B", "random:3in:2:length=500m", speed_kmh=3.0)
     plan = RunPlan.make(prepared.vehicle.spec, prepared.course, "ride", (3.0, 64.0),
                         stationary_s=25.0)
@@ -413,5 +415,11 @@ def test_a_ride_run_keeps_to_the_converged_answer_where_a_wheel_meets_a_second_b
     case = pipeline.prepare("m113a1-B", "random:3in:2:length=500m", speed_kmh=v_kmh)
     t_end, window = plan.window(v_kmh)
     converged = pipeline.run(case, t_end, window=window, rtol=1e-4, metrics_only=True)[3]
+    monkeypatch.setattr(pipeline, "STEPS_PER_FEATURE", 4)
+    result, _, _, guarded = pipeline.run(case, t_end, window=window, metrics_only=True)
+    assert result.stats["widest_patch_deg_first"] > pipeline.PATCH_LIMIT_DEG
+    assert result.stats["rerun_rtol"] == pipeline.CHECK_RTOL
+    assert result.stats["widest_patch_deg"] < 70
     for metric in ("absorbed_power_w", "seat_peak_g"):
         assert ours[metric] == pytest.approx(converged[metric], rel=0.01), metric
+        assert guarded[metric] == pytest.approx(converged[metric], rel=0.01), metric
