@@ -221,8 +221,9 @@ def test_a_ride_search_begins_at_the_spectral_estimate_and_ends_where_the_scan_d
 @pytest.mark.parametrize("vehicle", ["two-axle.toml", "two-axle-semiactive.toml"])
 def test_a_metrics_only_run_gives_the_full_runs_metrics_from_its_traces_alone(vehicle):
     """A limit search's runs evaluate only the outputs the metrics read (ride.metric_outputs:
-    the seat's, the hull's and pitch accelerations, an actuator's force, power and command):
-    every metric is the full run's to the bit, and nothing else is kept."""
+    the seat's, the hull's and pitch accelerations, an actuator's force, power and command) and
+    the contact patches (pipeline.PATCH_LIMIT_DEG's check): every metric is the full run's to
+    the bit, and nothing else is kept."""
     from ridsim_sym import pipeline
     from ridsim_sym.ride.metrics import metric_outputs
     from dataclasses import replace
@@ -232,6 +233,8 @@ def test_a_metrics_only_run_gives_the_full_runs_metrics_from_its_traces_alone(ve
     alone = pipeline.run(replace(case, p=case.p.copy()), 3.0, metrics_only=True)
     assert alone[3] == full[3]
     kept = set(alone[0].outputs)
-    assert kept == set(metric_outputs(full[0].outputs)) and "seat_acc_y" in kept
+    patches = {name for name in full[0].outputs if name.endswith("_patch_deg")}
+    assert patches and kept == set(metric_outputs(full[0].outputs)) | patches
+    assert "seat_acc_y" in kept
     assert ("semiactive" in vehicle) == any("_actuator_" in name for name in kept)
     assert len(kept) < len(full[0].outputs)
