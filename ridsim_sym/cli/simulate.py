@@ -26,7 +26,10 @@ def add(sub):
                           "course's rough part, plus 1 s; a shorter run's metrics are of the "
                           "part it covers, and course_covered_fraction says how much)")
     sim.add_argument("--rtol", type=float, default=None,
-                     help="integrator relative tolerance (default 1e-3; absolute = rtol / 100)")
+                     help="integrator relative tolerance (default 1e-3, the ride metrics' "
+                          "tolerance; absolute = rtol / 100). Peak contact forces are "
+                          "impulses a 150 Hz record samples: their maxima at 1e-3 can be 3x "
+                          "the converged ones on rough courses; read wheel loads at 1e-4")
     sim.add_argument("--integrator", default=INTEGRATOR, choices=INTEGRATORS,
                      help=f"SUNDIALS integrator (default {INTEGRATOR}: CVODE reusing its "
                           f"Jacobian; cvodes and idas are CasADi's)")
