@@ -359,11 +359,11 @@ def run(case: Case, t_end: float, dt_out=1 / 150, rtol=RIDE_RTOL, atol=None, pro
              "%s (rtol %g)", settled.residual, float(min(linear.f_hz)), t_end, integrator, rtol)
     names = case.model.output_names
     patches = [n for n in names if n.endswith("_patch_deg")]
+    wanted = metric_outputs(names)
+    wanted = wanted + [n for n in patches if n not in wanted] if metrics_only else None
     integrate = lambda rtol, atol: simulate(
         case.model, case.p, settled.q, t_end, dt_out=dt_out, max_step=max_step(case), rtol=rtol,
-        atol=atol, progress=progress, integrator=integrator,
-        outputs=metric_outputs(names) + [n for n in patches if n not in metric_outputs(names)]
-        if metrics_only else None)
+        atol=atol, progress=progress, integrator=integrator, outputs=wanted)
     result = integrate(rtol, atol)
     widest = _widest(result, patches)
     if widest > PATCH_LIMIT_DEG and rtol > CHECK_RTOL:

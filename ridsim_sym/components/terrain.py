@@ -171,8 +171,7 @@ class Profile:
     def spec(self) -> dict:
         return {"name": self.name, "length_m": self.length, "points": int(self.x.size),
                 "feature_length_m": self.feature_length, "fillet_m": self.fillet,
-                "synthetic": self.synthetic,
-                "seed": self.seed, "description": self.description}
+                "synthetic": self.synthetic, "seed": self.seed, "description": self.description}
 
 
 PIECES_C = Path(__file__).with_name("terrain_pieces.c")
