@@ -35,7 +35,7 @@ from .io.files import written
 from .ride.absorbed_power import DEFAULT_FORM, FORMS, response
 from .ride.metrics import power_key
 from .speeds import (STATIONARY_S, SETTLE_S, TOP_SPEED_KMH, RunPlan, drive, outcome, run_at,
-                     spectral_start, speed_search)
+                     spectral_powers, spectral_start, speed_search)
 from .study import inputs_fingerprint, job_digest, recorded_job
 
 RMS_IN = (0.5, 1.0, 1.5, 2.0, 2.5, 3.0, 3.5)       # NRMM's roughness range (thesis sec 1.2)
@@ -190,13 +190,35 @@ def plan_nrmm(vehicle, model=None, rms_in=RMS_IN, heights_in=HEIGHTS_IN, seeds=3
 def spectral_starts(plan: NrmmPlan) -> dict:
     """{rms in: (km/h, slope)} where each roughness's ride limit is expected and the absorbed
     power's log-log slope there (speeds.spectral_start on the first course sample's PSD), from
-    one linearisation of the vehicle."""
+    one linearisation of the vehicle. The estimate is linear in the course's PSD, so a course
+    that is another's elevations scaled (the roughness levels of one seed: terrain.random_profile
+    scales one sum of cosines to each rms) has that one's power curve times the scale squared:
+    one curve serves every level (24 spectral estimates instead of 24 per level, 0.65 s each)."""
     case = pipeline.prepare(plan.vehicle, "flat", model=plan.model, compile_c=False)
     linear = pipeline.linearize(case)
-    return {rms: spectral_start(linear, next(s for s in plan.searches if s.kind == "ride"
-                                              and s.value_in == rms).profile,
-                                plan.bracket, plan.absorbed_power)
-            for rms in plan.rms_in}
+    starts, curves = {}, []                 # curves: (profile, (speeds, power)) computed
+    for rms in plan.rms_in:
+        profile = next(s for s in plan.searches if s.kind == "ride" and s.value_in == rms).profile
+        powers = next(((speeds, power * scale ** 2) for reference, (speeds, power) in curves
+                       if (scale := elevation_scale(reference, profile)) is not None), None)
+        if powers is None:
+            powers = spectral_powers(linear, profile, plan.bracket, plan.absorbed_power)
+            curves.append((profile, powers))
+        starts[rms] = spectral_start(linear, profile, plan.bracket, plan.absorbed_power, powers)
+    return starts
+
+
+def elevation_scale(reference, profile) -> float | None:
+    """s where `profile` is `reference` with its elevations times s (the same abscissae, the
+    elevations within 1e-12 of the largest), else None."""
+    if reference.x.shape != profile.x.shape or not np.array_equal(reference.x, profile.x):
+        return None
+    norm = float(np.dot(reference.y, reference.y))
+    if norm == 0.0:
+        return None
+    scale = float(np.dot(reference.y, profile.y)) / norm
+    tolerance = 1e-12 * max(float(np.max(np.abs(profile.y))), 1e-300)
+    return scale if np.max(np.abs(profile.y - scale * reference.y)) <= tolerance else None
 
 
 def run_search(job) -> dict:

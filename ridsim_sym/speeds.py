@@ -127,23 +127,29 @@ GUIDED_RATIO = 1.5
 GUIDED_SLOPES = (0.5, 8.0)
 
 
-def spectral_start(linear, profile, bracket, absorbed_power=DEFAULT_FORM) -> tuple[float, float]:
-    """Where a ride limit on `profile` is expected, and the metric's slope there: the speed at
-    which the spectral estimate of the ride metric (ride/spectral.py: the StateSpace `linear`
-    at static equilibrium through the profile's PSD; the driver's seat, or the hull c.g.
-    without a seat) reaches RIDE_LIMIT_W, interpolated on log scales between the
-    SPECTRAL_SPEEDS geometric speeds of the bracket that enclose it, the bracket's end where it
-    does not cross inside; and d log(power) / d log(speed) between those two speeds. The
-    estimate is linear (docs/spectral_vs_time.md: 0.7-2x the runs' absorbed power on LETE48),
-    so it only says where a search begins and how it steps: the search itself runs the
-    model."""
+def spectral_powers(linear, profile, bracket, absorbed_power=DEFAULT_FORM):
+    """(speeds km/h, absorbed power W): the spectral estimate of the ride metric (ride/spectral.py:
+    the StateSpace `linear` at static equilibrium through the profile's PSD; the driver's seat,
+    or the hull c.g. without a seat) at the SPECTRAL_SPEEDS geometric speeds of the bracket."""
     from .ride.spectral import profile_psd, spectral_ride
     output = "seat_acc_y" if "seat_acc_y" in linear.outputs else "hull_acc_y"
-    low, high = bracket
-    speeds = np.geomspace(low, high, SPECTRAL_SPEEDS)
+    speeds = np.geomspace(*bracket, SPECTRAL_SPEEDS)
     psd = profile_psd(profile)
-    power = np.array([spectral_ride(linear, profile, v * pipeline.KMH, output, psd,
-                                    absorbed_power)["absorbed_power_w"] for v in speeds])
+    return speeds, np.array([spectral_ride(linear, profile, v * pipeline.KMH, output, psd,
+                                           absorbed_power)["absorbed_power_w"] for v in speeds])
+
+
+def spectral_start(linear, profile, bracket, absorbed_power=DEFAULT_FORM,
+                   powers=None) -> tuple[float, float]:
+    """Where a ride limit on `profile` is expected, and the metric's slope there: the speed at
+    which the spectral estimate of the ride metric (spectral_powers, or the `powers` given)
+    reaches RIDE_LIMIT_W, interpolated on log scales between the SPECTRAL_SPEEDS geometric
+    speeds of the bracket that enclose it, the bracket's end where it does not cross inside;
+    and d log(power) / d log(speed) between those two speeds. The estimate is linear
+    (docs/spectral_vs_time.md: 0.7-2x the runs' absorbed power on LETE48), so it only says
+    where a search begins and how it steps: the search itself runs the model."""
+    low, high = bracket
+    speeds, power = powers or spectral_powers(linear, profile, bracket, absorbed_power)
     above = np.flatnonzero(power >= RIDE_LIMIT_W)
     k = min(max(above[0] if above.size else speeds.size - 1, 1), speeds.size - 1)
     slope = math.log(power[k] / power[k - 1]) / math.log(speeds[k] / speeds[k - 1])

@@ -399,6 +399,24 @@ def test_ride_searches_begun_at_the_spectral_estimate_agree_with_the_scan_in_few
     assert 0.4 < hinted.searches[0].start_kmh / a["ride"][0]["speed_kmh"] < 2.5
 
 
+def test_one_spectral_curve_serves_every_roughness_of_a_seed(small):
+    """The spectral estimate is linear in the course's PSD: spectral_starts takes the power
+    curve of one roughness times the elevations' scale squared for the others (the roughness
+    levels of one seed are one profile scaled), and gives the starts computed one by one."""
+    from ridsim_sym.nrmm import elevation_scale, spectral_starts
+    from ridsim_sym.speeds import spectral_start
+    plan = plan_nrmm(small, rms_in=(1.0, 2.5), heights_in=(), seeds=1, spectral=False)
+    first, second = (s.profile for s in plan.searches)
+    assert elevation_scale(first, second) == pytest.approx(2.5, rel=1e-12)
+    assert elevation_scale(first, course("random:1in:1:length=%gm" % plan.course_length)) is None
+    linear = pipeline.linearize(pipeline.prepare(small, "flat", compile_c=False))
+    shared = spectral_starts(plan)
+    for search in plan.searches:
+        alone = spectral_start(linear, search.profile, plan.bracket)
+        assert shared[search.value_in] == pytest.approx(alone, rel=1e-9)
+    assert shared[1.0][0] > shared[2.5][0]          # a rougher course limits a slower speed
+
+
 def test_a_ride_run_keeps_to_the_converged_answer_where_a_wheel_meets_a_second_bump(monkeypatch):
     """NRMM's random:3in:2 at this speed (one run of `nrmm m113a1-B --seeds 3`'s search): at
     22.5 s into the stationary window wheel 1's rim meets a second bump. With a step bound of a
