@@ -114,7 +114,8 @@ def _variant(spec: dict, profile: Profile, model, wheel, track, compile_c, overr
     chosen.model.parameters.values(overrides)
     spec = chosen.spec
     compiled = build(chosen.model, f"{spec['name']} MODEL {spec['model']} ({spec['wheel']}, "
-                                   f"track {spec['track']})", compile_c, profile)
+                                   f"track {spec['track']})", compile_c, profile,
+                     subsets=[metrics_only_outputs(list(chosen.model.outputs))])
     if not (compile_c and compiler() is not None and compiled.build_info["backend"] != "c"):
         _VARIANTS[key] = (chosen, compiled)      # (a build that failed is not kept: try again)
     return chosen, compiled
@@ -359,8 +360,7 @@ def run(case: Case, t_end: float, dt_out=1 / 150, rtol=RIDE_RTOL, atol=None, pro
              "%s (rtol %g)", settled.residual, float(min(linear.f_hz)), t_end, integrator, rtol)
     names = case.model.output_names
     patches = [n for n in names if n.endswith("_patch_deg")]
-    wanted = metric_outputs(names)
-    wanted = wanted + [n for n in patches if n not in wanted] if metrics_only else None
+    wanted = metrics_only_outputs(names) if metrics_only else None
     integrate = lambda rtol, atol: simulate(
         case.model, case.p, settled.q, t_end, dt_out=dt_out, max_step=max_step(case), rtol=rtol,
         atol=atol, progress=progress, integrator=integrator, outputs=wanted)
@@ -385,6 +385,13 @@ def run(case: Case, t_end: float, dt_out=1 / 150, rtol=RIDE_RTOL, atol=None, pro
         raise SolveError(f"{case.vehicle.name} over {case.course.name}: {result.message}",
                          partial=result)
     return result, settled, linear, metrics
+
+
+def metrics_only_outputs(names) -> list[str]:
+    """Of the output `names`, what a metrics-only run evaluates (compiled with the model): the
+    metrics' traces (ride.metric_outputs) and the contact patches (the guard's mark)."""
+    wanted = metric_outputs(names)
+    return wanted + [n for n in names if n.endswith("_patch_deg") and n not in wanted]
 
 
 def _widest(result, patches) -> float:

@@ -223,7 +223,8 @@ def test_a_metrics_only_run_gives_the_full_runs_metrics_from_its_traces_alone(ve
     """A limit search's runs evaluate only the outputs the metrics read (ride.metric_outputs:
     the seat's, the hull's and pitch accelerations, an actuator's force, power and command) and
     the contact patches (pipeline.PATCH_LIMIT_DEG's check): every metric is the full run's to
-    the bit, and nothing else is kept."""
+    the bit, and nothing else is kept. With a C compiler the set is compiled with the model
+    (solvers.compiled.build's subsets), not formed on the VM per run."""
     from ridsim_sym import pipeline
     from ridsim_sym.ride.metrics import metric_outputs
     from dataclasses import replace
@@ -238,3 +239,8 @@ def test_a_metrics_only_run_gives_the_full_runs_metrics_from_its_traces_alone(ve
     assert "seat_acc_y" in kept
     assert ("semiactive" in vehicle) == any("_actuator_" in name for name in kept)
     assert len(kept) < len(full[0].outputs)
+    from ridsim_sym.core.compile import compiler
+    if compiler() is not None:
+        names = tuple(pipeline.metrics_only_outputs(case.model.output_names))
+        assert set(names) == kept
+        assert case.model.outputs_subset(names).name() == "outputs_subset_0"

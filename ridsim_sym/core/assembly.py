@@ -335,13 +335,14 @@ class Equations:
                                          f"the abscissa where input {entry.name} acts")
         return replace(self, model=model)
 
-    def outputs_function(self, names=None) -> ca.Function:
-        """The named outputs (all of them, or `names`, in that order) at (t, q, qd, qdd, p)."""
+    def outputs_function(self, names=None, name=None) -> ca.Function:
+        """The named outputs (all of them, or `names`, in that order) at (t, q, qd, qdd, p);
+        `name`: the Function's (default "outputs", or "outputs_subset" for `names`)."""
         chosen = (list(self.model.outputs.values()) if names is None
                   else [self.model.outputs[name] for name in names])
         exprs = [o.expr for o in chosen]
         values, = self.resolve(ca.vertcat(*exprs) if exprs else ca.SX(0, 1))
-        return ca.Function("outputs" if names is None else "outputs_subset",
+        return ca.Function(name or ("outputs" if names is None else "outputs_subset"),
                            [self.t, self.q, self.qd, self.qdd, self.p], [values],
                            ["t", "q", "qd", "qdd", "p"], ["y"])
 

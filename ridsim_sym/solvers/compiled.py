@@ -97,13 +97,15 @@ class CompiledModel:
         return self.functions[name]             # (installs the course)
 
     def outputs_subset(self, names: tuple) -> ca.Function:
-        """The outputs `names` alone, on the VM (built once per set): what a run that wants
-        only its metrics evaluates instead of the compiled full set (the ride metrics'
+        """The outputs `names` alone: compiled where the model was built with that set
+        (build's `subsets`), else on the VM (built once per set). What a run that wants only
+        its metrics evaluates instead of the compiled full set (the ride metrics'
         accelerations are a few dozen operations of q, qd and qdd; the full set carries every
         contact and the track's loop again)."""
         self.install()
         if names not in self._subsets:
-            self._subsets[names] = self.equations.outputs_function(list(names))
+            compiled = self.functions.get(subset_name(self.build_info, names))
+            self._subsets[names] = compiled or self.equations.outputs_function(list(names))
         return self._subsets[names]
 
     def integrator(self, kind: str, n_points: int, dt: float, options: dict) -> ca.Function:
@@ -120,18 +122,24 @@ class CompiledModel:
 
 
 def build(model: Model, label: str | None = None, compile_c: bool = True,
-          course: Profile | None = None) -> CompiledModel:
-    """Assemble the Lagrangian equations of `model`; compile the explicit ODE, its Jacobian and the
-    outputs (one cached library), and keep the rest on the VM. `label`: what the compile
-    announcement calls the model (default its name); compile_c=False: all on the VM (statics and
-    modes need nothing compiled); `course`: the course the model was declared on, installed
-    whenever a function is taken."""
+          course: Profile | None = None, subsets=()) -> CompiledModel:
+    """Assemble the Lagrangian equations of `model`; compile the explicit ODE, its Jacobian, the
+    outputs and the output `subsets` (tuples of output names: what outputs_subset serves
+    compiled; names the model lacks are left out) into one cached library, and keep the rest
+    on the VM. `label`: what the compile announcement calls the model (default its name);
+    compile_c=False: all on the VM (statics and modes need nothing compiled); `course`: the
+    course the model was declared on, installed whenever a function is taken."""
     start = time.perf_counter()
     equations = assemble(model)
     assembled = time.perf_counter()
-    compiled, info = compile_functions([equations.ode_function(), equations.outputs_function()],
-                                       jacobians=[equations.ode_jacobian()],
+    subsets = [tuple(n for n in names if n in equations.output_names) for names in subsets]
+    subsets = [names for names in subsets if names]
+    extra = [equations.outputs_function(list(names), f"outputs_subset_{k}")
+             for k, names in enumerate(subsets)]
+    compiled, info = compile_functions([equations.ode_function(), equations.outputs_function(),
+                                        *extra], jacobians=[equations.ode_jacobian()],
                                        label=label or model.name, vm=not compile_c)
+    info["subsets"] = {f"outputs_subset_{k}": list(names) for k, names in enumerate(subsets)}
     functions = {f.name(): f for f in (equations.mass_function(), equations.static_function(),
                                        equations.linear_function(), equations.secant_function(),
                                        equations.energy_function())}
@@ -139,3 +147,9 @@ def build(model: Model, label: str | None = None, compile_c: bool = True,
     info["assemble_s"] = assembled - start
     info["build_s"] = time.perf_counter() - start
     return CompiledModel(equations, CourseFunctions(functions, course), info)
+
+
+def subset_name(build_info: dict, names: tuple) -> str | None:
+    """The name of the compiled function of the output set `names` (build's `subsets`), if any."""
+    return next((name for name, listed in build_info.get("subsets", {}).items()
+                 if tuple(listed) == tuple(names)), None)
