@@ -259,6 +259,8 @@ def test_the_nrmm_command_line(small, tmp_path, capsys):
     report = json.loads(capsys.readouterr().out)
     assert report["ride"] == [] and len(report["shock"]) == 1
     assert (tmp_path / "n.png").stat().st_size > 10_000 and (tmp_path / "n.csv").exists()
+    # the job's wall holds its planning, its searches and its figure; the searches' their own
+    assert report["wall_s"] > report["searches_wall_s"] > 0
     for argv, message in ((["--rms", "a,b"], "not a list of inches"),
                           (["--seeds", "0"], "--seeds must be a count"),
                           (["--rms", "-1"], "positive inches"),

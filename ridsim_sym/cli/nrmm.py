@@ -42,6 +42,8 @@ def add(sub):
 
 
 def cmd_nrmm(args):
+    import time
+    began = time.perf_counter()            # the job's wall: its planning and figure as well
     from ..io.archive import check_target
     from ..nrmm import HEIGHTS_IN, RMS_IN, plan_nrmm, run_nrmm
     from ..plot import nrmm_curves
@@ -77,6 +79,7 @@ def cmd_nrmm(args):
     figure.parent.mkdir(parents=True, exist_ok=True)
     label = f"{plan.spec['name']} MODEL {args.model or plan.spec['default_model']}"
     report["figure"] = str(nrmm_curves(report, figure, f"{label}: NRMM ride and shock curves"))
+    report["searches_wall_s"], report["wall_s"] = report["wall_s"], time.perf_counter() - began
     if args.json:
         print(to_json(report))
         return
