@@ -249,6 +249,21 @@ def test_a_dead_worker_takes_only_its_own_job_down():
     assert results == {k: k * k for k in range(8) if k != 3}          # job 5 on its second try
 
 
+def _profiler_enabled(_):
+    import dask
+    return dask.config.get("distributed.worker.profile.enabled")
+
+
+def test_a_local_dask_clusters_workers_run_without_the_statistical_profiler():
+    """Its 10 ms stack samples contend for the GIL with CVODE's Python callbacks (the NRMM
+    job on two workers: 102 s with it, 85 s without); the setting reaches the workers."""
+    pytest.importorskip("distributed")
+    assert set(dict(DaskCluster(None, 2).map_unordered(_profiler_enabled, [0, 1])).values()) \
+        == {False}
+    import dask
+    assert dask.config.get("distributed.worker.profile.enabled") is True   # the parent's as was
+
+
 @pytest.mark.parametrize("executor", ["LocalPool(2)", "DaskCluster(None, 2)"])
 def test_workers_end_when_the_parent_is_killed(tmp_path, executor):
     """The pool's workers watch their parent; a local Dask cluster's go with its scheduler,

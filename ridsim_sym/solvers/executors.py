@@ -129,11 +129,18 @@ class DaskCluster:
     @contextmanager
     def kept_open(self):
         """Within the block, one client (and local cluster) serves every map."""
+        import dask
         from distributed import Client, LocalCluster
         cluster = None
         if self.address is None:
-            cluster = LocalCluster(n_workers=self.workers, threads_per_worker=1, processes=True,
-                                   dashboard_address=":0", silence_logs=logging.ERROR)
+            # without the workers' statistical profiler: it samples the worker's stack every
+            # 10 ms, and a run's CVODE calls back into Python 30 000 times a second, so the
+            # two contend for the GIL (the M113A1's NRMM job on two workers: 102 s with it,
+            # 85 s without, against 73 s on the pool)
+            with dask.config.set({"distributed.worker.profile.enabled": False}):
+                cluster = LocalCluster(n_workers=self.workers, threads_per_worker=1,
+                                       processes=True, dashboard_address=":0",
+                                       silence_logs=logging.ERROR)
         try:
             with Client(self.address or cluster, timeout="30s") as client:
                 self._client = client
