@@ -249,19 +249,22 @@ def test_a_dead_worker_takes_only_its_own_job_down():
     assert results == {k: k * k for k in range(8) if k != 3}          # job 5 on its second try
 
 
-def _profiler_enabled(_):
+def _quiet_settings(_):
     import dask
-    return dask.config.get("distributed.worker.profile.enabled")
+    from ridsim_sym.solvers.executors import QUIET_WORKERS
+    return tuple(dask.config.get(key) for key in QUIET_WORKERS)
 
 
-def test_a_local_dask_clusters_workers_run_without_the_statistical_profiler():
-    """Its 10 ms stack samples contend for the GIL with CVODE's Python callbacks (the NRMM
-    job on two workers: 102 s with it, 85 s without); the setting reaches the workers."""
+def test_a_local_dask_clusters_workers_run_quiet():
+    """The statistical profiler's 10 ms stack samples and the event loop's fast timers contend
+    for the GIL with CVODE's Python callbacks (the NRMM job on two workers: 102 s with the
+    profiler, 85 s without); the settings reach the workers, and the parent keeps its own."""
     pytest.importorskip("distributed")
-    assert set(dict(DaskCluster(None, 2).map_unordered(_profiler_enabled, [0, 1])).values()) \
-        == {False}
+    from ridsim_sym.solvers.executors import QUIET_WORKERS
+    seen = set(dict(DaskCluster(None, 2).map_unordered(_quiet_settings, [0, 1])).values())
+    assert seen == {tuple(QUIET_WORKERS.values())}
     import dask
-    assert dask.config.get("distributed.worker.profile.enabled") is True   # the parent's as was
+    assert dask.config.get("distributed.worker.profile.enabled") is True
 
 
 @pytest.mark.parametrize("executor", ["LocalPool(2)", "DaskCluster(None, 2)"])

@@ -109,6 +109,13 @@ def _end_with_parent(parent: int):
     threading.Thread(target=watch, daemon=True).start()
 
 
+# the local cluster's worker settings (DaskCluster.kept_open says why)
+QUIET_WORKERS = {"distributed.worker.profile.enabled": False,
+                 "distributed.admin.tick.interval": "1000ms",
+                 "distributed.worker.memory.monitor-interval": "1000ms",
+                 "distributed.admin.system-monitor.interval": "2000ms"}
+
+
 class DaskCluster:
     """Dask distributed: the scheduler at `address`, or a local cluster of `workers` processes
     (one thread each: a compiled model is not shared between threads) started for the map."""
@@ -133,11 +140,15 @@ class DaskCluster:
         from distributed import Client, LocalCluster
         cluster = None
         if self.address is None:
-            # without the workers' statistical profiler: it samples the worker's stack every
-            # 10 ms, and a run's CVODE calls back into Python 30 000 times a second, so the
-            # two contend for the GIL (the M113A1's NRMM job on two workers: 102 s with it,
-            # 85 s without, against 73 s on the pool)
-            with dask.config.set({"distributed.worker.profile.enabled": False}):
+            # A run's CVODE calls back into Python 30 000 times a second, so whatever else
+            # wakes in a worker contends with it for the GIL: the statistical profiler (a
+            # stack sample every 10 ms; the M113A1's NRMM job on two workers: 102 s with it,
+            # 85 s without, against 73 s on the pool) and the event loop's own timers (its
+            # health tick every 20 ms, the memory monitor's 100 ms, the system monitor's
+            # 500 ms: bench's scaling job 26.1 s as they are, 22.4-23.4 s at 1 s, 1 s and
+            # 2 s, the pool 18-19 s). Off, and slowed: a worker's memory limit then acts
+            # within a second.
+            with dask.config.set(QUIET_WORKERS):
                 cluster = LocalCluster(n_workers=self.workers, threads_per_worker=1,
                                        processes=True, dashboard_address=":0",
                                        silence_logs=logging.ERROR)
