@@ -24,7 +24,9 @@ What is measured:
   * seat peak, seat rms and pitch rms against speed, 10-35 km/h, both obstacles, configs B, C
     and D, MODEL II and III (the figure), and the sine course's pitch rms;
   * the pitch energy against the record windows, and the seat peak through a cushion filter
-    (the measured channel is the driver-seat interface).
+    (the measured channel is the driver-seat interface);
+  * the obstacle's drag: how much speed a free hull would lose, before the seat peak and over
+    the record (a fore-aft degree of freedom against the imposed speed).
 """
 from __future__ import annotations
 
@@ -243,6 +245,33 @@ def windows_and_interface(vehicle) -> list[str]:
     return lines + [""]
 
 
+def drag(vehicle) -> list[str]:
+    """The obstacle's drag against the imposed constant speed (a fore-aft degree of freedom of
+    the hull, the thesis's sec 7.3): on config B's Table 3.3 runs, the rearward impulse of the
+    wheels' and hull wheels' contact forces over the record, and the speed it would take from
+    the hull and the arms (their masses alone: an upper bound, the track's mass left out),
+    over the whole record and up to the seat peak."""
+    lines = ["## The obstacle's drag, against the imposed speed (config B)", "",
+             "| km/h | rearward contact impulse, record N s | to the seat peak N s | "
+             "speed lost, record | to the seat peak |", "|---|---|---|---|---|"]
+    for v, w in TABLE_3_3["B"]:
+        case, result, _ = metrics(vehicle, "half-round-6in", v, w, {})
+        t, o = np.asarray(result.t), result.outputs
+        fx = sum(np.asarray(o[n]) for n in o if n.endswith("_Fx") and not n.startswith("track_"))
+        names = case.model.parameters.names
+        mass = sum(case.p[k] for k, n in enumerate(names)
+                   if n == "m_h" or fnmatch.fnmatchcase(n, "m_w?"))
+        seat = lowpass(np.asarray(o["seat_acc_y"]), 1 / (t[1] - t[0]), 25.0)
+        upto = t <= t[np.argmax(np.abs(seat))]
+        rearward = np.minimum(fx, 0.0)
+        whole, early = (float(np.trapezoid(rearward[k], t[k])) for k in (slice(None), upto))
+        speed = v * pipeline.KMH
+        lines.append(f"| {v:g} | {-whole:.0f} | {-early:.0f} | {100 * -whole / mass / speed:.1f} % "
+                     f"| {100 * -early / mass / speed:.1f} % |")
+    lines.append("")
+    return lines
+
+
 def sweep(vehicles, model, changes=None):
     """{(config, course): [(speed, peak, rms, pitch)]} over SWEEP_KMH."""
     out = {}
@@ -328,6 +357,8 @@ def main():
 
     log("windows and the seat interface")
     lines += windows_and_interface(plain["B"])
+    log("the obstacle's drag")
+    lines += drag(plain["B"])
 
     log("mechanisms")
     lines += ["## Each mechanism on its own (MODEL III)", "",
@@ -432,12 +463,20 @@ READING = """## Reading
   forces of models 1-3 times that; not kept, so not in the table): B peak x1.27, pitch x1.20
   (C x1.22 / x1.20, D x1.15 / x1.12), and the disclosed run's pitch rms -7.6 % (beyond 5 %):
   the pitch ratio moves the wrong way.
+- **A fore-aft degree of freedom is not it** (the thesis's sec 7.3 names it for the fore-aft
+  accelerations and the power, not the vertical ride). Before the seat peak, which comes with
+  the first road wheel's impact, the obstacle's drag takes a few per cent of the speed at most
+  (the table above: the hull's and the arms' masses alone, an upper bound), and the most at the
+  lowest speed. So the imposed speed overstates the impact's rate by no more than that, and a
+  free hull would lower the 14-20 km/h peaks more than the 29 km/h one: it would steepen the
+  trend the field does not show, not flatten it.
 - **What is left to try** (not expressible as a parameter or an overlay, so not in the
   table): the track between the road wheels and the obstacle (the wheels roll on shoes laid
-  over it, and at speed the belt bridges it: the contact models see the bare profile); a
-  fore-aft degree of freedom of the hull (the obstacle's drag slows the hull, which the
-  imposed constant speed forbids); the second ground impact (sec 4.3's peak S5) against the
-  first, which needs the field traces to compare.
+  over it, and at speed the belt bridges it: the contact models see the bare profile); the
+  upper strand resting on the road wheels (the thesis's Fig 4.5 measured it on wheels 3 and
+  4; its model, and ours, let it sag through them: 0.25-0.27 m at the first impact here); the
+  second ground impact (sec 4.3's peak S5) against the first, which needs the field traces to
+  compare.
 """
 
 if __name__ == "__main__":
