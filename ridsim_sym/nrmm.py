@@ -35,7 +35,7 @@ from .io.files import written
 from .ride.absorbed_power import DEFAULT_FORM, FORMS, response
 from .ride.metrics import power_key
 from .speeds import (STATIONARY_S, SETTLE_S, TOP_SPEED_KMH, RunPlan, drive, outcome, run_at,
-                     spectral_powers, spectral_start, speed_search)
+                     spectral_crossing, spectral_powers, speed_search)
 from .study import inputs_fingerprint, job_digest, recorded_job
 
 RMS_IN = (0.5, 1.0, 1.5, 2.0, 2.5, 3.0, 3.5)       # NRMM's roughness range (thesis sec 1.2)
@@ -189,11 +189,12 @@ def plan_nrmm(vehicle, model=None, rms_in=RMS_IN, heights_in=HEIGHTS_IN, seeds=3
 
 def spectral_starts(plan: NrmmPlan) -> dict:
     """{rms in: (km/h, slope)} where each roughness's ride limit is expected and the absorbed
-    power's log-log slope there (speeds.spectral_start on the first course sample's PSD), from
+    power's log-log slope there (speeds.spectral_crossing on the first course sample's PSD), from
     one linearisation of the vehicle. The estimate is linear in the course's PSD, so a course
     that is another's elevations scaled (the roughness levels of one seed: terrain.random_profile
     scales one sum of cosines to each rms) has that one's power curve times the scale squared:
-    one curve serves every level (24 spectral estimates instead of 24 per level, 0.65 s each)."""
+    one curve serves every level (24 spectral estimates in all instead of 24 a level, 0.65 s a
+    set)."""
     case = pipeline.prepare(plan.vehicle, "flat", model=plan.model, compile_c=False)
     linear = pipeline.linearize(case)
     starts, curves = {}, []                 # curves: (profile, (speeds, power)) computed
@@ -204,7 +205,7 @@ def spectral_starts(plan: NrmmPlan) -> dict:
         if powers is None:
             powers = spectral_powers(linear, profile, plan.bracket, plan.absorbed_power)
             curves.append((profile, powers))
-        starts[rms] = spectral_start(linear, profile, plan.bracket, plan.absorbed_power, powers)
+        starts[rms] = spectral_crossing(*powers, plan.bracket)
     return starts
 
 

@@ -359,7 +359,7 @@ def run(case: Case, t_end: float, dt_out=1 / 150, rtol=RIDE_RTOL, atol=None, pro
     LOG.info("static equilibrium: residual %.2e; slowest mode %.3f Hz; integrating %.3g s with "
              "%s (rtol %g)", settled.residual, float(min(linear.f_hz)), t_end, integrator, rtol)
     names = case.model.output_names
-    patches = [n for n in names if n.endswith("_patch_deg")]
+    patches = _patches(names)
     wanted = metrics_only_outputs(names) if metrics_only else None
     integrate = lambda rtol, atol: simulate(
         case.model, case.p, settled.q, t_end, dt_out=dt_out, max_step=max_step(case), rtol=rtol,
@@ -391,7 +391,12 @@ def metrics_only_outputs(names) -> list[str]:
     """Of the output `names`, what a metrics-only run evaluates (compiled with the model): the
     metrics' traces (ride.metric_outputs) and the contact patches (the guard's mark)."""
     wanted = metric_outputs(names)
-    return wanted + [n for n in names if n.endswith("_patch_deg") and n not in wanted]
+    return wanted + [n for n in _patches(names) if n not in wanted]
+
+
+def _patches(names) -> list[str]:
+    """The contact patch outputs among `names` (the guard's mark)."""
+    return [n for n in names if n.endswith("_patch_deg")]
 
 
 def _widest(result, patches) -> float:

@@ -139,17 +139,20 @@ def spectral_powers(linear, profile, bracket, absorbed_power=DEFAULT_FORM):
                                            absorbed_power)["absorbed_power_w"] for v in speeds])
 
 
-def spectral_start(linear, profile, bracket, absorbed_power=DEFAULT_FORM,
-                   powers=None) -> tuple[float, float]:
-    """Where a ride limit on `profile` is expected, and the metric's slope there: the speed at
-    which the spectral estimate of the ride metric (spectral_powers, or the `powers` given)
-    reaches RIDE_LIMIT_W, interpolated on log scales between the SPECTRAL_SPEEDS geometric
-    speeds of the bracket that enclose it, the bracket's end where it does not cross inside;
-    and d log(power) / d log(speed) between those two speeds. The estimate is linear
-    (docs/spectral_vs_time.md: 0.7-2x the runs' absorbed power on LETE48), so it only says
-    where a search begins and how it steps: the search itself runs the model."""
+def spectral_start(linear, profile, bracket, absorbed_power=DEFAULT_FORM) -> tuple[float, float]:
+    """Where a ride limit on `profile` is expected, and the metric's slope there: the crossing
+    (spectral_crossing) of the spectral estimate of the ride metric (spectral_powers). The
+    estimate is linear (docs/spectral_vs_time.md: 0.7-2x the runs' absorbed power on LETE48),
+    so it only says where a search begins and how it steps: the search itself runs the model."""
+    return spectral_crossing(*spectral_powers(linear, profile, bracket, absorbed_power), bracket)
+
+
+def spectral_crossing(speeds, power, bracket) -> tuple[float, float]:
+    """(km/h, slope): the speed at which `power` (W, at the geometric `speeds` of the bracket)
+    reaches RIDE_LIMIT_W, interpolated on log scales between the two speeds that enclose it,
+    the bracket's end where it does not cross inside; and d log(power) / d log(speed) between
+    those two speeds."""
     low, high = bracket
-    speeds, power = powers or spectral_powers(linear, profile, bracket, absorbed_power)
     above = np.flatnonzero(power >= RIDE_LIMIT_W)
     k = min(max(above[0] if above.size else speeds.size - 1, 1), speeds.size - 1)
     slope = math.log(power[k] / power[k - 1]) / math.log(speeds[k] / speeds[k - 1])

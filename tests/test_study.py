@@ -261,10 +261,11 @@ def test_a_local_dask_clusters_workers_run_quiet():
     profiler, 85 s without); the settings reach the workers, and the parent keeps its own."""
     pytest.importorskip("distributed")
     from ridsim_sym.solvers.executors import QUIET_WORKERS
+    before = _quiet_settings(None)
+    assert before != tuple(QUIET_WORKERS.values())
     seen = set(dict(DaskCluster(None, 2).map_unordered(_quiet_settings, [0, 1])).values())
     assert seen == {tuple(QUIET_WORKERS.values())}
-    import dask
-    assert dask.config.get("distributed.worker.profile.enabled") is True
+    assert _quiet_settings(None) == before
 
 
 @pytest.mark.parametrize("executor", ["LocalPool(2)", "DaskCluster(None, 2)"])
