@@ -421,12 +421,15 @@ def test_one_spectral_curve_serves_every_roughness_of_a_seed(small):
 
 def test_a_ride_run_keeps_to_the_converged_answer_where_a_wheel_meets_a_second_bump(monkeypatch):
     """NRMM's random:3in:2 at this speed (one run of `nrmm m113a1-B --seeds 3`'s search): at
-    22.5 s into the stationary window wheel 1's rim meets a second bump. With a step bound of a
-    quarter of the course's spacing CVODE at the ride tolerance stepped over that onset and
-    landed on a wrong branch (the wheel driven into rebound under a 236 kN contact force, its
-    patch 122 deg): the absorbed power 15 % high, the seat peak 10 %, against rtol 1e-4
-    (pipeline.STEPS_PER_FEATURE). With the quarter bound back, the patch marks the run and it is
-    run again at pipeline.CHECK_RTOL."""
+    22.5 s into the stationary window wheel 1's rim meets a second bump. On one machine, with a
+    step bound of a quarter of the course's spacing, CVODE at the ride tolerance stepped over
+    that onset and landed on a wrong branch (the wheel driven into rebound under a 236 kN
+    contact force, its patch 122 deg): the absorbed power 15 % high, the seat peak 10 %,
+    against rtol 1e-4 (pipeline.STEPS_PER_FEATURE). Whether a run lands there depends on the
+    last bits of the course and the libraries (on another machine no bound from 1 to 8 steps a
+    feature did), so each bound here must give either the converged answer or a patch that
+    marks the run for the rerun, which gives it; and the rerun itself is made to happen by a
+    patch limit below this run's own patch."""
     prepared = pipeline.prepare("m113a1-B", "random:3in:2:length=500m", speed_kmh=3.0)
     plan = RunPlan.make(prepared.vehicle.spec, prepared.course, "ride", (3.0, 64.0),
                         stationary_s=25.0)
@@ -435,11 +438,21 @@ def test_a_ride_run_keeps_to_the_converged_answer_where_a_wheel_meets_a_second_b
     case = pipeline.prepare("m113a1-B", "random:3in:2:length=500m", speed_kmh=v_kmh)
     t_end, window = plan.window(v_kmh)
     converged = pipeline.run(case, t_end, window=window, rtol=1e-4, metrics_only=True)[3]
-    monkeypatch.setattr(pipeline, "STEPS_PER_FEATURE", 4)
-    result, _, _, guarded = pipeline.run(case, t_end, window=window, metrics_only=True)
-    assert result.stats["widest_patch_deg_first"] > pipeline.PATCH_LIMIT_DEG
-    assert result.stats["rerun_rtol"] == pipeline.CHECK_RTOL
-    assert result.stats["widest_patch_deg"] < 70
-    for metric in ("absorbed_power_w", "seat_peak_g"):
+    metrics = ("absorbed_power_w", "seat_peak_g")
+    for metric in metrics:
         assert ours[metric] == pytest.approx(converged[metric], rel=0.01), metric
-        assert guarded[metric] == pytest.approx(converged[metric], rel=0.01), metric
+    for steps in (2, 4):
+        monkeypatch.setattr(pipeline, "STEPS_PER_FEATURE", steps)
+        result, _, _, guarded = pipeline.run(case, t_end, window=window, metrics_only=True)
+        if "rerun_rtol" in result.stats:
+            assert result.stats["widest_patch_deg_first"] > pipeline.PATCH_LIMIT_DEG
+        assert result.stats["widest_patch_deg"] < 70
+        for metric in metrics:
+            assert guarded[metric] == pytest.approx(converged[metric], rel=0.01), (steps, metric)
+    monkeypatch.setattr(pipeline, "STEPS_PER_FEATURE", 8)
+    monkeypatch.setattr(pipeline, "PATCH_LIMIT_DEG", 50.0)       # this run's patch: 52-65 deg
+    result, _, _, guarded = pipeline.run(case, t_end, window=window, metrics_only=True)
+    assert result.stats["rerun_rtol"] == pipeline.CHECK_RTOL
+    assert result.stats["widest_patch_deg_first"] > 50.0
+    for metric in metrics:
+        assert guarded[metric] == pytest.approx(converged[metric], rel=1e-6), metric
