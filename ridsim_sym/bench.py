@@ -7,9 +7,10 @@ integrator on the same compiled model (warm, median of repeats): wall time, step
 steps (error-test and convergence failures), right-hand side or residual evaluations,
 Jacobians, the cost of one evaluation and of one Jacobian (in compiled code, called as the
 integrator calls it: buffer_cost) and their ratio, where the default integrator's wall time
-goes (`where`: the compiled right-hand sides and Jacobians, the Python callbacks around them,
-the integrator itself; scikit-sundae's CVODE reports no steps, so its steps and rejected steps
-are counted on a run of their own in its one-step mode), and three
+goes (`where`: the compiled right-hand sides and Jacobians, the callbacks around them, C in
+the native driver (solvers/native.py) and Python in scikit-sundae's, and the integrator
+itself; `cvode_driver` says which; scikit-sundae's CVODE reports no steps, so there its steps
+and rejected steps are counted on a run of their own in its one-step mode), and three
 ratios: against scipy.integrate.solve_ivp (BDF, same tolerances, step bound and output grid,
 driven by the same compiled right-hand side and Jacobian through CasADi function buffers),
 against the default integrator, and against the thesis's MicroVAX run times
@@ -41,6 +42,7 @@ import numpy as np
 from . import pipeline
 from .errors import InputError
 from .solvers.buffers import over_columns
+from .solvers import integrators, native
 from .solvers.integrators import DEFAULT, INTEGRATORS, integrator as make_integrator
 
 MICROVAX_S = {"obstacle-6in": 293.0, "lete48": 6188.0}
@@ -97,10 +99,11 @@ def evaluation_costs(case, x, copies=500):
 
 def solve_ivp_run(case, q0, t_end, rtol, atol, max_step, dt_out=1 / 150):
     """The same ODE for solve_ivp (BDF): right-hand side and Jacobian from the compiled functions
-    the CVODE integrator calls (its buffers), so only the integrator differs."""
+    CVODE calls (by scikit-sundae's callbacks, integrators.CVODE: solve_ivp calls Python), so
+    only the integrator differs."""
     from scipy.integrate import solve_ivp
-    driver = make_integrator("cvode", case.model, case.p, {"rtol": rtol, "atol": atol,
-                                                          "max_step": max_step})
+    driver = integrators.CVODE(case.model, case.p, {"rtol": rtol, "atol": atol,
+                                                    "max_step": max_step})
     n2 = 2 * case.model.n
     rhs_out, jac_out = np.zeros(n2), np.zeros((n2, n2))
 
@@ -225,6 +228,7 @@ def bench_case(name, repeats=3, ivp_window_s=2.5, integrators=INTEGRATORS, ivp_r
     return {"name": name, "sim_time_s": t_end, "wall_s": wall, "compile_s": compile_s,
             "where": where_the_time_goes(default, *run_costs(case, default_result)),
             "realtime_factor": t_end / wall, "integrator": DEFAULT,
+            "cvode_driver": _driver_said(case.model),
             "speedup_vs_solve_ivp": ivp_wall / default_window_s,
             "speedup_vs_microvax": MICROVAX_S[name] / wall, "nsteps": default["nsteps"],
             "rejected_steps": default["rejected"],
@@ -235,6 +239,12 @@ def bench_case(name, repeats=3, ivp_window_s=2.5, integrators=INTEGRATORS, ivp_r
                           "default_wall_s": default_window_s, "nfev": int(ivp.nfev),
                           "njev": int(ivp.njev), "status": int(ivp.status)},
             "archive_mb_per_run": archive_mb, "microvax_s": MICROVAX_S[name]}
+
+
+def _driver_said(model) -> str:
+    """Which CVODE the default runs on: "native" (solvers/cvode_driver.c) or why not."""
+    why = native.available(model)
+    return "native" if why is None else f"scikit-sundae's Python callbacks ({why})"
 
 
 def scaling(times=(2.5, 5.0, 20.0)):

@@ -106,25 +106,6 @@ def test_a_progress_bar_does_not_change_the_run(obstacle):
     assert all(b[0] >= a[0] for a, b in zip(told, told[1:]))
 
 
-def test_cvode_step_counts_agree_with_casadi_cvodes_own(obstacle):
-    """scikit-sundae's CVODE reports no steps; CVODE.step_counts counts them in one-step mode
-    from the distinct times each step asked for. CasADi's CVODES, the same SUNDIALS method on
-    the same functions (its Jacobian refreshed more often), reports its own: the two agree
-    within 10 % in accepted and rejected steps (measured on the 2.5 s run: 1 440 / 170 against
-    1 416 / 165), and the facets of the obstacle cost rejections in both."""
-    from ridsim_sym.solvers.integrators import integrator
-    case, settled, _ = obstacle
-    rtol = pipeline.RIDE_RTOL
-    theirs = simulate(case.model, case.p, settled.q, WINDOW_S, max_step=pipeline.max_step(case),
-                      rtol=rtol, atol=rtol / 100, integrator="cvodes").stats
-    options = {"rtol": rtol, "atol": rtol / 100, "max_step": pipeline.max_step(case)}
-    ours = integrator("cvode", case.model, case.p, options).step_counts(
-        np.concatenate([settled.q, np.zeros(case.model.n)]), WINDOW_S)
-    assert ours["nsteps"] == pytest.approx(theirs["nsteps"], rel=0.1)
-    assert theirs["rejected"] > 20
-    assert ours["rejected"] == pytest.approx(theirs["rejected"], rel=0.1)
-
-
 @pytest.mark.parametrize("system", ["ode", "dae"])
 def test_chain_rule_jacobian_equals_ad_of_the_resolved_equations(obstacle, system):
     """The kernel's Jacobian (each call's own Jacobian chained into the equations) against

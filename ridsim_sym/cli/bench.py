@@ -48,10 +48,11 @@ def cmd_bench(args):
                   f"{m['seat_rms_g']:7.3f}{m['pitch_rms_rad_s2']:7.3f}")
         w = c["where"]
         if w["integrator_s"] is not None:
-            print(f"  {c['integrator']}'s {c['wall_s'] * 1e3:.1f} ms: the integrator "
+            print(f"  {c['integrator']} ({c['cvode_driver']})'s {c['wall_s'] * 1e3:.1f} ms: "
+                  f"the integrator "
                   f"{w['integrator_s'] * 1e3:.1f} ms, its callbacks {w['callbacks_s'] * 1e3:.1f}"
                   f" ms (compiled right-hand sides {w['rhs_s'] * 1e3:.1f} ms and Jacobians "
-                  f"{w['jacobian_s'] * 1e3:.1f} ms at the run's states, the Python around them "
+                  f"{w['jacobian_s'] * 1e3:.1f} ms at the run's states, the calls around them "
                   f"{w['callback_overhead_s'] * 1e3:.1f} ms"
                   + (": below zero, the machine's speed swung between the calls)"
                      if w["callback_overhead_s"] < 0 else ")"))

@@ -275,8 +275,9 @@ def build_library(library: Path, sources: dict[str, str], flags=()):
     _build(Path(library), sources, flags)
 
 
-def _build(library: Path, sources: dict[str, str], flags=()):
-    """Compile C `sources` (file name -> text: .c files and the headers they include) into the shared library `library`, its SHA-256
+def _build(library: Path, sources: dict[str, str], flags=(), link=()):
+    """Compile C `sources` (file name -> text: .c files and the headers they include) into the
+    shared library `library`, linked with `link` (libraries, after the objects), its SHA-256
     recorded beside it first (a reader that sees the library finds its record)."""
     global _compile_count, _compile_seconds
     start = time.perf_counter()
@@ -292,7 +293,7 @@ def _build(library: Path, sources: dict[str, str], flags=()):
             for unit in kernels:                      # at KERNEL_CFLAGS, linked in as objects
                 _compile([*flags, *KERNEL_CFLAGS, "-c", unit, "-o", unit[:-2] + ".o"], work)
             _compile([*flags, *(u for u in units if u not in kernels),
-                      *(u[:-2] + ".o" for u in kernels), "-o", str(built), "-lm"], work)
+                      *(u[:-2] + ".o" for u in kernels), "-o", str(built), "-lm", *link], work)
             if not built.is_file():
                 raise RuntimeError("C compilation failed: the compiler wrote no library")
             record = Path(work) / (library.name + ".sha256")
@@ -357,10 +358,10 @@ def _remove_stale_builds(folder: Path):
             pass
 
 
-def c_library(name: str, source: str) -> Path | None:
-    """The cached shared library `name` built from the C `source` (checked against its
-    recorded SHA-256 before use); None without a working C compiler or if the build fails (a
-    warning). `name` must change with `source`."""
+def c_library(name: str, source: str, link=()) -> Path | None:
+    """The cached shared library `name` built from the C `source` and linked with `link`
+    (checked against its recorded SHA-256 before use); None without a working C compiler or
+    if the build fails (a warning). `name` must change with `source` and `link`."""
     if compiler() is None:
         return None
     library = cache_dir() / f"{name}.so"
@@ -368,7 +369,7 @@ def c_library(name: str, source: str) -> Path | None:
         if not _verified(library):
             with _build_lock(library):
                 if not _verified(library):
-                    _build(library, {f"{name}.c": source}, KERNEL_CFLAGS)
+                    _build(library, {f"{name}.c": source}, KERNEL_CFLAGS, link)
     except (RuntimeError, OSError) as error:
         log.warning("%s; %s runs on CasADi's virtual machine", error, name)
         return None

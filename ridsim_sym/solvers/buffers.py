@@ -9,6 +9,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from . import native
+
 
 class BoundCall:
     """`function` with its inputs and outputs bound to arrays: `bound_inputs` {index: array}
@@ -34,27 +36,26 @@ class BoundCall:
             self.buffer.set_res(i, memoryview(array))
 
 
-def over_columns(function, inputs, outputs=(0,)) -> list[np.ndarray]:
+def over_columns(function, inputs, outputs=(0,), library=None) -> list[np.ndarray]:
     """`function`'s outputs (dense, one column per evaluation) over the columns of `inputs`, one
     entry per input: a 2-D array (a column per evaluation) or a 1-D one (the same at every
-    evaluation, bound once). Dense inputs only."""
+    evaluation, bound once). Dense inputs only. `library`: the model library `function` was
+    compiled into, if it was; its loop then runs in C (native.CompiledCall.over_columns: about
+    1 us a column less than this loop's Python)."""
     for i, _ in enumerate(inputs):
         if function.nnz_in(i) != function.numel_in(i):
             raise ValueError(f"{function.name()} input {i} is sparse")
     count = next(a.shape[1] for a in inputs if np.ndim(a) == 2)
-    call = BoundCall(function, {i: np.array(a, dtype=float) for i, a in enumerate(inputs)
-                                if np.ndim(a) == 1}, outputs)
-    varying = [(call.inputs[i], np.asarray(a, dtype=float)) for i, a in enumerate(inputs)
-               if np.ndim(a) == 2 and a.shape[0]]
-    stacked = {i: np.empty((function.nnz_out(i), count)) for i in call.outputs}
-    for k in range(count):
-        for array, columns in varying:
-            array[:] = columns[:, k]
-        call.evaluate()
-        for i, array in call.results.items():
-            stacked[i][:, k] = array
+    bound = {i: np.array(a, dtype=float) for i, a in enumerate(inputs) if np.ndim(a) == 1}
+    varying = {i: a for i, a in enumerate(inputs) if np.ndim(a) == 2 and np.shape(a)[0]}
+    outputs = list(outputs)
+    if library is not None and function.is_a("External") and native.driver()[0] is not None:
+        call = native.CompiledCall(library, function, bound, outputs)
+        stacked = call.over_columns(varying, count)
+    else:
+        stacked = _over_columns_here(function, bound, varying, outputs, count)
     dense = []
-    for i in call.outputs:
+    for i in outputs:
         sparsity = function.sparsity_out(i)
         if sparsity.nnz() == sparsity.numel():
             dense.append(stacked[i])
@@ -63,3 +64,17 @@ def over_columns(function, inputs, outputs=(0,)) -> list[np.ndarray]:
             full[np.array(sparsity.find()), :] = stacked[i]
             dense.append(full)
     return dense
+
+
+def _over_columns_here(function, bound, varying, outputs, count) -> dict:
+    """over_columns' loop in Python, by buffer calls: {output index: (nnz x count)}."""
+    call = BoundCall(function, bound, outputs)
+    columns = [(call.inputs[i], np.asarray(a, dtype=float)) for i, a in varying.items()]
+    stacked = {i: np.empty((function.nnz_out(i), count)) for i in call.outputs}
+    for k in range(count):
+        for array, values in columns:
+            array[:] = values[:, k]
+        call.evaluate()
+        for i, array in call.results.items():
+            stacked[i][:, k] = array
+    return stacked

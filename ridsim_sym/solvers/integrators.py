@@ -1,9 +1,14 @@
 """The integrators a run can use. Each advances x = [q; qd] over one segment of output points and
 counts its work in the same statistics.
 
-  cvode   SUNDIALS CVODE (BDF, dense direct solver) from scikit-sundae on the compiled explicit
-          ODE qdd = M^-1 F and its compiled Jacobian, called through CasADi FunctionBuffers (about
-          1 us a call; an ordinary CasADi call from Python converts its arguments for 200 us).
+  cvode   SUNDIALS CVODE (BDF, dense direct solver) on the compiled explicit ODE qdd = M^-1 F
+          and its compiled Jacobian. Where the model is compiled, run from C (NativeCVODE:
+          solvers/native.py and cvode_driver.c, the CVODE library scikit-sundae ships, no
+          Python between CVODE and the compiled functions: a ride run in about half the time);
+          otherwise scikit-sundae's CVODE with Python callbacks (CVODE), through CasADi
+          FunctionBuffers (about 1 us a call; an ordinary CasADi call from Python converts its
+          arguments for 200 us). The two are the same CVODE on the same functions: the same
+          states to the bit (tests/test_native.py).
           CVODE's own linear-solver interface keeps a Jacobian until the Newton iteration
           stalls or 50 steps have passed, which the CasADi integrators below do not: they
           evaluate the Jacobian at every linear setup, about one step in four.
@@ -18,13 +23,14 @@ report them (scikit-sundae's CVODE: CVODE.step_counts counts them on a separate 
 An integrator whose `keeps_partial` is true gives, when it fails inside a segment, the output
 points it reached (SolveError.partial: (states as columns, stats)); simulate() then runs a whole
 run as one segment, for a restart costs steps (BDF starts again at order 1 with a small step:
-2-3 % of the right-hand sides of the 6" run at 0.5 s segments), and tells a progress bar from
-the right-hand side's callback (report_progress), so that a run gives the same numbers with a
-bar or without. CasADi's integrators return nothing from a failed call, so they keep to short
+2-3 % of the right-hand sides of the 6" run at 0.5 s segments), and tells a progress bar as it
+goes (report_progress: scikit-sundae's from the right-hand side's callback, the driver by
+returning to Python and going on), so that a run gives the same numbers with a bar or without. CasADi's integrators return nothing from a failed call, so they keep to short
 segments.
 """
 from __future__ import annotations
 
+import ctypes
 import os
 import sys
 import tempfile
@@ -34,6 +40,7 @@ from contextlib import contextmanager
 import numpy as np
 
 from ..errors import InputError, SolveError
+from . import native
 from .buffers import BoundCall, over_columns
 
 INTEGRATORS = ("cvode", "cvodes", "idas")
@@ -71,11 +78,15 @@ def solver_output(kept: list):
                             .splitlines() if line.strip())
 
 
-def integrator(name, model, p, options) -> "CasadiIntegrator | CVODE":
+def integrator(name, model, p, options) -> "CasadiIntegrator | NativeCVODE | CVODE":
+    """Integrator `name` for `model` at parameters p; "cvode" is the driver's (NativeCVODE)
+    where native.available(model), else scikit-sundae's with Python callbacks (CVODE)."""
     if name not in INTEGRATORS:
         raise InputError(f"unknown integrator {name!r}: use one of {', '.join(INTEGRATORS)}")
-    return CVODE(model, p, options) if name == "cvode" else CasadiIntegrator(name, model, p,
-                                                                              options)
+    if name != "cvode":
+        return CasadiIntegrator(name, model, p, options)
+    return NativeCVODE(model, p, options) if native.available(model) is None else CVODE(
+        model, p, options)
 
 
 class CasadiIntegrator:
@@ -223,6 +234,99 @@ class CVODE:
         return states, stats
 
 
+# CVODE's return flags (SUNDIALS 7, cvode.h) as its messages say them
+CV_MESSAGES = {-1: "could not reach the output time within the step limit (too much work)",
+               -2: "could not satisfy the demanded accuracy", -3: "error test failures "
+               "at the minimum step", -4: "convergence failures at the minimum step",
+               -6: "the linear solver's setup failed", -7: "the linear solver's solve failed",
+               -8: "the right-hand side failed", -9: "the right-hand side failed at the "
+               "first call", -10: "repeated recoverable right-hand-side errors"}
+
+
+class NativeCVODE:
+    """The same CVODE as CVODE below, run by solvers/cvode_driver.c on the model library's
+    compiled ODE and Jacobian, with no Python between CVODE and them (native.py); the same
+    options, steps and states, and it counts the steps and rejected steps itself."""
+
+    keeps_partial = True
+
+    def __init__(self, model, p, options):
+        self._library = native.driver()[0]
+        self.n2 = 2 * model.n
+        ode = model.system("cvodes")
+        jacobian = ode.jacobian()
+        block = jacobian.name_out().index("jac_ode_x")
+        path = model.build_info["library"]
+        p_dae = np.append(np.asarray(p, dtype=float), 0.0)       # CVODE runs on the global clock
+        self._rhs = native.CompiledCall(path, ode, {3: p_dae}, outputs=[0])
+        self._jac = native.CompiledCall(path, jacobian, {3: p_dae}, outputs=[block])
+        rows, cols = jacobian.sparsity_out(block).get_triplet()
+        self._jac_rows = np.array(rows, dtype=np.intc)
+        self._jac_cols = np.array(cols, dtype=np.intc)
+        self._jac_nz = self._jac.results[block]
+        self._report, self._report_every = None, np.inf
+        max_step = options.get("max_step") or 0.0
+        self._solver = self._library.ridsim_cvode_new(
+            ctypes.byref(self._rhs.struct), ctypes.byref(self._jac.struct), self.n2,
+            len(rows), self._jac_rows.ctypes.data, self._jac_cols.ctypes.data,
+            self._jac_nz.ctypes.data, options["rtol"], options["atol"], max_step,
+            MAX_STEPS_PER_OUTPUT)
+        if not self._solver:
+            raise MemoryError("the CVODE driver could not allocate its solver")
+
+    def __del__(self):
+        if getattr(self, "_solver", None):
+            self._library.ridsim_cvode_free(self._solver)
+            self._solver = None
+
+    def report_progress(self, callback, every_s):
+        """Call callback(t) each time the integration passes another every_s seconds (the run
+        goes on from where it returned: the same steps with a bar or without)."""
+        self._report, self._report_every = callback, every_s
+
+    def _counts(self):
+        counts, seconds = (ctypes.c_long * 5)(), (ctypes.c_double * 2)()
+        self._library.ridsim_cvode_stats(self._solver, counts, seconds)
+        return list(counts), list(seconds)
+
+    def advance(self, x, t_offset, k, dt):
+        times = t_offset + dt * np.arange(1, k + 1)
+        x0 = np.ascontiguousarray(x, dtype=float)
+        _, (rhs_before, jac_before) = self._counts()
+        flag = self._library.ridsim_cvode_start(self._solver, t_offset, x0.ctypes.data,
+                                                times[-1])
+        if flag < 0:
+            raise SolveError(f"CVODE could not be set up (flag {flag})")
+        states = np.empty((k, self.n2))
+        reached, t_reached = ctypes.c_int(), ctypes.c_double()
+        per_chunk = k if self._report is None else max(1, int(round(self._report_every / dt)))
+        done = 0
+        while done < k:
+            chunk = min(per_chunk, k - done)
+            flag = self._library.ridsim_cvode_advance(
+                self._solver, times[done:].ctypes.data, chunk, states[done:].ctypes.data,
+                ctypes.byref(reached), ctypes.byref(t_reached))
+            done += reached.value
+            if flag < 0:
+                break
+            if self._report is not None:
+                self._report(times[done - 1])
+        counts, (rhs_after, jac_after) = self._counts()
+        nsteps, netfails, nncfails, nfevals, njevals = counts
+        stats = {"nsteps": nsteps, "netfails": netfails, "rejected": netfails + nncfails,
+                 "nfevals": nfevals, "njevals": njevals,
+                 "residual_wall_s": rhs_after - rhs_before,
+                 "jacobian_wall_s": jac_after - jac_before}
+        columns = states[:done].T
+        if flag < 0:
+            failed = self._library.ridsim_cvode_failed_call(self._solver)
+            said = (CV_MESSAGES.get(flag, f"flag {flag}") if not failed else
+                    f"the compiled {'right-hand side' if failed == 1 else 'Jacobian'} failed")
+            raise SolveError(f"CVODE: {said} (at t = {t_reached.value:.6g} s)",
+                             partial=(columns, stats))
+        return columns, stats
+
+
 def accelerations(model, t, x, p) -> np.ndarray:
     """qdd = M^-1 F at the states x (columns) and times t."""
     return derivatives(model, t, x, p)[model.n:]
@@ -233,7 +337,8 @@ def derivatives(model, t, x, p) -> np.ndarray:
     states, whose rates it holds); by buffer calls (buffers.over_columns), not a CasADi map."""
     ode = model.system("cvodes")
     return over_columns(ode, [np.reshape(np.asarray(t, dtype=float), (1, -1)), x, np.zeros(0),
-                              np.append(p, 0.0), np.zeros(0)])[0]
+                              np.append(p, 0.0), np.zeros(0)],
+                        library=model.build_info.get("library"))[0]
 
 
 def _last_line(error) -> str:

@@ -151,5 +151,6 @@ def evaluate_outputs(model, t, q, qd, qdd, p, names=None) -> dict[str, np.ndarra
     names = model.output_names if names is None else list(names)
     if not names:
         return {}
-    y = over_columns(function, [np.reshape(t, (1, -1)), q, qd, qdd, p])[0]
+    y = over_columns(function, [np.reshape(t, (1, -1)), q, qd, qdd, p],
+                     library=model.build_info.get("library"))[0]
     return {name: y[i] for i, name in enumerate(names)}
