@@ -116,3 +116,33 @@ def test_simulate_runs_on_the_driver_with_the_python_paths_outputs(obstacle, mon
     assert ours.outputs.keys() == theirs.outputs.keys()
     for name in ours.outputs:
         assert np.array_equal(ours.outputs[name], theirs.outputs[name]), name
+
+
+def test_ctrl_c_stops_a_long_run_in_the_driver_within_a_second_of_simulated_time(obstacle):
+    """Python handles a signal only between its own instructions, and the driver runs in C: it
+    returns every RETURN_EVERY_S (1 s) of simulated time, so a KeyboardInterrupt raised by the
+    handler of a signal that came 1 ms in surfaces after the first second of a 30 s run, not
+    at its end (the interrupted call takes under half the uninterrupted run's time; about a
+    thirtieth is expected)."""
+    import signal
+    import time
+    case, x0, options = obstacle
+    solver = integrators.NativeCVODE(case.model, case.p, options)
+    start = time.perf_counter()
+    run(solver, x0, t_end=30.0)
+    whole = time.perf_counter() - start
+
+    def interrupt(signum, frame):
+        raise KeyboardInterrupt
+
+    previous = signal.signal(signal.SIGALRM, interrupt)
+    try:
+        start = time.perf_counter()
+        with pytest.raises(KeyboardInterrupt):
+            signal.setitimer(signal.ITIMER_REAL, 0.001)
+            run(solver, x0, t_end=30.0)
+        interrupted = time.perf_counter() - start
+    finally:
+        signal.setitimer(signal.ITIMER_REAL, 0)
+        signal.signal(signal.SIGALRM, previous)
+    assert interrupted < 0.5 * whole, (interrupted, whole)

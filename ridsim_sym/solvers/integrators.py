@@ -49,6 +49,7 @@ DEFAULT = "cvode"
 # up on a segment, and simulate() runs it again with CasADi's CVODES (simulate.FALLBACK): 5000
 # is a stall, not a hard stretch; the stall measured there cost 1.6 s at 5000 and 42 s at 100 000.
 MAX_STEPS_PER_OUTPUT = 5000
+RETURN_EVERY_S = 1.0                  # NativeCVODE: the longest stretch it runs in C (advance)
 STAT_KEYS = ("nsteps", "netfails", "rejected", "nfevals", "njevals", "residual_wall_s",
              "jacobian_wall_s")
 
@@ -299,7 +300,10 @@ class NativeCVODE:
             raise SolveError(f"CVODE could not be set up (flag {flag})")
         states = np.empty((k, self.n2))
         reached, t_reached = ctypes.c_int(), ctypes.c_double()
-        per_chunk = k if self._report is None else max(1, int(round(self._report_every / dt)))
+        # back in Python at least every RETURN_EVERY_S of simulated time, so that Ctrl-C (which
+        # Python handles only between its own instructions) stops a long run there
+        every = min(self._report_every, RETURN_EVERY_S)
+        per_chunk = max(1, int(round(every / dt)))
         done = 0
         while done < k:
             chunk = min(per_chunk, k - done)
