@@ -53,6 +53,12 @@ def test_over_columns_in_c_equals_the_loop_in_python(driver):
         assert a.shape == b.shape and np.array_equal(a, b)
     assert np.all(ours[0][[1, 3]] == 0.0)
     np.testing.assert_allclose(ours[0][4], columns[1][2] ** 2, rtol=1e-15)
+    # a library that does not hold the function: the loop in Python, the same numbers
+    other = ca.Function("native_other", [t, x, p], [ca.sum1(x) * p[0]])
+    _, other_info = compile_functions([other])
+    misplaced = over_columns(compiled["native_sample"], columns, (0, 1),
+                             library=other_info["library"])
+    assert all(np.array_equal(a, b) for a, b in zip(misplaced, python))
 
 
 def test_the_driver_is_scikit_sundaes_cvode_to_the_bit(obstacle):

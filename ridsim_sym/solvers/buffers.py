@@ -49,10 +49,14 @@ def over_columns(function, inputs, outputs=(0,), library=None) -> list[np.ndarra
     bound = {i: np.array(a, dtype=float) for i, a in enumerate(inputs) if np.ndim(a) == 1}
     varying = {i: a for i, a in enumerate(inputs) if np.ndim(a) == 2 and np.shape(a)[0]}
     outputs = list(outputs)
+    stacked = None
     if library is not None and function.is_a("External") and native.driver()[0] is not None:
-        call = native.CompiledCall(library, function, bound, outputs)
-        stacked = call.over_columns(varying, count)
-    else:
+        try:
+            call = native.CompiledCall(library, function, bound, outputs)
+        except (AttributeError, OSError):         # not a function of that library after all
+            call = None
+        stacked = call.over_columns(varying, count) if call is not None else None
+    if stacked is None:
         stacked = _over_columns_here(function, bound, varying, outputs, count)
     dense = []
     for i in outputs:
