@@ -40,6 +40,7 @@ from pathlib import Path
 import numpy as np
 
 from . import pipeline
+from .nrmm import HEIGHTS_IN, RMS_IN
 from .errors import InputError
 from .solvers.buffers import over_columns
 from .solvers import integrators, native
@@ -276,10 +277,12 @@ def scaling(times=(2.5, 5.0, 20.0)):
     return rows
 
 
-# The NRMM job `bench --scaling` times on one and two workers and on Dask: m113a1-B's ride
-# limits on 2 and 3 in (two seeds each) and its 10 in shock limit, five searches of about 25
-# runs, about a minute on one core: long enough that starting the workers is a few per cent.
-SCALING_JOB = {"vehicle": HEADLINE[0], "rms_in": (2.0, 3.0), "heights_in": (10.0,), "seeds": 2}
+# The NRMM job `bench --scaling` times on one and two workers and on Dask: the one a user runs,
+# `ridsim nrmm m113a1-B --seeds 3` (27 searches, 143 runs, 73 s on one worker). Session 21's
+# five-search job could not be balanced on two workers (3 searches against 2), and once the
+# runs were twice as fast its fixed costs took its efficiency to 0.80 where the full job's
+# was 0.93 or more.
+SCALING_JOB = {"vehicle": HEADLINE[0], "rms_in": RMS_IN, "heights_in": HEIGHTS_IN, "seeds": 3}
 
 
 def parallel_scaling(executors=None) -> dict:

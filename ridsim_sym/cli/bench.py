@@ -10,8 +10,9 @@ def add(sub):
     json_option(bench)
     bench.add_argument("--quick", action="store_true", help="the 6-inch case only, one repeat")
     bench.add_argument("--scaling", action="store_true",
-                       help="scaling alone: one NRMM job on 1 and 2 workers and a local Dask "
-                            "cluster of 2 (the parallel efficiency), and a run's cost against "
+                       help="scaling alone: the NRMM job of m113a1-B (3 seeds; about 3 min) on 1 "
+                            "and 2 workers and a local Dask cluster of 2 (the parallel "
+                            "efficiency), and a run's cost against "
                             "the simulated time and the number of stations")
 
 
