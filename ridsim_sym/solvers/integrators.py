@@ -25,8 +25,8 @@ points it reached (SolveError.partial: (states as columns, stats)); simulate() t
 run as one segment, for a restart costs steps (BDF starts again at order 1 with a small step:
 2-3 % of the right-hand sides of the 6" run at 0.5 s segments), and tells a progress bar as it
 goes (report_progress: scikit-sundae's from the right-hand side's callback, the driver by
-returning to Python and going on), so that a run gives the same numbers with a bar or without. CasADi's integrators return nothing from a failed call, so they keep to short
-segments.
+returning to Python and going on), so that a run gives the same numbers with a bar or without.
+CasADi's integrators return nothing from a failed call, so they keep to short segments.
 """
 from __future__ import annotations
 
@@ -245,7 +245,7 @@ CV_MESSAGES = {-1: "could not reach the output time within the step limit (too m
 
 
 class NativeCVODE:
-    """The same CVODE as CVODE below, run by solvers/cvode_driver.c on the model library's
+    """The same CVODE as CVODE above, run by solvers/cvode_driver.c on the model library's
     compiled ODE and Jacobian, with no Python between CVODE and them (native.py); the same
     options, steps and states, and it counts the steps and rejected steps itself."""
 
