@@ -44,7 +44,8 @@ def test_simulate_json_has_the_contract_keys_and_writes_archive_and_figure(capsy
     assert set(summary["metrics"]) == METRIC_KEYS | {
         "hull_absorbed_power_w", "absorbed_power_lee_pradko_w", "absorbed_power_filter_w",
         "hull_absorbed_power_lee_pradko_w", "hull_absorbed_power_filter_w", "seat_mtvv_m_s2",
-        "seat_crest_factor", "seat_fore_aft_wd_rms_m_s2", "seat_vtv_m_s2",
+        "seat_crest_factor", "seat_fore_aft_wd_rms_m_s2", "seat_vtv_m_s2", "seat_dz_m_s2",
+        "seat_sed_mpa", "seat_r_factor",
         "course_covered_fraction"}
     metrics = summary["metrics"]
     # The course is felt: the seat sees several tenths of a g, the 25 Hz filter bounds the peak.

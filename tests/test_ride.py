@@ -362,3 +362,66 @@ def test_the_seats_fore_aft_acceleration_is_the_pitch_seen_at_the_seat():
     expected = -a0 * (dw * np.sin(th) + w ** 2 * np.cos(th)) - b0 * (dw * np.cos(th)
                                                                     - w ** 2 * np.sin(th))
     assert out == pytest.approx(expected, rel=1e-10)
+
+
+# -- ISO 2631-5:2018, multiple shocks (ride/iso2631_5.py) -----------------------------------------
+
+# Annex D, Table D.1: the digital filter (fs = 256 Hz) that realises Formula 1, as transcribed by
+# a public implementation's tests (jmrplens/phonometry); an independent check of the transfer
+# function's constants
+ANNEX_D_B = [-0.000005710, 0.000020010, 0.001373900, 0.014541920, 0.025152310, -0.014242050,
+             -0.044262840, -0.008888510, 0.017715720, 0.010216420, 0.002030740, 0.000055980]
+ANNEX_D_A = [1.0, -3.323217600, 4.256126150, -1.980417270, -1.488735470, 3.329511290,
+             -2.949072140, 1.653403410, -0.635677800, 0.167519420, -0.028076980, 0.002348730]
+
+
+def test_iso2631_5_seat_to_spine_transfer_is_annex_ds_filter():
+    """Formula 1 (one zero, six poles) against the standard's own digital realisation of it
+    (Annex D, 256 Hz): within 0.002 from 0.5 to 80 Hz (the standard accepts 0.04), unity at
+    0 Hz, and the spine's resonance near 5 Hz (|H| 1.54)."""
+    from scipy.signal import freqz
+    from ridsim_sym.ride.iso2631_5 import seat_to_spine_transfer
+    f = np.array([0.5, 1, 2, 4, 5, 8, 10, 20, 40, 60, 80])
+    _, annex_d = freqz(ANNEX_D_B, ANNEX_D_A, worN=2 * np.pi * f / 256)
+    ours = np.abs(seat_to_spine_transfer(f))
+    assert np.max(np.abs(ours - np.abs(annex_d))) < 0.002
+    assert abs(seat_to_spine_transfer(0.0)) == pytest.approx(1.0, abs=1e-15)
+    assert ours[4] == pytest.approx(1.54, abs=0.01)
+
+
+def test_iso2631_5_annex_c_worked_example():
+    """Annex C: five 40 m/s^2 response peaks a day, from age 20 for 20 years at 120 days a
+    year: D_zd = 55.97 m/s^2, R = 1.22 and P = 0.37 for the 82 kg man; NOTE 5, the 64 kg
+    woman: S_d = 1.40 MPa and R = 0.962 (the standard prints 0.97; the public implementation
+    that transcribed the example finds 0.9621 as well). R sums the years from the starting
+    age (from a year later it would be 1.233)."""
+    from ridsim_sym.ride import iso2631_5 as v
+    d = v.dose([40.0] * 5)
+    assert d == pytest.approx(55.97, abs=0.005)
+    man = v.Exposure(days_per_year=120, years=20, start_age=20, sex="male")
+    r_man = v.risk_factor(v.compressive_stress(d, "male"), man)
+    assert r_man == pytest.approx(1.22, abs=0.005)
+    assert v.injury_probability(r_man, "male") == pytest.approx(0.37, abs=0.01)
+    woman = v.Exposure(days_per_year=120, years=20, start_age=20, sex="female")
+    assert v.compressive_stress(d, "female") == pytest.approx(1.40, abs=0.005)
+    assert v.risk_factor(v.compressive_stress(d, "female"), woman) == pytest.approx(0.962,
+                                                                                   abs=0.001)
+    with pytest.raises(ValueError, match="strength"):
+        v.risk_factor(1.0, v.Exposure(years=200))
+
+
+def test_iso2631_5_dose_of_a_sine_is_its_peaks_through_the_transfer():
+    """A 1 Hz sine of 1 m/s^2 for 10 s: ten positive response peaks of |H(1 Hz)| each, so
+    D_z = 1.07 x 10^(1/6) |H(1 Hz)| (within 0.5 %: the first peak carries the start); the
+    daily dose of 8 h scales it by (28 800 / 10)^(1/6)."""
+    from ridsim_sym.ride import iso2631_5 as v
+    fs = 150.0
+    t = np.arange(0, 10, 1 / fs)
+    peaks = v.positive_peaks(v.spinal_response(np.sin(2 * np.pi * t), fs))
+    assert peaks.size == 10
+    h = abs(v.seat_to_spine_transfer(1.0))
+    assert v.dose(peaks) == pytest.approx(1.07 * 10 ** (1 / 6) * h, rel=0.005)
+    metrics = v.shock_metrics(np.sin(2 * np.pi * t), fs)
+    assert metrics["seat_dz_m_s2"] == pytest.approx(v.dose(peaks))
+    assert metrics["seat_sed_mpa"] == pytest.approx(0.029 * v.dose(peaks) * 2880 ** (1 / 6))
+    assert v.positive_peaks(-np.abs(np.sin(2 * np.pi * t))).size == 0     # no positive peak

@@ -8,6 +8,7 @@ import scipy.signal
 
 from .absorbed_power import DEFAULT_FORM, FORMS, absorbed_power, response
 from .iso2631 import crest_factor, mtvv, vdv, vibration_total_value, weighted
+from .iso2631_5 import SHOCK_KEYS, shock_metrics
 
 G = 9.81  # m/s^2 per g, as the thesis reports accelerations
 
@@ -77,7 +78,9 @@ def trace_metrics(t, outputs, cutoff=25.0, window=None, form=DEFAULT_FORM) -> di
     both forms (power_key) and, as absorbed_power_w / hull_absorbed_power_w, by `form`. The
     seat's fore-aft acceleration (Wd) and the vibration total value (k = 1.4 for x) where the
     seat has a fore-aft output; crest factor and MTVV of the Wk-weighted seat trace (ISO 2631-1
-    sec 6.3: above a crest factor of 9 assess by MTVV and VDV, which are always given)."""
+    sec 6.3: above a crest factor of 9 assess by MTVV and VDV, which are always given). ISO
+    2631-5's multiple-shock dose, compressive stress and risk factor of the seat trace
+    (iso2631_5.shock_metrics, for its default exposure)."""
     t = np.asarray(t, dtype=float)
     fs = 1.0 / (t[1] - t[0])
     part = slice(None) if window is None else (t >= window[0]) & (t <= window[1])
@@ -100,7 +103,8 @@ def trace_metrics(t, outputs, cutoff=25.0, window=None, form=DEFAULT_FORM) -> di
     seat_metrics = {"seat_peak_g": peak(seat) / G, "seat_rms_g": rms(seat) / G,
                     "absorbed_power_w": seat_powers[power_key(form)], **seat_powers,
                     "seat_wk_rms_m_s2": rms(seat_wk), "seat_vdv_m_s175": vdv(seat_wk, fs),
-                    "seat_mtvv_m_s2": mtvv(seat_wk, fs), "seat_crest_factor": crest_factor(seat_wk)}
+                    "seat_mtvv_m_s2": mtvv(seat_wk, fs), "seat_crest_factor": crest_factor(seat_wk),
+                    **shock_metrics(raw, fs, part)}
     if "seat_acc_x" in outputs:
         fore_aft = rms(cut(weighted(outputs["seat_acc_x"], fs, "Wd")))
         total = vibration_total_value({"x": fore_aft, "z": seat_metrics["seat_wk_rms_m_s2"]})
@@ -142,7 +146,7 @@ def actuator_metrics(t, outputs, part) -> dict:
 
 SEAT_KEYS = ("seat_peak_g", "seat_rms_g", "absorbed_power_w",
              *(power_key(f) for f in FORMS), "seat_wk_rms_m_s2", "seat_vdv_m_s175",
-             "seat_mtvv_m_s2", "seat_crest_factor")
+             "seat_mtvv_m_s2", "seat_crest_factor", *SHOCK_KEYS)
 
 
 def metric_derivatives(t, signals, derivatives, cutoff=25.0) -> dict:
