@@ -34,8 +34,8 @@ from .errors import InputError
 from .io.files import written
 from .ride.absorbed_power import DEFAULT_FORM, FORMS, response
 from .ride.metrics import power_key
-from .speeds import (STATIONARY_S, SETTLE_S, TOP_SPEED_KMH, RunPlan, drive, outcome, run_at,
-                     spectral_crossing, spectral_powers, speed_search)
+from .speeds import (KINDS, RECORD_KINDS, STATIONARY_S, SETTLE_S, TOP_SPEED_KMH, RunPlan, drive,
+                     outcome, run_at, spectral_crossing, spectral_powers, speed_search)
 from .study import inputs_fingerprint, job_digest, recorded_job
 
 RMS_IN = (0.5, 1.0, 1.5, 2.0, 2.5, 3.0, 3.5)       # NRMM's roughness range (thesis sec 1.2)
@@ -70,6 +70,7 @@ class Search:
     def as_job(self, plan: "NrmmPlan") -> dict:
         return {"vehicle": plan.vehicle, "model": plan.model, "kind": self.kind,
                 "course": self.course, "bracket": plan.bracket, "tol_kmh": plan.tol_kmh,
+                "metrics": list(plan.metrics),
                 "stationary_s": STATIONARY_S if self.kind == "ride" else None,
                 "absorbed_power": plan.absorbed_power, "start_kmh": self.start_kmh,
                 "slope": self.slope}
@@ -94,6 +95,8 @@ class NrmmPlan:
     metrics: tuple = METRICS
     source: str = ""
     absorbed_power: str = DEFAULT_FORM         # the form of the ride limit's absorbed power
+    # what the height curve judges: "shock" (2.5 g) or "spine" (ISO 2631-5's R, speeds.KINDS)
+    shock_criterion: str = "shock"
     _digest: str | None = field(default=None, init=False, repr=False, compare=False)
 
     @property
@@ -102,7 +105,10 @@ class NrmmPlan:
 
     @property
     def description(self):
-        return (f"NRMM ride (6 W) and shock (2.5 g) curves of {self.vehicle}, MODEL "
+        metric, limit = KINDS[self.shock_criterion]
+        judged = "2.5 g" if self.shock_criterion == "shock" else f"{metric} {limit:g}"
+        return (f"NRMM ride (6 W) and {self.shock_criterion} ({judged}) curves of "
+                f"{self.vehicle}, MODEL "
                 f"{self.model or 'default'}: rms {', '.join(f'{v:g}' for v in self.rms_in)} in "
                 f"x {self.seeds} seeds, half-rounds {', '.join(f'{v:g}' for v in self.heights_in)}"
                 f" in, speeds {self.bracket[0]:g}-{self.bracket[1]:g} km/h")
@@ -116,6 +122,8 @@ class NrmmPlan:
                 "tol": self.tol_kmh, "settle": SETTLE_S, "stationary": STATIONARY_S,
                 **({} if self.absorbed_power == DEFAULT_FORM
                    else {"absorbed_power": self.absorbed_power}),
+                **({} if self.shock_criterion == "shock"
+                   else {"shock_criterion": self.shock_criterion}),
                 **({"starts": [s.start_kmh for s in self.searches]}
                    if any(s.start_kmh is not None for s in self.searches) else {}),
                 # the steps a guided search takes (speed_search): its runs are replayed by them
@@ -131,14 +139,19 @@ class NrmmPlan:
 
 
 def plan_nrmm(vehicle, model=None, rms_in=RMS_IN, heights_in=HEIGHTS_IN, seeds=3,
-              tol_kmh=TOL_KMH, absorbed_power=DEFAULT_FORM, spectral=True) -> NrmmPlan:
+              tol_kmh=TOL_KMH, absorbed_power=DEFAULT_FORM, spectral=True,
+              shock_criterion="shock") -> NrmmPlan:
     """The searches for `vehicle`: every roughness x seed (ride) and every height (shock), over
     the vehicle's speed range; the random courses long enough for a stationary run at its top
     speed. `absorbed_power`: the form the ride limits take (ride.absorbed_power.FORMS).
     `spectral`: each ride search starts at the spectral estimate of its limit and steps by
     the estimate's slope (spectral_starts) instead of scanning up from the bottom of the
-    range."""
+    range. `shock_criterion`: what the height curve judges, "shock" (the seat's 2.5 g peak) or
+    "spine" (ISO 2631-5's risk factor R of the crossing, speeds.SPINE_LIMIT_R)."""
     response(absorbed_power)                               # an unknown form: one line
+    if shock_criterion not in RECORD_KINDS:
+        raise InputError(f"the height curve's criterion is one of {', '.join(RECORD_KINDS)}, "
+                         f"got {shock_criterion!r}")
     from .vehicles import vehicle_path
     from .vehicles.files import load
     for label, values in (("--rms", rms_in), ("--heights", heights_in)):
@@ -169,13 +182,15 @@ def plan_nrmm(vehicle, model=None, rms_in=RMS_IN, heights_in=HEIGHTS_IN, seeds=3
                          f"({EXTENT - 10.0:g} m): give the vehicle file max_speed_kmh")
     plan = NrmmPlan(str(vehicle), model, tuple(map(float, rms_in)),
                     tuple(map(float, heights_in)), seeds, (LOWEST_KMH, top), length, spec,
-                    tol_kmh, absorbed_power=absorbed_power)
+                    tol_kmh, absorbed_power=absorbed_power, shock_criterion=shock_criterion,
+                    metrics=METRICS + (("seat_r_factor",) if shock_criterion == "spine"
+                                       else ()))
     for rms in plan.rms_in:
         for seed in range(seeds):
             plan.searches.append(Search(len(plan.searches), "ride", rms, seed,
                                         f"random:{rms:g}in:{seed}:length={length:g}m"))
     for height in plan.heights_in:
-        plan.searches.append(Search(len(plan.searches), "shock", height, None,
+        plan.searches.append(Search(len(plan.searches), shock_criterion, height, None,
                                     f"half-round:{height:g}in"))
     for search in plan.searches:                  # built now: a bad course fails before any run
         _ = search.profile
@@ -247,7 +262,7 @@ def run_search(job) -> dict:
                          "wall_s": time.perf_counter() - began})
             return None
         runs.append({"speed_kmh": float(v_kmh), "t_end": t_end, "status": "ok", "error": "",
-                     "metrics": {k: metrics[k] for k in METRICS},
+                     "metrics": {k: metrics[k] for k in job.get("metrics", METRICS)},
                      "wall_s": time.perf_counter() - began})
         return metrics[plan.metric]
 
@@ -399,10 +414,11 @@ def curves(plan: NrmmPlan, answers: dict) -> dict:
     # some speeds and not at others (the wheel models of ch. 4 envelop the obstacle)
     point = variant.get("contact", plan.spec["contact"]["model"]) == "point"
     for height in plan.heights_in:
-        (search,) = [s for s in plan.searches if s.kind == "shock" and s.value_in == height]
+        (search,) = [s for s in plan.searches if s.kind == plan.shock_criterion
+                     and s.value_in == height]
         answer = answers[search.index]
         outcome = _outcome(answer)
-        note = _range_note("shock", [outcome], low, top, [answer["note"]])
+        note = _range_note(plan.shock_criterion, [outcome], low, top, [answer["note"]])
         if point:
             note = "; ".join(filter(None, [note, "point contact: not an enveloping wheel "
                                                  "model, its half-round peaks are unreliable"]))
@@ -483,7 +499,7 @@ def write_curves(out, plan: NrmmPlan, report) -> Path:
              **{k: r[k] for k in ("rms_nrmm_in", "speed_kmh", "std_kmh", "min_kmh", "max_kmh",
                                   "seeds", "found", "measured_at", "note")}, **band(r)}
             for r in report["ride"]]
-    rows += [{"curve": "shock", "value_in": r["height_in"], "value_m": r["height_m"],
+    rows += [{"curve": plan.shock_criterion, "value_in": r["height_in"], "value_m": r["height_m"],
               "speed_kmh": r["speed_kmh"], "seeds": 1, "found": int(r["speed_kmh"] is not None),
               "measured_at": r["measured_at"], "note": r["note"], **band(r)}
              for r in report["shock"]]

@@ -2,7 +2,9 @@
 
 Ride-limiting speed: the speed at which the driver's average absorbed power reaches 6 W on a
 rough course; shock-limiting speed: the speed at which the peak seat vertical acceleration
-(25 Hz low-pass) over a discrete obstacle reaches 2.5 g. The speed is a parameter, so every
+(25 Hz low-pass) over a discrete obstacle reaches 2.5 g; spine-limiting speed: the speed at
+which ISO 2631-5's risk factor R of the crossing reaches SPINE_LIMIT_R for the default
+exposure (ride/iso2631_5.py). The speed is a parameter, so every
 evaluation reuses one compiled model.
 
 The search (`speed_search`) first scans the speed range upwards at speeds at most SCAN_RATIO
@@ -31,8 +33,14 @@ from .ride.metrics import power_key
 
 RIDE_LIMIT_W = 6.0
 SHOCK_LIMIT_G = 2.5
-KINDS = {"ride": ("absorbed_power_w", RIDE_LIMIT_W), "shock": ("seat_peak_g", SHOCK_LIMIT_G)}
+# ISO 2631-5:2018's risk factor R for the default exposure (ride/iso2631_5.py: the record's
+# conditions 8 h a day, 120 days a year for 20 years): 0.72 is its Table C.2's 10 % probability
+# of a lumbar injury for a man (1.42: 50 %)
+SPINE_LIMIT_R = 0.72
+KINDS = {"ride": ("absorbed_power_w", RIDE_LIMIT_W), "shock": ("seat_peak_g", SHOCK_LIMIT_G),
+         "spine": ("seat_r_factor", SPINE_LIMIT_R)}
 HULL_METRICS = {"ride": "hull_absorbed_power_w", "shock": "hull_peak_g"}   # without a seat
+RECORD_KINDS = ("shock", "spine")     # judged over the whole crossing, not a stationary window
 TOP_SPEED_KMH = 180.0      # the hull's speed parameter's range (V <= 50 m/s), without max_speed_kmh
 # After the vehicle's rear enters a rough course: the M113A1's slowest rigid-body modes (bounce
 # 1.9 Hz at damping ratio 0.20, pitch 1.3 Hz at 0.27; `ridsim modes`) decay with time constants
@@ -262,6 +270,9 @@ class RunPlan:
         notes = []
         seatless = spec["seat"]["type"] == "none"
         if seatless:
+            if kind not in HULL_METRICS:
+                raise InputError(f"the {kind} criterion ({metric}) is of the driver's seat, "
+                                 "and this vehicle has none")
             metric = HULL_METRICS[kind]
             notes.append(f"no seat: {metric} at the hull c.g.")
         if kind == "ride" and absorbed_power != DEFAULT_FORM:
@@ -293,7 +304,7 @@ class RunPlan:
         crossing (course and vehicle length) and a second; a ride run ends where its
         stationary window does."""
         speed = v_kmh * pipeline.KMH
-        if self.kind == "shock":
+        if self.kind in RECORD_KINDS:
             distance = self.distance or self.course_length + self.vehicle_length
             return (self.t_end or distance / speed + 1.0), None
         start = self.vehicle_length / speed + SETTLE_S

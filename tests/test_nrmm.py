@@ -456,3 +456,24 @@ def test_a_ride_run_keeps_to_the_converged_answer_where_a_wheel_meets_a_second_b
     assert result.stats["widest_patch_deg_first"] > 50.0
     for metric in metrics:
         assert guarded[metric] == pytest.approx(converged[metric], rel=1e-6), metric
+
+
+def test_the_height_curve_can_judge_iso2631_5s_risk_factor_instead_of_the_peak(tmp_path):
+    """`nrmm --shock-criterion spine`: the height searches judge seat_r_factor against
+    SPINE_LIMIT_R (the runs record it), the job is another job (its digest differs, so an
+    archive of the 2.5 g curve is not mixed with it), and at the speed found R is the limit
+    within the search's tolerance."""
+    from ridsim_sym.speeds import LOG_TOL, SPINE_LIMIT_R
+    plan = lambda criterion: plan_nrmm("m113a1-B", rms_in=(), heights_in=(6.0,), seeds=1,
+                                       shock_criterion=criterion)
+    spine, peak = plan("spine"), plan("shock")
+    assert [s.kind for s in spine.searches] == ["spine"]
+    assert spine.digest() != peak.digest() and "seat_r_factor" in spine.metrics
+    report = run_nrmm(spine, tmp_path / "spine.h5", InProcess())
+    (row,) = report["shock"]
+    assert row["metric"] == "seat_r_factor" and row["outcome"] == "found"
+    runs = read_study(tmp_path / "spine.h5")["rows"]
+    at = min(runs, key=lambda r: abs(r["speed_kmh"] - row["speed_kmh"]))
+    assert abs(np.log(at["metrics"]["seat_r_factor"] / SPINE_LIMIT_R)) <= LOG_TOL
+    with pytest.raises(InputError, match="criterion"):
+        plan("sprint")

@@ -244,3 +244,19 @@ def test_a_metrics_only_run_gives_the_full_runs_metrics_from_its_traces_alone(ve
         names = tuple(pipeline.metrics_only_outputs(case.model.output_names))
         assert set(names) == kept
         assert case.model.outputs_subset(names).name() == "outputs_subset_0"
+
+
+def test_a_spine_limit_is_where_iso2631_5s_risk_factor_reaches_its_limit():
+    """`limits --kind spine`: the first speed at which R of the crossing (ISO 2631-5:2018, the
+    default exposure) reaches SPINE_LIMIT_R; below it R is under the limit at the speeds the
+    search ran, at it within the search's tolerance; a vehicle without a seat is refused."""
+    from ridsim_sym.errors import InputError
+    from ridsim_sym.speeds import LOG_TOL, SPINE_LIMIT_R, limiting_speed
+    found = limiting_speed("m113a1-B", "half-round-6in", kind="spine", bracket=(5.0, 30.0))
+    assert found.metric == "seat_r_factor" and found.limit == SPINE_LIMIT_R
+    assert found.speed_kmh is not None and 5.0 < found.speed_kmh < 30.0
+    at = dict(found.curve)
+    assert abs(np.log(at[found.speed_kmh] / SPINE_LIMIT_R)) <= LOG_TOL
+    assert all(r < SPINE_LIMIT_R for v, r in found.curve if v < found.speed_kmh - 0.2)
+    with pytest.raises(InputError, match="seat"):
+        limiting_speed("m923", "half-round-6in", kind="spine", bracket=(5.0, 30.0))

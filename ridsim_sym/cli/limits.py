@@ -1,4 +1,5 @@
-"""`limits`: the ride- (6 W) or shock- (2.5 g) limiting speed on one course."""
+"""`limits`: the ride- (6 W), shock- (2.5 g) or spine- (ISO 2631-5 R 0.72) limiting speed on
+one course."""
 from __future__ import annotations
 
 import math
@@ -11,9 +12,13 @@ from .options import (COURSE_HELP, StudyProgress, absorbed_power_option, band_op
 
 
 def add(sub):
-    limits = sub.add_parser("limits", help="ride- (6 W) or shock- (2.5 g) limiting speed")
+    limits = sub.add_parser("limits", help="ride- (6 W), shock- (2.5 g) or spine- (ISO 2631-5 "
+                                           "R 0.72) limiting speed")
     vehicle_options(limits, layout=False)
-    limits.add_argument("--kind", default="shock", choices=["shock", "ride"])
+    limits.add_argument("--kind", default="shock", choices=["shock", "ride", "spine"],
+                        help="spine: ISO 2631-5:2018's risk factor R of the crossing, for the "
+                             "record's conditions 8 h a day, 120 days a year for 20 years "
+                             "(docs/ride_metrics.md)")
     limits.add_argument("--course", default=None,
                         help=f"{COURSE_HELP} (default: half-round-8in for shock, lete48 for "
                              "ride)")
@@ -86,7 +91,8 @@ def cmd_limits(args):
         raise InputError(f"--bracket needs 0 < LOW < HIGH km/h, got {low:g} {high:g}")
     if args.t_end is not None and not (math.isfinite(args.t_end) and args.t_end > 0):
         raise InputError(f"--t-end must be a positive number of seconds, got {args.t_end:g}")
-    course = args.course or {"shock": "half-round-8in", "ride": "lete48"}[args.kind]
+    course = args.course or {"shock": "half-round-8in", "spine": "half-round-8in",
+                             "ride": "lete48"}[args.kind]
     parametric = course.startswith("random:")
     random = course in RANDOM_COURSES or parametric
     if args.seeds is not None and not (random and args.seeds >= 1):

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from ..errors import InputError
 from .options import (absorbed_power_option, band_options, check_band_options,
                       executor_options, inches, json_option, make_executor, progress_bar,
                       to_json, vehicle_options)
@@ -37,6 +38,11 @@ def add(sub):
                        "hypercube over the vehicle's estimates and on the model's other forms, "
                        "widened by the course samples' spread (docs/uncertainty.md; the bands "
                        "extra); resumable from --out", 8)
+    nrmm.add_argument("--shock-criterion", default="shock", choices=["shock", "spine"],
+                      help="what the height curve judges: the seat's 2.5 g peak (shock), or "
+                           "ISO 2631-5:2018's risk factor R of the crossing reaching 0.72 for "
+                           "the record's conditions 8 h a day, 120 days a year for 20 years "
+                           "(spine; docs/ride_metrics.md)")
     json_option(nrmm)
     absorbed_power_option(nrmm)
 
@@ -49,9 +55,13 @@ def cmd_nrmm(args):
     from ..plot import nrmm_curves
     if args.bands:
         check_band_options(args)
+        if args.shock_criterion != "shock":
+            raise InputError("--bands gives the 2.5 g shock curve's intervals: drop "
+                             "--shock-criterion spine")
     plan = plan_nrmm(args.vehicle, args.model, RMS_IN if args.rms is None else args.rms,
                      HEIGHTS_IN if args.heights is None else args.heights, args.seeds,
-                     absorbed_power=args.absorbed_power, spectral=not args.scan)
+                     absorbed_power=args.absorbed_power, spectral=not args.scan,
+                     shock_criterion=args.shock_criterion)
     out = Path(args.out or f"results/{plan.name}.h5")
     check_target(out)
     figure = Path(args.plot or out.with_suffix(".png"))
@@ -102,7 +112,9 @@ def cmd_nrmm(args):
                   + ", ".join(_number(v, ".1f") for v in r["by_seed"])
                   + (f"  ({r['note']})" if r["note"] else ""))
     if report["shock"]:
-        print(f"shock-limiting speed (2.5 g at the {report['shock'][0]['measured_at']}):")
+        judged = ("spine-limiting speed (ISO 2631-5's R 0.72" if args.shock_criterion == "spine"
+                  else "shock-limiting speed (2.5 g")
+        print(f"{judged} at the {report['shock'][0]['measured_at']}):")
         for r in report["shock"]:
             speed = "-" if r["speed_kmh"] is None else f"{r['speed_kmh']:.1f} km/h"
             print(f"  {r['height_in']:5.1f} in  {speed}"

@@ -175,7 +175,9 @@ def nrmm_curves(report, path=None, title="", fig=None):
                                 for r in shock], "s-", color="C1", label="limiting speed")
         _interval(shock_ax, heights, shock, "C1")
         _beyond(shock_ax, [(r["height_in"], r["outcome"]) for r in shock], low, top)
-        shock_ax.set_title(f"shock-limiting speed, 2.5 g at the {shock[0]['measured_at']}",
+        judged = ("spine-limiting speed, ISO 2631-5's R" if shock[0]["metric"] ==
+                  "seat_r_factor" else "shock-limiting speed, 2.5 g")
+        shock_ax.set_title(f"{judged} at the {shock[0]['measured_at']}",
                            fontsize=10)
     for ax in (ride_ax, shock_ax):
         ax.set_ylabel("speed (km/h)")
