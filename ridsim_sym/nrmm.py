@@ -71,6 +71,7 @@ class Search:
         return {"vehicle": plan.vehicle, "model": plan.model, "kind": self.kind,
                 "course": self.course, "bracket": plan.bracket, "tol_kmh": plan.tol_kmh,
                 "metrics": list(plan.metrics),
+                "limit": plan.spine_limit if self.kind == "spine" else None,
                 "stationary_s": STATIONARY_S if self.kind == "ride" else None,
                 "absorbed_power": plan.absorbed_power, "start_kmh": self.start_kmh,
                 "slope": self.slope}
@@ -97,6 +98,7 @@ class NrmmPlan:
     absorbed_power: str = DEFAULT_FORM         # the form of the ride limit's absorbed power
     # what the height curve judges: "shock" (2.5 g) or "spine" (ISO 2631-5's R, speeds.KINDS)
     shock_criterion: str = "shock"
+    spine_limit: float | None = None           # the spine criterion's R, if not SPINE_LIMIT_R
     _digest: str | None = field(default=None, init=False, repr=False, compare=False)
 
     @property
@@ -106,7 +108,8 @@ class NrmmPlan:
     @property
     def description(self):
         metric, limit = KINDS[self.shock_criterion]
-        judged = "2.5 g" if self.shock_criterion == "shock" else f"{metric} {limit:g}"
+        judged = ("2.5 g" if self.shock_criterion == "shock"
+                  else f"{metric} {self.spine_limit or limit:g}")
         return (f"NRMM ride (6 W) and {self.shock_criterion} ({judged}) curves of "
                 f"{self.vehicle}, MODEL "
                 f"{self.model or 'default'}: rms {', '.join(f'{v:g}' for v in self.rms_in)} in "
@@ -124,6 +127,7 @@ class NrmmPlan:
                    else {"absorbed_power": self.absorbed_power}),
                 **({} if self.shock_criterion == "shock"
                    else {"shock_criterion": self.shock_criterion}),
+                **({} if self.spine_limit is None else {"spine_limit": self.spine_limit}),
                 **({"starts": [s.start_kmh for s in self.searches]}
                    if any(s.start_kmh is not None for s in self.searches) else {}),
                 # the steps a guided search takes (speed_search): its runs are replayed by them
@@ -140,18 +144,25 @@ class NrmmPlan:
 
 def plan_nrmm(vehicle, model=None, rms_in=RMS_IN, heights_in=HEIGHTS_IN, seeds=3,
               tol_kmh=TOL_KMH, absorbed_power=DEFAULT_FORM, spectral=True,
-              shock_criterion="shock") -> NrmmPlan:
+              shock_criterion="shock", spine_limit=None) -> NrmmPlan:
     """The searches for `vehicle`: every roughness x seed (ride) and every height (shock), over
     the vehicle's speed range; the random courses long enough for a stationary run at its top
     speed. `absorbed_power`: the form the ride limits take (ride.absorbed_power.FORMS).
     `spectral`: each ride search starts at the spectral estimate of its limit and steps by
     the estimate's slope (spectral_starts) instead of scanning up from the bottom of the
     range. `shock_criterion`: what the height curve judges, "shock" (the seat's 2.5 g peak) or
-    "spine" (ISO 2631-5's risk factor R of the crossing, speeds.SPINE_LIMIT_R)."""
+    "spine" (ISO 2631-5's risk factor R of the crossing reaching `spine_limit`, default
+    speeds.SPINE_LIMIT_R)."""
     response(absorbed_power)                               # an unknown form: one line
     if shock_criterion not in RECORD_KINDS:
         raise InputError(f"the height curve's criterion is one of {', '.join(RECORD_KINDS)}, "
                          f"got {shock_criterion!r}")
+    if spine_limit is not None:
+        if shock_criterion != "spine":
+            raise InputError("--r-limit is the spine criterion's limit: give "
+                             "--shock-criterion spine")
+        if not (math.isfinite(spine_limit) and spine_limit > 0):
+            raise InputError(f"--r-limit must be a positive R, got {spine_limit:g}")
     from .vehicles import vehicle_path
     from .vehicles.files import load
     for label, values in (("--rms", rms_in), ("--heights", heights_in)):
@@ -183,6 +194,7 @@ def plan_nrmm(vehicle, model=None, rms_in=RMS_IN, heights_in=HEIGHTS_IN, seeds=3
     plan = NrmmPlan(str(vehicle), model, tuple(map(float, rms_in)),
                     tuple(map(float, heights_in)), seeds, (LOWEST_KMH, top), length, spec,
                     tol_kmh, absorbed_power=absorbed_power, shock_criterion=shock_criterion,
+                    spine_limit=spine_limit,
                     metrics=METRICS + (("seat_r_factor",) if shock_criterion == "spine"
                                        else ()))
     for rms in plan.rms_in:
@@ -246,7 +258,7 @@ def run_search(job) -> dict:
                                     speed_kmh=job["bracket"][0])
         plan = RunPlan.make(prepared.vehicle.spec, prepared.course, job["kind"],
                             job["bracket"], stationary_s=job["stationary_s"],
-                            absorbed_power=job["absorbed_power"])
+                            absorbed_power=job["absorbed_power"], limit=job.get("limit"))
     except Exception as error:                   # every run of the search would fail alike
         return {"metric": None, "limit": None, "speed_kmh": None, "runs": [],
                 "note": f"failed before its first run: {_first_line(error)}",

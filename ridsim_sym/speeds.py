@@ -260,13 +260,21 @@ class RunPlan:
 
     @classmethod
     def make(cls, spec, profile, kind, bracket, t_end=None, distance_m=None, stationary_s=None,
-             absorbed_power=DEFAULT_FORM):
+             absorbed_power=DEFAULT_FORM, limit=None):
         """`absorbed_power`: the form a ride limit's absorbed power is taken by
-        (ride.absorbed_power.FORMS); absorbed_power_w is the default form's."""
+        (ride.absorbed_power.FORMS); absorbed_power_w is the default form's. `limit`: the
+        spine limit's R, where not SPINE_LIMIT_R (the other limits are the criteria's own)."""
         if kind not in KINDS:
             raise InputError(f"kind must be one of {', '.join(KINDS)}, got {kind!r}")
         response(absorbed_power)                           # an unknown form: one line
-        metric, limit = KINDS[kind]
+        metric, default_limit = KINDS[kind]
+        if limit is None:
+            limit = default_limit
+        elif kind != "spine":
+            raise InputError(f"--r-limit is the spine criterion's limit (--kind spine); the "
+                             f"{kind} limit is {default_limit:g}")
+        elif not (math.isfinite(limit) and limit > 0):
+            raise InputError(f"--r-limit must be a positive R, got {limit:g}")
         notes = []
         seatless = spec["seat"]["type"] == "none"
         if seatless:
@@ -324,7 +332,7 @@ class RunPlan:
 def limiting_speed(vehicle, course, kind="shock", bracket=(5.0, 60.0), t_end=None,
                    distance_m=None, tol_kmh=0.2, model=None, wheel=None, track=None, seed=None,
                    progress=None, stationary_s=None, absorbed_power=DEFAULT_FORM,
-                   overrides=None, start_kmh="spectral"):
+                   overrides=None, start_kmh="spectral", limit=None):
     """The first speed in `bracket` (km/h) at which the metric of `kind` reaches its limit.
 
     A shock run covers the whole crossing at the speed being tried (the course's length plus
@@ -337,11 +345,12 @@ def limiting_speed(vehicle, course, kind="shock", bracket=(5.0, 60.0), t_end=Non
     a ride limit's absorbed power (RunPlan.make). `overrides`: {parameter: value} (SI).
     `start_kmh`: where the search begins (speed_search's `start`): a speed; "spectral", a ride
     search at the spectral estimate of its limit, stepping by its slope (spectral_start), and
-    a shock search from the bracket's bottom; None, the scan from the bottom."""
+    a shock search from the bracket's bottom; None, the scan from the bottom. `limit`: a spine
+    search's R (RunPlan.make)."""
     prepared = pipeline.prepare(vehicle, course, model=model, wheel=wheel, track=track,
                                 speed_kmh=bracket[0], overrides=overrides, seed=seed)
     plan = RunPlan.make(prepared.vehicle.spec, prepared.course, kind, bracket, t_end,
-                        distance_m, stationary_s, absorbed_power)
+                        distance_m, stationary_s, absorbed_power, limit)
     curve = []
 
     def evaluate(v_kmh):

@@ -477,3 +477,9 @@ def test_the_height_curve_can_judge_iso2631_5s_risk_factor_instead_of_the_peak(t
     assert abs(np.log(at["metrics"]["seat_r_factor"] / SPINE_LIMIT_R)) <= LOG_TOL
     with pytest.raises(InputError, match="criterion"):
         plan("sprint")
+    stricter = plan_nrmm("m113a1-B", rms_in=(), heights_in=(6.0,), seeds=1,
+                         shock_criterion="spine", spine_limit=1.42)       # --r-limit
+    assert stricter.digest() != spine.digest()
+    assert stricter.searches[0].as_job(stricter)["limit"] == 1.42
+    with pytest.raises(InputError, match="r-limit"):
+        plan_nrmm("m113a1-B", rms_in=(), heights_in=(6.0,), seeds=1, spine_limit=1.42)

@@ -258,5 +258,10 @@ def test_a_spine_limit_is_where_iso2631_5s_risk_factor_reaches_its_limit():
     at = dict(found.curve)
     assert abs(np.log(at[found.speed_kmh] / SPINE_LIMIT_R)) <= LOG_TOL
     assert all(r < SPINE_LIMIT_R for v, r in found.curve if v < found.speed_kmh - 0.2)
+    higher = limiting_speed("m113a1-B", "half-round-6in", kind="spine", bracket=(5.0, 45.0),
+                            limit=1.42)                      # --r-limit: Table C.2's 50 %
+    assert higher.limit == 1.42 and higher.speed_kmh > found.speed_kmh
+    with pytest.raises(InputError, match="r-limit"):
+        limiting_speed("m113a1-B", "half-round-6in", kind="shock", limit=1.42)
     with pytest.raises(InputError, match="seat"):
         limiting_speed("m923", "half-round-6in", kind="spine", bracket=(5.0, 30.0))

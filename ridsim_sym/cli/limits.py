@@ -19,6 +19,9 @@ def add(sub):
                         help="spine: ISO 2631-5:2018's risk factor R of the crossing, for the "
                              "record's conditions 8 h a day, 120 days a year for 20 years "
                              "(docs/ride_metrics.md)")
+    limits.add_argument("--r-limit", type=float, default=None, metavar="R",
+                        help="the spine limit's R (default 0.72, ISO 2631-5 Table C.2's 10 %% "
+                             "risk for a man; 1.42: 50 %%)")
     limits.add_argument("--course", default=None,
                         help=f"{COURSE_HELP} (default: half-round-8in for shock, lete48 for "
                              "ride)")
@@ -54,7 +57,8 @@ def _band(args, course, options):
                          "drop --seeds")
     check_band_options(args)
     options = {k: v for k, v in options.items() if k in ("bracket", "t_end", "stationary_s",
-                                                         "absorbed_power", "start_kmh")}
+                                                         "absorbed_power", "start_kmh",
+                                                         "limit")}
     plan = plan_searches(args.vehicle, course, args.kind, args.samples, args.band_seed,
                          args.model, options=options)
     bar = StudyProgress(args)
@@ -110,7 +114,8 @@ def cmd_limits(args):
                "model": args.model, "progress": told,
                "stationary_s": STATIONARY_S if parametric and args.kind == "ride" else None,
                "absorbed_power": args.absorbed_power, **({"start_kmh": None} if args.scan
-                                                         else {})}
+                                                         else {}),
+               **({"limit": args.r_limit} if args.r_limit is not None else {})}
     if args.bands:
         _band(args, course, options)
         return

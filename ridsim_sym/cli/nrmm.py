@@ -43,6 +43,9 @@ def add(sub):
                            "ISO 2631-5:2018's risk factor R of the crossing reaching 0.72 for "
                            "the record's conditions 8 h a day, 120 days a year for 20 years "
                            "(spine; docs/ride_metrics.md)")
+    nrmm.add_argument("--r-limit", type=float, default=None, metavar="R",
+                      help="with --shock-criterion spine: the limit's R (default 0.72, ISO "
+                           "2631-5 Table C.2's 10 %% risk for a man; 1.42: 50 %%)")
     json_option(nrmm)
     absorbed_power_option(nrmm)
 
@@ -53,6 +56,7 @@ def cmd_nrmm(args):
     from ..io.archive import check_target
     from ..nrmm import HEIGHTS_IN, RMS_IN, plan_nrmm, run_nrmm
     from ..plot import nrmm_curves
+    from ..speeds import SPINE_LIMIT_R
     if args.bands:
         check_band_options(args)
         if args.shock_criterion != "shock":
@@ -61,7 +65,7 @@ def cmd_nrmm(args):
     plan = plan_nrmm(args.vehicle, args.model, RMS_IN if args.rms is None else args.rms,
                      HEIGHTS_IN if args.heights is None else args.heights, args.seeds,
                      absorbed_power=args.absorbed_power, spectral=not args.scan,
-                     shock_criterion=args.shock_criterion)
+                     shock_criterion=args.shock_criterion, spine_limit=args.r_limit)
     out = Path(args.out or f"results/{plan.name}.h5")
     check_target(out)
     figure = Path(args.plot or out.with_suffix(".png"))
@@ -112,8 +116,8 @@ def cmd_nrmm(args):
                   + ", ".join(_number(v, ".1f") for v in r["by_seed"])
                   + (f"  ({r['note']})" if r["note"] else ""))
     if report["shock"]:
-        judged = ("spine-limiting speed (ISO 2631-5's R 0.72" if args.shock_criterion == "spine"
-                  else "shock-limiting speed (2.5 g")
+        judged = (f"spine-limiting speed (ISO 2631-5's R {args.r_limit or SPINE_LIMIT_R:g}"
+                  if args.shock_criterion == "spine" else "shock-limiting speed (2.5 g")
         print(f"{judged} at the {report['shock'][0]['measured_at']}):")
         for r in report["shock"]:
             speed = "-" if r["speed_kmh"] is None else f"{r['speed_kmh']:.1f} km/h"
