@@ -425,3 +425,6 @@ def test_iso2631_5_dose_of_a_sine_is_its_peaks_through_the_transfer():
     assert metrics["seat_dz_m_s2"] == pytest.approx(v.dose(peaks))
     assert metrics["seat_sed_mpa"] == pytest.approx(0.029 * v.dose(peaks) * 2880 ** (1 / 6))
     assert v.positive_peaks(-np.abs(np.sin(2 * np.pi * t))).size == 0     # no positive peak
+    assert v.shock_metrics(np.zeros(t.size), fs) == dict.fromkeys(v.SHOCK_KEYS, 0.0)  # at rest
+    assert v.shock_metrics(np.sin(t), fs, np.zeros(t.size, bool)) == dict.fromkeys(
+        v.SHOCK_KEYS, 0.0)                                                  # an empty window

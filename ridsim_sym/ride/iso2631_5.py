@@ -130,6 +130,8 @@ def shock_metrics(a_z, fs, part=slice(None), exposure: Exposure = DEFAULT_EXPOSU
     response is taken over the whole record first, as the other filters are): the record's
     dose, and the compressive stress and R of its conditions for the `exposure`."""
     response = spinal_response(a_z, fs)[part]
+    if response.size == 0:                  # an empty window: no exposure measured
+        return dict.fromkeys(SHOCK_KEYS, 0.0)
     measured_s = response.size / fs
     d_z = dose(positive_peaks(response))
     stress = compressive_stress(daily_dose(d_z, measured_s, exposure.daily_h * 3600.0),
