@@ -13,7 +13,6 @@ from __future__ import annotations
 
 import ctypes
 import hashlib
-import logging
 from functools import lru_cache
 from pathlib import Path
 
@@ -28,7 +27,6 @@ NEEDED = ("sundials_core", "sundials_cvode", "sundials_nvecserial", "sundials_su
           "sundials_sunlinsoldense")
 SUNDIALS_MAJOR = 7                    # the API cvode_driver.c declares
 INDEX_TYPES = {"int": "int", "int32_t": "int", "long int": "long int", "int64_t": "long long int"}
-log = logging.getLogger("ridsim_sym")
 
 
 class Call(ctypes.Structure):
