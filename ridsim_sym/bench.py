@@ -78,10 +78,11 @@ def buffer_cost(function, columns, repeats=5, outputs=(0,)):
     return min(once() for _ in range(repeats)) / count
 
 
-def _jacobian_block(ode):
-    """(the ODE's Jacobian function, the index of its d ode / d x output): what CVODE computes."""
-    jacobian = ode.jacobian()
-    return jacobian, (jacobian.name_out().index("jac_ode_x"),)
+def _jacobian_block(model):
+    """(the ODE's Jacobian function, (the index of its d ode / d x output,)): what CVODE
+    computes (integrators.ode_and_jacobian)."""
+    _, jacobian, block, _ = integrators.ode_and_jacobian(model)
+    return jacobian, (block,)
 
 
 def evaluation_costs(case, x, copies=500):
@@ -91,7 +92,7 @@ def evaluation_costs(case, x, copies=500):
     empty = np.zeros(0)
     states = lambda n: [np.zeros((1, n)), np.tile(x[:, None], (1, n))]
     rhs = buffer_cost(ode, [*states(copies), empty, p_ode, empty])
-    jacobian, block = _jacobian_block(ode)
+    jacobian, block = _jacobian_block(case.model)
     outs = [np.array(o).ravel() for o in ode(0.0, x, empty, p_ode, empty)]
     jac = buffer_cost(jacobian, [*states(copies // 5), empty, p_ode, empty, *outs],
                       outputs=block)
@@ -173,7 +174,7 @@ def run_costs(case, result, repeats=5):
     empty = np.zeros(0)
     rhs = buffer_cost(ode, [t, x, empty, p, empty], repeats)
     outs = over_columns(ode, [t, x, empty, p, empty], outputs=range(ode.n_out()))
-    jacobian, block = _jacobian_block(ode)
+    jacobian, block = _jacobian_block(case.model)
     return rhs, buffer_cost(jacobian, [t, x, empty, p, empty, *outs], repeats, outputs=block)
 
 

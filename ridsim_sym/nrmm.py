@@ -34,8 +34,9 @@ from .errors import InputError
 from .io.files import written
 from .ride.absorbed_power import DEFAULT_FORM, FORMS, response
 from .ride.metrics import power_key
-from .speeds import (KINDS, RECORD_KINDS, STATIONARY_S, SETTLE_S, TOP_SPEED_KMH, RunPlan, drive,
-                     outcome, run_at, spectral_crossing, spectral_powers, speed_search)
+from .speeds import (KINDS, RECORD_KINDS, STATIONARY_S, SETTLE_S, TOP_SPEED_KMH, RunPlan,
+                     criterion_limit, drive, outcome, run_at, spectral_crossing, spectral_powers,
+                     speed_search)
 from .study import inputs_fingerprint, job_digest, recorded_job
 
 RMS_IN = (0.5, 1.0, 1.5, 2.0, 2.5, 3.0, 3.5)       # NRMM's roughness range (thesis sec 1.2)
@@ -157,12 +158,7 @@ def plan_nrmm(vehicle, model=None, rms_in=RMS_IN, heights_in=HEIGHTS_IN, seeds=3
     if shock_criterion not in RECORD_KINDS:
         raise InputError(f"the height curve's criterion is one of {', '.join(RECORD_KINDS)}, "
                          f"got {shock_criterion!r}")
-    if spine_limit is not None:
-        if shock_criterion != "spine":
-            raise InputError("--r-limit is the spine criterion's limit: give "
-                             "--shock-criterion spine")
-        if not (math.isfinite(spine_limit) and spine_limit > 0):
-            raise InputError(f"--r-limit must be a positive R, got {spine_limit:g}")
+    criterion_limit(shock_criterion, spine_limit)           # a bad --r-limit: one line, now
     from .vehicles import vehicle_path
     from .vehicles.files import load
     for label, values in (("--rms", rms_in), ("--heights", heights_in)):

@@ -56,6 +56,21 @@ LOG_TOL = 0.005            # |log(metric / limit)| that ends a search: within 0.
 MAX_REFINEMENTS = 12
 
 
+def criterion_limit(kind, limit=None) -> float:
+    """The limit a search of `kind` judges: its criterion's (KINDS), or for the spine criterion
+    `limit` where given (--r-limit); a limit given to another kind, or one that is not a
+    positive R, is one line."""
+    default = KINDS[kind][1]
+    if limit is None:
+        return default
+    if kind != "spine":
+        raise InputError(f"--r-limit is the spine criterion's limit; the {kind} limit is "
+                         f"{default:g}")
+    if not (math.isfinite(limit) and limit > 0):
+        raise InputError(f"--r-limit must be a positive R, got {limit:g}")
+    return float(limit)
+
+
 @dataclass
 class LimitingSpeed:
     kind: str
@@ -267,14 +282,7 @@ class RunPlan:
         if kind not in KINDS:
             raise InputError(f"kind must be one of {', '.join(KINDS)}, got {kind!r}")
         response(absorbed_power)                           # an unknown form: one line
-        metric, default_limit = KINDS[kind]
-        if limit is None:
-            limit = default_limit
-        elif kind != "spine":
-            raise InputError(f"--r-limit is the spine criterion's limit (--kind spine); the "
-                             f"{kind} limit is {default_limit:g}")
-        elif not (math.isfinite(limit) and limit > 0):
-            raise InputError(f"--r-limit must be a positive R, got {limit:g}")
+        metric, limit = KINDS[kind][0], criterion_limit(kind, limit)
         notes = []
         seatless = spec["seat"]["type"] == "none"
         if seatless:

@@ -139,18 +139,15 @@ class CVODE:
             raise InputError("integrator cvode needs scikit-sundae: pip install scikit-sundae, "
                              "or choose --integrator cvodes") from None
         n2 = 2 * model.n
-        ode = model.system("cvodes")
+        ode, jacobian, block, (rows, cols) = ode_and_jacobian(model)
         self._p_dae = np.append(np.asarray(p, dtype=float), 0.0)
         self._t, self._x = np.zeros(1), np.zeros(n2)
         shared = {0: self._t, 1: self._x, 3: self._p_dae}
         rhs = BoundCall(ode, shared)
-        jacobian = ode.jacobian()
-        block = jacobian.name_out().index("jac_ode_x")
         jac = BoundCall(jacobian, shared, outputs=[block])
         self._bound = (rhs, jac)                 # a buffer's arrays must stay referenced
         self._rhs, self._rhs_out = rhs.evaluate, rhs.results[0]
         self._jac, self._jac_out = jac.evaluate, jac.results[block]
-        rows, cols = jacobian.sparsity_out(block).get_triplet()
         self._jac_rows, self._jac_cols = np.array(rows), np.array(cols)
         self.stats = dict.fromkeys(STAT_KEYS, 0.0)
         self.stats.update(nsteps=None, netfails=None, rejected=None)
@@ -254,14 +251,11 @@ class NativeCVODE:
     def __init__(self, model, p, options):
         self._library = native.driver()[0]
         self.n2 = 2 * model.n
-        ode = model.system("cvodes")
-        jacobian = ode.jacobian()
-        block = jacobian.name_out().index("jac_ode_x")
+        ode, jacobian, block, (rows, cols) = ode_and_jacobian(model)
         path = model.build_info["library"]
         p_dae = np.append(np.asarray(p, dtype=float), 0.0)       # CVODE runs on the global clock
         self._rhs = native.CompiledCall(path, ode, {3: p_dae}, outputs=[0])
         self._jac = native.CompiledCall(path, jacobian, {3: p_dae}, outputs=[block])
-        rows, cols = jacobian.sparsity_out(block).get_triplet()
         self._jac_rows = np.array(rows, dtype=np.intc)
         self._jac_cols = np.array(cols, dtype=np.intc)
         self._jac_nz = self._jac.results[block]
@@ -329,6 +323,15 @@ class NativeCVODE:
             raise SolveError(f"CVODE: {said} (at t = {t_reached.value:.6g} s)",
                              partial=(columns, stats))
         return columns, stats
+
+
+def ode_and_jacobian(model):
+    """(the compiled ODE, its Jacobian function, the index of the Jacobian's d ode / d x block,
+    that block's (rows, columns)): what CVODE evaluates, in either driver."""
+    ode = model.system("cvodes")
+    jacobian = ode.jacobian()
+    block = jacobian.name_out().index("jac_ode_x")
+    return ode, jacobian, block, jacobian.sparsity_out(block).get_triplet()
 
 
 def accelerations(model, t, x, p) -> np.ndarray:
