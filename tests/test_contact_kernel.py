@@ -8,8 +8,9 @@ import pytest
 
 from ridsim_sym.components import WHEEL_MODELS, course
 from ridsim_sym.components.terrain import FILLET, Profile
-from ridsim_sym.components.wheels import (ROAD_WHEEL, _ray_kernel, contact_function, ray_angles,
-                                          ray_kernel_available, ray_values)
+from ridsim_sym.components.wheels import (DAMPING_LAWS, RADIAL_KERNEL, ROAD_WHEEL, _ray_kernel,
+                                          contact_function, ray_angles, ray_kernel_available,
+                                          ray_values)
 from ridsim_sym.core.model import differentiable_twin, given_jacobian, inlinable
 
 R = 0.3048
@@ -73,15 +74,16 @@ def test_c_ray_kernel_gives_casadis_rays(name):
 
 
 @needs_compiler
+@pytest.mark.parametrize("law", DAMPING_LAWS)
 @pytest.mark.parametrize("kind", ["ideal-spring", "adaptive-spring"])
 @pytest.mark.parametrize("name", ["half-round-6in", "lete48"])
-def test_c_radial_kernel_gives_the_casadi_formulas(kind, name):
+def test_c_radial_kernel_gives_the_casadi_formulas(kind, name, law):
     """rim_radial.c, what the right-hand side calls, against the CasADi formulas on CasADi's
     rays (the differentiable twin) at random centres: pressed in, touching at one ray, lifted
     clear (no ray inside: the patch-end formulas' degenerate branch) and off the course's ends.
-    All six outputs, the patch angles included."""
+    All six outputs, the patch angles included, for both damping laws."""
     profile = course(name)
-    f = contact_function(kind, profile)
+    f = contact_function(kind, profile, 2.0, law)
     twin = differentiable_twin(f)
     rng = np.random.default_rng(5)
     pressed = 0
@@ -96,10 +98,13 @@ def test_c_radial_kernel_gives_the_casadi_formulas(kind, name):
     assert 100 < pressed < 300
 
 
-def reference_adaptive_spring(profile, X, Y, Vx, Vy, kind="adaptive-spring", step_deg=2.0):
+def reference_adaptive_spring(profile, X, Y, Vx, Vy, kind="adaptive-spring", step_deg=2.0,
+                              law="patch-deflection"):
     """Eqs 2.24, 2.28-2.30 and 4.2-4.5 written again in numpy, ray by ray, on the same surface
     (heights and slopes from profile.surface); the patch ends by the circle-chord
-    intersection (eqs 2.37-2.38), their rate by central differences of the same construction."""
+    intersection (eqs 2.37-2.38), their rate by central differences of the same construction.
+    The damping's rate: the chord patch's deflection rate R sin(a) a', or (terrain-midpoint)
+    eq 2.29's (Vx tan g - Vy) cos g, g the slope under the chord's mid-point."""
     psi = np.radians(step_deg) * np.arange(-45, 46)
 
     def geometry(X, Y):
@@ -136,10 +141,16 @@ def reference_adaptive_spring(profile, X, Y, Vx, Vy, kind="adaptive-spring", ste
         ideal = R - R * np.cos(alpha) / np.cos(psi - mid)
         inside = (psi >= rear) & (psi <= front)
         elastic += K * np.radians(step_deg) * np.sum(((actual - ideal) * np.cos(psi - mid))[inside])
-    dt = 1e-7
-    later, earlier = geometry(X + Vx * dt, Y + Vy * dt), geometry(X - Vx * dt, Y - Vy * dt)
-    alpha_rate = (0.5 * (later[0] - later[1]) - 0.5 * (earlier[0] - earlier[1])) / (2 * dt)
-    force = max(elastic + C * R * np.sin(alpha) * alpha_rate, 0.0)
+    if law == "terrain-midpoint":
+        x_mid = X + 0.5 * R * (np.sin(front) + np.sin(rear))
+        gamma = np.arctan(surface(profile, x_mid)[1][0])
+        rate = (Vx * np.tan(gamma) - Vy) * np.cos(gamma)
+    else:
+        dt = 1e-7
+        later, earlier = geometry(X + Vx * dt, Y + Vy * dt), geometry(X - Vx * dt, Y - Vy * dt)
+        alpha_rate = (0.5 * (later[0] - later[1]) - 0.5 * (earlier[0] - earlier[1])) / (2 * dt)
+        rate = R * np.sin(alpha) * alpha_rate
+    force = max(elastic + C * rate, 0.0)
     return np.array([-force * np.sin(mid), force * np.cos(mid)])
 
 
@@ -149,23 +160,74 @@ def reference_adaptive_spring(profile, X, Y, Vx, Vy, kind="adaptive-spring", ste
                         (0.15, 0.1524 + R - 0.015), (0.33, 0.05 + R - 0.01)]),
     ("lete48", [(5.17, None), (12.4, None), (33.01, None)]),
 ])
-def test_continuous_spring_forces_equal_an_independent_derivation(kind, name, points):
+@pytest.mark.parametrize("law", DAMPING_LAWS)
+def test_continuous_spring_forces_equal_an_independent_derivation(kind, name, points, law):
     profile = course(name)
-    f = contact_function(kind, profile)
+    f = contact_function(kind, profile, 2.0, law)
     for X, Y in points:
         if Y is None:                                   # 15 mm into the terrain under the centre
             Y = float(surface(profile, X)[0][0]) + R - 0.015
         ours = np.array([float(v) for v in f([X, Y], [4.0, 0.05], K, C, R)[:2]])
-        theirs = reference_adaptive_spring(profile, X, Y, 4.0, 0.05, kind)
+        theirs = reference_adaptive_spring(profile, X, Y, 4.0, 0.05, kind, law=law)
         # the damping term's rate: central differences of 1e-7 s in the reference
         np.testing.assert_allclose(ours, theirs, rtol=1e-7, atol=1e-3)
 
 
-@pytest.mark.parametrize("kind", [k for k in WHEEL_MODELS if k != "point"])
+@pytest.mark.parametrize("kind", ["ideal-spring", "adaptive-spring"])
+def test_the_two_damping_laws_agree_on_a_straight_patch(kind):
+    """On one straight stretch (flat ground, and a 1:4 ramp with the patch wholly on it) the
+    chord patch's deflection rate is eq 2.29's terrain-imposed rate: both laws give one force,
+    C (Vx sin g - Vy cos g) above the elastic one along the patch's normal."""
+    ramp = Profile("ramp", np.array([-5.0, 0.0, 5.0]), np.array([0.0, 0.0, 1.25]), 0.01)
+    for profile, X, Y in ((course("flat"), 2.0, R - 0.02), (ramp, 2.5, 0.625 + R / np.cos(
+            np.arctan(0.25)) - 0.02)):
+        elastic = np.array([float(v) for v in contact_function(kind, profile)(
+            [X, Y], [0.0, 0.0], K, C, R)[:2]])
+        gamma = np.arctan(float(surface(profile, X)[1][0]))
+        for V in ([4.0, 0.0], [8.0, -0.3], [1.0, 0.6]):
+            rate = V[0] * np.sin(gamma) - V[1] * np.cos(gamma)
+            expected = elastic + C * rate * np.array([-np.sin(gamma), np.cos(gamma)])
+            for law in DAMPING_LAWS:
+                force = np.array([float(v) for v in contact_function(kind, profile, 2.0, law)(
+                    [X, Y], V, K, C, R)[:2]])
+                np.testing.assert_allclose(force, expected, rtol=1e-6, atol=1e-6 * C)
+
+
+def test_where_a_second_patch_appears_only_the_chord_rate_law_jumps_with_speed():
+    """A wheel on flat ground rolling (no vertical motion) up to the 6" half-round, at a fixed
+    height, in 0.1 mm steps: where its rim first touches the obstacle ahead, the chord from the
+    ground patch's rear to the obstacle's contact jumps, and the new front end then moves along
+    the rim at a rate without bound (a grazing circle-line intersection). The chord-rate law's
+    damping C R sin(a) a' there is hundreds of kN, in proportion to the speed. Eq 2.29's rate at
+    the patch's mid-point, still over the flat ground between the patches, stays Xdot sin 0 -
+    0 = 0: that law's force does what the elastic force does at any speed (the adaptive
+    correction's own step where a patch appears, about 1 kN here, is the rays' resolution)."""
+    profile = course("half-round-6in")
+    Y = R - 0.0254
+    xs = np.arange(-0.25, -0.15, 1e-4)         # the obstacle begins at x = 0
+    jumps = {}
+    for law in DAMPING_LAWS:
+        f = contact_function("adaptive-spring", profile, 2.0, law).map(xs.size)
+        for speed in (0.0, 4.0, 8.0):
+            fy = np.array(f(np.vstack([xs, Y * np.ones(xs.size)]),
+                            np.vstack([speed * np.ones(xs.size), np.zeros(xs.size)]),
+                            K, C, R)[1]).ravel()
+            jumps[law, speed] = np.abs(np.diff(fy)).max()
+    elastic = jumps["terrain-midpoint", 0.0]
+    assert 100 < elastic < 2e3 and jumps["patch-deflection", 0.0] == elastic
+    assert jumps["terrain-midpoint", 4.0] == elastic == jumps["terrain-midpoint", 8.0]
+    assert jumps["patch-deflection", 4.0] > 1e5
+    assert jumps["patch-deflection", 8.0] == pytest.approx(2 * jumps["patch-deflection", 4.0],
+                                                           rel=0.02)
+
+
+@pytest.mark.parametrize("kind, law", [(k, "patch-deflection") for k in WHEEL_MODELS
+                                        if k != "point"]
+                         + [(k, "terrain-midpoint") for k in RADIAL_KERNEL])
 @pytest.mark.parametrize("name", ["half-round-6in", "lete48"])
-def test_each_contacts_own_jacobian_equals_casadis_ad_of_its_graph(kind, name):
+def test_each_contacts_own_jacobian_equals_casadis_ad_of_its_graph(kind, name, law):
     profile = course(name)
-    f = contact_function(kind, profile)
+    f = contact_function(kind, profile, 2.0, law)
     rows, cols, value_and_jacobian = given_jacobian(f)
     assert rows == (0, 1) and cols == (0, 1)
     center, velocity = ca.SX.sym("c", 2), ca.SX.sym("v", 2)

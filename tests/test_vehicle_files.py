@@ -128,6 +128,8 @@ MISTAKES = [
     ("law = { k = 40000.0, c = 2000.0 }\n[[models.I.stations]]",
      "law = { k = 40000.0, c = 1e300 }\n[[models.I.stations]]", "law.c: 1e+300 is outside"),
     ("mass = 1000.0", "mass = 1000000000.0", "outside the physical range"),
+    ('model = "point"\nradius = 0.4', 'model = "point"\nradius = 0.4\ndamping_law = "chord"',
+     "contact.damping_law: 'chord' is not one of patch-deflection"),
     ("y = [-4000.0, 0.0, 4000.0]", "y = [-4e12, 0.0, 4000.0]", "outside the physical range"),
 ]
 
@@ -428,3 +430,23 @@ def test_booleans_in_a_curve_table_are_refused(tmp_path, capsys):
     assert text != SMALL
     assert main(["modes", str(write(tmp_path, text))]) == 2
     assert "true/false found" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("where", ["[contact]", "[models.III]"])
+def test_the_contact_damping_law_reaches_every_radial_spring_contact(tmp_path, where):
+    """`damping_law` in [contact], or in one MODEL's table, sets the law of every continuous
+    radial spring that MODEL declares: the five road wheels, the sprocket and the idler (their
+    functions carry the law's name; the law itself is tested in test_contact_kernel.py)."""
+    from ridsim_sym import pipeline
+    from ridsim_sym.vehicles import vehicle_path
+    section = ('[contact]\ndamping_law = "terrain-midpoint"\n' if where == "[contact]" else
+               '[models.III]\ndamping_law = "terrain-midpoint"\n')
+    path = write(tmp_path, f'extends = "{vehicle_path("m113a1-B")}"\nname = "midpoint"\n'
+                           + section)
+    for vehicle, model, midpoint in ((path, "III", 7), (path, "II", 7 * (where == "[contact]")),
+                                     ("m113a1-B", "III", 0)):
+        case = pipeline.prepare(str(vehicle), "half-round-6in", model=model, compile_c=False)
+        names = [c.function.name() for c in case.vehicle.model.calls
+                 if c.function.name().startswith("contact_adaptive_spring")]
+        assert len(names) == 7
+        assert sum("_midpoint" in n for n in names) == midpoint, (vehicle, model, names)

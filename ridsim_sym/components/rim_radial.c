@@ -9,6 +9,8 @@
      RADIAL            the exported function's name (RADIAL_N_IN ... RADIAL_WORK beside it)
      ADAPTIVE          1: the adaptive spring (eq 4.2); 0: the idealised spring
      WITH_JACOBIAN     1: a seventh output, D = d(F_x, F_y) / d(X, Y, Xdot, Ydot)
+     TERRAIN_MIDPOINT  the damping's rate (wheels.DAMPING_LAWS): 1, the terrain-imposed rate at
+                       the patch's mid-point (eqs 2.28-2.29); 0, the chord patch's deflection rate
      RAY_PSI, RAY_STEP the ray angles and their spacing (rad)
    Inputs: centre (X, Y), its velocity, K, C, R. Outputs: F_x, F_y, the elastic vertical force,
    psi_rear, psi_front, in contact (1 or 0) [, D].
@@ -117,6 +119,10 @@ int RADIAL(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_re
   casadi_real* rows[6] = {x, h, s, y, 0, curvature};
   dual front, front_rate, rear, rear_rate, half, mid, sum = {0, 0, 0};
   casadi_real half_rate, cos_a, sin_a, cos_mid, sin_mid, elastic, pushing, force;
+#if TERRAIN_MIDPOINT
+  dual x_mid;
+  casadi_real rate_w, rate_w_d[4];
+#endif
   casadi_int k, first = -1, last = -1;
   int in_contact;
   (void)iw; (void)w; (void)mem;
@@ -164,7 +170,27 @@ int RADIAL(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_re
     }
     elastic += K * RAY_STEP * sum.v;
   }
-  pushing = elastic + C * R * sin_a * half_rate;
+#if TERRAIN_MIDPOINT
+  /* eqs 2.28-2.29: the terrain-imposed rate at the mid-point of the chord P1P2,
+     r_w = (Xdot s - Ydot) / sqrt(1 + s^2), s the terrain's slope there */
+  {
+    casadi_real surface[3], g, ds_dr;
+    x_mid.v = X + 0.5 * R * (sin(front.v) + sin(rear.v));
+    x_mid.x = 1 + 0.5 * R * (cos(front.v) * front.x + cos(rear.v) * rear.x);
+    x_mid.y = 0.5 * R * (cos(front.v) * front.y + cos(rear.v) * rear.y);
+    surface_at(x_mid.v, surface);
+    g = 1 / sqrt(1 + surface[1] * surface[1]);
+    rate_w = (Xdot * surface[1] - Ydot) * g;
+    ds_dr = (Xdot + Ydot * surface[1]) * g * g * g;       /* d r_w / d s */
+    rate_w_d[0] = ds_dr * surface[2] * x_mid.x;
+    rate_w_d[1] = ds_dr * surface[2] * x_mid.y;
+    rate_w_d[2] = surface[1] * g;
+    rate_w_d[3] = -g;
+  }
+  pushing = elastic + C * rate_w;
+#else
+  pushing = elastic + C * R * sin_a * half_rate;   /* d/dt R (1 - cos a): the chord patch's */
+#endif
   force = in_contact ? fmax(pushing, 0) : 0;
   if (res[0]) res[0][0] = -force * sin_mid;
   if (res[1]) res[1][0] = force * cos_mid;
@@ -186,9 +212,13 @@ int RADIAL(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_re
     rate_d[2] = half.x;
     rate_d[3] = half.y;
     for (k = 0; k < 4; ++k) {
+#if TERRAIN_MIDPOINT
+      casadi_real force_d = slope * ((k < 2 ? elastic_d[k] : 0) + C * rate_w_d[k]);
+#else
       casadi_real force_d = slope * ((k < 2 ? elastic_d[k] : 0)
                                      + C * R * (cos_a * angle_d[k] * half_rate
                                                 + sin_a * rate_d[k]));
+#endif
       res[6][2 * k] = -force_d * sin_mid - force * cos_mid * mid_d[k];
       res[6][2 * k + 1] = force_d * cos_mid - force * sin_mid * mid_d[k];
     }

@@ -51,6 +51,16 @@ static casadi_int piece_search(casadi_real x) {
   return lo;
 }
 
+/* (height, slope, curvature) at x into surface[0..2] (NaN for NaN: the search puts NaN on
+   piece 0); SURFACE and the kernels that need one point (rim_radial.c) call it */
+static inline void surface_at(casadi_real x, casadi_real* surface) {
+  casadi_int i = piece_search(x);
+  casadi_real u = x - PIECE_START[i];
+  surface[0] = PIECE_A[i] + (PIECE_B[i] + PIECE_C[i] * u) * u;
+  surface[1] = PIECE_B[i] + 2 * PIECE_C[i] * u;
+  surface[2] = 2 * PIECE_C[i] + 0 * u;
+}
+
 #ifdef SURFACE
 /* CasADi's work-size query for a function of n_in inputs and n_out outputs and no work */
 static int no_work(casadi_int n_in, casadi_int n_out, casadi_int* sz_arg, casadi_int* sz_res,
@@ -60,16 +70,6 @@ static int no_work(casadi_int n_in, casadi_int n_out, casadi_int* sz_arg, casadi
   if (sz_iw) *sz_iw = 0;
   if (sz_w) *sz_w = 0;
   return 0;
-}
-
-/* (height, slope, curvature) at x into surface[0..2] (NaN for NaN: the search puts NaN on
-   piece 0) */
-static void surface_at(casadi_real x, casadi_real* surface) {
-  casadi_int i = piece_search(x);
-  casadi_real u = x - PIECE_START[i];
-  surface[0] = PIECE_A[i] + (PIECE_B[i] + PIECE_C[i] * u) * u;
-  surface[1] = PIECE_B[i] + 2 * PIECE_C[i] * u;
-  surface[2] = 2 * PIECE_C[i] + 0 * u;
 }
 
 /* writes `count` of the values from `first` on into the non-NULL results res[0 ..] */

@@ -25,6 +25,20 @@ Models (Table 4.3 constants; CLI names in brackets):
                                     the difference between actual and idealised radial
                                     deflections of the rays inside the patch
 
+The radial springs' damping (eqs 2.28-2.30: F = elastic + C_rw r_w along the footprint force)
+takes the rate r_w by one of two laws (DAMPING_LAWS; the vehicle file's [contact] damping_law):
+  patch-deflection (the default)  the exact rate of the chord patch's normal deflection
+                                  R (1 - cos a), R sin a times the half-angle's rate;
+  terrain-midpoint                eq 2.29 as written: the terrain-imposed rate at the patch's
+                                  mid-point, r_w = Xdot sin g - Ydot cos g, g the terrain's slope
+                                  angle under the chord P1P2's mid-point (eq 2.28).
+On a straight patch the two agree. They part where the patch is not one straight stretch: when a
+wheel on the ground first grazes an obstacle ahead, the chord's front end jumps onto it and then
+runs along the rim at a rate without bound (a grazing circle-line intersection), so the first
+law's damping C R sin a a' spikes (hundreds of kN for a moment on the 6" half-round at 4-8 m/s,
+in proportion to the speed), where the second's mid-point still lies over the ground between
+the two patches (tests/test_contact_kernel.py; docs/speed_trends.md measures both on the runs).
+
 The variational models (point, tread band, fixed footprint) are force elements (virtual work
 gives their fore-aft components, F tan(gamma)); the other three apply the thesis's force
 formulas at the wheel centre. Every model declares one stiffness entry for the secant
@@ -61,6 +75,7 @@ IDLER = {
     "ideal-spring": (1_559_657.0, 5_000.0), "adaptive-spring": (1_559_657.0, 5_000.0),
 }
 MODELS = tuple(ROAD_WHEEL)
+DAMPING_LAWS = ("patch-deflection", "terrain-midpoint")    # the radial springs' r_w (eq 2.29)
 # the models whose values the right-hand side takes from a C kernel of their own (rim_radial.c)
 RADIAL_KERNEL = ("ideal-spring", "adaptive-spring")
 UNITS = {"point": "N/m", "tread-band": "N/m", "fixed-footprint": "N/m per segment",
@@ -249,14 +264,17 @@ def _ray_kernel(psi: np.ndarray) -> ca.Function | None:
     return None if kernels is None else kernels[0]
 
 
-def _radial_kernel(kind: str, psi: np.ndarray, jacobian: bool = False) -> ca.Function | None:
+def _radial_kernel(kind: str, psi: np.ndarray, jacobian: bool = False,
+                   damping_law: str = "patch-deflection") -> ca.Function | None:
     """The C radial-spring contact (rim_radial.c) for these ray angles, on the installed course:
     (center, velocity, K, C, R) -> the values of contact_function, and with `jacobian` also
     D = d(F_x, F_y) / d(center, velocity) (None without a working C compiler)."""
     defines = [*_ray_defines(psi), f"#define ADAPTIVE {int(kind == 'adaptive-spring')}",
                f"#define WITH_JACOBIAN {int(jacobian)}",
+               f"#define TERRAIN_MIDPOINT {int(damping_law == 'terrain-midpoint')}",
                c_array("RAY_PSI", psi), f"#define RAY_STEP {float(psi[1] - psi[0])!r}"]
-    prefix = kind.replace("-", "_") + ("_jacobian" if jacobian else "")
+    prefix = (kind.replace("-", "_") + ("_midpoint" if damping_law == "terrain-midpoint" else "")
+              + ("_jacobian" if jacobian else ""))
     kernels = terrain_kernel(prefix, ["RADIAL"], defines, [_RAYS_C, _RADIAL_C])
     return None if kernels is None else kernels[0]
 
@@ -308,8 +326,12 @@ class Contact:
 def wheel_contact(model: Model, name: str, kind: str, center, radius: float, terrain: Profile,
                   stiffness: float | None = None, damping: float | None = None,
                   segment_deg: float = 2.0, constants=ROAD_WHEEL,
-                  linear_input: bool = True, face_depth: float | None = None) -> Contact:
+                  linear_input: bool = True, face_depth: float | None = None,
+                  damping_law: str = "patch-deflection") -> Contact:
     """Declare the contact of one wheel with the terrain by the model `kind` (CLI names).
+
+    `damping_law` (DAMPING_LAWS): the rate the radial springs' damping takes (module docstring);
+    the other models have their own.
 
     `face_depth`: a hull wheel the track wraps (sprocket, idler) meets the ground with the
     track's outer face, this far outside its radius R (the radius the belt wraps it at): the
@@ -322,6 +344,9 @@ def wheel_contact(model: Model, name: str, kind: str, center, radius: float, ter
     """
     if kind not in MODELS:
         raise InputError(f"unknown wheel model {kind!r}: use one of {', '.join(MODELS)}")
+    if damping_law not in DAMPING_LAWS:
+        raise InputError(f"unknown contact damping law {damping_law!r}: use one of "
+                         f"{', '.join(DAMPING_LAWS)}")
     K_default, C_default = constants[kind]
     K = model.parameter(f"K_{name}", K_default if stiffness is None else stiffness, UNITS[kind],
                         0.0, 1e10, f"{name}: {kind} contact stiffness (Table 4.3)")
@@ -331,7 +356,7 @@ def wheel_contact(model: Model, name: str, kind: str, center, radius: float, ter
     if face_depth is not None:
         R = R + model.parameter(f"{name}_face_depth", face_depth, "m", 0.0, 0.5,
                                 f"{name}: the track's ground face outside R_{name}")
-    function = contact_function(kind, terrain, segment_deg)
+    function = contact_function(kind, terrain, segment_deg, damping_law)
     force_x, force_y, elastic, rear, front, in_contact = model.call(
         function, center, model.velocity(center), K, C, R)
     # the linearised model's input: the terrain raised under this wheel (and its rate) acts on
@@ -355,9 +380,11 @@ def wheel_contact(model: Model, name: str, kind: str, center, radius: float, ter
 _FUNCTIONS: dict = {}
 
 
-def contact_function(kind, terrain: Profile, segment_deg=2.0) -> ca.Function:
+def contact_function(kind, terrain: Profile, segment_deg=2.0,
+                     damping_law="patch-deflection") -> ca.Function:
     """(center, center velocity, K, C, R) -> (F_x, F_y, elastic F_y, psi_rear, psi_front, in
-    contact) for one wheel model on one terrain.
+    contact) for one wheel model on one terrain (`damping_law`: the radial springs' rate,
+    DAMPING_LAWS; the other models ignore it).
 
     The ray-based models give the kernel their Jacobian d(F_x, F_y)/d(center, velocity)
     themselves: the model's formulas are differentiated with respect to the ray rows (two
@@ -370,14 +397,17 @@ def contact_function(kind, terrain: Profile, segment_deg=2.0) -> ca.Function:
     differentiate either, so the same formulas on CasADi's rays are the differentiable twin
     (never_inlined). With a C compiler the Function reads the installed course
     (components/terrain.py), one for every course; this installs `terrain`."""
-    key = (kind, terrain_key(terrain), segment_deg, ray_kernel_available())
+    if kind not in RADIAL_KERNEL:
+        damping_law = "patch-deflection"          # their damping is their own (App. I)
+    key = (kind, terrain_key(terrain), segment_deg, ray_kernel_available(), damping_law)
     terrain.install()                # what it is asked for is what a numeric call reads
     if key not in _FUNCTIONS:
         center, velocity = ca.SX.sym("center", 2), ca.SX.sym("velocity", 2)
         K, C, R = ca.SX.sym("K"), ca.SX.sym("C"), ca.SX.sym("R")
         # the name tells the C-kernel and the CasADi builds apart: the kernel's registries of
         # twins and Jacobians (core.model.never_inlined) are by name
-        name = (f"contact_{kind}_{key[1]}_{int(segment_deg * 100)}"
+        law = "" if damping_law == "patch-deflection" else "_midpoint"
+        name = (f"contact_{kind}{law}_{key[1]}_{int(segment_deg * 100)}"
                 f"{'' if ray_kernel_available() else '_vm'}").replace("-", "_")
         names = (["center", "velocity", "K", "C", "R"],
                  ["F_x", "F_y", "elastic", "psi_rear", "psi_front", "in_contact"])
@@ -391,10 +421,12 @@ def contact_function(kind, terrain: Profile, segment_deg=2.0) -> ca.Function:
         n = ray_angles(segment_deg, half_range).size
         rows = [ca.SX.sym(label, 1, n) for label in ("x", "h", "s", "y", "y_rate")]
         sampler = RimSampler(center, velocity, R, rows, segment_deg, half_range)
-        build = {"tread-band": _tread_band, "fixed-footprint": _fixed_footprint,
-                 "adaptive-footprint": _adaptive_footprint, "ideal-spring": _radial_spring,
-                 "adaptive-spring": _radial_spring}[kind]
-        outputs = list(build(kind, sampler, K, C, R))
+        if kind in RADIAL_KERNEL:
+            outputs = list(_radial_spring(kind, sampler, K, C, R, terrain, damping_law))
+        else:
+            build = {"tread-band": _tread_band, "fixed-footprint": _fixed_footprint,
+                     "adaptive-footprint": _adaptive_footprint}[kind]
+            outputs = list(build(kind, sampler, K, C, R))
         forces = ca.vertcat(outputs[0], outputs[1])
         state = ca.vertcat(center, velocity)
         by_row = ca.jacobian(forces, ca.vertcat(*[r.T for r in rows]), {"allow_forward": False})
@@ -426,7 +458,7 @@ def contact_function(kind, terrain: Profile, segment_deg=2.0) -> ca.Function:
                                               ca.Function(f"{name}_{label}", inputs, outputs))
             return engaged(may_touch, *args)
 
-        radial = ([_radial_kernel(kind, sampler.psi, jacobian)
+        radial = ([_radial_kernel(kind, sampler.psi, jacobian, damping_law)
                    for jacobian in (False, True)]
                   if kind in RADIAL_KERNEL and ray_kernel_available() else [None])
         if None not in radial:
@@ -500,10 +532,11 @@ def _adaptive_footprint(kind, sampler, K, C, R):
             sampler.in_contact)
 
 
-def _radial_spring(kind, sampler, K, C, R):
+def _radial_spring(kind, sampler, K, C, R, terrain, damping_law="patch-deflection"):
     """Continuous radial spring: F = 2 K R (sin a - a cos a) normal to the chord P1P2 (eq 2.24),
-    plus damping C on the rate of the centre's normal deflection R (1 - cos a) (eqs 2.28-2.30,
-    here the exact rate of that deflection, R sin a times the patch's half-angle rate). The
+    plus damping C on a rate r_w (eqs 2.28-2.30) by `damping_law`: the exact rate of the centre's
+    normal deflection R (1 - cos a), R sin a times the patch's half-angle rate, or the
+    terrain-imposed rate at the patch's mid-point (module docstring). The
     adaptive variant (eq 4.2) adds K psi_step sum_k (dA_k - dI_k) cos(psi_k - mid) over the rays
     inside the patch, dA the radial distance from rim to terrain along the ray (terrain locally
     straight at slope s = tan gamma: max(y, 0) cos(gamma) / cos(psi - gamma) = max(y, 0) /
@@ -530,7 +563,15 @@ def _radial_spring(kind, sampler, K, C, R):
         ideal = R - R * cos_a / cos_to_mid                                        # eq 4.5
         elastic = elastic + K * sampler.step * ca.sum2(
             ca.if_else(inside, (actual - ideal) * cos_to_mid, 0))
-    force = _clip(sampler.in_contact, elastic + C * R * sin_a * sampler.half_angle_rate)
+    if damping_law == "terrain-midpoint":
+        # eqs 2.28-2.29: the terrain-imposed rate at the patch's mid-point, the chord P1P2's
+        x_mid = sampler.center[0] + 0.5 * R * (ca.sin(sampler.front) + ca.sin(sampler.rear))
+        s_mid = terrain.slope(x_mid)
+        rate = (sampler.velocity[0] * s_mid - sampler.velocity[1]) / ca.sqrt(1 + s_mid ** 2)
+        damping = C * rate
+    else:
+        damping = C * R * sin_a * sampler.half_angle_rate   # d/dt R (1 - cos a), the chord's
+    force = _clip(sampler.in_contact, elastic + damping)
     return (-force * sin_mid, force * cos_mid,
             ca.if_else(sampler.in_contact, ca.fmax(elastic, 0), 0) * cos_mid,
             sampler.rear, sampler.front, sampler.in_contact)

@@ -17,6 +17,7 @@ from pathlib import Path
 from ..components.active import CONTROL
 from ..components.suspensions import SUSPENSIONS
 from ..components.unit_law import LAW
+from ..components.wheels import DAMPING_LAWS
 from ..core.parameters import unknown_name_message
 from ..errors import InputError
 from ..inputs import read_toml
@@ -185,6 +186,11 @@ SECTIONS = _ranged({
         "model": ("str", ("point", "tread-band", "fixed-footprint", "adaptive-footprint",
                           "ideal-spring", "adaptive-spring"), True, "default wheel model"),
         "radius": (NUM, POS, True, "road wheel radius, m"),
+        "damping_law": ("str", DAMPING_LAWS, False, "the rate the radial springs' damping "
+                        "(ideal-spring, adaptive-spring) acts on: patch-deflection (the "
+                        "default), the exact rate of the chord patch's deflection, or "
+                        "terrain-midpoint, eq 2.29's terrain-imposed rate at the patch's "
+                        "mid-point (components/wheels.py)"),
     }), True, ""),
     "track": ("table", _ranged({
         "model": ("str", ("none", "1", "2", "3", "4"), True, "default track model"),
@@ -215,6 +221,8 @@ MODEL_VARIANT = Schema({
     "contact": ("str", SECTIONS.keys["contact"][1].keys["model"][1], False,
                 "wheel model of this MODEL"),
     "track": ("str", ("none", "1", "2", "3", "4"), False, "track model of this MODEL"),
+    "damping_law": ("str", DAMPING_LAWS, False, "the radial springs' damping law of this MODEL "
+                    "([contact] damping_law)"),
     "description": ("str", None, False, "one line"),
     "control": ("table", CONTROL, False, "state feedback on this MODEL's active actuators "
                                          "(components/active.py)"),

@@ -38,6 +38,8 @@ def build_vehicle(spec: dict, course, model=None, wheel=None, track=None) -> Veh
     variant = spec["models"][model_name]
     file_wheel = variant.get("contact", spec["contact"]["model"])
     wheel = wheel or file_wheel
+    damping_law = variant.get("damping_law",
+                              spec["contact"].get("damping_law", "patch-deflection"))
     track = track or variant.get("track", spec.get("track", {}).get("model", "none"))
     if track != "none" and "track" not in spec:
         raise InputError(f"{spec['name']}: has no track ([track] section) for track model {track}")
@@ -85,7 +87,7 @@ def build_vehicle(spec: dict, course, model=None, wheel=None, track=None) -> Veh
         for w in kind.from_spec(hull, station, build).wheels:
             number += 1
             wheel_contact(m, f"wheel{number}", wheel, w.center, radius, course,
-                          stiffness=stiffness, damping=damping)
+                          stiffness=stiffness, damping=damping, damping_law=damping_law)
             road_wheels.append((w.center, m.parameters[f"R_wheel{number}"].symbol))
     if track != "none":
         t = spec["track"]
@@ -95,7 +97,7 @@ def build_vehicle(spec: dict, course, model=None, wheel=None, track=None) -> Veh
             center = hull.point(a, b)
             if touches_terrain(a, [SUSPENSIONS[s["type"]].station_x(s) for s in stations]):
                 wheel_contact(m, name, wheel, center, radius, course, constants=constants,
-                              face_depth=t.get("face_depth"))
+                              face_depth=t.get("face_depth"), damping_law=damping_law)
             else:
                 m.parameter(f"R_{name}", radius, "m", 0.01, 5.0, f"{name}: wheel radius")
             hull_wheels.append((center, m.parameters[f"R_{name}"].symbol))
