@@ -21,6 +21,8 @@ What is measured:
   * every mechanism the issue names that a parameter or an overlay vehicle file can express,
     on its own: its trend ratios, the disclosed run's errors, and the 8" sprocket gap and force
     (scripts/sprocket_ground.py's crossing);
+  * the two contact damping laws (the file's and eq 2.29's) on MODEL III and II, and eq 2.29's
+    with SHOCK_INCLINED refitted to the disclosed run;
   * seat peak, seat rms and pitch rms against speed, 10-35 km/h, both obstacles, configs B, C
     and D, MODEL II and III (the figure), and the sine course's pitch rms;
   * the pitch energy against the record windows, and the seat peak through a cushion filter
@@ -63,6 +65,7 @@ A1_FRICTION_TORQUE = 900.0 * 0.295
 # Each mechanism: (label, what the thesis says of it, overlay TOML text for [units] or None,
 # parameter changes {pattern: ("scale" | "set", value)}).
 BEFORE = {"*_face_depth": ("set", 0.0)}     # the model as it stood at 6c37e63
+MIDPOINT = '[contact]\ndamping_law = "terrain-midpoint"\n'     # eqs 2.28-2.29 as written
 _CLAMPED_2 = ('[units.arm-shock.shock.law.damper]\nx = [-2.0, -0.4064, 0.0, 0.4064, 2.0]\n'
               'y = [-7875.0, -4007.0, 0.0, 4007.0, 7875.0]\nbeyond = "clamp"\n')
 MECHANISMS = [
@@ -101,6 +104,10 @@ MECHANISMS = [
     ("blow-off at 2 m/s without jounce stops",
      "how much of the capped dampers' growth the stops take", _CLAMPED_2,
      {"torsion?_upper_rate": ("set", 0.0)}),
+    ("the contact damping by eq 2.29 (terrain-midpoint)",
+     "secs 2.4.1, 4.2.1: C_rw times the terrain-imposed rate at the patch's mid-point, "
+     "V_x tan(gamma) cos(gamma) - Ydot cos(gamma) (eqs 2.28-2.29), where the file's law takes "
+     "the exact rate of the chord patch's deflection", MIDPOINT, {}),
     ("track face depth 25 mm", "TRACK_FACE_DEPTH's range, low end", None,
      {"*_face_depth": ("set", 0.025)}),
     ("track face depth 45 mm", "TRACK_FACE_DEPTH's range, high end", None,
@@ -158,6 +165,56 @@ def disclosed(vehicle, changes, model="III"):
     return [100 * (m[k] / FIELD_6IN[k] - 1) for k in KEYS]
 
 
+def refit_shock(vehicle, changes) -> float:
+    """SHOCK_INCLINED's scale refitted to the disclosed run as scripts/calibrate_m113a1.py fits
+    it (least squares on the three log ratios), on top of `changes`."""
+    from scipy.optimize import minimize_scalar
+
+    def misfit(log_scale):
+        scaled = dict(changes, **{"shock?_damper_scale": ("scale", float(np.exp(log_scale)))})
+        return sum(np.log(1 + e / 100) ** 2 for e in disclosed(vehicle, scaled))
+
+    best = minimize_scalar(misfit, bounds=(np.log(0.4), np.log(4.0)), method="bounded",
+                           options={"xatol": 0.01})
+    return float(np.exp(best.x))
+
+
+def damping_laws(plain, folder) -> list[str]:
+    """The two contact damping laws, on MODEL III and II: the disclosed run, config B's 6"
+    peaks at Table 3.3's speeds, the trend ratios; and the eq 2.29 law with SHOCK_INCLINED
+    refitted (MODEL I/II's vertical shock absorbers are 0.75 of that curve, SHOCK_VERTICAL, so
+    they take the same scale)."""
+    midpoint = {c: variant(c, MIDPOINT, folder) for c in TABLE_3_3}
+    scale = refit_shock(midpoint["B"], {})
+    refitted = {"III": {"shock?_damper_scale": ("scale", scale)},
+                "II": {"susp?_damper_scale": ("scale", scale)}}
+    lines = ["## The contact damping law (eqs 2.28-2.30)", "",
+             "The radial springs' damping is C_rw (5 kN s/m) times a rate. The file's law takes "
+             "the exact rate of the chord patch's deflection R (1 - cos a); eq 2.29 takes the "
+             "terrain-imposed rate at the patch's mid-point, Xdot sin(gamma) - Ydot "
+             "cos(gamma), gamma the terrain's slope there (`[contact] damping_law`, "
+             "components/wheels.py). On one straight patch they agree. Where a road wheel on "
+             "the ground first grazes the obstacle ahead, the chord's front end runs along the "
+             "rim at a rate without bound, and the first law's damping spikes, in proportion "
+             "to the speed; eq 2.29's mid-point then still lies over the ground between the "
+             "two patches.", "",
+             "| law | MODEL | disclosed run % (peak / rms / pitch) | B seat peak 14.3 / 20.1 / "
+             "29.4 km/h, g | B peak, pitch | C peak, pitch | D peak, pitch |",
+             "|---|---|---|---|---|---|---|"]
+    none = {"III": {}, "II": {}}
+    for label, vehicles, by_model in (("patch-deflection (the file's)", plain, none),
+                                      ("terrain-midpoint (eq 2.29)", midpoint, none),
+                                      (f"terrain-midpoint, SHOCK_INCLINED refitted "
+                                       f"(x{scale:.2f})", midpoint, refitted)):
+        for model, changes in by_model.items():
+            rows, ratios = trend(vehicles, changes, model)
+            errors = disclosed(vehicles["B"], changes, model)
+            lines.append(f"| {label} | {model} | " + " / ".join(f"{e:+.1f}" for e in errors)
+                         + " | " + " / ".join(f"{r[0]:.3f}" for r in rows["B"]) + " | "
+                         + " | ".join(f"x{p:.2f}, x{q:.2f}" for p, q in ratios.values()) + " |")
+    return lines + [""]
+
+
 def sprocket(vehicle, changes):
     """(gap mm, force kN) of the sprocket at each SPROCKET_SPEEDS on the 8"."""
     out = []
@@ -200,23 +257,26 @@ def force_table(vehicle):
     return table, peaks
 
 
-def windows_and_interface(vehicle) -> list[str]:
+def windows_and_interface(vehicle, law="the file's contact damping", others=None) -> list[str]:
     """Two readings of the 6" trend that no parameter expresses, on config B's Table 3.3 runs:
     (1) the pitch acceleration's energy (its square integrated over the record) against the
     record window, which shortens with speed (3.0, 2.5, 1.8 s): an rms over a shorter record
     of the same transient is higher by sqrt(T1 / T2); (2) the measured channel is the
     driver-seat interface (sec 3.5), not the seat base the model (seat option (b)) gives:
     the seat's vertical acceleration through a cushion-and-occupant base-excitation filter
-    (natural frequency f_n, damping ratio z) before the 25 Hz low-pass."""
+    (natural frequency f_n, damping ratio z) before the 25 Hz low-pass, with the disclosed
+    run's seat peak and rms errors through it, and the same ratio for `others` ({config:
+    vehicle}) at the seated occupant's settings (CUSHIONS)."""
     import scipy.signal
     runs = TABLE_3_3["B"]
     traces = []
-    for v, w in runs:
+    for v, w in [(14.3, 2.5), *runs]:            # the disclosed run's window first
         _, result, m = metrics(vehicle, "half-round-6in", v, w, {})
         t = np.asarray(result.t)
         traces.append((t, np.asarray(result.outputs["seat_acc_y"]),
                        lowpass(np.asarray(result.outputs["pitch_acc"]), 150.0), m))
-    lines = ["## The record windows, and the seat interface (config B)", "",
+    disclosed_run, traces = traces[0], traces[1:]
+    lines = [f"## The record windows, and the seat interface (config B, {law})", "",
              "| km/h | window s | pitch rms rad/s² | pitch energy (rad/s²)² s | the rms the "
              "14.3 km/h energy would give over this window |", "|---|---|---|---|---|"]
     energy0 = None
@@ -226,23 +286,41 @@ def windows_and_interface(vehicle) -> list[str]:
         lines.append(f"| {v:g} | {w:g} | {m['pitch_rms_rad_s2']:.3f} | {energy:.2f} | "
                      f"{np.sqrt(energy0 / w):.3f} |")
 
-    def peak_through(t, a, fn, z):
+    def through(t, a, fn, z):
+        """(peak, rms) in g of the seat acceleration through the cushion, 25 Hz low-pass."""
         wn = 2 * np.pi * fn
         _, y, _ = scipy.signal.lsim(([2 * z * wn, wn ** 2], [1, 2 * z * wn, wn ** 2]), a, t)
-        return float(np.max(np.abs(lowpass(y, 150.0)))) / 9.81
+        filtered = lowpass(y, 150.0)
+        return float(np.max(np.abs(filtered))) / 9.81, float(np.sqrt(np.mean(filtered ** 2))) / 9.81
 
     lines += ["", "The seat peak through a cushion-and-occupant filter (base excitation): the "
-              "14.3 km/h peak's error against the field, and the ratio 29.4 / 20.1 km/h (the "
-              "field: within 1.10; as run, rigid: "
+              "disclosed run's seat peak and rms errors against the field through it, and the "
+              "peak's ratio 29.4 / 20.1 km/h (the field: within 1.10; as run, rigid: "
               f"x{traces[2][3]['seat_peak_g'] / traces[1][3]['seat_peak_g']:.2f})", "",
-              "| f_n Hz | damping ratio | 14.3 km/h peak % | 29.4 / 20.1 km/h |",
-              "|---|---|---|---|"]
+              "| f_n Hz | damping ratio | disclosed seat peak % | disclosed seat rms % | "
+              "29.4 / 20.1 km/h |", "|---|---|---|---|---|"]
     for fn in (4.0, 5.0, 6.0, 8.0, 10.0):
         for z in (0.2, 0.3, 0.5):
-            p = [peak_through(t, a, fn, z) for t, a, _, _ in traces]
-            lines.append(f"| {fn:g} | {z:g} | {100 * (p[0] / FIELD_6IN['seat_peak_g'] - 1):+.0f}"
-                         f" | x{p[2] / p[1]:.2f} |")
+            peak, rms = through(disclosed_run[0], disclosed_run[1], fn, z)
+            p = [through(t, a, fn, z)[0] for t, a, _, _ in traces]
+            lines.append(f"| {fn:g} | {z:g} | {100 * (peak / FIELD_6IN['seat_peak_g'] - 1):+.0f}"
+                         f" | {100 * (rms / FIELD_6IN['seat_rms_g'] - 1):+.0f} | "
+                         f"x{p[2] / p[1]:.2f} |")
+    for config, other in (others or {}).items():
+        seat = [(np.asarray(r.t), np.asarray(r.outputs["seat_acc_y"]))
+                for r in (metrics(other, "half-round-6in", v, w, {})[1]
+                          for v, w in TABLE_3_3[config][1:])]
+        ratios = [through(*seat[1], fn, z)[0] / through(*seat[0], fn, z)[0]
+                  for fn, z in CUSHIONS]
+        lines.append("")
+        lines.append(f"Config {config}, the ratio at 28-29 over 20-22 km/h through the cushion: "
+                     + ", ".join(f"{fn:g} Hz / {z:g} x{r:.2f}"
+                                 for (fn, z), r in zip(CUSHIONS, ratios)))
     return lines + [""]
+
+
+# a seated occupant on a foam cushion: the vertical resonance about 4-5 Hz, heavily damped
+CUSHIONS = ((4.0, 0.3), (4.0, 0.5), (5.0, 0.3), (5.0, 0.5))
 
 
 def drag(vehicle) -> list[str]:
@@ -357,6 +435,8 @@ def main():
 
     log("windows and the seat interface")
     lines += windows_and_interface(plain["B"])
+    lines += windows_and_interface(variant("B", MIDPOINT, folder), "eq 2.29's contact damping",
+                                   {c: variant(c, MIDPOINT, folder) for c in ("C", "D")})
     log("the obstacle's drag")
     lines += drag(plain["B"])
 
@@ -380,6 +460,9 @@ def main():
                      + " / ".join(f"{g:.0f} mm, {f:.1f} kN" for g, f in gaps)
                      + f" | {reason} |")
     lines.append("")
+
+    log("the contact damping laws")
+    lines += damping_laws(plain, folder)
 
     log("sweeps")
     sweeps = {"III": sweep(plain, "III"), "III before": sweep(plain, "III", BEFORE),
@@ -432,6 +515,24 @@ READING = """## Reading
   -5.6 % (beyond the 5 %: the 14.3 km/h impact also strokes the shocks past 2 m/s), the pitch
   ratio stays x1.15-1.16, and neither change has more behind it than a reading: Fig 3.17 ends
   at 2 m/s and says nothing of a valve; Table 5.2 gives one stop rate and no material.
+- **The contact damping law: the thesis's eq 2.29 is gentler at speed, and not kept as the
+  default.** The file's radial springs damp C_rw (5 kN s/m) times the exact rate of the chord
+  patch's deflection; eq 2.29 takes the terrain-imposed rate at the patch's mid-point. They
+  agree on a straight patch. But where a road wheel on the ground first grazes the obstacle
+  ahead, the chord's new front end runs along the rim at a rate without bound, and the file's
+  law puts a damping spike of hundreds of kN into every obstacle crossing, in proportion to
+  the speed (tests/test_contact_kernel.py); eq 2.29's mid-point still lies over the ground
+  there. With eq 2.29 (the table above) MODEL III's ratios fall to B x1.23 / x1.08, C x1.16 /
+  x1.12, D x1.10 / x1.02, and MODEL II comes to the thesis's MODEL II: its disclosed seat peak
+  +10 % (the file's law +22 %; the thesis's own within about 7 %), its peak x1.19 from 20 to
+  29 km/h (x1.66) and 1.06 g at 29.4 km/h (1.70 g). But MODEL III's disclosed seat peak falls
+  to -12 % (the thesis's own MODEL III: -11.7 %, Table 5.4), and refitting SHOCK_INCLINED
+  (x1.36) brings it back only by taking the pitch rms to -10 % and the peak ratio back to
+  x1.25. The file keeps its law, since the disclosed run within 5 % is this model's
+  calibration; eq 2.29's is `[contact] damping_law = "terrain-midpoint"` (or a MODEL's own
+  `damping_law`). Its peaks are also better conditioned: at the ride tolerance (rtol 1e-3) the
+  6" seat peak at 29.4 km/h is within 0.06 % of an rtol 1e-6 run, against 0.8 % with the
+  file's law (docs/performance.md). MODEL II stays above MODEL III at 29.4 km/h under both.
 - **MODEL II at 29 km/h** (1.70 g against MODEL III's 1.05 g; the thesis has III above II):
   MODEL II's own force path puts 0.76 g of its peak in its jounce stops (the A1 unit's 0.141 m
   of jounce, reached on the first impact), where MODEL III's arm swings back. Not changed
@@ -450,12 +551,22 @@ READING = """## Reading
   x1.17 it rises). For the field's pitch rms not to rise over the same windows, the field's
   pitch energy must fall by about 15 % from 20 to 29 km/h: the transient the hull receives
   shrinks with speed, which a damper force that stops growing with the impact's rate (a
-  blow-off) would do, had the stops room for what the dampers then leave.
-- **The seat interface is not it.** The field channel is the driver-seat interface (sec
-  3.5), the model's the seat base. A cushion and its occupant filter the shorter impulse of
-  a faster crossing more, but over f_n 4-10 Hz and damping ratios 0.2-0.5 the ratio 29.4 /
-  20.1 km/h stays x1.24-1.48 (the table above): the trend lives below the cushion's
-  frequencies, in the hull.
+  blow-off) would do, had the stops room for what the dampers then leave. Eq 2.29's contact
+  damping does it: its pitch energy falls 16 % from 20.1 to 29.4 km/h (5.88 to 4.93, the
+  second windows table), and its pitch ratios are x1.08 (B), x1.12 (C), x1.02 (D).
+- **The seat interface is not it alone; with eq 2.29's damping it is the nearest pair yet.**
+  The field channel is the driver-seat interface (sec 3.5: the B&K seat pad between driver and
+  cushion), the model's the seat base. With the file's damping, a cushion and its occupant
+  (f_n 4-10 Hz, damping ratios 0.2-0.5) leave the ratio 29.4 / 20.1 km/h at x1.23-1.47 (the
+  first table above). With eq 2.29's (the second), a cushion of 4-5 Hz at damping ratio
+  0.3-0.5, the range of a seated occupant on a foam cushion, gives x1.11-1.15 (config B; C
+  x1.09-1.10, D x1.03-1.08 but x1.20 at 4 Hz and 0.3) and puts the disclosed
+  seat peak within -7 to +6 % of the field, where neither change alone comes near. But the
+  same cushion raises the disclosed seat rms by 11-21 %, beyond the 5 %. Not kept: it would
+  also move every absorbed power, the ride limits and the synthetic courses calibrated on
+  them (docs/calibration_courses.md). It is the lead this study leaves: a seat-interface
+  model (the thesis's suspended seat, eq 2.4, with the occupant on the cushion) on eq 2.29's
+  contact damping, calibrated afresh.
 - **The track's moving mass is not it either.** The belt runs round the wheels at the
   vehicle's speed relative to the hull, so the load it puts on a wheel it wraps is (T - m v^2)
   times the wrap's geometry (an axially moving belt: m = 670 N/m / g = 68.3 kg/m; m v^2 is 1.1
