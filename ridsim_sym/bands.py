@@ -15,7 +15,7 @@ in-process (a static solution each).
 Two more terms widen a ride metric's band, for the parameters are not all the model can get
 wrong (docs/uncertainty.md):
 - the model's form (FORMS): the thesis writes the same vehicle several credible ways (MODELs II
-  and III, the wheel models it rates credible, track models 1-3). Each form runs every
+  and III, the wheel models it rates credible, track models 1-3, its eq 2.29 contact damping). Each form runs every
   condition at the file's values; the log deviations of the forms from the point prediction
   are read as draws of the model-form error, and their root mean square s_form is its
   standard deviation on the log scale;
@@ -41,9 +41,12 @@ METRICS = ("seat_peak_g", "seat_rms_g", "pitch_rms_rad_s2")
 # (MODEL, wheel model, track model) beside MODEL III with the file's adaptive spring and track 2:
 # MODEL II (sec 4.3: 'good correlation with the measured ride data' at 20 and 29 km/h), the
 # adaptive footprint and the rigid tread band (secs 4.3, 6.2 rate them with the adaptive spring
-# as the credible wheel models), track models 1 and 3 (Table 4.9: each a defensible track)
+# as the credible wheel models), track models 1 and 3 (Table 4.9: each a defensible track), and
+# MODEL III with the radial springs' damping as eq 2.29 writes it (the file's MODEL
+# III-midpoint, where it has one: docs/speed_trends.md). A form the file does not have is left
+# out.
 FORMS = (("II", None, None), ("III", "adaptive-footprint", None), ("III", "tread-band", None),
-         ("III", None, "1"), ("III", None, "3"))
+         ("III", None, "1"), ("III", None, "3"), ("III-midpoint", None, None))
 SEEDS = (1, 2, 3, 4)          # samples of a synthetic course beside sample 0
 Z_5_95 = 1.6449               # the standard normal's 95th percentile: a 5-95 % band is +-Z sd
 
@@ -216,7 +219,14 @@ def _alternatives(vehicle, conditions, model, forms, seeds, executor, workers, f
         run_study(study, archive, executor, workers, progress, other=other)
         return {r["case"]: r for r in read_study(archive)["rows"]}
 
+    from .vehicles import vehicle_path
+    from .vehicles.files import load
+    own_models = load(vehicle_path(vehicle))["models"]
     for form_model, wheel, track in forms:
+        if form_model not in own_models:              # a form this vehicle has not: no draw
+            for k in range(len(conditions)):
+                found[k]["form"].append(None)
+            continue
         label = _form_label(form_model, wheel, track)
         study = Study(f"forms_{stem}_{form_model}_{wheel or 'file'}_{track or 'file'}",
                       f"model form {label} of {vehicle} at the file's values", vehicle, runs,

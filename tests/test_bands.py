@@ -4,6 +4,7 @@ vehicle: a Latin hypercube through the sweep engine, the band around the point p
 the influence ranking, resuming."""
 import json
 
+import numpy as np
 import pytest
 
 from ridsim_sym.bands import run_bands, sampled_estimates
@@ -104,7 +105,6 @@ def test_the_model_form_and_course_spreads_widen_each_side_in_quadrature():
     """widen(): with forms e^0.1 and e^-0.1 about a point of 1, s_form = 0.1 (their rms log
     deviation), and each side's log half-width becomes sqrt(h^2 + (1.6449 s)^2); with no
     alternatives the band is the parameters' own."""
-    import numpy as np
 
     from ridsim_sym.bands import Z_5_95, coverage, widen
     row = {"point": 1.0, "median": 1.0, "p5": 0.8, "p95": 1.25, "failed": 0, "target": 0.7,
@@ -126,7 +126,6 @@ def test_the_model_form_and_course_spreads_widen_each_side_in_quadrature():
 
 
 def test_a_synthetic_courses_sample_has_a_parametric_name_of_the_same_profile():
-    import numpy as np
 
     from ridsim_sym.components.terrain import RANDOM_COURSES, seeded_course_name
     for name in RANDOM_COURSES:
@@ -145,15 +144,20 @@ def test_bands_with_model_forms_and_course_samples_on_a_small_vehicle(tmp_path):
                    "t_end": 2.0, "label": "bump", "targets": {"seat_peak_g": 1.0}},
                   {"vehicle": str(path), "course": "lete48", "speed_kmh": 20.0, "t_end": 4.0,
                    "label": "random"}]
-    forms = (("I", "tread-band", None), ("I", "adaptive-spring", None))
+    # a form the file does not have (the M113A1's III-midpoint) gives no draw and no run
+    forms = (("I", "tread-band", None), ("I", "adaptive-spring", None), ("III-midpoint", None, None))
     report = run_bands(conditions, 16, 0, InProcess(), 1, tmp_path, model="I", forms=forms,
                        seeds=(1, 2))
     rows = {(r["condition"], r["metric"]): r for r in report["rows"]}
     for (label, _), r in rows.items():
         assert r["p5"] <= r["p5_parameters"] and r["p95"] >= r["p95_parameters"]
-        assert len(r["forms"]) == 2 and r["s_form"] > 0          # the wheel model matters
+        assert len(r["forms"]) == 3 and r["forms"][2] is None and r["s_form"] > 0
+        assert r["s_form"] == pytest.approx(np.sqrt(np.mean(np.log(
+            np.array(r["forms"][:2]) / r["point"]) ** 2)))      # the rms over the forms that ran
         assert (r["s_seed"] > 0) == (label == "random")          # only the random course
-    assert report["forms"] == ["MODEL I, tread-band wheels", "MODEL I, adaptive-spring wheels"]
+    assert report["forms"] == ["MODEL I, tread-band wheels", "MODEL I, adaptive-spring wheels",
+                               "MODEL III-midpoint"]
+    assert not list(tmp_path.glob("forms_*III-midpoint*"))
     assert report["coverage"]["rows_with_target"] == 1
     again = run_bands(conditions, 16, 0, InProcess(stop_after=0), 1, tmp_path, model="I",
                       forms=forms, seeds=(1, 2))

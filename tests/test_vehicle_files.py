@@ -86,8 +86,9 @@ def test_bundled_vehicles_load_and_say_what_they_are():
     for name, path in bundled().items():
         spec = load(path)
         if name.startswith("m113a1"):
-            assert {"I", "II", "III", "III-shocks-125", "III-shocks-all", "III-hydrogas-all",
-                    "III-hydrogas-125", "III-hydrogas-15"} == set(spec["models"])
+            assert {"I", "II", "III", "III-midpoint", "III-shocks-125", "III-shocks-all",
+                    "III-hydrogas-all", "III-hydrogas-125", "III-hydrogas-15"} == set(spec["models"])
+            assert spec["models"]["III-midpoint"]["stations"] == spec["models"]["III"]["stations"]
             assert spec["default_model"] == "III"
         assert spec["estimates"] and all(e["source"] for e in spec["estimates"])
     assert load(bundled()["m113a1-C"])["track"]["pretension"] == 7500.0
@@ -128,6 +129,8 @@ MISTAKES = [
     ("law = { k = 40000.0, c = 2000.0 }\n[[models.I.stations]]",
      "law = { k = 40000.0, c = 1e300 }\n[[models.I.stations]]", "law.c: 1e+300 is outside"),
     ("mass = 1000.0", "mass = 1000000000.0", "outside the physical range"),
+    ("[models.I]\n", "[models.II]\nstations = \"IV\"\n[models.I]\n",
+     "models.II.stations: 'IV' is not a MODEL of this file"),
     ('model = "point"\nradius = 0.4', 'model = "point"\nradius = 0.4\ndamping_law = "chord"',
      "contact.damping_law: 'chord' is not one of patch-deflection"),
     ("y = [-4000.0, 0.0, 4000.0]", "y = [-4e12, 0.0, 4000.0]", "outside the physical range"),
@@ -332,8 +335,10 @@ def test_shared_units_assemble_the_model_the_written_out_stations_do(name, tmp_p
     for model, variant in raw["models"].items():
         lines.append(f"[models.{model}]")
         lines += [f"{k} = {_toml(v)}" for k, v in variant.items() if k != "stations"]
-        lines.append("stations = [" + ", ".join(_toml(expand(s)) for s in variant["stations"])
-                     + "]")
+        stations = variant["stations"]
+        if isinstance(stations, str):                   # another MODEL's stations, by name
+            stations = raw["models"][stations]["stations"]
+        lines.append("stations = [" + ", ".join(_toml(expand(s)) for s in stations) + "]")
     written = tmp_path / f"{name}.toml"
     written.write_text("\n".join(lines) + "\n")
     spec, again = load(path), load(written)

@@ -30,7 +30,8 @@ def vehicle_options(parser, layout=True):
     parser.add_argument("vehicle", help=VEHICLE_HELP)
     parser.add_argument("--model", default=None,
                         help="MODEL variant of the vehicle file: I, II, III, and for the M113A1 "
-                             "also III-shocks-125, III-shocks-all, III-hydrogas-all, -125, -15 "
+                             "also III-midpoint, III-shocks-125, III-shocks-all, "
+                             "III-hydrogas-all, -125, -15 "
                              "(default: the file's, III)")
     if not layout:
         return

@@ -11,6 +11,7 @@ gives one InputError naming the file, the key and the reason.
 """
 from __future__ import annotations
 
+import copy
 import math
 from pathlib import Path
 
@@ -217,7 +218,9 @@ SECTIONS = _ranged({
 
 MODEL_VARIANT = Schema({
     "stations": ("any", None, True, "array of station tables [[models.NAME.stations]], front "
-                                    "to rear"),
+                                    "to rear, or the name of another MODEL of the file whose "
+                                    "stations these are (a variant that differs in its "
+                                    "contact, track or damping law only)"),
     "contact": ("str", SECTIONS.keys["contact"][1].keys["model"][1], False,
                 "wheel model of this MODEL"),
     "track": ("str", ("none", "1", "2", "3", "4"), False, "track model of this MODEL"),
@@ -331,6 +334,14 @@ def _resolve_units(path, data: dict) -> dict:
 
     models = data.get("models", {})
     for model, variant in (models.items() if isinstance(models, dict) else ()):  # else: _check
+        other = variant.get("stations") if isinstance(variant, dict) else None
+        if isinstance(other, str):           # another MODEL's stations, the same hardware
+            own = models.get(other)
+            if not isinstance(own, dict) or not isinstance(own.get("stations"), list):
+                raise InputError(f"{path}: models.{model}.stations: {other!r} is not a MODEL "
+                                 "of this file with stations of its own")
+            variant["stations"] = copy.deepcopy(own["stations"])
+    for model, variant in (models.items() if isinstance(models, dict) else ()):
         stations = variant.get("stations") if isinstance(variant, dict) else None
         if isinstance(stations, list):
             variant["stations"] = [resolved(station, f"models.{model}.stations[{i}]")
@@ -448,7 +459,9 @@ def json_schema() -> dict:
                "anyOf": [{"required": ["type"]},
                          _with_unit(json_schema_of(every_key, True), required=True)]}
     variant = json_schema_of(MODEL_VARIANT)
-    variant["properties"]["stations"] = {"type": "array", "minItems": 1, "items": station}
+    variant["properties"]["stations"] = {"anyOf": [
+        {"type": "array", "minItems": 1, "items": station},
+        {"type": "string", "description": "another MODEL whose stations these are"}]}
     partial_variant = json_schema_of(MODEL_VARIANT, True)
     partial_variant["properties"]["stations"] = variant["properties"]["stations"]
 
