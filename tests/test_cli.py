@@ -485,7 +485,7 @@ def test_an_unknown_parameter_points_at_params_and_an_unknown_model_lists_the_fi
     code, _, err = run_cli(capsys, "simulate", "m113a1-B", *LIGHT, "--set", "I_hh=6000")
     assert code == 2 and "did you mean I_h?" in err and "ridsim params" in err
     code, _, err = run_cli(capsys, "modes", "m113a1-B", "--model", "IV")
-    assert code == 2 and "there are I, II, III, III-shocks-125" in err
+    assert code == 2 and "there are I, II, III, III-midpoint, III-shocks-125" in err
 
 
 def test_a_run_reports_wheels_off_the_ground_and_units_on_their_stops(capsys, tmp_path):
