@@ -530,7 +530,7 @@ READING = """## Reading
   (x1.36) brings it back only by taking the pitch rms to -10 % and the peak ratio back to
   x1.25. The file keeps its law, since the disclosed run within 5 % is this model's
   calibration; eq 2.29's is `[contact] damping_law = "terrain-midpoint"` (or a MODEL's own
-  `damping_law`). Its peaks are also better conditioned: at the ride tolerance (rtol 1e-3) the
+  `damping_law`: the M113A1 files' MODEL III-midpoint, a form of the bands). Its peaks are also better conditioned: at the ride tolerance (rtol 1e-3) the
   6" seat peak at 29.4 km/h is within 0.06 % of an rtol 1e-6 run, against 0.8 % with the
   file's law (docs/performance.md). MODEL II stays above MODEL III at 29.4 km/h under both.
 - **MODEL II at 29 km/h** (1.70 g against MODEL III's 1.05 g; the thesis has III above II):
