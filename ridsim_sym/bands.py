@@ -15,10 +15,10 @@ in-process (a static solution each).
 Two more terms widen a ride metric's band, for the parameters are not all the model can get
 wrong (docs/uncertainty.md):
 - the model's form (FORMS): the thesis writes the same vehicle several credible ways (MODELs II
-  and III, the wheel models it rates credible, track models 1-3, its eq 2.29 contact damping). Each form runs every
-  condition at the file's values; the log deviations of the forms from the point prediction
-  are read as draws of the model-form error, and their root mean square s_form is its
-  standard deviation on the log scale;
+  and III, the wheel models it rates credible, track models 1-3, its eq 2.29 contact
+  damping). Each form runs every condition at the file's values; the log deviations of the
+  forms from the point prediction are read as draws of the model-form error, and their root
+  mean square s_form is its standard deviation on the log scale;
 - the course sample (SEEDS): a condition on a synthetic random course runs further samples at
   the file's values; the standard deviation of their logs about sample 0 is s_seed.
 Each side of the parameter band then widens in quadrature on the log scale:

@@ -534,9 +534,9 @@ READING = """## Reading
   6" seat peak at 29.4 km/h is within 0.06 % of an rtol 1e-6 run, against 0.8 % with the
   file's law (docs/performance.md). MODEL II stays above MODEL III at 29.4 km/h under both.
   On the NRMM curves (`ridsim nrmm m113a1-B --model III-midpoint --seeds 3`) the ride limits
-  stay within the search's 0.2 km/h of the file's, but the 8" shock limit moves from 38.7 to 51.2 km/h,
-  further from the field, which passes 2.5 g at 12.8 km/h: the file's law's spike is part of
-  the 8" peaks too.
+  stay within the search's 0.2 km/h of the file's, but the 8" shock limit moves from 38.7 to
+  51.2 km/h, further from the field, which passes 2.5 g at 12.8 km/h: the file's law's spike
+  is part of the 8" peaks too.
 - **MODEL II at 29 km/h** (1.70 g against MODEL III's 1.05 g; the thesis has III above II):
   MODEL II's own force path puts 0.76 g of its peak in its jounce stops (the A1 unit's 0.141 m
   of jounce, reached on the first impact), where MODEL III's arm swings back. Not changed

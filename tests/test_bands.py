@@ -145,7 +145,8 @@ def test_bands_with_model_forms_and_course_samples_on_a_small_vehicle(tmp_path):
                   {"vehicle": str(path), "course": "lete48", "speed_kmh": 20.0, "t_end": 4.0,
                    "label": "random"}]
     # a form the file does not have (the M113A1's III-midpoint) gives no draw and no run
-    forms = (("I", "tread-band", None), ("I", "adaptive-spring", None), ("III-midpoint", None, None))
+    forms = (("I", "tread-band", None), ("I", "adaptive-spring", None),
+             ("III-midpoint", None, None))
     report = run_bands(conditions, 16, 0, InProcess(), 1, tmp_path, model="I", forms=forms,
                        seeds=(1, 2))
     rows = {(r["condition"], r["metric"]): r for r in report["rows"]}

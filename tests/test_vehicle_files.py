@@ -87,7 +87,8 @@ def test_bundled_vehicles_load_and_say_what_they_are():
         spec = load(path)
         if name.startswith("m113a1"):
             assert {"I", "II", "III", "III-midpoint", "III-shocks-125", "III-shocks-all",
-                    "III-hydrogas-all", "III-hydrogas-125", "III-hydrogas-15"} == set(spec["models"])
+                    "III-hydrogas-all", "III-hydrogas-125",
+                    "III-hydrogas-15"} == set(spec["models"])
             assert spec["models"]["III-midpoint"]["stations"] == spec["models"]["III"]["stations"]
             assert spec["default_model"] == "III"
         assert spec["estimates"] and all(e["source"] for e in spec["estimates"])

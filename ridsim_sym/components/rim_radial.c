@@ -174,16 +174,16 @@ int RADIAL(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_re
   /* eqs 2.28-2.29: the terrain-imposed rate at the mid-point of the chord P1P2,
      r_w = (Xdot s - Ydot) / sqrt(1 + s^2), s the terrain's slope there */
   {
-    casadi_real surface[3], g, ds_dr;
+    casadi_real surface[3], g, dr_ds;
     x_mid.v = X + 0.5 * R * (sin(front.v) + sin(rear.v));
     x_mid.x = 1 + 0.5 * R * (cos(front.v) * front.x + cos(rear.v) * rear.x);
     x_mid.y = 0.5 * R * (cos(front.v) * front.y + cos(rear.v) * rear.y);
     surface_at(x_mid.v, surface);
     g = 1 / sqrt(1 + surface[1] * surface[1]);
     rate_w = (Xdot * surface[1] - Ydot) * g;
-    ds_dr = (Xdot + Ydot * surface[1]) * g * g * g;       /* d r_w / d s */
-    rate_w_d[0] = ds_dr * surface[2] * x_mid.x;
-    rate_w_d[1] = ds_dr * surface[2] * x_mid.y;
+    dr_ds = (Xdot + Ydot * surface[1]) * g * g * g;       /* d r_w / d s */
+    rate_w_d[0] = dr_ds * surface[2] * x_mid.x;
+    rate_w_d[1] = dr_ds * surface[2] * x_mid.y;
     rate_w_d[2] = surface[1] * g;
     rate_w_d[3] = -g;
   }
