@@ -134,14 +134,16 @@ I_H_NOTE = (" (within 2 % of the files' {B:g} and {A:g}: the files keep theirs, 
 KEPT_NOTE = " (inside the flat band: the files keep their curve; the MODEL III rows are the files')"
 
 
-def fit_shock(overrides):
-    """One scale on both shock absorbers' curves; golden-section search on the log misfit."""
+def fit_shock(overrides, obstacle=obstacle_metrics):
+    """One scale on both shock absorbers' curves; golden-section search on the log misfit of
+    the disclosed run's metrics, `obstacle(overrides)` (config B's file by default;
+    scripts/speed_trends.py passes a variant's)."""
     from scipy.optimize import minimize_scalar
 
     def misfit(log_scale):
         scaled = dict(overrides, shock1_damper_scale=float(np.exp(log_scale)),
                       shock5_damper_scale=float(np.exp(log_scale)))
-        metrics = obstacle_metrics(scaled)
+        metrics = obstacle(scaled)
         return sum(np.log(metrics[k] / v) ** 2 for k, v in FIELD_6IN.items())
 
     best = minimize_scalar(misfit, bounds=(np.log(0.2), np.log(3.0)), method="bounded",

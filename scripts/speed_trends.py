@@ -49,6 +49,7 @@ from ridsim_sym import pipeline  # noqa: E402
 from ridsim_sym.ride.metrics import lowpass  # noqa: E402
 from ridsim_sym.solvers.force_path import force_path, grouped  # noqa: E402
 from ridsim_sym.validate import FIELD_6IN, run_window  # noqa: E402
+from calibrate_m113a1 import fit_shock  # noqa: E402
 from sprocket_ground import crossing  # noqa: E402
 
 DATA = ROOT / "ridsim_sym" / "vehicles" / "data"
@@ -165,27 +166,15 @@ def disclosed(vehicle, changes, model="III"):
     return [100 * (m[k] / FIELD_6IN[k] - 1) for k in KEYS]
 
 
-def refit_shock(vehicle, changes) -> float:
-    """SHOCK_INCLINED's scale refitted to the disclosed run as scripts/calibrate_m113a1.py fits
-    it (least squares on the three log ratios), on top of `changes`."""
-    from scipy.optimize import minimize_scalar
-
-    def misfit(log_scale):
-        scaled = dict(changes, **{"shock?_damper_scale": ("scale", float(np.exp(log_scale)))})
-        return sum(np.log(1 + e / 100) ** 2 for e in disclosed(vehicle, scaled))
-
-    best = minimize_scalar(misfit, bounds=(np.log(0.4), np.log(4.0)), method="bounded",
-                           options={"xatol": 0.01})
-    return float(np.exp(best.x))
-
-
 def damping_laws(plain, folder) -> list[str]:
     """The two contact damping laws, on MODEL III and II: the disclosed run, config B's 6"
     peaks at Table 3.3's speeds, the trend ratios; and the eq 2.29 law with SHOCK_INCLINED
-    refitted (MODEL I/II's vertical shock absorbers are 0.75 of that curve, SHOCK_VERTICAL, so
+    refitted as scripts/calibrate_m113a1.py fits it (MODEL I/II's vertical shock absorbers are 0.75 of that curve, SHOCK_VERTICAL, so
     they take the same scale)."""
     midpoint = {c: variant(c, MIDPOINT, folder) for c in TABLE_3_3}
-    scale = refit_shock(midpoint["B"], {})
+    scale = fit_shock({}, lambda overrides: metrics(
+        midpoint["B"], "half-round-6in", 14.3, 2.5,
+        {name: ("set", value) for name, value in overrides.items()})[2])
     refitted = {"III": {"shock?_damper_scale": ("scale", scale)},
                 "II": {"susp?_damper_scale": ("scale", scale)}}
     lines = ["## The contact damping law (eqs 2.28-2.30)", "",
@@ -527,7 +516,7 @@ READING = """## Reading
   +10 % (the file's law +22 %; the thesis's own within about 7 %), its peak x1.19 from 20 to
   29 km/h (x1.66) and 1.06 g at 29.4 km/h (1.70 g). But MODEL III's disclosed seat peak falls
   to -12 % (the thesis's own MODEL III: -11.7 %, Table 5.4), and refitting SHOCK_INCLINED
-  (x1.36) brings it back only by taking the pitch rms to -10 % and the peak ratio back to
+  (x1.37) brings it back only by taking the pitch rms to -10 % and the peak ratio back to
   x1.25. The file keeps its law, since the disclosed run within 5 % is this model's
   calibration; eq 2.29's is `[contact] damping_law = "terrain-midpoint"` (or a MODEL's own
   `damping_law`: the M113A1 files' MODEL III-midpoint, a form of the bands). Its peaks are also better conditioned: at the ride tolerance (rtol 1e-3) the
