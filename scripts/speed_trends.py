@@ -22,13 +22,17 @@ What is measured:
     on its own: its trend ratios, the disclosed run's errors, and the 8" sprocket gap and force
     (scripts/sprocket_ground.py's crossing);
   * the two contact damping laws (the file's and eq 2.29's) on MODEL III and II, and eq 2.29's
-    with SHOCK_INCLINED refitted to the disclosed run;
+    with SHOCK_INCLINED refitted to the disclosed run, alone and with the shock absorbers held
+    at their 2 m/s force beyond it;
   * seat peak, seat rms and pitch rms against speed, 10-35 km/h, both obstacles, configs B, C
     and D, MODEL II and III (the figure), and the sine course's pitch rms;
   * the pitch energy against the record windows, and the seat peak through a cushion filter
     (the measured channel is the driver-seat interface);
   * the obstacle's drag: how much speed a free hull would lose, before the seat peak and over
-    the record (a fore-aft degree of freedom against the imposed speed).
+    the record (a fore-aft degree of freedom against the imposed speed);
+  * the upper strand against the road wheels' tops: how far the strand of track model 2 passes
+    through them, at rest and during the crossings (the thesis's Fig 4.5 found it resting on
+    wheels 3 and 4, which its model and ours leave out).
 """
 from __future__ import annotations
 
@@ -46,6 +50,7 @@ sys.path.insert(0, str(ROOT))
 sys.path.insert(0, str(ROOT / "scripts"))
 
 from ridsim_sym import pipeline  # noqa: E402
+from ridsim_sym.components.track import belt_tangent, quadratic_strand  # noqa: E402
 from ridsim_sym.ride.metrics import lowpass  # noqa: E402
 from ridsim_sym.solvers.force_path import force_path, grouped  # noqa: E402
 from ridsim_sym.validate import FIELD_6IN, run_window  # noqa: E402
@@ -109,6 +114,9 @@ MECHANISMS = [
      "secs 2.4.1, 4.2.1: C_rw times the terrain-imposed rate at the patch's mid-point, "
      "V_x tan(gamma) cos(gamma) - Ydot cos(gamma) (eqs 2.28-2.29), where the file's law takes "
      "the exact rate of the chord patch's deflection", MIDPOINT, {}),
+    ("eq 2.29 with the shock absorbers held at their 2 m/s force beyond it",
+     "the two together: the thesis's contact damping, and Fig 3.17's curve not extrapolated "
+     "past its last reading", MIDPOINT + _CLAMPED_2, {}),
     ("track face depth 25 mm", "TRACK_FACE_DEPTH's range, low end", None,
      {"*_face_depth": ("set", 0.025)}),
     ("track face depth 45 mm", "TRACK_FACE_DEPTH's range, high end", None,
@@ -172,9 +180,11 @@ def damping_laws(plain, folder) -> list[str]:
     refitted as scripts/calibrate_m113a1.py fits it (MODEL I/II's vertical shock absorbers are 0.75 of that curve, SHOCK_VERTICAL, so
     they take the same scale)."""
     midpoint = {c: variant(c, MIDPOINT, folder) for c in TABLE_3_3}
-    scale = fit_shock({}, lambda overrides: metrics(
-        midpoint["B"], "half-round-6in", 14.3, 2.5,
+    held = {c: variant(c, MIDPOINT + _CLAMPED_2, folder) for c in TABLE_3_3}
+    fit = lambda vehicles: fit_shock({}, lambda overrides: metrics(
+        vehicles["B"], "half-round-6in", 14.3, 2.5,
         {name: ("set", value) for name, value in overrides.items()})[2])
+    scale, held_scale = fit(midpoint), fit(held)
     refitted = {"III": {"shock?_damper_scale": ("scale", scale)},
                 "II": {"susp?_damper_scale": ("scale", scale)}}
     lines = ["## The contact damping law (eqs 2.28-2.30)", "",
@@ -194,7 +204,12 @@ def damping_laws(plain, folder) -> list[str]:
     for label, vehicles, by_model in (("patch-deflection (the file's)", plain, none),
                                       ("terrain-midpoint (eq 2.29)", midpoint, none),
                                       (f"terrain-midpoint, SHOCK_INCLINED refitted "
-                                       f"(x{scale:.2f})", midpoint, refitted)):
+                                       f"(x{scale:.2f})", midpoint, refitted),
+                                      ("terrain-midpoint, the shocks held beyond 2 m/s", held,
+                                       {"III": {}}),
+                                      (f"terrain-midpoint, the shocks held beyond 2 m/s, "
+                                       f"SHOCK_INCLINED refitted (x{held_scale:.2f})", held,
+                                       {"III": {"shock?_damper_scale": ("scale", held_scale)}})):
         for model, changes in by_model.items():
             rows, ratios = trend(vehicles, changes, model)
             errors = disclosed(vehicles["B"], changes, model)
@@ -339,6 +354,86 @@ def drag(vehicle) -> list[str]:
     return lines
 
 
+def strand_sag(law: dict, hanging_length: float) -> float:
+    """The sag of track model 2's strand at a hanging length (eq 4.18), and at the point of
+    stretching's sag S_T1 while stretched: the strand's shape there (the model then pulls
+    sprocket and idler along AB, as the thesis's taut strand)."""
+    stretching = law["point_of_stretching"]
+    if hanging_length <= stretching["L_h1_m"]:
+        return stretching["S_T1_m"]
+    b0, b1, b2 = law["sag_fit_b"]
+    return max(b0 + b1 * hanging_length + b2 * hanging_length ** 2, 1e-4)
+
+
+def strand_clearance(case, t, q, sag):
+    """Height of the upper strand (the quadratic through the idler's top A, the sprocket's top B
+    and the sag point, eqs 4.7-4.9) above each road wheel's top, m: negative where the strand
+    passes through the wheel; and the length of the taut path from B to A over the wheels' tops
+    (their upper hull: the shortest a strand lifted by them can be)."""
+    _, centers, radii = (np.array(v) for v in case.vehicle.outline(t, q, case.p))
+    centers, radii = centers.T, radii.ravel()        # road wheels 1..N, sprocket, idler
+    B, A, _ = (np.array(v).ravel() for v in belt_tangent(centers[-2], radii[-2],
+                                                        centers[-1], radii[-1]))
+    weight = case.vehicle.spec["track_spec"]["data"]["weight"]
+    tan_A, tan_B = (float(v) for v in quadratic_strand(A, B, sag, weight)[3:])
+    curvature = (tan_B - tan_A) / (2 * (B[0] - A[0]))            # y = tan_A x + curvature x^2
+    x = centers[:-2, 0] - A[0]
+    tops = np.column_stack([centers[:-2, 0], centers[:-2, 1] + radii[:-2]])
+    hull = [B]                                      # the upper hull, front to rear
+    for point in [*tops, A]:
+        while len(hull) > 1 and np.cross(hull[-1] - hull[-2], point - hull[-2]) >= 0:
+            hull.pop()
+        hull.append(point)
+    taut = float(np.sum(np.linalg.norm(np.diff(hull, axis=0), axis=1)))
+    return A[1] + tan_A * x + curvature * x ** 2 - tops[:, 1], taut
+
+
+def upper_strand() -> list[str]:
+    """The strand against the road wheels' tops: at rest for configs A-D, and its least height
+    above each wheel over config B's Table 3.3 runs."""
+    lines = ["## The upper strand against the road wheels' tops (track model 2)", "",
+             "The strand's height above each road wheel's top, m (negative: the strand passes "
+             "through the wheel). At rest:", "",
+             "| config | pre-tension kN | sag m | wheel 1 | wheel 2 | wheel 3 | wheel 4 | wheel 5 |",
+             "|---|---|---|---|---|---|---|---|"]
+    for config in "ABCD":
+        case = pipeline.prepare(str(DATA / f"m113a1-{config}.toml"), "flat")
+        settled, _ = pipeline.modes(case)
+        track = case.vehicle.spec["track_spec"]
+        # at rest the loop has its initial length (L0_track), so the strand its initial L_h0
+        sag = strand_sag(track["strand_law"], track["strand_law"]["initial_hanging_length_m"])
+        cells = " | ".join(f"{v:+.3f}" for v in strand_clearance(case, 0.0, settled.q, sag)[0])
+        lines.append(f"| {config} | {track['data']['pretension'] / 1e3:g} | {sag:.3f} | {cells} |")
+    lines += ["", "Over config B's Table 3.3 runs: each wheel's least height of the strand above "
+              "its top (when); the most by which the taut path over the wheels' tops exceeds the "
+              "strand's hanging length (the stretch a strand they lift would take, and K_tr "
+              "times it, the tension it would add; negative: slack left; at rest +6 mm for config "
+              "B), and the same at the seat peak:", "",
+              "| km/h | wheel 1 | wheel 2 | wheel 3 | wheel 4 | wheel 5 | most stretch over the "
+              "tops, tension added (when) | the same at the seat peak | seat peak at |",
+              "|---|---|---|---|---|---|---|---|---|"]
+    for v, w in TABLE_3_3["B"]:
+        case, result, _ = metrics(DATA / "m113a1-B.toml", "half-round-6in", v, w, {})
+        law = case.vehicle.spec["track_spec"]["strand_law"]
+        hanging = result.outputs["track_hanging_length"]
+        each = [strand_clearance(case, t, q, strand_sag(law, float(h)))
+                for t, q, h in zip(result.t, result.q, hanging)]
+        heights = np.array([height for height, _ in each])
+        stretches = np.array([taut - float(h) for (_, taut), h in zip(each, hanging)])
+        stiffness = case.vehicle.spec["track_spec"]["data"]["stiffness"]
+        least = heights.argmin(axis=0)
+        seat = lowpass(np.asarray(result.outputs["seat_acc_y"]), 150.0, 25.0)
+        peak, most = int(np.argmax(np.abs(seat))), int(np.argmax(stretches))
+        cells = " | ".join(f"{heights[k, i]:+.3f} ({result.t[k]:.2f} s)"
+                           for i, k in enumerate(least))
+        added = lambda k: (f"{1e3 * stretches[k]:+.0f} mm, "
+                           f"{stiffness * max(stretches[k], 0.0) / 1e3:.1f} kN")
+        lines.append(f"| {v:g} | {cells} | {added(most)} ({result.t[most]:.2f} s) | "
+                     f"{added(peak)} | {result.t[peak]:.2f} s |")
+    lines.append("")
+    return lines
+
+
 def sweep(vehicles, model, changes=None):
     """{(config, course): [(speed, peak, rms, pitch)]} over SWEEP_KMH."""
     out = {}
@@ -428,6 +523,8 @@ def main():
                                    {c: variant(c, MIDPOINT, folder) for c in ("C", "D")})
     log("the obstacle's drag")
     lines += drag(plain["B"])
+    log("the upper strand")
+    lines += upper_strand()
 
     log("mechanisms")
     lines += ["## Each mechanism on its own (MODEL III)", "",
@@ -526,6 +623,23 @@ READING = """## Reading
   stay within the search's 0.2 km/h of the file's, but the 8" shock limit moves from 38.7 to
   51.2 km/h, further from the field, which passes 2.5 g at 12.8 km/h: the file's law's spike
   is part of the 8" peaks too.
+- **Eq 2.29 with the shock absorbers held beyond Fig 3.17's 2 m/s meets the seat peak's
+  pattern, and not the rest.** Under the file's law a blow-off made the trend worse (x1.43:
+  the first impact's damping spike then went into the stops); under eq 2.29, which has no
+  spike, the same blow-off gives peak ratios of B x1.10, C x1.07 and D x1.05, the field's
+  "within 10 %" on all three (the table above; config B 0.58 / 0.67 / 0.74 g at 14.3 / 20.1
+  / 29.4 km/h). The pitch ratios stay x1.07 (B), x1.12 (C) and x1.01 (D), against at most
+  1.05, and the disclosed run is eq 2.29's -12 / -3 / -5 %: the blow-off does not act at
+  14.3 km/h. Refitting SHOCK_INCLINED to the disclosed run (x1.37: the valve's force scales
+  with it) brings its seat peak to -3 % but its pitch rms to -10 %, and the ratios to B
+  x1.12, C x1.09, D x1.05, pitch x1.12 / x1.14 / x1.03. So the pair is not kept as the
+  default: no single estimate, refitted, holds the disclosed run's seat peak and pitch rms
+  within 5 % together under eq 2.29 (more shock damping lowers the pitch; in scratch runs, not
+  in the tables, C_rw raised 1.5x or 2.5x lowered all three: -12.6 / -4.5 / -6.9 % and
+  -14.2 / -7.6 / -9.3 %). Where eq 2.29
+  is short on the disclosed run is the thesis's own MODEL III's shortfall (-11.7 % on the
+  seat peak, Table 5.4); what the default law's onset spike supplies there, the field's
+  channel does not say.
 - **MODEL II at 29 km/h** (1.70 g against MODEL III's 1.05 g; the thesis has III above II):
   MODEL II's own force path puts 0.76 g of its peak in its jounce stops (the A1 unit's 0.141 m
   of jounce, reached on the first impact), where MODEL III's arm swings back. Not changed
@@ -574,13 +688,24 @@ READING = """## Reading
   lowest speed. So the imposed speed overstates the impact's rate by no more than that, and a
   free hull would lower the 14-20 km/h peaks more than the 29 km/h one: it would steepen the
   trend the field does not show, not flatten it.
+- **The upper strand resting on the road wheels is not the seat peak's mechanism, though it
+  is missing** (the table of the upper strand above). The thesis's Fig 4.5 measured the
+  strand resting on wheels 3 and 4, the more so at the lower pre-tensions; its model, and
+  ours, leave the contact out (sec 4.2.2.1). At rest track model 2's strand, at its sag S_T1
+  = 0.152 m (0.181 m in config C), passes 1-6 cm through wheels 2-5 (4-8 cm in C), as the
+  field's profile says. During the crossings each wheel's top rises 11-22 cm through it, and
+  the taut path over the wheels' tops exceeds the strand's hanging length by up to 71-78 mm
+  at mid-crossing (0.3-0.7 s): a strand lifted by the wheels would take about 22-24 kN more
+  tension there, as much at 29.4 km/h as at 14.3, which the model leaves out. But at the
+  seat peak (the first wheel's impact, 0.14-0.26 s) the strand still has 30-35 mm of slack
+  over the risen wheel 1: resting on the wheels would not touch the peak that makes the
+  trend. It may move the pitch and the rms after it; building it (the strand as spans over
+  the wheels it rests on, sec 4.2.2's quadratic between them) is left.
 - **What is left to try** (not expressible as a parameter or an overlay, so not in the
   table): the track between the road wheels and the obstacle (the wheels roll on shoes laid
   over it, and at speed the belt bridges it: the contact models see the bare profile); the
-  upper strand resting on the road wheels (the thesis's Fig 4.5 measured it on wheels 3 and
-  4; its model, and ours, let it sag through them: 0.25-0.27 m at the first impact here); the
-  second ground impact (sec 4.3's peak S5) against the first, which needs the field traces to
-  compare.
+  strand on the wheels, above, for the pitch; the second ground impact (sec 4.3's peak S5)
+  against the first, which needs the field traces to compare.
 """
 
 if __name__ == "__main__":
