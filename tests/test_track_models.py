@@ -6,8 +6,8 @@ from scipy.integrate import quad
 
 from ridsim_sym.components import Hull, UnitLaw, VerticalStation, course
 from ridsim_sym.components.track import (CATENARY_TABLE, SAG_STEP, StrandLaw, Track, TrackData,
-                                         belt_tangent, deflected_span, loop_function,
-                                         quadratic_strand)
+                                         _lift_function, belt_tangent, deflected_span,
+                                         loop_function, quadratic_strand)
 from ridsim_sym.core import Model
 from ridsim_sym.core.compile import compiler
 from ridsim_sym.core.model import differentiable_twin, given_jacobian
@@ -273,23 +273,30 @@ def test_loop_is_finite_for_a_wheel_deep_in_or_far_above_the_terrain(height):
 
 # -- conservation and the vehicle ---------------------------------------------------------------
 
-def lifted_track_model():
+def lifted_track_model(rests_on_wheels=False):
     """Hull with two sprung road wheels, sprocket and idler, track model 1, all 2 m above flat
-    ground, no gravity and no damping: an isolated elastic system."""
+    ground, no gravity and no damping: an isolated elastic system. With `rests_on_wheels` the
+    wheels stand 0.2 m higher, their tops above the span from sprocket to idler, and the belt
+    runs over them."""
     m = Model("track_in_the_air")
     hull = Hull(m, 3000.0, 5000.0, y_cg0=3.0, x_cg0=0.0)
-    wheels = [VerticalStation(hull, i, a, -0.3, 3.0 - 0.6, 100.0, UnitLaw(k=1.0e5)).wheels[0]
+    rest = 3.0 - (0.4 if rests_on_wheels else 0.6)
+    wheels = [VerticalStation(hull, i, a, -0.3, rest, 100.0, UnitLaw(k=1.0e5)).wheels[0]
               for i, a in ((1, 0.8), (2, -0.8))]
     Track(m, "1", (hull.point(1.9, -0.4), 0.24), (hull.point(-1.9, -0.5), 0.22),
-          [(w.center, 0.3) for w in wheels], course("flat"), TrackData())
+          [(w.center, 0.3) for w in wheels], course("flat"),
+          TrackData(rests_on_wheels=rests_on_wheels))
     return m
 
 
-def test_track_model_1_off_the_ground_conserves_energy():
+@pytest.mark.parametrize("rests_on_wheels", [False, True])
+def test_track_model_1_off_the_ground_conserves_energy(rests_on_wheels):
     """Belt stretched 5 mm beyond L0 (T = T0 + K_tr max(L - L0, 0) is a potential); the wheels
-    start displaced. IDAS at rtol 1e-9 keeps the energy to 1e-6 of its swing. (On CasADi's VM:
-    a model of its own, whose compile would cost ten times its run.)"""
-    model = build(lifted_track_model(), compile_c=False)
+    start displaced. IDAS at rtol 1e-9 keeps the energy to 1e-6 of its swing. Over wheels that
+    lift the strand the loop is L + lift and the strand's pull acts at the taut path's points,
+    so it stays a potential. (On CasADi's VM: a model of its own, whose compile would cost ten
+    times its run.)"""
+    model = build(lifted_track_model(rests_on_wheels), compile_c=False)
     names = model.parameters.names
     q0 = np.array([0.0, 0.0, -0.03, 0.02])
     loop = model.output_names.index("track_loop_length")
@@ -304,6 +311,43 @@ def test_track_model_1_off_the_ground_conserves_energy():
                           for t, q, qd in zip(result.t, result.q, result.qd)])
     assert np.ptp(result["y_w1"]) > 0.01
     assert np.ptp(E) < 1e-6 * np.max(E - potential)        # drift against the kinetic swing
+    if rests_on_wheels:
+        assert result["track_strand_lift"].min() > 0.01    # the belt runs over the wheels
+    else:
+        assert "track_strand_lift" not in model.output_names
+
+
+def test_strand_lift_is_the_taut_path_over_the_points_that_rise_above_the_span():
+    """The lift (the upper hull's length from B to A minus |AB|) against closed forms: one point
+    at height d over the middle of a 2 m span, 2 sqrt(1 + d^2) - 2, and its gradient, the unit
+    pulls of the two chords; a point below the span, or under the chords of a higher one, is
+    not on the path and takes no force; the lift is the same turned and moved, so its gradient
+    sums to zero (the strand's forces balance)."""
+    lift = _lift_function(3)
+    for d in (0.05, 0.3):
+        value, gradient = (np.array(v) for v in lift(np.array([[2.0, 1.0, 0.0], [0.0, d, 0.0]])))
+        chord = np.hypot(1.0, d)
+        assert value == pytest.approx(2 * chord - 2, rel=1e-14)
+        assert gradient[:, 1] == pytest.approx([0.0, 2 * d / chord], rel=1e-12)
+        assert gradient[:, 0] == pytest.approx([1 / chord - 1, -d / chord], rel=1e-12)
+    value, gradient = (np.array(v) for v in lift(np.array([[2.0, 1.0, 0.0], [0.0, -0.1, 0.0]])))
+    assert value == 0 and not gradient.any()
+    five = _lift_function(5)
+    points = np.array([[4.0, 3.0, 2.0, 1.0, 0.0], [0.0, 0.2, 0.5, 0.2, 0.0]])
+    value, gradient = (np.array(v) for v in five(points))
+    assert value == pytest.approx(2 * np.hypot(2.0, 0.5) - 4, rel=1e-14)
+    assert not gradient[:, [1, 3]].any()                    # under the chords to the top
+    turn = 0.4
+    rotation = np.array([[np.cos(turn), -np.sin(turn)], [np.sin(turn), np.cos(turn)]])
+    moved = rotation @ points + np.array([[3.0], [-1.0]])
+    assert float(five(moved)[0]) == pytest.approx(value.item(), rel=1e-12)
+    assert np.abs(gradient.sum(axis=1)).max() < 1e-14
+    # a point joining the path does so collinear with its neighbours: no jump in the lift
+    below, above = points.copy(), points.copy()           # point 1 on the chord from B to the top
+    below[1, 1] = above[1, 1] = 0.25
+    below[1, 1] -= 1e-9
+    above[1, 1] += 1e-9
+    assert abs(float(five(above)[0]) - float(five(below)[0])) < 1e-8
 
 
 def test_vehicle_track_model_4_springs_are_linear_between_wheels():
@@ -383,3 +427,31 @@ def test_only_hull_wheels_outside_the_road_wheels_can_touch_the_terrain():
     road = [1.327, 0.654, 0.004, -0.679, -1.347]
     assert touches_terrain(1.981, road) and touches_terrain(-2.005, road)   # sprocket, idler
     assert not touches_terrain(0.3, road)                                   # a support roller
+
+
+def test_m113a1_strand_over_the_road_wheels_stretches_the_belt_by_their_lift(tmp_path):
+    """`[track] rests_on_wheels`: at rest the M113A1's road wheel tops lie below the span from
+    sprocket to idler, so the static state and the modes are the file's to the bit; with road
+    wheel 3 swung up into the strand (its arm 0.6 rad up, the belt stretched: L_h below L_h1)
+    the belt takes up the path's lift: its tension exceeds the file's by K_tr times the lift."""
+    from ridsim_sym import pipeline
+    from ridsim_sym.vehicles import vehicle_path
+    overlay = tmp_path / "strand.toml"
+    overlay.write_text(f'extends = "{vehicle_path("m113a1-B")}"\nname = "strand"\n'
+                       '[track]\nrests_on_wheels = true\n')
+    cases = [pipeline.prepare(str(v), "flat", compile_c=False) for v in ("m113a1-B", overlay)]
+    (file_q, file_f), (strand_q, strand_f) = [
+        (pipeline.equilibrium(c).q, pipeline.modes(c)[1].f_hz) for c in cases]
+    assert np.array_equal(file_q, strand_q) and np.array_equal(file_f, strand_f)
+    q = file_q.copy()
+    q[cases[0].model.coordinate_names.index("theta_w3")] -= 0.6         # the arm swung up
+
+    def outputs(case):
+        values = case.model.functions["outputs"](0, q, 0 * q, 0 * q, case.p)
+        return dict(zip(case.model.output_names, np.array(values).ravel()))
+    file, strand = outputs(cases[0]), outputs(cases[1])
+    law = cases[1].vehicle.spec["track_spec"]["strand_law"]["point_of_stretching"]
+    assert strand["track_hanging_length"] < law["L_h1_m"]               # stretched
+    assert strand["track_strand_lift"] > 0.003
+    assert strand["track_tension"] - file["track_tension"] == pytest.approx(
+        K_TR * strand["track_strand_lift"], rel=1e-9)

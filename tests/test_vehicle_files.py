@@ -242,14 +242,17 @@ def test_input_files_that_are_not_vehicle_files_give_one_line(tmp_path, capsys):
         assert err.count("\n") == 1 and fragment in err, err
 
 
-@pytest.mark.parametrize("track, fragment", [
-    ("stiffness = 1e-300", "track.stiffness: 1e-300 is outside"),
-    ("sprocket = [inf, -0.4, 0.24]", "track.sprocket: must be [a, b, radius]"),
-    ("idler = [-2.0, -0.5, 50.0]", "track.idler: radius = 50.0 is outside"),
+@pytest.mark.parametrize("track, options, fragment", [
+    ("stiffness = 1e-300", [], "track.stiffness: 1e-300 is outside"),
+    ("sprocket = [inf, -0.4, 0.24]", [], "track.sprocket: must be [a, b, radius]"),
+    ("idler = [-2.0, -0.5, 50.0]", [], "track.idler: radius = 50.0 is outside"),
+    ('rests_on_wheels = "yes"', [], "track.rests_on_wheels: must be true or false, got 'yes'"),
+    ("rests_on_wheels = true", ["--track", "4"], "rests_on_wheels needs a belt with an upper "
+                                                 "strand"),
 ])
-def test_a_track_out_of_physical_range_is_refused(tmp_path, capsys, track, fragment):
+def test_a_track_out_of_physical_range_is_refused(tmp_path, capsys, track, options, fragment):
     path = write(tmp_path, f'extends = "{bundled()["m113a1-B"]}"\n[track]\n{track}\n')
-    assert main(["modes", str(path)]) == 2
+    assert main(["modes", str(path), *options]) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and fragment in err, err
 

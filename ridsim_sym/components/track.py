@@ -480,6 +480,42 @@ def touches_terrain(x, road_wheel_xs) -> bool:
 TRACK_MODELS = ("1", "2", "3", "4", "none")
 
 
+def _lift_function(n: int) -> ca.Function:
+    """(points 2 x n, from the sprocket's top B through the road wheels' tops to the idler's top
+    A) -> (the upper hull's length from B to A minus |AB|, its gradient 2 x n). The hull is the
+    taut path a string from B to A takes over the points that rise above it; a point is on it
+    when it lies on or above every chord from a point before it to one after it, and the
+    length sums the chords between consecutive hull points. Which points are on the hull is
+    constant almost everywhere, so the gradient is the hull's: a point joins it collinear with
+    its neighbours, so length and gradient are continuous."""
+    key = f"strand_lift_{n}"
+    if key in _TABLES:
+        return _TABLES[key]
+    P = ca.SX.sym("P", 2, n)
+    B, A = P[:, 0], P[:, n - 1]
+    along = (B - A) / ca.norm_2(B - A)
+    normal = ca.vertcat(-along[1], along[0])
+    s = [ca.dot(P[:, j] - A, along) for j in range(n)]
+    h = [ca.dot(P[:, j] - A, normal) for j in range(n)]
+    on = [ca.SX(1) for _ in range(n)]                 # B and A are always on it
+    for j in range(1, n - 1):
+        for i in range(j):
+            for k in range(j + 1, n):
+                chord = h[i] + (h[k] - h[i]) * (s[j] - s[i]) / (s[k] - s[i])
+                on[j] = on[j] * ca.if_else(h[j] >= chord, 1, 0)
+    length = 0
+    for i in range(n - 1):
+        for k in range(i + 1, n):
+            between = 1
+            for j in range(i + 1, k):
+                between = between * (1 - on[j])
+            length = length + on[i] * on[k] * between * ca.norm_2(P[:, k] - P[:, i])
+    excess = length - ca.norm_2(B - A)
+    _TABLES[key] = ca.Function(key, [P], [excess, ca.jacobian(excess, ca.vec(P)).reshape((2, n))],
+                               ["points"], ["excess", "gradient"])
+    return _TABLES[key]
+
+
 @dataclass
 class TrackData:
     """Belt and set-up data (M113A1 Diehl 213G defaults: secs 3.2, 4.2.2, Table 4.8)."""
@@ -490,6 +526,7 @@ class TrackData:
     feeler_spring: float = 105_071.0     # model 4, front and rear feelers, N/m
     wheel_spring: float = 65_670.0       # model 4, between road wheels, N/m
     samples: int = 16                    # chord points per span below the wheels (eq 2.50)
+    rests_on_wheels: bool = False        # the upper strand rides over road wheels that rise into it
 
 
 class Track:
@@ -497,7 +534,10 @@ class Track:
 
     Every wheel is (center, radius) with symbolic centres. Pass only the road wheels the track
     confines: the others take no track load (Fig 6.2c). Support rollers under the upper strand
-    are not modelled (the M113A1 has none). Models 1-3 need the loop length at
+    are not modelled (the M113A1 has none); with TrackData.rests_on_wheels (models 1-3) the
+    strand runs over the road wheels that rise above the span from sprocket to idler, their
+    lift taking up belt length (the loop is L + lift in model 1, the hanging length L_h - lift
+    in models 2 and 3) and the tension pulling the taut path's points towards each other. Models 1-3 need the loop length at
     the initial setting: parameter `L0_track`, which the vehicle lists in `references` so that the
     static solution sets it to the loop length it finds (the thesis's "initial value at t = 0").
     """
@@ -537,6 +577,20 @@ class Track:
             pulls[wheel] = values[2][:, column]
         return values, pulls
 
+    def _strand_lift(self, A, B, up):
+        """(lift, (points, gradient)) of the upper strand over the road wheels' tops (their
+        points furthest along the span's outward normal `up`): points 2 x (N + 2) are B, the
+        tops and A in the order of self.centers, gradient d(lift)/d(points); or (0, None) when
+        the strand does not rest on the wheels (TrackData.rests_on_wheels). The thesis's strand
+        (sec 4.2.2.1) hangs from A to B whatever lies beneath; its Fig 4.5 measured it resting
+        on wheels 3 and 4."""
+        if not self.data.rests_on_wheels:
+            return ca.SX(0), None
+        points = ca.horzcat(B, *[c + r * up for c, r in zip(self.centers[1:-1],
+                                                             self.radii[1:-1])], A)
+        lift, gradient = _lift_function(points.shape[1])(points)
+        return lift, (points, gradient)
+
     def _level_tops(self):
         """Idler and sprocket tops A, B with the hull level (q = 0, t = 0, default parameters):
         the upper strand's set-up geometry (sec 4.2.2.4 a)."""
@@ -558,19 +612,21 @@ class Track:
         # track model proper, which then starts from that very state.
         setup = m.parameter("track_setup", 0.0, "-", 0.0, 1.0,
                             "1 while setting up: tension held at the pre-tension")
-        B, A, _ = belt_tangent(self.centers[0], self.radii[0], self.centers[-1], self.radii[-1])
+        B, A, up = belt_tangent(self.centers[0], self.radii[0], self.centers[-1], self.radii[-1])
+        lift, over = self._strand_lift(A, B, up)
         if self.kind == "1":
             T0 = m.parameter("T0_track", data.pretension, "N", 0.0, 1e6, "track pre-tension")
-            stretch = (1 - setup) * ca.if_else(L - self.L0 > 1e-9, L - self.L0, 0)
+            stretch = (1 - setup) * ca.if_else(L + lift - self.L0 > 1e-9, L + lift - self.L0, 0)
             tension = T0 + K * stretch                                                # eq 2.41
             hanging, sag = top, ca.SX(0)
-            m.element("track_energy", L, tension, energy=T0 * L + 0.5 * K * stretch ** 2,
+            m.element("track_energy", L + lift, tension,
+                      energy=T0 * (L + lift) + 0.5 * K * stretch ** 2,
                       applies_force=False, in_secant=False)
             on_sprocket = on_idler = ca.SX.zeros(2)
         else:
             law_of = StrandLaw.quadratic if self.kind == "2" else StrandLaw.catenary
             self.law = law_of(*self._level_tops(), data.weight, data.stiffness, data.pretension)
-            hanging = self.law.L_h0 - (1 - setup) * (L - self.L0)                  # eqs 4.24-4.26
+            hanging = self.law.L_h0 - (1 - setup) * (L - self.L0 + lift)           # eqs 4.24-4.26
             tension, pull_idler, pull_sprocket, sag = self.law.tension(A, B, hanging)
             along = (B - A) / ca.norm_2(B - A)
             # the loop's gradient pulls sprocket and idler along AB with T_tr; the strand's own
@@ -579,6 +635,17 @@ class Track:
         forces = [tension * pull for pull in pulls]                             # eqs 2.14, 2.18
         forces[0] = forces[0] + on_sprocket
         forces[-1] = forces[-1] + on_idler
+        if over is not None:
+            # the strand runs over the wheels that lift it, not along AB: its tension pulls
+            # every point of the taut path towards its neighbours, -T grad(lift) (the AB span's
+            # own pull, which the loop's gradient and the strand's vectors carry, cancels in
+            # it), applied at the points themselves so that its work is exactly -T d(lift)
+            points, gradient = over
+            for i, name in enumerate(self.names):
+                m.point_force(f"track_strand_{name}", points[:, i],
+                              -(1 - setup) * tension * gradient[:, i])
+            m.output("track_strand_lift", lift, "m", "how much longer the upper strand's path "
+                     "over the road wheels that rise into it is than AB")
         m.output("track_tension", tension, "N", "overall track tension T_tr")
         m.output("track_loop_length", L, "m", "total track length around the wheels")
         m.output("track_hanging_length", hanging, "m", "upper strand length L_h")

@@ -202,6 +202,10 @@ SECTIONS = _ranged({
         "face_depth": (NUM, NONNEG, False, "how far the track's ground face lies outside the "
                        "radius the belt wraps the sprocket and idler at (their contact circle "
                        "is radius + face_depth), m; default 0"),
+        "rests_on_wheels": ("bool", None, False, "the upper strand rides over the road wheels "
+                            "that rise into it (track models 1-3; the thesis's strand hangs "
+                            "through them, its Fig 4.5 measured it resting on wheels 3 and 4); "
+                            "default false"),
     }), False, ""),
     "models": ("any", None, True, "MODEL variants: name -> {stations, contact, track}"),
     "default_model": ("str", None, True, "the MODEL used when none is asked for"),

@@ -101,7 +101,11 @@ def build_vehicle(spec: dict, course, model=None, wheel=None, track=None) -> Veh
             else:
                 m.parameter(f"R_{name}", radius, "m", 0.01, 5.0, f"{name}: wheel radius")
             hull_wheels.append((center, m.parameters[f"R_{name}"].symbol))
-        data = TrackData(**{k: t[k] for k in ("weight", "stiffness", "pretension") if k in t})
+        data = TrackData(**{k: t[k] for k in ("weight", "stiffness", "pretension",
+                                              "rests_on_wheels") if k in t})
+        if data.rests_on_wheels and track == "4":
+            raise InputError(f"{spec['name']}: [track] rests_on_wheels needs a belt with an upper "
+                             "strand (track model 1, 2 or 3); track model 4 has none")
         fitted = Track(m, track, hull_wheels[0], hull_wheels[1], road_wheels, course, data)
         if track != "4":
             references.append(("L0_track", "track_loop_length", "track_setup", 0.0))
