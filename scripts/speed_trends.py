@@ -32,7 +32,8 @@ What is measured:
     the record (a fore-aft degree of freedom against the imposed speed);
   * the upper strand against the road wheels' tops: how far the strand of track model 2 passes
     through them, at rest and during the crossings (the thesis's Fig 4.5 found it resting on
-    wheels 3 and 4, which its model and ours leave out).
+    wheels 3 and 4, which its model leaves out), and what resting on them changes
+    (`[track] rests_on_wheels`).
 """
 from __future__ import annotations
 
@@ -72,6 +73,7 @@ A1_FRICTION_TORQUE = 900.0 * 0.295
 # parameter changes {pattern: ("scale" | "set", value)}).
 BEFORE = {"*_face_depth": ("set", 0.0)}     # the model as it stood at 6c37e63
 MIDPOINT = '[contact]\ndamping_law = "terrain-midpoint"\n'     # eqs 2.28-2.29 as written
+STRAND_ON_WHEELS = "[track]\nrests_on_wheels = true\n"        # Fig 4.5's strand on the wheels
 _CLAMPED_2 = ('[units.arm-shock.shock.law.damper]\nx = [-2.0, -0.4064, 0.0, 0.4064, 2.0]\n'
               'y = [-7875.0, -4007.0, 0.0, 4007.0, 7875.0]\nbeyond = "clamp"\n')
 MECHANISMS = [
@@ -117,6 +119,9 @@ MECHANISMS = [
     ("eq 2.29 with the shock absorbers held at their 2 m/s force beyond it",
      "the two together: the thesis's contact damping, and Fig 3.17's curve not extrapolated "
      "past its last reading", MIDPOINT + _CLAMPED_2, {}),
+    ("the upper strand resting on the road wheels (rests_on_wheels)",
+     "sec 4.2.2.1: the measured strand 'rests on top of the third and fourth road wheels' "
+     "(Fig 4.5), which the thesis's model does not consider", STRAND_ON_WHEELS, {}),
     ("track face depth 25 mm", "TRACK_FACE_DEPTH's range, low end", None,
      {"*_face_depth": ("set", 0.025)}),
     ("track face depth 45 mm", "TRACK_FACE_DEPTH's range, high end", None,
@@ -368,8 +373,8 @@ def strand_sag(law: dict, hanging_length: float) -> float:
 def strand_clearance(case, t, q, sag):
     """Height of the upper strand (the quadratic through the idler's top A, the sprocket's top B
     and the sag point, eqs 4.7-4.9) above each road wheel's top, m: negative where the strand
-    passes through the wheel; and the length of the taut path from B to A over the wheels' tops
-    (their upper hull: the shortest a strand lifted by them can be)."""
+    passes through the wheel; the length of the taut path from B to A over the wheels' tops
+    (their upper hull: the shortest a strand lifted by them can be); and |AB|."""
     _, centers, radii = (np.array(v) for v in case.vehicle.outline(t, q, case.p))
     centers, radii = centers.T, radii.ravel()        # road wheels 1..N, sprocket, idler
     B, A, _ = (np.array(v).ravel() for v in belt_tangent(centers[-2], radii[-2],
@@ -385,7 +390,7 @@ def strand_clearance(case, t, q, sag):
             hull.pop()
         hull.append(point)
     taut = float(np.sum(np.linalg.norm(np.diff(hull, axis=0), axis=1)))
-    return A[1] + tan_A * x + curvature * x ** 2 - tops[:, 1], taut
+    return A[1] + tan_A * x + curvature * x ** 2 - tops[:, 1], taut, float(np.linalg.norm(B - A))
 
 
 def upper_strand() -> list[str]:
@@ -405,31 +410,46 @@ def upper_strand() -> list[str]:
         cells = " | ".join(f"{v:+.3f}" for v in strand_clearance(case, 0.0, settled.q, sag)[0])
         lines.append(f"| {config} | {track['data']['pretension'] / 1e3:g} | {sag:.3f} | {cells} |")
     lines += ["", "Over config B's Table 3.3 runs: each wheel's least height of the strand above "
-              "its top (when); the most by which the taut path over the wheels' tops exceeds the "
-              "strand's hanging length (the stretch a strand they lift would take, and K_tr "
-              "times it, the tension it would add; negative: slack left; at rest +6 mm for config "
-              "B), and the same at the seat peak:", "",
-              "| km/h | wheel 1 | wheel 2 | wheel 3 | wheel 4 | wheel 5 | most stretch over the "
-              "tops, tension added (when) | the same at the seat peak | seat peak at |",
+              "its top (when); how far the taut path over the wheels' tops, B to A, runs longer "
+              "than the chord AB at most (when), and longer than the strand's length in the "
+              "model (its hanging length L_h while slack, L_h1 at the point of stretching while "
+              "stretched: the model keeps the S_T1 shape and stretches the belt):", "",
+              "| km/h | wheel 1 | wheel 2 | wheel 3 | wheel 4 | wheel 5 | path over AB, most | "
+              "path over the strand's length, most | seat peak at |",
               "|---|---|---|---|---|---|---|---|---|"]
     for v, w in TABLE_3_3["B"]:
         case, result, _ = metrics(DATA / "m113a1-B.toml", "half-round-6in", v, w, {})
         law = case.vehicle.spec["track_spec"]["strand_law"]
+        stretching = law["point_of_stretching"]["L_h1_m"]
         hanging = result.outputs["track_hanging_length"]
         each = [strand_clearance(case, t, q, strand_sag(law, float(h)))
                 for t, q, h in zip(result.t, result.q, hanging)]
-        heights = np.array([height for height, _ in each])
-        stretches = np.array([taut - float(h) for (_, taut), h in zip(each, hanging)])
-        stiffness = case.vehicle.spec["track_spec"]["data"]["stiffness"]
+        heights = np.array([height for height, _, _ in each])
+        over_chord = np.array([taut - chord for _, taut, chord in each])
+        over_strand = np.array([taut - max(float(h), stretching)
+                                for (_, taut, _), h in zip(each, hanging)])
         least = heights.argmin(axis=0)
         seat = lowpass(np.asarray(result.outputs["seat_acc_y"]), 150.0, 25.0)
-        peak, most = int(np.argmax(np.abs(seat))), int(np.argmax(stretches))
+        most = lambda x: f"{1e3 * x.max():+.1f} mm ({result.t[int(np.argmax(x))]:.2f} s)"
         cells = " | ".join(f"{heights[k, i]:+.3f} ({result.t[k]:.2f} s)"
                            for i, k in enumerate(least))
-        added = lambda k: (f"{1e3 * stretches[k]:+.0f} mm, "
-                           f"{stiffness * max(stretches[k], 0.0) / 1e3:.1f} kN")
-        lines.append(f"| {v:g} | {cells} | {added(most)} ({result.t[most]:.2f} s) | "
-                     f"{added(peak)} | {result.t[peak]:.2f} s |")
+        lines.append(f"| {v:g} | {cells} | {most(over_chord)} | {most(over_strand)} | "
+                     f"{result.t[int(np.argmax(np.abs(seat)))]:.2f} s |")
+    lines += ["", "With the strand resting on the wheels (`[track] rests_on_wheels`: the strand "
+              "runs over the wheels that rise above AB, and their lift takes up its length), "
+              "config B:", "", "| km/h | largest lift (when) | largest change of the track "
+              "tension | seat peak, seat rms, pitch rms against the file's |", "|---|---|---|---|"]
+    folder = Path(tempfile.mkdtemp())
+    for v, w in TABLE_3_3["B"]:
+        runs = [metrics(vehicle, "half-round-6in", v, w, {}) for vehicle in
+                (DATA / "m113a1-B.toml", variant("B", STRAND_ON_WHEELS, folder))]
+        (_, file, file_m), (_, strand, strand_m) = runs
+        lift = strand.outputs["track_strand_lift"]
+        change = np.abs(strand.outputs["track_tension"] - file.outputs["track_tension"]).max()
+        lines.append(f"| {v:g} | {1e3 * lift.max():.1f} mm ({strand.t[int(np.argmax(lift))]:.2f} "
+                     f"s) | {change / 1e3:.1f} kN | "
+                     + ", ".join(f"{100 * (strand_m[k] / file_m[k] - 1):+.1f} %" for k in KEYS)
+                     + " |")
     lines.append("")
     return lines
 
@@ -688,24 +708,29 @@ READING = """## Reading
   lowest speed. So the imposed speed overstates the impact's rate by no more than that, and a
   free hull would lower the 14-20 km/h peaks more than the 29 km/h one: it would steepen the
   trend the field does not show, not flatten it.
-- **The upper strand resting on the road wheels is not the seat peak's mechanism, though it
-  is missing** (the table of the upper strand above). The thesis's Fig 4.5 measured the
-  strand resting on wheels 3 and 4, the more so at the lower pre-tensions; its model, and
-  ours, leave the contact out (sec 4.2.2.1). At rest track model 2's strand, at its sag S_T1
-  = 0.152 m (0.181 m in config C), passes 1-6 cm through wheels 2-5 (4-8 cm in C), as the
-  field's profile says. During the crossings each wheel's top rises 11-22 cm through it, and
-  the taut path over the wheels' tops exceeds the strand's hanging length by up to 71-78 mm
-  at mid-crossing (0.3-0.7 s): a strand lifted by the wheels would take about 22-24 kN more
-  tension there, as much at 29.4 km/h as at 14.3, which the model leaves out. But at the
-  seat peak (the first wheel's impact, 0.14-0.26 s) the strand still has 30-35 mm of slack
-  over the risen wheel 1: resting on the wheels would not touch the peak that makes the
-  trend. It may move the pitch and the rms after it; building it (the strand as spans over
-  the wheels it rests on, sec 4.2.2's quadratic between them) is left.
+- **The upper strand resting on the road wheels is not it either** (the upper strand's tables
+  above, and its row of the mechanisms). The thesis's Fig 4.5 measured the strand resting on
+  wheels 3 and 4, the more so at the lower pre-tensions, which its model, and ours, leave out
+  (sec 4.2.2.1). At rest track model 2's strand, at its sag S_T1 = 0.152 m (0.181 m in config
+  C), passes 1-6 cm through wheels 2-5 (4-8 cm in C), as the field's profile says, and during
+  the crossings each wheel's top rises 11-22 cm through that sagging curve. But the strand's
+  tension then rises to 30 kN (the loop's lower run lengthens over the obstacle), and what a
+  wheel must lift to carry the strand is the span from sprocket to idler: the taut path over
+  the wheels' tops runs at most 27-28 mm longer than AB, 12 mm longer than the strand's own
+  length, and only when the hull comes down on its wheels after the crossing (0.5-1.5 s), not
+  at the first impact. With the strand resting on the wheels (`[track] rests_on_wheels`, built
+  here: the strand runs over the wheels that rise above AB, and their lift takes up its
+  length; a potential on track model 1, tests/test_track_models.py) the belt's 304 kN/m holds
+  the wheels within 2-6 mm of AB, the tension moves by at most 2 kN, the seat peak by 0.3 %
+  at most, and the trend ratios by 0.01 at most (B x1.29 / x1.17). It does make the 8"
+  sprocket strike harder (5.3 kN at 12.8 km/h, 15.2 kN at 18.9, against 3.5 and 11.0), which
+  is the field's direction, but far from a 2.5 g seat peak. Not kept as the default: it moves
+  the 6" pattern nowhere.
 - **What is left to try** (not expressible as a parameter or an overlay, so not in the
   table): the track between the road wheels and the obstacle (the wheels roll on shoes laid
   over it, and at speed the belt bridges it: the contact models see the bare profile); the
-  strand on the wheels, above, for the pitch; the second ground impact (sec 4.3's peak S5)
-  against the first, which needs the field traces to compare.
+  second ground impact (sec 4.3's peak S5) against the first, which needs the field traces to
+  compare.
 """
 
 if __name__ == "__main__":
