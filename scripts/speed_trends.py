@@ -601,26 +601,29 @@ def main():
 
 READING = """## Reading
 
-- **The 6" trend is not reproduced; no mechanism tried here brings it.** Config B's seat peak
-  rises 0.82 -> 1.05 g from 20.1 to 29.4 km/h (x1.28; the field: within 1.10), C x1.20,
-  D x1.13, and the pitch rms x1.08-1.17 (the field: at most 1.05). The peak is the first road
-  wheel's impact in every run (0.19 s, 0.14 s). The force path says what grows: at the peak,
-  from 20.1 to 29.4 km/h, the shock absorbers' part +0.7 m/s^2, the torsional dampers' +0.6,
-  the jounce stops' +0.6 (0 below 29 km/h), the torsion springs' +0.4, the road wheel
-  contacts' +0.1. The dampers grow with the arm's rate (Fig 3.17's curve is extrapolated to
-  4.3 m/s at 29 km/h), and every change that caps them (a blow-off at 2 or 1 m/s, the
-  torsional damping read as friction, weaker shocks) raises the peak further (x1.42-1.81):
-  at 29 km/h the wheel climbs the 0.152 m obstacle in about 0.05 s, faster than the hull can
-  rise, and the arm has 0.141 m (26 deg) of jounce travel from static, so what the dampers
-  do not take the stops do. Softer or absent stops move it by under 4 %; C_rw is the other
-  way (its damping smooths the ride, as secs 4.3 and 5.3 say). None is kept.
-- **Two together come closest, and are not kept either.** A blow-off at 2 m/s with the jounce
-  stops 4x softer (or none) takes config B's ratio to x1.16-1.17 (0.76 -> 0.89 g): the
-  dampers' growth with the impact's rate is what the field does not show, once the stops do
-  not take up what the capped dampers leave. But the disclosed run's seat peak falls to
-  -5.6 % (beyond the 5 %: the 14.3 km/h impact also strokes the shocks past 2 m/s), the pitch
-  ratio stays x1.15-1.16, and neither change has more behind it than a reading: Fig 3.17 ends
-  at 2 m/s and says nothing of a valve; Table 5.2 gives one stop rate and no material.
+- **The 6" trend is not reproduced at the calibration; no mechanism tried here brings it with
+  the disclosed run within 5 %** (one pair brings the seat peak's part, below). Config B's
+  seat peak rises 0.82 -> 1.05 g from 20.1 to 29.4 km/h (x1.28; the field: within 1.10), C
+  x1.20, D x1.13, and the pitch rms x1.08-1.17 (the field: at most 1.05). The peak is the
+  first road wheel's impact in every run (0.19 s, 0.14 s). The force path says what grows: at
+  the peak, from 20.1 to 29.4 km/h, the shock absorbers' part +0.7 m/s^2, the torsional
+  dampers' +0.6, the jounce stops' +0.6 (0 below 29 km/h), the torsion springs' +0.4, the road
+  wheel contacts' +0.1. The dampers grow with the arm's rate (Fig 3.17's curve is extrapolated
+  to 4.3 m/s at 29 km/h), and every change that caps them (a blow-off at 2 or 1 m/s, the
+  torsional damping read as friction, weaker shocks) raises the peak further (x1.42-1.81, with
+  the file's contact damping): at 29 km/h the wheel climbs the 0.152 m obstacle in about 0.05
+  s, faster than the hull can rise, and the arm has 0.141 m (26 deg) of jounce travel from
+  static, so what the dampers do not take the stops do. Softer or absent stops move it by
+  under 4 %; C_rw is the other way (its damping smooths the ride, as secs 4.3 and 5.3 say).
+  None is kept.
+- **With the file's contact damping two together come closest, and are not kept either.** A
+  blow-off at 2 m/s with the jounce stops 4x softer (or none) takes config B's ratio to
+  x1.16-1.17 (0.76 -> 0.89 g): the dampers' growth with the impact's rate is what the field
+  does not show, once the stops do not take up what the capped dampers leave. But the
+  disclosed run's seat peak falls to -5.6 % (beyond the 5 %: the 14.3 km/h impact also strokes
+  the shocks past 2 m/s), the pitch ratio stays x1.15-1.16, and neither change has more behind
+  it than a reading: Fig 3.17 ends at 2 m/s and says nothing of a valve; Table 5.2 gives one
+  stop rate and no material.
 - **The contact damping law: the thesis's eq 2.29 is gentler at speed, and not kept as the
   default.** The file's radial springs damp C_rw (5 kN s/m) times the exact rate of the chord
   patch's deflection; eq 2.29 takes the terrain-imposed rate at the patch's mid-point. They
