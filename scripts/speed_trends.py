@@ -454,6 +454,30 @@ def upper_strand() -> list[str]:
     return lines
 
 
+PRETENSIONS_N = (7500.0, 10000.0, 12500.0)      # configs C, B and D's settings
+
+
+def pretension(folder) -> list[str]:
+    """Config D's Table 3.3 runs (22.3 and 28.5 km/h) at each of the three configurations'
+    track pre-tensions, under the file's contact damping and under eq 2.29's with the shocks
+    held beyond 2 m/s: how the trend ratios follow the belt's tension alone."""
+    lines = ["## The track's pre-tension and the trend (config D's runs)", "",
+             "Config D's Table 3.3 runs at 22.3 and 28.5 km/h with the track pre-tension "
+             "of config C, B or D, all else D's: the ratios 28.5 / 22.3 km/h (the field, on B, "
+             "C and D alike: peak within 1.10, pitch at most 1.05).", "",
+             "| pre-tension kN | the file's: peak, pitch | eq 2.29, shocks held beyond 2 m/s: "
+             "peak, pitch |", "|---|---|---|"]
+    for tension in PRETENSIONS_N:
+        cells = []
+        for law in ("", MIDPOINT + _CLAMPED_2):
+            vehicle = variant("D", law + f"[track]\npretension = {tension}\n", folder)
+            rows = [tuple(metrics(vehicle, "half-round-6in", v, w, {})[2][k] for k in KEYS)
+                    for v, w in TABLE_3_3["D"][1:]]
+            cells.append(f"x{rows[1][0] / rows[0][0]:.2f}, x{rows[1][2] / rows[0][2]:.2f}")
+        lines.append(f"| {tension / 1e3:g} | " + " | ".join(cells) + " |")
+    return lines + [""]
+
+
 def sweep(vehicles, model, changes=None):
     """{(config, course): [(speed, peak, rms, pitch)]} over SWEEP_KMH."""
     out = {}
@@ -545,6 +569,8 @@ def main():
     lines += drag(plain["B"])
     log("the upper strand")
     lines += upper_strand()
+    log("the track's pre-tension")
+    lines += pretension(folder)
 
     log("mechanisms")
     lines += ["## Each mechanism on its own (MODEL III)", "",
@@ -729,6 +755,20 @@ READING = """## Reading
   sprocket strike harder (5.3 kN at 12.8 km/h, 15.2 kN at 18.9, against 3.5 and 11.0), which
   is the field's direction, but far from a 2.5 g seat peak. Not kept as the default: it moves
   the 6" pattern nowhere.
+- **The pitch's growth follows the track's tension in the model; the field's does not** (the
+  pre-tension table above). On config D's runs with only the pre-tension changed, the pitch
+  ratio falls from x1.16 (7.5 kN) to x1.13 (10 kN) to x1.08 (12.5 kN) with the file's contact
+  damping, and from x1.10 to x1.07 to x1.01 under eq 2.29 with the shocks held beyond 2 m/s;
+  the field's pitch rms does not rise on B, C and D alike. A belt that acts tighter than the
+  model's at the lower tensions would close that gap, and the thesis measured one: at the
+  lower pre-tensions the strand sags less than its model says, resting on wheels 3 and 4
+  (Fig 4.5, sec 4.2.2.1). `rests_on_wheels` above takes the wheels that rise above the span
+  AB; a slack strand lying on wheels below AB is the mechanism this points to, and it is not
+  built. Its free spans are shorter, so its tension rises faster with the loop's length: for
+  parabolic spans at one horizontal tension the slack goes as the sum of the spans' lengths
+  cubed, which supports at wheels 3 and 4 cut about 6-fold, at wheels 2-5 about 18-fold. It
+  would change every configuration's track stiffness, so Tables 3.5 and 5.3 and the
+  disclosed run would have to be checked afresh.
 - **What is left to try** (not expressible as a parameter or an overlay, so not in the
   table): the track between the road wheels and the obstacle (the wheels roll on shoes laid
   over it, and at speed the belt bridges it: the contact models see the bare profile); the
