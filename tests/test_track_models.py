@@ -455,3 +455,57 @@ def test_m113a1_strand_over_the_road_wheels_stretches_the_belt_by_their_lift(tmp
     assert strand["track_strand_lift"] > 0.003
     assert strand["track_tension"] - file["track_tension"] == pytest.approx(
         K_TR * strand["track_strand_lift"], rel=1e-9)
+
+
+@pytest.mark.parametrize("law_of, within", [(StrandLaw.quadratic, 0.12),
+                                             (StrandLaw.catenary, 0.30)])
+def test_a_strand_lying_on_supports_is_the_free_strand_with_its_weight_scaled(law_of, within):
+    """The premise of TrackData.strand_supports: a parabolic strand of horizontal tension H is
+    longer than its chords by w^2 sum l_i^3 / (24 H^2), so at one tension its slack, and the
+    inverse of its stiffness dT/dL_h, go as w^2 times the spans' cubes. At 4 kN, where both
+    strands are slack (the lighter one's point of stretching is lower: 4.9 kN against 8.9 kN),
+    a strand with its weight scaled by s = 0.405 (lying on road wheels 3 and 4) is 1/s^2 = 6.1
+    times as stiff, within what each law departs from a parabola: 12 % for the quadratic law
+    (eq 4.18 fits its sag through three points), 30 % for the catenary (Table I.1 interpolated
+    linearly, so its slope is a chord's)."""
+    A, B = m113a1_tops()
+    stiffness = []
+    for scale in (1.0, 0.405):
+        law = law_of(A, B, W * scale, K_TR, 4000.0)
+        assert law.L_h0 > law.L_h1                     # slack
+        tension = lambda L: float(law.tension(A, B, L)[0])
+        step = 1e-5
+        stiffness.append((tension(law.L_h0 - step) - tension(law.L_h0 + step)) / (2 * step))
+    assert stiffness[1] / stiffness[0] == pytest.approx(1 / 0.405 ** 2, rel=within)
+
+
+def test_m113a1_strand_supports_carry_its_weight_and_keep_the_frequencies(tmp_path):
+    """The M113A1's strand on road wheels 3 and 4 (Fig 4.5). Slack (pre-tension 3 kN), the
+    sprocket and idler carry the end spans' weight and the two wheels the rest: together the
+    strand's weight as without supports, within 6 % of it (without the wheels' share 60 %
+    would be missing; the scaled weight's end loads, w s L_h, differ from the end spans' half
+    lengths by 2 %, and the settled state moves with the loads). At config C's 7.5 kN the supported
+    strand is stretched (its point of stretching is lower), and the undamped frequencies
+    (Table 5.3's secant) move by under 1 %."""
+    from ridsim_sym import pipeline
+    from ridsim_sym.vehicles import vehicle_path
+
+    def vehicle(text, name):
+        path = tmp_path / f"{name}.toml"
+        path.write_text(f'extends = "{vehicle_path("m113a1-C")}"\nname = "{name}"\n[track]\n'
+                        + text)
+        return pipeline.prepare(str(path), "flat", compile_c=False)
+
+    def loads(case):
+        q = pipeline.equilibrium(case).q
+        values = case.model.functions["outputs"](0, q, 0 * q, 0 * q, case.p)
+        out = dict(zip(case.model.output_names, np.array(values).ravel()))
+        return {n: out[f"track_Fy_{n}"] for n in ("sprocket", "idler", "wheel3", "wheel4")}
+    free, supported = (loads(vehicle(f"pretension = 4000.0\n{text}", name)) for name, text in
+                       (("free", ""), ("supported", "strand_supports = [3, 4]\n")))
+    strand = W * vehicle("", "plain").vehicle.spec["track_spec"]["strand_law"]["span_d_m"]
+    assert -sum(supported[n] - free[n] for n in ("wheel3", "wheel4")) > 0.5 * strand
+    assert abs(sum(supported[n] - free[n] for n in supported)) < 0.06 * strand
+    frequencies = [pipeline.modes(vehicle(text, name), stiffness="secant")[1].f_hz
+                   for name, text in (("c", ""), ("c_supported", "strand_supports = [3, 4]\n"))]
+    assert np.max(np.abs(frequencies[1] / frequencies[0] - 1)) < 0.01

@@ -527,6 +527,7 @@ class TrackData:
     wheel_spring: float = 65_670.0       # model 4, between road wheels, N/m
     samples: int = 16                    # chord points per span below the wheels (eq 2.50)
     rests_on_wheels: bool = False        # the upper strand rides over road wheels that rise into it
+    strand_supports: tuple = ()          # road wheels (1 = front) the slack strand lies on at rest
 
 
 class Track:
@@ -591,6 +592,44 @@ class Track:
         lift, gradient = _lift_function(points.shape[1])(points)
         return lift, (points, gradient)
 
+    def _free_span_weight_scale(self) -> float:
+        """sqrt(sum l_i^3 / l^3) over the free spans between the sprocket's top, the supporting
+        road wheels' tops (TrackData.strand_supports) and the idler's top, hull level; 1 with
+        none. A parabolic strand of horizontal tension H over spans l_i is longer than its
+        chords by w^2 sum l_i^3 / (24 H^2), so the supported strand's tension against its slack
+        is the free strand's (one span l) with its weight scaled by this: the thesis's strand
+        law (sec 4.2.2.1) serves it as it stands (the set-up finds the hanging length at the
+        pre-tension, so the chords' dip to the supports is in it). The supported wheels take
+        the weight between their spans' mid-points (_supported_weights). The supports stay
+        where they are at rest: a wheel's jounce does not move them, nor lift the strand off
+        a wheel or onto another (rests_on_wheels takes the wheels that rise above AB)."""
+        if not self.data.strand_supports:
+            return 1.0
+        xs = self._level_support_x()
+        spans = np.diff(xs)
+        return float(np.sqrt(np.sum(spans ** 3) / (xs[-1] - xs[0]) ** 3))
+
+    def _level_support_x(self) -> np.ndarray:
+        """x of the idler's top, the supporting wheels' centres and the sprocket's top, rear to
+        front, with the hull level (the strand law's set-up geometry)."""
+        m = self.model
+        B, A, _ = belt_tangent(self.centers[0], self.radii[0], self.centers[-1], self.radii[-1])
+        wheels = [self.centers[i][0] for i in sorted(self.data.strand_supports, reverse=True)]
+        level = ca.Function("supports", [m.time, m.q, m.parameters.symbols],
+                            [ca.vertcat(A[0], *wheels, B[0])])
+        return np.array(level(0, 0, m.parameters.values())).ravel()
+
+    def _supported_weights(self) -> dict:
+        """{road wheel: the strand weight it carries, N}: w times half of each free span beside
+        it, at the level geometry."""
+        if not self.data.strand_supports:
+            return {}
+        xs = self._level_support_x()
+        halves = 0.5 * np.diff(xs)
+        wheels = sorted(self.data.strand_supports, reverse=True)
+        return {wheel: self.data.weight * (halves[k] + halves[k + 1])
+                for k, wheel in enumerate(wheels)}
+
     def _level_tops(self):
         """Idler and sprocket tops A, B with the hull level (q = 0, t = 0, default parameters):
         the upper strand's set-up geometry (sec 4.2.2.4 a)."""
@@ -625,7 +664,8 @@ class Track:
             on_sprocket = on_idler = ca.SX.zeros(2)
         else:
             law_of = StrandLaw.quadratic if self.kind == "2" else StrandLaw.catenary
-            self.law = law_of(*self._level_tops(), data.weight, data.stiffness, data.pretension)
+            weight = data.weight * self._free_span_weight_scale()
+            self.law = law_of(*self._level_tops(), weight, data.stiffness, data.pretension)
             hanging = self.law.L_h0 - (1 - setup) * (L - self.L0 + lift)           # eqs 4.24-4.26
             tension, pull_idler, pull_sprocket, sag = self.law.tension(A, B, hanging)
             along = (B - A) / ca.norm_2(B - A)
@@ -635,6 +675,12 @@ class Track:
         forces = [tension * pull for pull in pulls]                             # eqs 2.14, 2.18
         forces[0] = forces[0] + on_sprocket
         forces[-1] = forces[-1] + on_idler
+        if self.kind != "1":
+            # the supports carry the strand's weight while it hangs slack; stretched, the
+            # thesis's strand is straight and weightless (eqs 4.21-4.22) on its supports too
+            slack = hanging > self.law.L_h1
+            for wheel, weight in self._supported_weights().items():
+                forces[wheel] = forces[wheel] - ca.vertcat(0, ca.if_else(slack, weight, 0))
         if over is not None:
             # the strand runs over the wheels that lift it, not along AB: its tension pulls
             # every point of the taut path towards its neighbours, -T grad(lift) (the AB span's

@@ -93,6 +93,14 @@ def _factor_range(check, where, band):
                           f"high <= 100 and low < high, got {band!r}")
 
 
+def _wheel_numbers(check, where, value):
+    if (not isinstance(value, list) or not value
+            or not all(isinstance(n, int) and not isinstance(n, bool) and n >= 1 for n in value)
+            or sorted(set(value)) != value):
+        check.fail(where, f"must be road wheel numbers (1 = front) in increasing order, got "
+                          f"{value!r}")
+
+
 def _fitted_ranges(check, where, value):
     if not isinstance(value, dict):
         check.fail(where, "must be a table of estimate = [low, high]")
@@ -206,6 +214,14 @@ SECTIONS = _ranged({
                             "that rise into it (track models 1-3; the thesis's strand hangs "
                             "through them, its Fig 4.5 measured it resting on wheels 3 and 4); "
                             "default false"),
+        "strand_supports": ("custom", Custom(_wheel_numbers, "[road wheel, ...]",
+                                             "strand_supports",
+                                             {"type": "array", "items": {"type": "integer",
+                                                                         "minimum": 1}}),
+                            False, "road wheels (1 = front) the slack upper strand lies on at "
+                            "rest (track models 2 and 3: its free spans' tension law and the "
+                            "weight the wheels carry; Fig 4.5 measured wheels 3 and 4); "
+                            "default none"),
     }), False, ""),
     "models": ("any", None, True, "MODEL variants: name -> {stations, contact, track}"),
     "default_model": ("str", None, True, "the MODEL used when none is asked for"),

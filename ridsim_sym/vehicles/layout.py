@@ -102,10 +102,18 @@ def build_vehicle(spec: dict, course, model=None, wheel=None, track=None) -> Veh
                 m.parameter(f"R_{name}", radius, "m", 0.01, 5.0, f"{name}: wheel radius")
             hull_wheels.append((center, m.parameters[f"R_{name}"].symbol))
         data = TrackData(**{k: t[k] for k in ("weight", "stiffness", "pretension",
-                                              "rests_on_wheels") if k in t})
+                                              "rests_on_wheels") if k in t},
+                         strand_supports=tuple(t.get("strand_supports", ())))
         if data.rests_on_wheels and track == "4":
             raise InputError(f"{spec['name']}: [track] rests_on_wheels needs a belt with an upper "
                              "strand (track model 1, 2 or 3); track model 4 has none")
+        if data.strand_supports and track not in ("2", "3"):
+            raise InputError(f"{spec['name']}: [track] strand_supports needs a hanging strand "
+                             f"(track model 2 or 3), not track model {track}")
+        if data.strand_supports and data.strand_supports[-1] > len(road_wheels):
+            raise InputError(f"{spec['name']}: [track] strand_supports: road wheel "
+                             f"{data.strand_supports[-1]}, but MODEL {model_name} has "
+                             f"{len(road_wheels)}")
         fitted = Track(m, track, hull_wheels[0], hull_wheels[1], road_wheels, course, data)
         if track != "4":
             references.append(("L0_track", "track_loop_length", "track_setup", 0.0))
