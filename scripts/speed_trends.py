@@ -74,6 +74,7 @@ A1_FRICTION_TORQUE = 900.0 * 0.295
 BEFORE = {"*_face_depth": ("set", 0.0)}     # the model as it stood at 6c37e63
 MIDPOINT = '[contact]\ndamping_law = "terrain-midpoint"\n'     # eqs 2.28-2.29 as written
 STRAND_ON_WHEELS = "[track]\nrests_on_wheels = true\n"        # Fig 4.5's strand on the wheels
+STRAND_SUPPORTS = "[track]\nstrand_supports = [3, 4]\n"        # and at rest on wheels 3 and 4
 _CLAMPED_2 = ('[units.arm-shock.shock.law.damper]\nx = [-2.0, -0.4064, 0.0, 0.4064, 2.0]\n'
               'y = [-7875.0, -4007.0, 0.0, 4007.0, 7875.0]\nbeyond = "clamp"\n')
 MECHANISMS = [
@@ -122,6 +123,12 @@ MECHANISMS = [
     ("the upper strand resting on the road wheels (rests_on_wheels)",
      "sec 4.2.2.1: the measured strand 'rests on top of the third and fourth road wheels' "
      "(Fig 4.5), which the thesis's model does not consider", STRAND_ON_WHEELS, {}),
+    ("the slack strand lying on road wheels 3 and 4 (strand_supports)",
+     "Fig 4.5, sec 4.2.2.1: the measured strand sags less than the model's, resting on the "
+     "third and fourth road wheels, more so at the lower pre-tensions", STRAND_SUPPORTS, {}),
+    ("eq 2.29, the shocks held beyond 2 m/s, and the strand on wheels 3 and 4",
+     "the three together, each a reading of the thesis's own text and figures",
+     MIDPOINT + _CLAMPED_2 + STRAND_SUPPORTS, {}),
     ("track face depth 25 mm", "TRACK_FACE_DEPTH's range, low end", None,
      {"*_face_depth": ("set", 0.025)}),
     ("track face depth 45 mm", "TRACK_FACE_DEPTH's range, high end", None,
@@ -763,12 +770,24 @@ READING = """## Reading
   model's at the lower tensions would close that gap, and the thesis measured one: at the
   lower pre-tensions the strand sags less than its model says, resting on wheels 3 and 4
   (Fig 4.5, sec 4.2.2.1). `rests_on_wheels` above takes the wheels that rise above the span
-  AB; a slack strand lying on wheels below AB is the mechanism this points to, and it is not
-  built. Its free spans are shorter, so its tension rises faster with the loop's length: for
-  parabolic spans at one horizontal tension the slack goes as the sum of the spans' lengths
-  cubed, which supports at wheels 3 and 4 cut about 6-fold, at wheels 2-5 about 18-fold. It
-  would change every configuration's track stiffness, so Tables 3.5 and 5.3 and the
-  disclosed run would have to be checked afresh.
+  AB; the slack strand lying on wheels below AB is built too (`[track] strand_supports = [3,
+  4]`, the mechanisms' table). Its free spans are shorter, so its tension rises faster with
+  the loop's length: for parabolic spans at one horizontal tension the slack goes as the sum
+  of the spans' lengths cubed, which supports at wheels 3 and 4 cut 6.1-fold, so the
+  thesis's strand law serves with the weight scaled by 0.405, and the two wheels carry the
+  weight between their spans' mid-points while the strand is slack (tests/
+  test_track_models.py). The supports stay where they are at rest. On its own it keeps the
+  disclosed run within 5 % (+2 / +3 / -4 %) and the frequencies (B and D to the digit, C's
+  arm modes 1 % lower, nearer Table 5.3), and moves the ratios little (B x1.25 / x1.16). With
+  eq 2.29 and the shocks held beyond 2 m/s it gives the nearest result of this study: B x1.09
+  / x1.05 and D x1.06 / x1.00, the field's pattern on both, C x1.05 / x1.12 (the pitch still
+  grows), and the disclosed run -4 / +3 / -5.2 % (the pitch rms 0.2 points beyond the 5 %).
+  Config B's 29.4 km/h seat peak comes to 0.78 g (1.05 g as calibrated); the 8" sprocket
+  still strikes at 12.8 and 18.9 km/h and not at 7.7, more softly (2.1 and 4.0 kN against
+  3.5 and 11.0), so the NRMM shock curve's 3x at 8" would not close. Not made the
+  default here: the disclosed pitch rms is outside its 5 %, C's pitch is not the field's, and
+  the NRMM curves, the bands and the course calibrations would all move; it is the candidate
+  the next change of the calibration should start from.
 - **What is left to try** (not expressible as a parameter or an overlay, so not in the
   table): the track between the road wheels and the obstacle (the wheels roll on shoes laid
   over it, and at speed the belt bridges it: the contact models see the bare profile); the
