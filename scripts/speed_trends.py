@@ -793,6 +793,22 @@ READING = """## Reading
   over it, and at speed the belt bridges it: the contact models see the bare profile); the
   second ground impact (sec 4.3's peak S5) against the first, which needs the field traces to
   compare.
+
+The candidate above as an overlay of config B (`ridsim simulate FILE --course half-round-6in
+--speed 29.4 --t-end 1.8 --rtol 1e-4` gives its 0.776 g):
+
+```toml
+extends = "m113a1-B"                      # the bundled file
+name = "m113a1-B-candidate"
+[contact]
+damping_law = "terrain-midpoint"          # eq 2.29
+[units.arm-shock.shock.law.damper]        # Fig 3.17's curve, held beyond its 2 m/s
+x = [-2.0, -0.4064, 0.0, 0.4064, 2.0]
+y = [-7875.0, -4007.0, 0.0, 4007.0, 7875.0]
+beyond = "clamp"
+[track]
+strand_supports = [3, 4]                  # Fig 4.5
+```
 """
 
 if __name__ == "__main__":
