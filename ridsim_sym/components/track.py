@@ -538,7 +538,9 @@ class Track:
     are not modelled (the M113A1 has none); with TrackData.rests_on_wheels (models 1-3) the
     strand runs over the road wheels that rise above the span from sprocket to idler, their
     lift taking up belt length (the loop is L + lift in model 1, the hanging length L_h - lift
-    in models 2 and 3) and the tension pulling the taut path's points towards each other. Models 1-3 need the loop length at
+    in models 2 and 3) and the tension pulling the taut path's points towards each other; with
+    TrackData.strand_supports (models 2 and 3) the slack strand lies on those road wheels at
+    rest (Fig 4.5), its free spans shorter (_free_span_weight_scale). Models 1-3 need the loop length at
     the initial setting: parameter `L0_track`, which the vehicle lists in `references` so that the
     static solution sets it to the loop length it finds (the thesis's "initial value at t = 0").
     """
