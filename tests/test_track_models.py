@@ -509,3 +509,22 @@ def test_m113a1_strand_supports_carry_its_weight_and_keep_the_frequencies(tmp_pa
     frequencies = [pipeline.modes(vehicle(text, name), stiffness="secant")[1].f_hz
                    for name, text in (("c", ""), ("c_supported", "strand_supports = [3, 4]\n"))]
     assert np.max(np.abs(frequencies[1] / frequencies[0] - 1)) < 0.01
+
+
+@pytest.mark.parametrize("track", ["1", "4"])
+def test_track_models_without_a_hanging_strand_take_no_supports(tmp_path, track):
+    """Model 1's belt has no sag and model 4 no belt: strand_supports changes neither, and
+    rests_on_wheels not model 4, so one vehicle file with both runs every MODEL and track
+    model (`validate`, the bands' forms). Their static states and frequencies are the file's
+    to the bit (at rest no wheel rises above AB, so model 1's lift is 0 there too)."""
+    from ridsim_sym import pipeline
+    from ridsim_sym.vehicles import vehicle_path
+    overlay = tmp_path / "both.toml"
+    overlay.write_text(f'extends = "{vehicle_path("m113a1-C")}"\nname = "both"\n[track]\n'
+                       'strand_supports = [3, 4]\nrests_on_wheels = true\n')
+    states = []
+    for vehicle in ("m113a1-C", overlay):
+        case = pipeline.prepare(str(vehicle), "flat", track=track, compile_c=False)
+        states.append((pipeline.equilibrium(case).q, pipeline.modes(case)[1].f_hz))
+    assert np.array_equal(states[0][0], states[1][0])
+    assert np.array_equal(states[0][1], states[1][1])

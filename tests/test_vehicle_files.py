@@ -247,11 +247,8 @@ def test_input_files_that_are_not_vehicle_files_give_one_line(tmp_path, capsys):
     ("sprocket = [inf, -0.4, 0.24]", [], "track.sprocket: must be [a, b, radius]"),
     ("idler = [-2.0, -0.5, 50.0]", [], "track.idler: radius = 50.0 is outside"),
     ('rests_on_wheels = "yes"', [], "track.rests_on_wheels: must be true or false, got 'yes'"),
-    ("rests_on_wheels = true", ["--track", "4"], "rests_on_wheels needs a belt with an upper "
-                                                 "strand"),
     ("strand_supports = [4, 3]", [], "track.strand_supports: must be road wheel numbers"),
     ("strand_supports = [3, 7]", [], "strand_supports: road wheel 7, but MODEL III has 5"),
-    ("strand_supports = [3, 4]", ["--track", "1"], "strand_supports needs a hanging strand"),
 ])
 def test_a_track_out_of_physical_range_is_refused(tmp_path, capsys, track, options, fragment):
     path = write(tmp_path, f'extends = "{bundled()["m113a1-B"]}"\n[track]\n{track}\n')

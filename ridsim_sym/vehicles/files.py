@@ -211,16 +211,17 @@ SECTIONS = _ranged({
                        "radius the belt wraps the sprocket and idler at (their contact circle "
                        "is radius + face_depth), m; default 0"),
         "rests_on_wheels": ("bool", None, False, "the upper strand rides over the road wheels "
-                            "that rise into it (track models 1-3; the thesis's strand hangs "
-                            "through them, its Fig 4.5 measured it resting on wheels 3 and 4); "
-                            "default false"),
+                            "that rise into it (track models 1-3; model 4 has no belt; the "
+                            "thesis's strand hangs through them, its Fig 4.5 measured it "
+                            "resting on wheels 3 and 4); default false"),
         "strand_supports": ("custom", Custom(_wheel_numbers, "[road wheel, ...]",
                                              "strand_supports",
                                              {"type": "array", "items": {"type": "integer",
                                                                          "minimum": 1}}),
                             False, "road wheels (1 = front) the slack upper strand lies on at "
                             "rest (track models 2 and 3: its free spans' tension law and the "
-                            "weight the wheels carry; Fig 4.5 measured wheels 3 and 4); "
+                            "weight the wheels carry; model 1's belt has no sag, model 4 no "
+                            "belt, and they take none; Fig 4.5 measured wheels 3 and 4); "
                             "default none"),
     }), False, ""),
     "models": ("any", None, True, "MODEL variants: name -> {stations, contact, track}"),

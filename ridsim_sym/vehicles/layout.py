@@ -104,12 +104,6 @@ def build_vehicle(spec: dict, course, model=None, wheel=None, track=None) -> Veh
         data = TrackData(**{k: t[k] for k in ("weight", "stiffness", "pretension",
                                               "rests_on_wheels") if k in t},
                          strand_supports=tuple(t.get("strand_supports", ())))
-        if data.rests_on_wheels and track == "4":
-            raise InputError(f"{spec['name']}: [track] rests_on_wheels needs a belt with an upper "
-                             "strand (track model 1, 2 or 3); track model 4 has none")
-        if data.strand_supports and track not in ("2", "3"):
-            raise InputError(f"{spec['name']}: [track] strand_supports needs a hanging strand "
-                             f"(track model 2 or 3), not track model {track}")
         if data.strand_supports and data.strand_supports[-1] > len(road_wheels):
             raise InputError(f"{spec['name']}: [track] strand_supports: road wheel "
                              f"{data.strand_supports[-1]}, but MODEL {model_name} has "
