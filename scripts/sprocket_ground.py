@@ -29,9 +29,11 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from ridsim_sym import pipeline  # noqa: E402
+from ridsim_sym.ride.metrics import G, lowpass  # noqa: E402
 
 SPEEDS = (7.8, 12.8, 18.9)          # km/h: Figs 3.21-3.22 and 4.21-4.23
 VEHICLE = ROOT / "ridsim_sym" / "vehicles" / "data" / "m113a1-B.toml"
+K_SPROCKET = 1_634_508.0            # N/m/rad, the sprocket/track radial spring (Table 4.3)
 FIELD_6IN = np.array([0.660, 0.197, 1.60])
 
 
@@ -138,7 +140,7 @@ def main():
               "## What would have to differ", "",
               "One estimate changed at a time (MODEL III, config B); the 6\" calibration run's "
               "errors against the field (seat peak / seat rms / pitch rms) beside the 8\" "
-              "sprocket gap and force:", "",
+              "sprocket gap and force, and the 8\" seat peak (25 Hz low-pass):", "",
               "| change | 6\" errors % | 7.8 km/h | 12.8 km/h | 18.9 km/h |",
               "|---|---|---|---|---|"]
     folder = Path(tempfile.mkdtemp())
@@ -154,13 +156,18 @@ def main():
                 ("shock absorbers x0.5", VEHICLE, {"shock1_damper_scale": 0.5,
                                                    "shock5_damper_scale": 0.5}),
                 ("torsional damping x0.5", VEHICLE,
-                 {f"torsion{i}_c": 75.0 for i in range(1, 6)})]
+                 {f"torsion{i}_c": 75.0 for i in range(1, 6)}),
+                ("sprocket contact 10x stiffer (K_sprocket)", VEHICLE,
+                 {"K_sprocket": 10 * K_SPROCKET}),
+                ("sprocket contact 30x stiffer", VEHICLE, {"K_sprocket": 30 * K_SPROCKET})]
     for label, vehicle, overrides in changes:
         cells = []
         for speed in SPEEDS:
             result, gaps = crossing(vehicle, speed, overrides)
+            seat = lowpass(np.asarray(result["seat_acc_y"]), 1 / (result.t[1] - result.t[0]))
             cells.append(f"{1000 * gaps['sprocket'].min():.0f} mm, "
-                         f"{result['sprocket_force'].max() / 1000:.1f} kN")
+                         f"{result['sprocket_force'].max() / 1000:.1f} kN, "
+                         f"{np.abs(seat).max() / G:.2f} g")
         if overrides is None:
             errors = six_inch_errors(vehicle)
         else:
@@ -199,9 +206,24 @@ READING = """## Reading
   to 0.76 g and at 18.9 km/h from 1.25 to 1.64 g (docs/speed_trends.md); the field exceeded
   2.5 g at 12.8 km/h. A stiffer or deeper face (45 mm: 1.03 g at 12.8 km/h) moves it further,
   but the depth is a geometric estimate, not a value to fit to a withheld level.
+- **The strike's stiffness sets the level, and the thesis's value was never tried in a
+  strike.** The sprocket meets the ground through the radial spring of Table 4.3 (K 1.63
+  MN/m/rad, a value for a wheel rolling on the track; its models never struck, secs 3.6,
+  4.3), whose force grows as the penetration to the power 1.5: at the 7 mm of 12.8 km/h it is
+  about 0.7 MN/m. Under the sprocket the track is a flat shoe on its rubber pad: about 10-20
+  MN/m from the first contact (E 5-10 MPa over a 0.152 x 0.381 m shoe, 25-40 mm of pad), 15-30
+  times the radial spring's there. With the contact 10 or 30 times stiffer (the table) the
+  8" seat peak at 12.8 km/h is 1.49 or 2.02 g and at 18.9 km/h 3.34 or 4.24 g, against 0.75
+  and 1.63 g, with nothing at 7.8 km/h and the 6" calibration run unchanged (the sprocket does
+  not reach the ground there). This is the lead for the NRMM 8" shock curve (38.7 km/h against
+  the field's 12.8): a flat-shoe contact for the hull wheels, estimated from the pad, not
+  fitted to the withheld level. Not made the default here.
 - **Other estimates, for comparison.** Jounce stops 19 deg from the static arm angle instead of
   26 also bring the strike, at the price of the calibration run (+12/+12/+12 %): STOP_READING
-  stays at 26 deg. Halving the shock absorbers grazes it; the pitch inertia moves the gap the
+  stays at 26 deg. At 22 deg, the low end of STOP_READING's range, the calibration run stays
+  within 5 % (-4 / +0 / -0 %) and the 8" seat peak is 1.82 g at 12.8 km/h and 2.80 g at 18.9:
+  within that one reading's range the 8" level more than doubles, which the bands' 8" rows
+  should show. Halving the shock absorbers grazes it; the pitch inertia moves the gap the
   wrong way at one speed or the other. The hull's bottom corners stay more than 0.3 m clear.
 """
 
