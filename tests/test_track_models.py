@@ -6,8 +6,8 @@ from scipy.integrate import quad
 
 from ridsim_sym.components import Hull, UnitLaw, VerticalStation, course
 from ridsim_sym.components.track import (CATENARY_TABLE, SAG_STEP, StrandLaw, Track, TrackData,
-                                         _lift_function, belt_tangent, deflected_span,
-                                         loop_function, quadratic_strand)
+                                         belt_tangent, deflected_span, loop_function,
+                                         quadratic_strand, taut_path_excess)
 from ridsim_sym.core import Model
 from ridsim_sym.core.compile import compiler
 from ridsim_sym.core.model import differentiable_twin, given_jacobian
@@ -323,7 +323,7 @@ def test_strand_lift_is_the_taut_path_over_the_points_that_rise_above_the_span()
     pulls of the two chords; a point below the span, or under the chords of a higher one, is
     not on the path and takes no force; the lift is the same turned and moved, so its gradient
     sums to zero (the strand's forces balance)."""
-    lift = _lift_function(3)
+    lift = taut_path_excess(3)
     for d in (0.05, 0.3):
         value, gradient = (np.array(v) for v in lift(np.array([[2.0, 1.0, 0.0], [0.0, d, 0.0]])))
         chord = np.hypot(1.0, d)
@@ -332,7 +332,7 @@ def test_strand_lift_is_the_taut_path_over_the_points_that_rise_above_the_span()
         assert gradient[:, 0] == pytest.approx([1 / chord - 1, -d / chord], rel=1e-12)
     value, gradient = (np.array(v) for v in lift(np.array([[2.0, 1.0, 0.0], [0.0, -0.1, 0.0]])))
     assert value == 0 and not gradient.any()
-    five = _lift_function(5)
+    five = taut_path_excess(5)
     points = np.array([[4.0, 3.0, 2.0, 1.0, 0.0], [0.0, 0.2, 0.5, 0.2, 0.0]])
     value, gradient = (np.array(v) for v in five(points))
     assert value == pytest.approx(2 * np.hypot(2.0, 0.5) - 4, rel=1e-14)

@@ -480,7 +480,7 @@ def touches_terrain(x, road_wheel_xs) -> bool:
 TRACK_MODELS = ("1", "2", "3", "4", "none")
 
 
-def _lift_function(n: int) -> ca.Function:
+def taut_path_excess(n: int) -> ca.Function:
     """(points 2 x n, from the sprocket's top B through the road wheels' tops to the idler's top
     A) -> (the upper hull's length from B to A minus |AB|, its gradient 2 x n). The hull is the
     taut path a string from B to A takes over the points that rise above it; a point is on it
@@ -540,8 +540,8 @@ class Track:
     lift taking up belt length (the loop is L + lift in model 1, the hanging length L_h - lift
     in models 2 and 3) and the tension pulling the taut path's points towards each other; with
     TrackData.strand_supports (models 2 and 3) the slack strand lies on those road wheels at
-    rest (Fig 4.5), its free spans shorter (_free_span_weight_scale). Models 1-3 need the loop length at
-    the initial setting: parameter `L0_track`, which the vehicle lists in `references` so that the
+    rest (Fig 4.5), its free spans shorter (_strand_supports). Models 1-3 need the loop length
+    at the initial setting: parameter `L0_track`, which the vehicle lists in `references` so that the
     static solution sets it to the loop length it finds (the thesis's "initial value at t = 0").
     """
 
@@ -591,46 +591,34 @@ class Track:
             return ca.SX(0), None
         points = ca.horzcat(B, *[c + r * up for c, r in zip(self.centers[1:-1],
                                                              self.radii[1:-1])], A)
-        lift, gradient = _lift_function(points.shape[1])(points)
+        lift, gradient = taut_path_excess(points.shape[1])(points)
         return lift, (points, gradient)
 
-    def _free_span_weight_scale(self) -> float:
-        """sqrt(sum l_i^3 / l^3) over the free spans between the sprocket's top, the supporting
-        road wheels' tops (TrackData.strand_supports) and the idler's top, hull level; 1 with
-        none. A parabolic strand of horizontal tension H over spans l_i is longer than its
-        chords by w^2 sum l_i^3 / (24 H^2), so the supported strand's tension against its slack
-        is the free strand's (one span l) with its weight scaled by this: the thesis's strand
-        law (sec 4.2.2.1) serves it as it stands (the set-up finds the hanging length at the
-        pre-tension, so the chords' dip to the supports is in it). The supported wheels take
-        the weight between their spans' mid-points (_supported_weights). The supports stay
-        where they are at rest: a wheel's jounce does not move them, nor lift the strand off
-        a wheel or onto another (rests_on_wheels takes the wheels that rise above AB)."""
+    def _strand_supports(self):
+        """(weight scale, {road wheel: the strand weight it carries, N}) of the slack strand
+        lying on the road wheels TrackData.strand_supports at rest, from the free spans l_i
+        between the idler's top, those wheels' centres and the sprocket's top, hull level;
+        (1, {}) with none. A parabolic strand of horizontal tension H over spans l_i is longer
+        than its chords by w^2 sum l_i^3 / (24 H^2), so the supported strand's tension against
+        its slack is the free strand's (one span l) with its weight scaled by
+        sqrt(sum l_i^3 / l^3): the thesis's strand law (sec 4.2.2.1) serves it as it stands
+        (the set-up finds the hanging length at the pre-tension, so the chords' dip to the
+        supports is in it). Each supported wheel takes the weight between its spans'
+        mid-points. The supports stay where they are at rest: a wheel's jounce does not move
+        them, nor lift the strand off a wheel or onto another (rests_on_wheels takes the
+        wheels that rise above AB)."""
         if not self.data.strand_supports:
-            return 1.0
-        xs = self._level_support_x()
-        spans = np.diff(xs)
-        return float(np.sqrt(np.sum(spans ** 3) / (xs[-1] - xs[0]) ** 3))
-
-    def _level_support_x(self) -> np.ndarray:
-        """x of the idler's top, the supporting wheels' centres and the sprocket's top, rear to
-        front, with the hull level (the strand law's set-up geometry)."""
+            return 1.0, {}
         m = self.model
         B, A, _ = belt_tangent(self.centers[0], self.radii[0], self.centers[-1], self.radii[-1])
-        wheels = [self.centers[i][0] for i in sorted(self.data.strand_supports, reverse=True)]
+        wheels = sorted(self.data.strand_supports, reverse=True)            # rear to front
         level = ca.Function("supports", [m.time, m.q, m.parameters.symbols],
-                            [ca.vertcat(A[0], *wheels, B[0])])
-        return np.array(level(0, 0, m.parameters.values())).ravel()
-
-    def _supported_weights(self) -> dict:
-        """{road wheel: the strand weight it carries, N}: w times half of each free span beside
-        it, at the level geometry."""
-        if not self.data.strand_supports:
-            return {}
-        xs = self._level_support_x()
-        halves = 0.5 * np.diff(xs)
-        wheels = sorted(self.data.strand_supports, reverse=True)
-        return {wheel: self.data.weight * (halves[k] + halves[k + 1])
-                for k, wheel in enumerate(wheels)}
+                            [ca.vertcat(A[0], *[self.centers[i][0] for i in wheels], B[0])])
+        xs = np.array(level(0, 0, m.parameters.values())).ravel()
+        spans = np.diff(xs)
+        scale = float(np.sqrt(np.sum(spans ** 3) / (xs[-1] - xs[0]) ** 3))
+        return scale, {wheel: self.data.weight * 0.5 * (spans[k] + spans[k + 1])
+                       for k, wheel in enumerate(wheels)}
 
     def _level_tops(self):
         """Idler and sprocket tops A, B with the hull level (q = 0, t = 0, default parameters):
@@ -664,10 +652,12 @@ class Track:
                       energy=T0 * (L + lift) + 0.5 * K * stretch ** 2,
                       applies_force=False, in_secant=False)
             on_sprocket = on_idler = ca.SX.zeros(2)
+            supported = {}                     # model 1's belt has no sag to lie on anything
         else:
             law_of = StrandLaw.quadratic if self.kind == "2" else StrandLaw.catenary
-            weight = data.weight * self._free_span_weight_scale()
-            self.law = law_of(*self._level_tops(), weight, data.stiffness, data.pretension)
+            weight_scale, supported = self._strand_supports()
+            self.law = law_of(*self._level_tops(), data.weight * weight_scale, data.stiffness,
+                              data.pretension)
             hanging = self.law.L_h0 - (1 - setup) * (L - self.L0 + lift)           # eqs 4.24-4.26
             tension, pull_idler, pull_sprocket, sag = self.law.tension(A, B, hanging)
             along = (B - A) / ca.norm_2(B - A)
@@ -677,12 +667,11 @@ class Track:
         forces = [tension * pull for pull in pulls]                             # eqs 2.14, 2.18
         forces[0] = forces[0] + on_sprocket
         forces[-1] = forces[-1] + on_idler
-        if self.kind != "1":
-            # the supports carry the strand's weight while it hangs slack; stretched, the
-            # thesis's strand is straight and weightless (eqs 4.21-4.22) on its supports too
-            slack = hanging > self.law.L_h1
-            for wheel, weight in self._supported_weights().items():
-                forces[wheel] = forces[wheel] - ca.vertcat(0, ca.if_else(slack, weight, 0))
+        # the supports carry the strand's weight while it hangs slack; stretched, the thesis's
+        # strand is straight and weightless (eqs 4.21-4.22) on its supports too
+        for wheel, weight in supported.items():
+            carried = ca.if_else(hanging > self.law.L_h1, weight, 0)
+            forces[wheel] = forces[wheel] - ca.vertcat(0, carried)
         if over is not None:
             # the strand runs over the wheels that lift it, not along AB: its tension pulls
             # every point of the taut path towards its neighbours, -T grad(lift) (the AB span's
