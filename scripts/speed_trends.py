@@ -51,7 +51,8 @@ sys.path.insert(0, str(ROOT))
 sys.path.insert(0, str(ROOT / "scripts"))
 
 from ridsim_sym import pipeline  # noqa: E402
-from ridsim_sym.components.track import belt_tangent, quadratic_strand  # noqa: E402
+from ridsim_sym.components.track import (belt_tangent, quadratic_strand,  # noqa: E402
+                                         taut_path_excess)
 from ridsim_sym.ride.metrics import lowpass  # noqa: E402
 from ridsim_sym.solvers.force_path import force_path, grouped  # noqa: E402
 from ridsim_sym.validate import FIELD_6IN, run_window  # noqa: E402
@@ -189,8 +190,8 @@ def disclosed(vehicle, changes, model="III"):
 def damping_laws(plain, folder) -> list[str]:
     """The two contact damping laws, on MODEL III and II: the disclosed run, config B's 6"
     peaks at Table 3.3's speeds, the trend ratios; and the eq 2.29 law with SHOCK_INCLINED
-    refitted as scripts/calibrate_m113a1.py fits it (MODEL I/II's vertical shock absorbers are 0.75 of that curve, SHOCK_VERTICAL, so
-    they take the same scale)."""
+    refitted as scripts/calibrate_m113a1.py fits it (MODEL I/II's vertical shock absorbers are
+    0.75 of that curve, SHOCK_VERTICAL, so they take the same scale)."""
     midpoint = {c: variant(c, MIDPOINT, folder) for c in TABLE_3_3}
     held = {c: variant(c, MIDPOINT + _CLAMPED_2, folder) for c in TABLE_3_3}
     fit = lambda vehicles: fit_shock({}, lambda overrides: metrics(
@@ -391,16 +392,12 @@ def strand_clearance(case, t, q, sag):
     curvature = (tan_B - tan_A) / (2 * (B[0] - A[0]))            # y = tan_A x + curvature x^2
     x = centers[:-2, 0] - A[0]
     tops = np.column_stack([centers[:-2, 0], centers[:-2, 1] + radii[:-2]])
-    hull = [B]                                      # the upper hull, front to rear
-    for point in [*tops, A]:
-        while len(hull) > 1 and np.cross(hull[-1] - hull[-2], point - hull[-2]) >= 0:
-            hull.pop()
-        hull.append(point)
-    taut = float(np.sum(np.linalg.norm(np.diff(hull, axis=0), axis=1)))
-    return A[1] + tan_A * x + curvature * x ** 2 - tops[:, 1], taut, float(np.linalg.norm(B - A))
+    chord = float(np.linalg.norm(B - A))
+    excess = taut_path_excess(len(tops) + 2)(np.column_stack([B, *tops, A]))[0]
+    return A[1] + tan_A * x + curvature * x ** 2 - tops[:, 1], chord + float(excess), chord
 
 
-def upper_strand() -> list[str]:
+def upper_strand(folder) -> list[str]:
     """The strand against the road wheels' tops: at rest for configs A-D, and its least height
     above each wheel over config B's Table 3.3 runs."""
     lines = ["## The upper strand against the road wheels' tops (track model 2)", "",
@@ -446,7 +443,6 @@ def upper_strand() -> list[str]:
               "runs over the wheels that rise above AB, and their lift takes up its length), "
               "config B:", "", "| km/h | largest lift (when) | largest change of the track "
               "tension | seat peak, seat rms, pitch rms against the file's |", "|---|---|---|---|"]
-    folder = Path(tempfile.mkdtemp())
     for v, w in TABLE_3_3["B"]:
         runs = [metrics(vehicle, "half-round-6in", v, w, {}) for vehicle in
                 (DATA / "m113a1-B.toml", variant("B", STRAND_ON_WHEELS, folder))]
@@ -575,7 +571,7 @@ def main():
     log("the obstacle's drag")
     lines += drag(plain["B"])
     log("the upper strand")
-    lines += upper_strand()
+    lines += upper_strand(folder)
     log("the track's pre-tension")
     lines += pretension(folder)
 
@@ -672,13 +668,13 @@ READING = """## Reading
   (x1.37) brings it back only by taking the pitch rms to -10 % and the peak ratio back to
   x1.25. The file keeps its law, since the disclosed run within 5 % is this model's
   calibration; eq 2.29's is `[contact] damping_law = "terrain-midpoint"` (or a MODEL's own
-  `damping_law`: the M113A1 files' MODEL III-midpoint, a form of the bands). Its peaks are also better conditioned: at the ride tolerance (rtol 1e-3) the
-  6" seat peak at 29.4 km/h is within 0.06 % of an rtol 1e-6 run, against 0.8 % with the
-  file's law (docs/performance.md). MODEL II stays above MODEL III at 29.4 km/h under both.
-  On the NRMM curves (`ridsim nrmm m113a1-B --model III-midpoint --seeds 3`) the ride limits
-  stay within the search's 0.2 km/h of the file's, but the 8" shock limit moves from 38.7 to
-  51.2 km/h, further from the field, which passes 2.5 g at 12.8 km/h: the file's law's spike
-  is part of the 8" peaks too.
+  `damping_law`: the M113A1 files' MODEL III-midpoint, a form of the bands). Its peaks are
+  also better conditioned: at the ride tolerance (rtol 1e-3) the 6" seat peak at 29.4 km/h is
+  within 0.06 % of an rtol 1e-6 run, against 0.8 % with the file's law (docs/performance.md).
+  MODEL II stays above MODEL III at 29.4 km/h under both. On the NRMM curves (`ridsim nrmm
+  m113a1-B --model III-midpoint --seeds 3`) the ride limits stay within the search's 0.2 km/h
+  of the file's, but the 8" shock limit moves from 38.7 to 51.2 km/h, further from the field,
+  which passes 2.5 g at 12.8 km/h: the file's law's spike is part of the 8" peaks too.
 - **Eq 2.29 with the shock absorbers held beyond Fig 3.17's 2 m/s meets the seat peak's
   pattern, and not the rest.** Under the file's law a blow-off made the trend worse (x1.43:
   the first impact's damping spike then went into the stops); under eq 2.29, which has no
@@ -752,16 +748,15 @@ READING = """## Reading
   the crossings each wheel's top rises 11-22 cm through that sagging curve. But the strand's
   tension then rises to 30 kN (the loop's lower run lengthens over the obstacle), and what a
   wheel must lift to carry the strand is the span from sprocket to idler: the taut path over
-  the wheels' tops runs at most 27-28 mm longer than AB, 12 mm longer than the strand's own
-  length, and only when the hull comes down on its wheels after the crossing (0.5-1.5 s), not
-  at the first impact. With the strand resting on the wheels (`[track] rests_on_wheels`, built
-  here: the strand runs over the wheels that rise above AB, and their lift takes up its
-  length; a potential on track model 1, tests/test_track_models.py) the belt's 304 kN/m holds
-  the wheels within 2-6 mm of AB, the tension moves by at most 2 kN, the seat peak by 0.3 %
-  at most, and the trend ratios by 0.01 at most (B x1.29 / x1.17). It does make the 8"
-  sprocket strike harder (5.3 kN at 12.8 km/h, 15.2 kN at 18.9, against 3.5 and 11.0), which
-  is the field's direction, but far from a 2.5 g seat peak. Not kept as the default: it moves
-  the 6" pattern nowhere.
+  the wheels' tops runs at most 1.7-6.3 mm longer than AB, mid-crossing (0.5-0.8 s), not at
+  the first impact, and never as long as the strand's own length (9-14 mm short of it). With
+  the strand resting on the wheels (`[track] rests_on_wheels`, built here: the strand runs
+  over the wheels that rise above AB, and their lift takes up its length; a potential on track
+  model 1, tests/test_track_models.py) the lift stays within 2-6 mm, the tension moves by at
+  most 2 kN, the seat peak by 0.3 % at most, and the trend ratios by 0.01 at most (B x1.29 /
+  x1.17). It does make the 8" sprocket strike harder (5.3 kN at 12.8 km/h, 15.2 kN at 18.9,
+  against 3.5 and 11.0), which is the field's direction, but far from a 2.5 g seat peak. Not
+  kept as the default: it moves the 6" pattern nowhere.
 - **The pitch's growth follows the track's tension in the model; the field's does not** (the
   pre-tension table above). On config D's runs with only the pre-tension changed, the pitch
   ratio falls from x1.16 (7.5 kN) to x1.13 (10 kN) to x1.08 (12.5 kN) with the file's contact

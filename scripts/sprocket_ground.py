@@ -210,9 +210,9 @@ READING = """## Reading
   strike.** The sprocket meets the ground through the radial spring of Table 4.3 (K 1.63
   MN/m/rad, a value for a wheel rolling on the track; its models never struck, secs 3.6,
   4.3), whose force grows as the penetration to the power 1.5: at the 7 mm of 12.8 km/h it is
-  about 0.7 MN/m. Under the sprocket the track is a flat shoe on its rubber pad: about 10-20
-  MN/m from the first contact (E 5-10 MPa over a 0.152 x 0.381 m shoe, 25-40 mm of pad), 15-30
-  times the radial spring's there. With the contact 10 or 30 times stiffer (the table) the
+  about 0.7 MN/m. Under the sprocket the track is a flat shoe on its rubber pad: E A / t =
+  7-23 MN/m from the first contact (E 5-10 MPa over a 0.152 x 0.381 m shoe, 25-40 mm of pad),
+  10-30 times the radial spring's there. With the contact 10 or 30 times stiffer (the table) the
   8" seat peak at 12.8 km/h is 1.49 or 2.02 g and at 18.9 km/h 3.34 or 4.24 g, against 0.75
   and 1.63 g, with nothing at 7.8 km/h and the 6" calibration run unchanged (the sprocket does
   not reach the ground there). This is the lead for the NRMM 8" shock curve (38.7 km/h against
